@@ -1,0 +1,114 @@
+"""The accelerometer of Fig. 7: a critically damped second-order sensor."""
+from __future__ import annotations
+
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from .params import GreeParams
+
+ACCELEROMETER_DYNAMICS = ("second_order", "ideal")
+
+
+@TemplateSystem.define("Accelerometer_")
+def Accelerometer_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Torque-rebalanced pendulous accelerometer, as seen by the loop.
+
+        Its input is the tilt sensed along its sensitive axis (rad; the
+        rotor block computes it, either the gravity-only tilt the report
+        assumes or the specific force at the sensor's real location, see
+        ERRATA.md). It outputs its voltage and that voltage's rate, so the
+        PID's derivative needs no numeric differentiation.
+
+        ``dynamics="second_order"`` (Fig. 7; Table 2), state ``[v, v']``::
+
+            v'' + 2 p v' + p^2 v = p^2 SF u,        p = 2 pi f_break
+
+        i.e. ``v/u = SF p^2 / (s + p)^2``: both poles at the break frequency.
+
+        ``dynamics="ideal"`` (Fig. 10, no state): ``v = SF u`` and
+        ``v' = SF u'``; the sensed tilt's rate comes in on ``tilt_rate``
+        (only this variant has that port).
+
+        .. pydrake_system::
+
+            name: Accelerometer
+            input_ports:
+            - tilt
+            - tilt_rate (ideal only)
+            output_ports:
+            - voltage
+            - voltage_rate
+
+        Ports (SI): ``tilt`` u (rad); ``tilt_rate`` u' (rad/s); ``voltage``
+        v (V); ``voltage_rate`` v' (V/s).
+
+        Parameters: ``params.accelerometer``: ``SF`` V/rad, ``f_break_hz`` Hz.
+        """
+
+        def _construct(self, params: GreeParams | None = None,
+                       dynamics: str = "second_order", converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            params = GreeParams() if params is None else params
+            params.validate()
+            if dynamics not in ACCELEROMETER_DYNAMICS:
+                raise ValueError(
+                    f"accelerometer dynamics: unknown {dynamics!r} "
+                    f"(one of {', '.join(ACCELEROMETER_DYNAMICS)})")
+            self._params = params.copy()
+            self._dynamics = dynamics
+            self._SF = self._params.accelerometer.SF
+            self._p = self._params.p_accel
+
+            self._u_in = self.DeclareVectorInputPort("tilt", 1)
+            if dynamics == "second_order":
+                self.DeclareContinuousState(2)
+                v_ticket = r_ticket = {self.xc_ticket()}
+            else:
+                self._udot_in = self.DeclareVectorInputPort("tilt_rate", 1)
+                v_ticket = {self._u_in.ticket()}
+                r_ticket = {self._udot_in.ticket()}
+            self.DeclareVectorOutputPort(
+                "voltage", 1, self._calc_voltage, prerequisites_of_calc=v_ticket)
+            self.DeclareVectorOutputPort(
+                "voltage_rate", 1, self._calc_rate,
+                prerequisites_of_calc=r_ticket)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._params, other._dynamics,
+                            converter=converter)
+
+        @property
+        def dynamics(self) -> str:
+            return self._dynamics
+
+        def _calc_voltage(self, context, output):
+            if self._dynamics == "second_order":
+                v = context.get_continuous_state_vector().GetAtIndex(0)
+            else:
+                v = self._SF * self._u_in.Eval(context)[0]
+            output.SetAtIndex(0, v)
+
+        def _calc_rate(self, context, output):
+            if self._dynamics == "second_order":
+                vdot = context.get_continuous_state_vector().GetAtIndex(1)
+            else:
+                vdot = self._SF * self._udot_in.Eval(context)[0]
+            output.SetAtIndex(0, vdot)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            if self._dynamics != "second_order":
+                return
+            x = context.get_continuous_state_vector().CopyToVector()
+            u = self._u_in.Eval(context)[0]
+            p = self._p
+            vddot = p * p * (self._SF * u - x[0]) - 2.0 * p * x[1]
+            d = derivatives.get_mutable_vector()
+            d.SetAtIndex(0, x[1])
+            d.SetAtIndex(1, vddot)
+
+    return Impl
+
+
+Accelerometer = Accelerometer_[None]

@@ -1,0 +1,324 @@
+"""Parameters of the GREE: Tables 1 and 2 of TDA Progress Report 42-113.
+
+All values are SI (kg, m, s, rad, N m, V, A, ohm, H). The base values are the
+report's; every derived quantity of the tables (k, k_r, omega0, omega_N, zeta,
+k_x, p3) is *computed* here from the base values, never copied.
+
+Rounding in the tables
+----------------------
+Table 1 prints ``k_r = 77.8`` but ``1 / (I1 + m1 l1^2)`` with the printed
+``I1 = 1.28e-2`` is 77.97. The printed ``I1`` has three significant digits,
+and ``I1 = 1/77.8 - m1 l1^2 = 1.2828e-2`` also prints as ``1.28e-2``, so the
+table is consistent within its own rounding. The figures quoted in ERRATA.md
+(``b1 = 35.36``, ``omega_N = 32.17``, ``-79.62 dB`` at 1 Hz) are those of
+``k_r = 77.8``; ``GreeParams.report_rotor_gain()`` gives that parameter set.
+The default ``GreeParams()`` uses the printed base values as they stand
+(``tests/test_params.py`` checks both).
+
+YAML
+----
+``GreeParams.from_yaml(path)`` / ``from_yaml_string(text)`` and
+``to_yaml()``. Unknown keys, non-numbers and values that break a rule raise
+``ValueError`` naming the field, e.g. ``motor.R: must be > 0 (got -1.0)``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass, field
+from typing import Any
+
+STANDARD_GRAVITY = 9.80665
+"""Standard gravity, m/s^2 (the report's "gravitational constant" g)."""
+
+# Rules: "positive" (> 0), "nonnegative" (>= 0), "real" (any finite number),
+# "positive_or_inf" (> 0, may be +inf: an absent limit).
+_POSITIVE = "positive"
+_NONNEGATIVE = "nonnegative"
+_REAL = "real"
+_POSITIVE_OR_INF = "positive_or_inf"
+
+
+def _rule(rule: str, doc: str):
+    """A dataclass field metadata entry: the validation rule and the unit doc."""
+    return {"rule": rule, "doc": doc}
+
+
+def _check_value(path: str, value: Any, rule: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{path}: must be a number (got {value!r})")
+    v = float(value)
+    if math.isnan(v):
+        raise ValueError(f"{path}: must be a number (got NaN)")
+    if rule == _POSITIVE_OR_INF:
+        if not v > 0.0:
+            raise ValueError(f"{path}: must be > 0 or .inf (got {v!r})")
+        return v
+    if math.isinf(v):
+        raise ValueError(f"{path}: must be finite (got {v!r})")
+    if rule == _POSITIVE and not v > 0.0:
+        raise ValueError(f"{path}: must be > 0 (got {v!r})")
+    if rule == _NONNEGATIVE and not v >= 0.0:
+        raise ValueError(f"{path}: must be >= 0 (got {v!r})")
+    return v
+
+
+class _Validated:
+    """Mixin: validate every numeric field against its metadata rule."""
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self, prefix: str = "") -> None:
+        for f in dataclasses.fields(self):
+            path = f"{prefix}{f.name}"
+            value = getattr(self, f.name)
+            if dataclasses.is_dataclass(value):
+                value.validate(prefix=path + ".")
+            elif "rule" in f.metadata:
+                # Store as float so that ints from YAML or user code behave.
+                object.__setattr__(self, f.name,
+                                   _check_value(path, value, f.metadata["rule"]))
+
+
+@dataclass
+class MassProperties(_Validated):
+    """Table 1, mass properties (report's Fig. 6 notation)."""
+
+    I1: float = field(default=1.28e-2, metadata=_rule(
+        _POSITIVE, "rotor inertia about its COM, kg m^2"))
+    I2: float = field(default=5.65e-4, metadata=_rule(
+        _POSITIVE, "accelerometer pendulum inertia about its COM, kg m^2 "
+        "(ERRATA: the printed value is implausible; 1e-9..1e-8 is plausible)"))
+    m1: float = field(default=1.02, metadata=_rule(_POSITIVE, "rotor mass, kg"))
+    m2: float = field(default=1.20e-4, metadata=_rule(
+        _POSITIVE, "accelerometer pendulous mass, kg"))
+    l1: float = field(default=5.00e-3, metadata=_rule(
+        _NONNEGATIVE, "rotor COM offset from the rotor axis (imbalance), m"))
+    l2: float = field(default=8.89e-3, metadata=_rule(
+        _POSITIVE, "pendulum COM offset from the accelerometer axis, m"))
+    k1: float = field(default=1.00e-2, metadata=_rule(
+        _NONNEGATIVE, "accelerometer axis distance from the rotor COM, m"))
+    l0: float = field(default=1.00, metadata=_rule(
+        _NONNEGATIVE, "GREE distance from the elevation axis, m"))
+
+
+@dataclass
+class MotorParams(_Validated):
+    """Table 2, brushless DC motor."""
+
+    k_tau: float = field(default=1.91e-1, metadata=_rule(
+        _POSITIVE, "torque constant, N m/A"))
+    L: float = field(default=4.32e-2, metadata=_rule(
+        _POSITIVE, "coil inductance, H"))
+    R: float = field(default=2.40e1, metadata=_rule(
+        _POSITIVE, "coil resistance, ohm"))
+    k_v: float = field(default=1.91e-1, metadata=_rule(
+        _NONNEGATIVE, "back-EMF constant, V s/rad"))
+    voltage_limit: float = field(default=math.inf, metadata=_rule(
+        _POSITIVE_OR_INF, "drive-voltage limit |v| <= voltage_limit, V "
+        "(.inf: no limit; the report gives none)"))
+
+
+@dataclass
+class AccelerometerParams(_Validated):
+    """Table 2, accelerometer (critically damped second order)."""
+
+    SF: float = field(default=2.87e2, metadata=_rule(
+        _POSITIVE, "scale factor, V/rad"))
+    f_break_hz: float = field(default=2.00e3, metadata=_rule(
+        _POSITIVE, "break frequency of the double pole p1 = p2, Hz"))
+
+
+@dataclass
+class FrictionParams(_Validated):
+    """Table 2, optical-encoder bearing friction (Eqs. 8, 9)."""
+
+    Tc: float = field(default=5.30e-3, metadata=_rule(
+        _POSITIVE, "Coulomb torque, N m"))
+    tau_c: float = field(default=4.00e-4, metadata=_rule(
+        _POSITIVE, "spatial constant, rad"))
+    spring_rest_angle: float = field(default=0.0, metadata=_rule(
+        _REAL, "encoder angle beta at which the linear spring (Eq. 9) is "
+        "relaxed, rad"))
+
+
+@dataclass
+class GreeParams(_Validated):
+    """All GREE parameters: Tables 1-2 plus gravity.
+
+    Derived quantities are properties computed from the base values.
+    """
+
+    mass: MassProperties = field(default_factory=MassProperties)
+    motor: MotorParams = field(default_factory=MotorParams)
+    accelerometer: AccelerometerParams = field(default_factory=AccelerometerParams)
+    friction: FrictionParams = field(default_factory=FrictionParams)
+    g: float = field(default=STANDARD_GRAVITY, metadata=_rule(
+        _POSITIVE, "gravitational acceleration, m/s^2"))
+
+    # ----- derived quantities (Tables 1-2, Eqs. 7, 9, 11) -----
+    @property
+    def k(self) -> float:
+        """Friction spring constant ``k = Tc / tau_c`` (Eq. 9), N m/rad."""
+        return self.friction.Tc / self.friction.tau_c
+
+    @property
+    def k_r(self) -> float:
+        """Rotor gain of Eq. (7), ``1 / (I1 + m1 l1^2)``, 1/(kg m^2)."""
+        m = self.mass
+        return 1.0 / (m.I1 + m.m1 * m.l1 ** 2)
+
+    @property
+    def omega0(self) -> float:
+        """Rotor pendulum frequency of Eq. (7), ``sqrt(m1 l1 g k_r)``, rad/s."""
+        m = self.mass
+        return math.sqrt(m.m1 * m.l1 * self.g * self.k_r)
+
+    @property
+    def omega_N(self) -> float:
+        """Fig. 10 natural frequency ``sqrt(omega0^2 + k k_r)``, rad/s."""
+        return math.sqrt(self.omega0 ** 2 + self.k * self.k_r)
+
+    @property
+    def two_zeta_omega_N(self) -> float:
+        """Fig. 10 damping from back EMF, ``k_tau k_v k_r / R``, 1/s."""
+        mo = self.motor
+        return mo.k_tau * mo.k_v * self.k_r / mo.R
+
+    @property
+    def zeta(self) -> float:
+        """Fig. 10 damping ratio (dimensionless)."""
+        return self.two_zeta_omega_N / (2.0 * self.omega_N)
+
+    @property
+    def k_x(self) -> float:
+        """Vibration scale factor of Eq. (4b), ``(m1+m2) l1 + m2 k1``, kg m.
+
+        The torque from base acceleration is ``k_x (s1 x0'' - c1 y0'')``.
+        """
+        m = self.mass
+        return (m.m1 + m.m2) * m.l1 + m.m2 * m.k1
+
+    @property
+    def p3(self) -> float:
+        """Motor half-power frequency ``R / L``, rad/s."""
+        return self.motor.R / self.motor.L
+
+    @property
+    def p_accel(self) -> float:
+        """Accelerometer break frequency, rad/s."""
+        return 2.0 * math.pi * self.accelerometer.f_break_hz
+
+    @property
+    def loop_gain(self) -> float:
+        """``K = k_tau SF k_r / R`` of Eqs. (11)-(12), 1/s^2 per (V/V) of PID gain."""
+        return self.motor.k_tau * self.accelerometer.SF * self.k_r / self.motor.R
+
+    @property
+    def rotor_inertia(self) -> float:
+        """One-body rotor inertia about the rotor axis, kg m^2.
+
+        ``I1 + m1 l1^2 + m2 (l1 + k1)^2``: Eq. (4b)'s theta1'' coefficient with
+        the accelerometer as a point mass at ``l1 + k1`` (its own ``I2`` and
+        ``l2`` are left out, as in Eq. (7)'s ``I2 << I1``).
+        """
+        m = self.mass
+        return m.I1 + m.m1 * m.l1 ** 2 + m.m2 * (m.l1 + m.k1) ** 2
+
+    @property
+    def sensor_lever_arm(self) -> float:
+        """Distance of the accelerometer from the rotor axis, ``l1 + k1``, m."""
+        return self.mass.l1 + self.mass.k1
+
+    # ----- alternative parameter sets -----
+    @classmethod
+    def report_rotor_gain(cls) -> "GreeParams":
+        """Tables 1-2 with ``I1`` chosen so ``k_r`` is the printed 77.8.
+
+        ``I1 = 1/77.8 - m1 l1^2 = 1.2828e-2`` (prints as Table 1's 1.28e-2).
+        This is the parameter set behind ERRATA.md's design figures.
+        """
+        p = cls()
+        p.mass.I1 = 1.0 / 77.8 - p.mass.m1 * p.mass.l1 ** 2
+        p.validate()
+        return p
+
+    def copy(self) -> "GreeParams":
+        """A deep copy."""
+        return from_dict(to_dict(self))
+
+    # ----- YAML -----
+    @classmethod
+    def from_yaml(cls, path) -> "GreeParams":
+        """Load from a YAML file; missing keys keep their defaults."""
+        with open(path, "r", encoding="utf-8") as f:
+            return cls.from_yaml_string(f.read())
+
+    @classmethod
+    def from_yaml_string(cls, text: str) -> "GreeParams":
+        from pydrake.common.yaml import yaml_load
+
+        try:
+            data = yaml_load(data=text) if text.strip() else {}
+        except Exception as e:  # malformed YAML
+            raise ValueError(f"GREE parameters: not valid YAML: {e}") from None
+        if data is None:
+            data = {}
+        return from_dict(data)
+
+    def to_yaml(self) -> str:
+        from pydrake.common.yaml import yaml_dump_typed
+
+        return yaml_dump_typed(self)
+
+    def to_yaml_file(self, path) -> None:
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self.to_yaml())
+
+
+def _build(cls, data: Any, prefix: str):
+    if not isinstance(data, dict):
+        where = prefix.rstrip(".") or "GREE parameters"
+        raise ValueError(f"{where}: must be a mapping of keys to values "
+                         f"(got {type(data).__name__})")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ValueError(
+            f"{prefix}{unknown[0]}: unknown key (allowed at "
+            f"{prefix.rstrip('.') or 'top level'}: {', '.join(fields)})")
+    kwargs = {}
+    for name, value in data.items():
+        f = fields[name]
+        sub = f.default_factory if f.default_factory is not dataclasses.MISSING else None
+        if sub is not None and isinstance(sub, type) and dataclasses.is_dataclass(sub):
+            kwargs[name] = _build(sub, value, prefix + name + ".")
+        else:
+            kwargs[name] = _check_value(prefix + name, value, f.metadata["rule"])
+    obj = cls(**kwargs)
+    obj.validate(prefix=prefix)
+    return obj
+
+
+def from_dict(data: dict) -> GreeParams:
+    """Build ``GreeParams`` from nested dicts (as YAML gives), with validation."""
+    return _build(GreeParams, data, "")
+
+
+def to_dict(p: GreeParams) -> dict:
+    """Nested dicts of the base values (no derived quantities)."""
+    return dataclasses.asdict(p)
+
+
+def field_docs(cls=GreeParams, prefix: str = "") -> dict:
+    """``{"motor.R": "coil resistance, ohm", ...}``: every field's unit doc."""
+    out = {}
+    for f in dataclasses.fields(cls):
+        sub = f.default_factory if f.default_factory is not dataclasses.MISSING else None
+        if sub is not None and isinstance(sub, type) and dataclasses.is_dataclass(sub):
+            out.update(field_docs(sub, prefix + f.name + "."))
+        else:
+            out[prefix + f.name] = f.metadata.get("doc", "")
+    return out
