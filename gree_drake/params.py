@@ -21,8 +21,6 @@ YAML
 ``to_yaml()``. Unknown keys, non-numbers and values that break a rule raise
 ``ValueError`` naming the field, e.g. ``motor.R: must be > 0 (got -1.0)``.
 """
-from __future__ import annotations
-
 import dataclasses
 import math
 import numbers
@@ -278,6 +276,22 @@ class GreeParams(_Validated):
             f.write(self.to_yaml())
 
 
+def _yaml_number(value):
+    """YAML 1.1 reads ``1e-9`` (no dot) as a string; take it as the number.
+
+    Only strings that are plain decimal literals are converted, so ``abc``,
+    ``nan`` or ``inf`` spelled out still fail validation.
+    """
+    if isinstance(value, str):
+        text = value.strip()
+        if text and all(ch in "0123456789+-.eE" for ch in text):
+            try:
+                return float(text)
+            except ValueError:
+                pass
+    return value
+
+
 def _build(cls, data: Any, prefix: str):
     if not isinstance(data, dict):
         where = prefix.rstrip(".") or "GREE parameters"
@@ -296,7 +310,8 @@ def _build(cls, data: Any, prefix: str):
         if sub is not None and isinstance(sub, type) and dataclasses.is_dataclass(sub):
             kwargs[name] = _build(sub, value, prefix + name + ".")
         else:
-            kwargs[name] = _check_value(prefix + name, value, f.metadata["rule"])
+            kwargs[name] = _check_value(prefix + name, _yaml_number(value),
+                                        f.metadata["rule"])
     obj = cls(**kwargs)
     obj.validate(prefix=prefix)
     return obj

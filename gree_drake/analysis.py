@@ -1,0 +1,228 @@
+"""Linear analysis of GREE diagrams from Drake's linearization.
+
+- :func:`linearize`: Drake's ``Linearize`` of any exported input -> output
+  pair, as a :class:`LinearModel` ``(A, B, C, D)``.
+- :func:`frequency_response`: the response over a grid of Hz. The
+  ``elevation`` input carries ``[eps, eps', eps'']``, so its transfer
+  function to an output is ``G0(s) + s G1(s) + s^2 G2(s)``: the response to
+  the elevation signal itself (pass ``input_index`` for one raw column).
+- :func:`closed_loop_poles`, :func:`damping_ratios`.
+- :func:`analytic_error_response`: the report's closed-form Eq. (11).
+
+Everything here is written on numpy linear algebra; no control-systems
+library is used. A diagram with discrete or abstract state (noise sources,
+the hybrid friction memory) cannot be linearized by Drake; it would abort
+the process, so :func:`linearize` refuses it with a ``ValueError`` first.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import InputPortSelection, OutputPortSelection
+from pydrake.systems.primitives import Linearize
+
+from .params import GreeParams
+from .pid import PidGains, design_pid
+
+#: Inputs whose vector stacks a signal and its time derivatives.
+DERIVATIVE_STACKED_INPUTS = {"elevation": 3}
+
+
+@dataclass
+class LinearModel:
+    """``x' = A x + B u``, ``y = C x + D u`` about an operating point."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    input_port: str = ""
+    output_port: str = ""
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of ``A`` (rad/s), sorted by real part then imaginary."""
+        return np.sort_complex(np.linalg.eigvals(self.A)) if self.A.size else \
+            np.zeros(0, dtype=complex)
+
+    def transfer(self, s: complex) -> np.ndarray:
+        """``C (s I - A)^-1 B + D`` at one complex frequency ``s`` (rad/s)."""
+        n = self.A.shape[0]
+        if n == 0:
+            return self.D.astype(complex)
+        X = np.linalg.solve(s * np.eye(n) - self.A, self.B.astype(complex))
+        return self.C @ X + self.D
+
+    def frequency_response(self, f_hz, input_index=None, output_index: int = 0
+                           ) -> np.ndarray:
+        """Complex response at ``f_hz`` (Hz) from one input to one output.
+
+        ``input_index=None``: for a derivative-stacked input (``elevation``)
+        the combined ``sum_k s^k G_k``; for a one-element input its only
+        column; otherwise an index is required.
+        """
+        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+        m = self.B.shape[1]
+        stacked = DERIVATIVE_STACKED_INPUTS.get(self.input_port)
+        if input_index is None and stacked != m and m != 1:
+            raise ValueError(
+                f"input_index: input {self.input_port!r} has {m} elements; "
+                f"choose one (0..{m - 1})")
+        out = np.empty(f.shape, dtype=complex)
+        for i, fi in enumerate(f):
+            s = 2j * math.pi * fi
+            G = self.transfer(s)[output_index]
+            if input_index is not None:
+                out[i] = G[input_index]
+            elif stacked == m:
+                out[i] = sum(G[k] * s ** k for k in range(m))
+            else:
+                out[i] = G[0]
+        return out
+
+
+@dataclass
+class FrequencyResponse:
+    """A frequency response: ``f_hz`` (Hz) and the complex ``response``."""
+
+    f_hz: np.ndarray
+    response: np.ndarray
+
+    @property
+    def magnitude_db(self) -> np.ndarray:
+        return 20.0 * np.log10(np.abs(self.response))
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        """Unwrapped phase, degrees."""
+        return np.degrees(np.unwrap(np.angle(self.response)))
+
+
+def _operating_context(diagram, context=None):
+    if context is None:
+        context = diagram.CreateDefaultContext()
+        for i in range(diagram.num_input_ports()):
+            port = diagram.get_input_port(i)
+            if not port.HasValue(context):
+                port.FixValue(context, np.zeros(port.size()))
+    return context
+
+
+def linearize(diagram, input_port: str = "elevation",
+              output_port: str = "elevation_error", context=None,
+              equilibrium_check_tolerance: float = 1e-6) -> LinearModel:
+    """Drake's ``Linearize`` from one exported input to one exported output.
+
+    The operating point is ``context`` (default: zero state, every input
+    fixed at zero, an equilibrium of every GREE diagram). Inputs other than
+    ``input_port`` stay at their values in the context.
+    """
+    for kind, has, names in (
+            ("input", diagram.HasInputPort, input_port),
+            ("output", diagram.HasOutputPort, output_port)):
+        if not has(names):
+            ports = [diagram.get_input_port(i).get_name() for i in
+                     range(diagram.num_input_ports())] if kind == "input" else [
+                diagram.get_output_port(i).get_name() for i in
+                range(diagram.num_output_ports())]
+            raise ValueError(f"{kind}_port: {names!r} is not a port of "
+                             f"{diagram.get_name()!r} (ports: {', '.join(ports)})")
+    context = _operating_context(diagram, context)
+    if not context.has_only_continuous_state():
+        raise ValueError(
+            f"diagram {diagram.get_name()!r}: has discrete or abstract state "
+            "(noise sources, hybrid friction memory); Drake's Linearize would "
+            "abort the process. Linearize the noise-free, continuous-state "
+            "variant (for example friction='linear').")
+    lin = Linearize(diagram, context,
+                    input_port_index=diagram.GetInputPort(input_port).get_index(),
+                    output_port_index=diagram.GetOutputPort(output_port).get_index(),
+                    equilibrium_check_tolerance=equilibrium_check_tolerance)
+    return LinearModel(A=np.array(lin.A()), B=np.array(lin.B()),
+                       C=np.array(lin.C()), D=np.array(lin.D()),
+                       input_port=input_port, output_port=output_port)
+
+
+def frequency_response(diagram, f_hz, input_port: str = "elevation",
+                       output_port: str = "elevation_error",
+                       input_index=None, output_index: int = 0,
+                       context=None) -> FrequencyResponse:
+    """Frequency response of a diagram from Drake's linearization."""
+    lin = linearize(diagram, input_port, output_port, context=context)
+    f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+    return FrequencyResponse(f, lin.frequency_response(f, input_index,
+                                                       output_index))
+
+
+def closed_loop_poles(diagram, context=None) -> np.ndarray:
+    """Eigenvalues (rad/s) of a closed-loop diagram's linearization."""
+    context = _operating_context(diagram, context)
+    if not context.has_only_continuous_state():
+        raise ValueError(
+            f"diagram {diagram.get_name()!r}: has discrete or abstract state; "
+            "Drake's Linearize would abort the process")
+    lin = Linearize(diagram, context,
+                    input_port_index=InputPortSelection.kNoInput,
+                    output_port_index=OutputPortSelection.kNoOutput)
+    return LinearModel(A=np.array(lin.A()), B=np.zeros((lin.A().shape[0], 0)),
+                       C=np.zeros((0, lin.A().shape[0])),
+                       D=np.zeros((0, 0))).poles()
+
+
+def damping_ratios(poles) -> np.ndarray:
+    """``zeta = -Re(p) / |p|`` for each pole (1 for a pole at 0)."""
+    p = np.asarray(poles, dtype=complex)
+    mag = np.abs(p)
+    return np.where(mag > 0, -p.real / np.where(mag > 0, mag, 1.0), 1.0)
+
+
+def analytic_error_response(params: GreeParams | None = None,
+                            gains: PidGains | tuple | None = None,
+                            f_hz=(1.0,), back_emf: str = "absolute",
+                            rotor: str = "eq7") -> np.ndarray:
+    """The reduced-model error response ``theta1/eps`` in closed form.
+
+    ``back_emf="absolute"`` is the report's Eq. (11)::
+
+        theta1/eps = k k_r s / (s^3 + [2 zeta omega_N + K b1] s^2
+                                    + [K b0 + omega_N^2] s + K b_minus1)
+
+    with ``K = k_tau SF k_r / R`` and the Eq. (7) ``k_r``. With
+    ``back_emf="relative"`` (stator on the housing) the back EMF also couples
+    the housing's motion into the rotor and the numerator becomes
+    ``k_r (k + c s) s``, ``c = k_tau k_v / R``.
+
+    ``rotor="eq7"`` uses Eq. (7)'s ``k_r = 1/(I1 + m1 l1^2)`` and
+    ``omega0^2 = m1 l1 g k_r``; ``rotor="one_body"`` uses the rotor block's
+    exact ``k_r = 1/J`` and ``omega0^2 = k_x g / J`` (the accelerometer mass
+    included, see :class:`gree_drake.rotor.Rotor`). The gains are used as
+    given either way.
+    """
+    p = GreeParams() if params is None else params
+    b1, b0, bm1 = design_pid(p) if gains is None else PidGains(*gains)
+    s = 2j * math.pi * np.atleast_1d(np.asarray(f_hz, dtype=float))
+    mo = p.motor
+    if rotor == "eq7":
+        k_r, w0sq = p.k_r, p.omega0 ** 2
+    elif rotor == "one_body":
+        k_r, w0sq = 1.0 / p.rotor_inertia, p.k_x * p.g / p.rotor_inertia
+    else:
+        raise ValueError(f"rotor: unknown option {rotor!r} (one of eq7, one_body)")
+    c = mo.k_tau * mo.k_v / mo.R          # back-EMF damping, N m s/rad
+    K = mo.k_tau * p.accelerometer.SF * k_r / mo.R
+    den = (s ** 3 + (c * k_r + K * b1) * s ** 2
+           + (K * b0 + w0sq + p.k * k_r) * s + K * bm1)
+    if back_emf == "absolute":
+        num = p.k * k_r * s
+    elif back_emf == "relative":
+        num = k_r * (p.k + c * s) * s
+    else:
+        raise ValueError(f"back_emf: unknown option {back_emf!r} "
+                         "(one of relative, absolute)")
+    return num / den
+
+
+def log_grid(f_min: float = 1e-3, f_max: float = 5e3, n: int = 400) -> np.ndarray:
+    """A logarithmic grid of frequencies in Hz."""
+    return np.logspace(math.log10(f_min), math.log10(f_max), n)

@@ -1,0 +1,92 @@
+"""Helpers for checking a block in float, AutoDiffXd and symbolic form."""
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd, InitializeAutoDiff, ExtractGradient
+from pydrake.symbolic import Expression, Variable
+
+
+class SymbolicBlock:
+    """A block converted to Expression, with a Variable per state and input."""
+
+    def __init__(self, system):
+        self.sym = system.ToSymbolic()
+        self.ctx = self.sym.CreateDefaultContext()
+        n = self.ctx.num_continuous_states()
+        self.x = [Variable(f"x{i}") for i in range(n)]
+        if n:
+            self.ctx.SetContinuousState(np.array([Expression(v) for v in self.x]))
+        self.u = {}
+        for i in range(self.sym.num_input_ports()):
+            port = self.sym.get_input_port(i)
+            vs = [Variable(f"{port.get_name()}{j}") for j in range(port.size())]
+            port.FixValue(self.ctx, np.array([Expression(v) for v in vs]))
+            self.u[port.get_name()] = vs
+
+    def xdot(self):
+        return self.sym.EvalTimeDerivatives(self.ctx).CopyToVector()
+
+    def output(self, name):
+        return self.sym.GetOutputPort(name).Eval(self.ctx)
+
+    def variables(self):
+        out = list(self.x)
+        for vs in self.u.values():
+            out += vs
+        return out
+
+
+def assert_same_expression(expr, expected, variables, seed=0, n=8, rel=1e-12):
+    """``expr`` and ``expected`` agree at random points and use the same variables."""
+    expr = Expression(expr) if not isinstance(expr, Expression) else expr
+    expected = (Expression(expected) if not isinstance(expected, Expression)
+                else expected)
+    got_vars = {v.get_id() for v in expr.GetVariables()}
+    exp_vars = {v.get_id() for v in expected.GetVariables()}
+    assert got_vars == exp_vars, (str(expr), str(expected))
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        env = {v: float(rng.uniform(-1.0, 1.0)) for v in variables}
+        a, b = expr.Evaluate(env), expected.Evaluate(env)
+        assert abs(a - b) <= rel * max(1.0, abs(b)), (str(expr), a, b)
+
+
+def assert_autodiff_matches_finite_differences(system, x0, inputs, seed=1,
+                                               rtol=1e-6):
+    """d(xdot)/d(x, u) from AutoDiffXd equals central differences of float."""
+    nx = len(x0)
+    names = [system.get_input_port(i).get_name()
+             for i in range(system.num_input_ports())]
+    sizes = [system.get_input_port(i).size() for i in range(len(names))]
+    z0 = np.concatenate([np.asarray(x0, float)] + [np.asarray(inputs[n], float)
+                                                  for n in names])
+
+    def f_float(z):
+        ctx = system.CreateDefaultContext()
+        if nx:
+            ctx.SetContinuousState(z[:nx])
+        k = nx
+        for i, s in enumerate(sizes):
+            system.get_input_port(i).FixValue(ctx, z[k:k + s])
+            k += s
+        return system.EvalTimeDerivatives(ctx).CopyToVector()
+
+    ad = system.ToAutoDiffXd()
+    ctx = ad.CreateDefaultContext()
+    z_ad = InitializeAutoDiff(z0).flatten()
+    if nx:
+        ctx.SetContinuousState(z_ad[:nx])
+    k = nx
+    for i, s in enumerate(sizes):
+        ad.get_input_port(i).FixValue(ctx, z_ad[k:k + s])
+        k += s
+    xdot_ad = ad.EvalTimeDerivatives(ctx).CopyToVector()
+    J_ad = ExtractGradient(xdot_ad)
+    J_fd = np.zeros_like(J_ad)
+    for j in range(len(z0)):
+        h = 1e-6 * max(1.0, abs(z0[j]))
+        e = np.zeros_like(z0)
+        e[j] = h
+        J_fd[:, j] = (f_float(z0 + e) - f_float(z0 - e)) / (2 * h)
+    assert np.allclose(J_ad, J_fd, rtol=rtol, atol=rtol * max(1.0, np.abs(J_fd).max())), \
+        (J_ad, J_fd)
+    assert np.allclose([v.value() for v in xdot_ad], f_float(z0))
+    return J_ad
