@@ -4,6 +4,7 @@ from __future__ import annotations
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from ._common import check_option, resolve_params
 from .params import GreeParams
 
 ACCELEROMETER_DYNAMICS = ("second_order", "ideal")
@@ -50,14 +51,9 @@ def Accelerometer_(T):
         def _construct(self, params: GreeParams | None = None,
                        dynamics: str = "second_order", converter=None):
             LeafSystem_[T].__init__(self, converter)
-            params = GreeParams() if params is None else params
-            params.validate()
-            if dynamics not in ACCELEROMETER_DYNAMICS:
-                raise ValueError(
-                    f"accelerometer dynamics: unknown {dynamics!r} "
-                    f"(one of {', '.join(ACCELEROMETER_DYNAMICS)})")
-            self._params = params.copy()
-            self._dynamics = dynamics
+            self._params = resolve_params(params)
+            self._dynamics = check_option("accelerometer.dynamics", dynamics,
+                                          ACCELEROMETER_DYNAMICS)
             self._SF = self._params.accelerometer.SF
             self._p = self._params.p_accel
 

@@ -23,6 +23,7 @@ import numpy as np
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
+from ._common import check_option
 from .params import GreeParams
 from .pid import PidGains, design_pid
 
@@ -199,27 +200,25 @@ def analytic_error_response(params: GreeParams | None = None,
     included, see :class:`gree_drake.rotor.Rotor`). The gains are used as
     given either way.
     """
+    check_option("back_emf", back_emf, ("absolute", "relative"))
+    check_option("rotor", rotor, ("eq7", "one_body"))
     p = GreeParams() if params is None else params
     b1, b0, bm1 = design_pid(p) if gains is None else PidGains(*gains)
     s = 2j * math.pi * np.atleast_1d(np.asarray(f_hz, dtype=float))
     mo = p.motor
     if rotor == "eq7":
         k_r, w0sq = p.k_r, p.omega0 ** 2
-    elif rotor == "one_body":
-        k_r, w0sq = 1.0 / p.rotor_inertia, p.k_x * p.g / p.rotor_inertia
     else:
-        raise ValueError(f"rotor: unknown option {rotor!r} (one of eq7, one_body)")
+        k_r, w0sq = 1.0 / p.rotor_inertia, p.k_x * p.g / p.rotor_inertia
     c = mo.k_tau * mo.k_v / mo.R          # back-EMF damping, N m s/rad
     K = mo.k_tau * p.accelerometer.SF * k_r / mo.R
     den = (s ** 3 + (c * k_r + K * b1) * s ** 2
            + (K * b0 + w0sq + p.k * k_r) * s + K * bm1)
     if back_emf == "absolute":
         num = p.k * k_r * s
-    elif back_emf == "relative":
-        num = k_r * (p.k + c * s) * s
     else:
-        raise ValueError(f"back_emf: unknown option {back_emf!r} "
-                         "(one of relative, absolute)")
+        num = k_r * (p.k + c * s) * s
+
     return num / den
 
 

@@ -42,6 +42,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, PassThrough
 
+from ._common import check_option
 from .accelerometer import Accelerometer
 from .friction import FRICTION_MODELS
 from .motor import Motor
@@ -80,10 +81,7 @@ class ModelOptions:
         for name, allowed in (("fidelity", FIDELITIES), ("sensor", SENSOR_MODELS),
                               ("back_emf", BACK_EMF_MODELS),
                               ("friction", FRICTION_MODELS)):
-            value = getattr(self, name)
-            if value not in allowed:
-                raise ValueError(f"{name}: unknown option {value!r} (one of "
-                                 f"{', '.join(allowed)})")
+            check_option(name, getattr(self, name), allowed)
         if self.fidelity == "reduced" and self.sensor == "physical":
             raise ValueError(
                 "sensor: 'physical' needs fidelity='full' (with the reduced "

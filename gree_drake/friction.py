@@ -56,10 +56,11 @@ class LinearSpringFriction:
 
 def make_friction(kind: str, params):
     """The friction model named ``kind`` built from ``params.friction``."""
+    from ._common import check_option
     if kind == "none":
         return NoFriction()
     if kind == "linear":
         return LinearSpringFriction(k=params.k,
                                     beta_rest=params.friction.spring_rest_angle)
-    raise ValueError(f"friction: unknown model {kind!r} (one of "
-                     f"{', '.join(FRICTION_MODELS)})")
+    check_option("friction", kind, FRICTION_MODELS)
+    raise AssertionError(kind)  # a listed model without a constructor

@@ -4,6 +4,7 @@ from __future__ import annotations
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from ._common import check_option, resolve_params
 from ._scalar import saturate
 from .params import GreeParams
 
@@ -57,13 +58,9 @@ def Motor_(T):
         def _construct(self, params: GreeParams | None = None,
                        dynamics: str = "inductive", converter=None):
             LeafSystem_[T].__init__(self, converter)
-            params = GreeParams() if params is None else params
-            params.validate()
-            if dynamics not in MOTOR_DYNAMICS:
-                raise ValueError(f"motor dynamics: unknown {dynamics!r} "
-                                 f"(one of {', '.join(MOTOR_DYNAMICS)})")
-            self._params = params.copy()
-            self._dynamics = dynamics
+            self._params = resolve_params(params)
+            self._dynamics = check_option("motor.dynamics", dynamics,
+                                          MOTOR_DYNAMICS)
             m = self._params.motor
             self._k_tau, self._k_v = m.k_tau, m.k_v
             self._R, self._L, self._vmax = m.R, m.L, m.voltage_limit

@@ -6,6 +6,7 @@ from pydrake.math import cos, sin
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from ._common import check_option, resolve_params
 from .friction import make_friction
 from .params import GreeParams
 
@@ -86,15 +87,10 @@ def Rotor_(T):
                        friction: str = "linear", sensor: str = "ideal",
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
-            params = GreeParams() if params is None else params
-            params.validate()
-            if sensor not in SENSOR_MODELS:
-                raise ValueError(f"sensor: unknown model {sensor!r} "
-                                 f"(one of {', '.join(SENSOR_MODELS)})")
-            self._params = params.copy()
+            self._params = resolve_params(params)
+            self._sensor = check_option("sensor", sensor, SENSOR_MODELS)
             self._friction_kind = friction
             self._friction = make_friction(friction, self._params)
-            self._sensor = sensor
             p = self._params
             self._J = p.rotor_inertia
             self._M = p.k_x

@@ -57,5 +57,5 @@ def test_accelerometer_autodiff_jacobian():
 
 
 def test_rejects_unknown_dynamics():
-    with pytest.raises(ValueError, match="accelerometer dynamics"):
+    with pytest.raises(ValueError, match=r"^accelerometer\.dynamics: unknown option"):
         Accelerometer(GreeParams(), dynamics="first_order")

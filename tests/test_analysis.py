@@ -273,6 +273,13 @@ def test_linearize_refuses_discrete_state_instead_of_aborting():
         closed_loop_poles(d)
 
 
+def test_analytic_response_rejects_unknown_options():
+    with pytest.raises(ValueError, match="^back_emf: unknown option"):
+        analytic_error_response(back_emf="none")
+    with pytest.raises(ValueError, match="^rotor: unknown option"):
+        analytic_error_response(rotor="two_body")
+
+
 def test_linearize_names_unknown_ports():
     d = build_gree_diagram()
     with pytest.raises(ValueError, match="input_port: 'elev'.*elevation"):

@@ -76,5 +76,5 @@ def test_motor_autodiff_jacobian():
 
 
 def test_motor_rejects_unknown_dynamics():
-    with pytest.raises(ValueError, match="motor dynamics"):
+    with pytest.raises(ValueError, match=r"^motor\.dynamics: unknown option"):
         Motor(GreeParams(), dynamics="quadratic")
