@@ -197,8 +197,8 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
         return EventStatus.Succeeded()
 
     sim.set_monitor(monitor)
-    sim.Initialize()
     try:
+        sim.Initialize()         # the monitor runs here too
         sim.AdvanceTo(st.duration)
     except RuntimeError as e:
         msg = str(e)
