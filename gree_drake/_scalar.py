@@ -22,3 +22,38 @@ def saturate(x, limit: float):
     if x < -limit:
         return x * 0.0 - limit
     return x
+
+
+def absolute(x):
+    """``|x|`` for float, AutoDiffXd and Expression.
+
+    At exactly 0 the derivative is 0, the mean of the one-sided slopes +/-1
+    (so a linearization at rest takes neither direction's branch).
+    """
+    if isinstance(x, Expression):
+        from pydrake.symbolic import abs as sym_abs
+        return sym_abs(x)
+    if x > 0:
+        return x
+    if x < 0:
+        return -x
+    return x * 0.0
+
+
+def sign(x):
+    """``sgn(x)`` (0 at 0) with zero derivative, for every scalar type."""
+    if isinstance(x, Expression):
+        return if_then_else(x > 0, Expression(1.0),
+                            if_then_else(x < 0, Expression(-1.0), Expression(0.0)))
+    if x > 0:
+        return x * 0.0 + 1.0
+    if x < 0:
+        return x * 0.0 - 1.0
+    return x * 0.0
+
+
+def clamp_nonnegative(x):
+    """``max(x, 0)`` for every scalar type."""
+    if isinstance(x, Expression):
+        return if_then_else(x > 0, x, Expression(0.0))
+    return x if x > 0 else x * 0.0

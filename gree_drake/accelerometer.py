@@ -7,7 +7,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from ._common import check_option, resolve_params
 from .params import GreeParams
 
-ACCELEROMETER_DYNAMICS = ("second_order", "ideal")
+ACCELEROMETER_DYNAMICS = ("second_order", "ideal", "rebalance")
 
 
 @TemplateSystem.define("Accelerometer_")
@@ -32,20 +32,37 @@ def Accelerometer_(T):
         ``v' = SF u'``; the sensed tilt's rate comes in on ``tilt_rate``
         (only this variant has that port).
 
+        ``dynamics="rebalance"`` (the two-body rotor, no state of its own):
+        the servo electronics of the torque-rebalanced pendulum (Fig. 5). Its
+        input is the pendulum's deflection from the case, ``[d, d']`` with
+        ``d = theta2 - theta1``; it returns the rebalance torque ``tau2`` to
+        the rotor's pendulum and reads the voltage off the pickoff::
+
+            tau2 = -(J2 p^2 - m2 l2 g) d - 2 J2 p d',      J2 = I2 + m2 l2^2
+            v    = -SF J2 p^2 d / (m2 l2 g)
+
+        Linearized about null, Eq. (4a) then gives ``J2 (s + p)^2 d =
+        -m2 l2 g u`` (``u`` the tilt the pendulum feels), so
+        ``v/u = SF p^2/(s + p)^2``: the same critically damped sensor.
+
         .. pydrake_system::
 
             name: Accelerometer
             input_ports:
-            - tilt
+            - tilt (second_order, ideal)
             - tilt_rate (ideal only)
+            - pendulum_deflection (rebalance only)
             output_ports:
             - voltage
             - voltage_rate
+            - rebalance_torque (rebalance only)
 
-        Ports (SI): ``tilt`` u (rad); ``tilt_rate`` u' (rad/s); ``voltage``
-        v (V); ``voltage_rate`` v' (V/s).
+        Ports (SI): ``tilt`` u (rad); ``tilt_rate`` u' (rad/s);
+        ``pendulum_deflection`` ``[d, d']`` (rad, rad/s); ``voltage`` v (V);
+        ``voltage_rate`` v' (V/s); ``rebalance_torque`` tau2 (N m).
 
-        Parameters: ``params.accelerometer``: ``SF`` V/rad, ``f_break_hz`` Hz.
+        Parameters: ``params.accelerometer``: ``SF`` V/rad, ``f_break_hz`` Hz;
+        for ``rebalance`` also ``params.mass`` ``I2``, ``m2``, ``l2`` and ``g``.
         """
 
         def _construct(self, params: GreeParams | None = None,
@@ -57,6 +74,22 @@ def Accelerometer_(T):
             self._SF = self._params.accelerometer.SF
             self._p = self._params.p_accel
 
+            if dynamics == "rebalance":
+                m = self._params.mass
+                J2 = m.I2 + m.m2 * m.l2 ** 2
+                mlg = m.m2 * m.l2 * self._params.g
+                self._kp, self._kd = J2 * self._p ** 2 - mlg, 2.0 * J2 * self._p
+                self._readout = -self._SF * J2 * self._p ** 2 / mlg
+                self._d_in = self.DeclareVectorInputPort("pendulum_deflection", 2)
+                d = {self._d_in.ticket()}
+                self.DeclareVectorOutputPort(
+                    "voltage", 1, self._calc_voltage, prerequisites_of_calc=d)
+                self.DeclareVectorOutputPort(
+                    "voltage_rate", 1, self._calc_rate, prerequisites_of_calc=d)
+                self.DeclareVectorOutputPort(
+                    "rebalance_torque", 1, self._calc_rebalance,
+                    prerequisites_of_calc=d)
+                return
             self._u_in = self.DeclareVectorInputPort("tilt", 1)
             if dynamics == "second_order":
                 self.DeclareContinuousState(2)
@@ -79,15 +112,23 @@ def Accelerometer_(T):
         def dynamics(self) -> str:
             return self._dynamics
 
+        def _calc_rebalance(self, context, output):
+            d = self._d_in.Eval(context)
+            output.SetAtIndex(0, -self._kp * d[0] - self._kd * d[1])
+
         def _calc_voltage(self, context, output):
-            if self._dynamics == "second_order":
+            if self._dynamics == "rebalance":
+                v = self._readout * self._d_in.Eval(context)[0]
+            elif self._dynamics == "second_order":
                 v = context.get_continuous_state_vector().GetAtIndex(0)
             else:
                 v = self._SF * self._u_in.Eval(context)[0]
             output.SetAtIndex(0, v)
 
         def _calc_rate(self, context, output):
-            if self._dynamics == "second_order":
+            if self._dynamics == "rebalance":
+                vdot = self._readout * self._d_in.Eval(context)[1]
+            elif self._dynamics == "second_order":
                 vdot = context.get_continuous_state_vector().GetAtIndex(1)
             else:
                 vdot = self._SF * self._udot_in.Eval(context)[0]

@@ -100,23 +100,44 @@ class FrequencyResponse:
         return np.degrees(np.unwrap(np.angle(self.response)))
 
 
-def _operating_context(diagram, context=None):
+def _operating_context(diagram, context=None, elevation: float = 0.0):
+    """Default: zero state, inputs zero, the ``elevation`` input at
+    ``[elevation, 0, 0]`` (rad): the GREE at rest at that elevation."""
     if context is None:
         context = diagram.CreateDefaultContext()
         for i in range(diagram.num_input_ports()):
             port = diagram.get_input_port(i)
             if not port.HasValue(context):
-                port.FixValue(context, np.zeros(port.size()))
+                value = np.zeros(port.size())
+                if port.get_name() == "elevation":
+                    value[0] = elevation
+                port.FixValue(context, value)
     return context
+
+
+def _linearize(diagram, context, **kw):
+    try:
+        return Linearize(diagram, context, **kw)
+    except RuntimeError as e:
+        if "equilibrium" not in str(e):
+            raise
+        raise ValueError(
+            f"operating point: not an equilibrium of {diagram.get_name()!r} "
+            "(with friction='linear' the spring must be relaxed there: set "
+            "params.friction.spring_rest_angle to the operating elevation; "
+            "or pass a context at an equilibrium)") from None
 
 
 def linearize(diagram, input_port: str = "elevation",
               output_port: str = "elevation_error", context=None,
+              elevation: float = 0.0,
               equilibrium_check_tolerance: float = 1e-6) -> LinearModel:
     """Drake's ``Linearize`` from one exported input to one exported output.
 
-    The operating point is ``context`` (default: zero state, every input
-    fixed at zero, an equilibrium of every GREE diagram). Inputs other than
+    The operating point is ``context``; by default the GREE at rest at
+    ``elevation`` (rad): zero state, every other input zero. With the linear
+    spring that is an equilibrium only where the spring is relaxed
+    (``params.friction.spring_rest_angle == elevation``). Inputs other than
     ``input_port`` stay at their values in the context.
     """
     for kind, has, names in (
@@ -129,14 +150,14 @@ def linearize(diagram, input_port: str = "elevation",
                 range(diagram.num_output_ports())]
             raise ValueError(f"{kind}_port: {names!r} is not a port of "
                              f"{diagram.get_name()!r} (ports: {', '.join(ports)})")
-    context = _operating_context(diagram, context)
+    context = _operating_context(diagram, context, elevation)
     if not context.has_only_continuous_state():
         raise ValueError(
             f"diagram {diagram.get_name()!r}: has discrete or abstract state "
             "(noise sources, hybrid friction memory); Drake's Linearize would "
             "abort the process. Linearize the noise-free, continuous-state "
-            "variant (for example friction='linear').")
-    lin = Linearize(diagram, context,
+            "variant (friction='dahl' or 'linear').")
+    lin = _linearize(diagram, context,
                     input_port_index=diagram.GetInputPort(input_port).get_index(),
                     output_port_index=diagram.GetOutputPort(output_port).get_index(),
                     equilibrium_check_tolerance=equilibrium_check_tolerance)
@@ -148,22 +169,23 @@ def linearize(diagram, input_port: str = "elevation",
 def frequency_response(diagram, f_hz, input_port: str = "elevation",
                        output_port: str = "elevation_error",
                        input_index=None, output_index: int = 0,
-                       context=None) -> FrequencyResponse:
+                       context=None, elevation: float = 0.0) -> FrequencyResponse:
     """Frequency response of a diagram from Drake's linearization."""
-    lin = linearize(diagram, input_port, output_port, context=context)
+    lin = linearize(diagram, input_port, output_port, context=context,
+                    elevation=elevation)
     f = np.atleast_1d(np.asarray(f_hz, dtype=float))
     return FrequencyResponse(f, lin.frequency_response(f, input_index,
                                                        output_index))
 
 
-def closed_loop_poles(diagram, context=None) -> np.ndarray:
+def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarray:
     """Eigenvalues (rad/s) of a closed-loop diagram's linearization."""
-    context = _operating_context(diagram, context)
+    context = _operating_context(diagram, context, elevation)
     if not context.has_only_continuous_state():
         raise ValueError(
             f"diagram {diagram.get_name()!r}: has discrete or abstract state; "
             "Drake's Linearize would abort the process")
-    lin = Linearize(diagram, context,
+    lin = _linearize(diagram, context,
                     input_port_index=InputPortSelection.kNoInput,
                     output_port_index=OutputPortSelection.kNoOutput)
     return LinearModel(A=np.array(lin.A()), B=np.zeros((lin.A().shape[0], 0)),
@@ -181,7 +203,8 @@ def damping_ratios(poles) -> np.ndarray:
 def analytic_error_response(params: GreeParams | None = None,
                             gains: PidGains | tuple | None = None,
                             f_hz=(1.0,), back_emf: str = "absolute",
-                            rotor: str = "eq7") -> np.ndarray:
+                            rotor: str = "eq7", mount: bool = False,
+                            elevation: float = 0.0) -> np.ndarray:
     """The reduced-model error response ``theta1/eps`` in closed form.
 
     ``back_emf="absolute"`` is the report's Eq. (11)::
@@ -199,6 +222,11 @@ def analytic_error_response(params: GreeParams | None = None,
     exact ``k_r = 1/J`` and ``omega0^2 = k_x g / J`` (the accelerometer mass
     included, see :class:`gree_drake.rotor.Rotor`). The gains are used as
     given either way.
+
+    ``mount=True`` adds what Eq. (11) leaves out of Eq. (5): at ``l0`` from
+    the elevation axis the tangential acceleration ``l0 cos(eps0) eps''``
+    drives the rotor's imbalance, adding ``k_x l0 cos(eps0) s^2`` to
+    ``k + ...`` in the numerator (ideal tilt sensor; ``elevation`` eps0 rad).
     """
     check_option("back_emf", back_emf, ("absolute", "relative"))
     check_option("rotor", rotor, ("eq7", "one_body"))
@@ -214,11 +242,10 @@ def analytic_error_response(params: GreeParams | None = None,
     K = mo.k_tau * p.accelerometer.SF * k_r / mo.R
     den = (s ** 3 + (c * k_r + K * b1) * s ** 2
            + (K * b0 + w0sq + p.k * k_r) * s + K * bm1)
-    if back_emf == "absolute":
-        num = p.k * k_r * s
-    else:
-        num = k_r * (p.k + c * s) * s
-
+    spring = p.k + (c * s if back_emf == "relative" else 0.0)
+    if mount:
+        spring = spring + p.k_x * p.mass.l0 * math.cos(elevation) * s ** 2
+    num = k_r * spring * s
     return num / den
 
 

@@ -5,7 +5,7 @@
     name: GREE
     input_ports:
     - elevation
-    - base_acceleration
+    - base_vibration
     output_ports:
     - encoder_angle
     - elevation_error
@@ -16,23 +16,33 @@
     - friction_torque
     - sensed_tilt
     - rotor_state
+    - base_acceleration
+    - friction_reversals (hybrid friction only)
 
 Inputs (SI): ``elevation`` ``[eps, eps', eps'']`` (rad, rad/s, rad/s^2; the
 layout of ``TrajectorySource(traj, output_derivative_order=2)``), and
-``base_acceleration`` ``[x0'', y0'']`` of the rotor axis in report axes
-(x down along gravity, y horizontal; m/s^2).
+``base_vibration`` ``[x0v'', y0v'']``, the antenna's vibration acceleration at
+the GREE in report axes (x down along gravity, y horizontal; m/s^2). The
+mount kinematics (Eq. 5, :class:`gree_drake.mount.MountKinematics`) add the
+elevation motion's acceleration at ``l0`` from the elevation axis.
 
 Outputs (SI): ``encoder_angle`` beta = eps - theta1 (rad), ``elevation_error``
 theta1 (rad), ``motor_voltage`` applied drive voltage (V), ``motor_current``
 (A), ``accelerometer_voltage`` (V), ``motor_torque`` (N m), ``friction_torque``
-(N m), ``sensed_tilt`` (rad), ``rotor_state`` ``[theta1, theta1', ...]``.
+(N m), ``sensed_tilt`` (rad), ``rotor_state`` (see
+:class:`gree_drake.rotor.Rotor`), ``base_acceleration`` of the rotor axis
+(m/s^2), ``friction_reversals`` (count).
 
-Internal wiring (both fidelities)::
+Internal wiring::
 
-    elevation ──> [eps, eps'] ──> Rotor ── sensed_tilt ──> Accelerometer
-                                   ^  │                         │ voltage, rate
-                          torque   │  │ relative_speed          v
-                                 Motor <── voltage_command ── Pid
+    elevation ─┬─> [eps, eps'] ──────────────> Rotor ── sensed_tilt ──> Accelerometer
+               └─> MountKinematics <─ base_vibration  ^ │                    │ voltage,
+                         └── base_acceleration ───────┘ │ relative_speed     │ rate
+                                                torque  │                    v
+                                                     Motor <── voltage_command ── Pid
+
+The two-body rotor swaps ``sensed_tilt`` for ``pendulum_deflection`` and
+takes the accelerometer's ``rebalance_torque`` back.
 """
 from __future__ import annotations
 
@@ -46,9 +56,10 @@ from ._common import check_option
 from .accelerometer import Accelerometer
 from .friction import FRICTION_MODELS
 from .motor import Motor
+from .mount import MountKinematics
 from .params import GreeParams
 from .pid import PidGains, Pid, design_pid
-from .rotor import SENSOR_MODELS, Rotor
+from .rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
 
 FIDELITIES = ("reduced", "full")
 BACK_EMF_MODELS = ("relative", "absolute")
@@ -69,36 +80,49 @@ class ModelOptions:
     - ``back_emf``: ``"relative"`` (physical: the stator is on the housing,
       EMF from ``theta1' - eps'``) or ``"absolute"`` (the report's Eq. 6 and
       Fig. 7, EMF from ``theta1'``; Eq. 11 holds exactly only with this).
-    - ``friction``: bearing friction model, see :mod:`gree_drake.friction`.
+    - ``friction``: bearing friction model, see :mod:`gree_drake.friction`:
+      ``"linear"`` (Eq. 9), ``"dahl"`` (continuous, material factor i),
+      ``"hybrid"`` (Eq. 8 with reversal memory; not linearizable), ``"none"``.
+    - ``rotor``: ``"one_body"`` (Eq. 4b, pendulum locked) or ``"two_body"``
+      (Eqs. 4a-4b with the accelerometer's rebalance servo; needs
+      ``fidelity="full"`` and ``sensor="physical"``).
     """
 
     fidelity: str = "full"
     sensor: str = "ideal"
     back_emf: str = "relative"
     friction: str = "linear"
+    rotor: str = "one_body"
 
     def validate(self) -> None:
         for name, allowed in (("fidelity", FIDELITIES), ("sensor", SENSOR_MODELS),
                               ("back_emf", BACK_EMF_MODELS),
-                              ("friction", FRICTION_MODELS)):
+                              ("friction", FRICTION_MODELS),
+                              ("rotor", ROTOR_MODELS)):
             check_option(name, getattr(self, name), allowed)
         if self.fidelity == "reduced" and self.sensor == "physical":
             raise ValueError(
                 "sensor: 'physical' needs fidelity='full' (with the reduced "
                 "model's static motor and accelerometer, the sensed "
                 "L theta1''/g term closes an algebraic loop)")
+        if self.rotor == "two_body" and (self.fidelity != "full"
+                                         or self.sensor != "physical"):
+            raise ValueError(
+                "rotor: 'two_body' models the accelerometer's own pendulum and "
+                "servo, so it needs fidelity='full' and sensor='physical'")
 
 
 def build_gree_diagram(params: GreeParams | None = None,
                        gains: PidGains | tuple | None = None,
                        fidelity: str = "full", sensor: str = "ideal",
                        back_emf: str = "relative", friction: str = "linear",
-                       controller=None, name: str = "GREE"):
+                       rotor: str = "one_body", controller=None,
+                       name: str = "GREE"):
     """Wire the GREE blocks into a Drake ``Diagram``.
 
     ``params`` default to Tables 1-2, ``gains`` to ``design_pid(params)``
     (Eq. 12 with the report's 0.01/500/500 Hz). See :class:`ModelOptions` for
-    ``fidelity``, ``sensor``, ``back_emf`` and ``friction``.
+    ``fidelity``, ``sensor``, ``back_emf``, ``friction`` and ``rotor``.
 
     ``controller``: optionally any System with input ports
     ``accelerometer_voltage`` and ``accelerometer_voltage_rate`` and output
@@ -107,22 +131,25 @@ def build_gree_diagram(params: GreeParams | None = None,
 
     Returns a Diagram whose ports are listed in this module's docstring;
     its subsystems are named ``rotor``, ``motor``, ``accelerometer``,
-    ``controller``.
+    ``controller``, ``mount``.
     """
     p = GreeParams() if params is None else params
     p.validate()
     opts = ModelOptions(fidelity=fidelity, sensor=sensor, back_emf=back_emf,
-                        friction=friction)
+                        friction=friction, rotor=rotor)
     opts.validate()
     full = opts.fidelity == "full"
+    two_body = opts.rotor == "two_body"
 
     b = DiagramBuilder()
     rotor = b.AddNamedSystem("rotor", Rotor(p, friction=opts.friction,
-                                            sensor=opts.sensor))
+                                            sensor=opts.sensor, bodies=opts.rotor))
     motor = b.AddNamedSystem("motor", Motor(p, dynamics="inductive" if full
                                             else "static"))
-    accel = b.AddNamedSystem("accelerometer", Accelerometer(
-        p, dynamics="second_order" if full else "ideal"))
+    accel_dynamics = ("rebalance" if two_body else
+                      "second_order" if full else "ideal")
+    accel = b.AddNamedSystem("accelerometer", Accelerometer(p, accel_dynamics))
+    mount = b.AddNamedSystem("mount", MountKinematics(p))
     if controller is None:
         controller = Pid(design_pid(p) if gains is None else gains)
     ctrl = b.AddNamedSystem("controller", controller)
@@ -133,6 +160,9 @@ def build_gree_diagram(params: GreeParams | None = None,
 
     b.Connect(elevation.get_output_port(), eps_select.get_input_port())
     b.Connect(eps_select.get_output_port(), rotor.GetInputPort("elevation"))
+    b.Connect(elevation.get_output_port(), mount.GetInputPort("elevation"))
+    b.Connect(mount.GetOutputPort("base_acceleration"),
+              rotor.GetInputPort("base_acceleration"))
     b.Connect(ctrl.GetOutputPort("voltage_command"),
               motor.GetInputPort("voltage_command"))
     b.Connect(motor.GetOutputPort("torque"), rotor.GetInputPort("motor_torque"))
@@ -141,12 +171,20 @@ def build_gree_diagram(params: GreeParams | None = None,
                   motor.GetInputPort("shaft_speed"))
     else:
         nx = rotor.GetOutputPort("state").size()
+        nq = 2 if two_body else 1
         sel = np.zeros((1, nx))
-        sel[0, 1] = 1.0
+        sel[0, nq] = 1.0                       # theta1'
+
         speed = b.AddNamedSystem("rotor_absolute_speed", MatrixGain(sel))
         b.Connect(rotor.GetOutputPort("state"), speed.get_input_port())
         b.Connect(speed.get_output_port(), motor.GetInputPort("shaft_speed"))
-    b.Connect(rotor.GetOutputPort("sensed_tilt"), accel.GetInputPort("tilt"))
+    if two_body:
+        b.Connect(rotor.GetOutputPort("pendulum_deflection"),
+                  accel.GetInputPort("pendulum_deflection"))
+        b.Connect(accel.GetOutputPort("rebalance_torque"),
+                  rotor.GetInputPort("rebalance_torque"))
+    else:
+        b.Connect(rotor.GetOutputPort("sensed_tilt"), accel.GetInputPort("tilt"))
     if not full:
         b.Connect(rotor.GetOutputPort("sensed_tilt_rate"),
                   accel.GetInputPort("tilt_rate"))
@@ -156,7 +194,7 @@ def build_gree_diagram(params: GreeParams | None = None,
               ctrl.GetInputPort("accelerometer_voltage_rate"))
 
     b.ExportInput(elevation.get_input_port(), "elevation")
-    b.ExportInput(rotor.GetInputPort("base_acceleration"), "base_acceleration")
+    b.ExportInput(mount.GetInputPort("vibration"), "base_vibration")
     b.ExportOutput(rotor.GetOutputPort("encoder_angle"), "encoder_angle")
     b.ExportOutput(rotor.GetOutputPort("elevation_error"), "elevation_error")
     b.ExportOutput(motor.GetOutputPort("voltage"), "motor_voltage")
@@ -166,6 +204,10 @@ def build_gree_diagram(params: GreeParams | None = None,
     b.ExportOutput(rotor.GetOutputPort("friction_torque"), "friction_torque")
     b.ExportOutput(rotor.GetOutputPort("sensed_tilt"), "sensed_tilt")
     b.ExportOutput(rotor.GetOutputPort("state"), "rotor_state")
+    b.ExportOutput(mount.GetOutputPort("base_acceleration"), "base_acceleration")
+    if rotor.HasOutputPort("friction_reversals"):
+        b.ExportOutput(rotor.GetOutputPort("friction_reversals"),
+                       "friction_reversals")
     diagram = b.Build()
     diagram.set_name(name)
     return diagram

@@ -1,66 +1,329 @@
-"""Bearing friction of the optical encoder (Eqs. 8-9): the rotor's seam.
+"""Bearing friction of the optical encoder (Eqs. 8-9, Figs. 8-9).
 
-The rotor block asks a friction model for the torque it applies to the rotor
-as a function of the encoder angle ``beta = eps - theta1``, its rate and the
-model's own continuous state. The torque acts on the rotor in the sense of
-increasing ``beta`` (it drags the rotor along with the housing), so the linear
-spring is ``T = k (beta - beta_rest)`` with ``dT/dbeta = +k``.
+The friction torque acts on the rotor as a function of the encoder angle
+``beta = eps - theta1`` and its rate, in the sense of increasing ``beta``
+(it drags the rotor along with the housing). Models, chosen by name with
+:func:`make_friction`:
 
-Models here (chosen by name through :func:`make_friction`):
+``"none"``
+    No bearing friction (Eq. 7's free rotor).
 
-- ``"none"``: no bearing friction (Eq. 7's free rotor).
-- ``"linear"``: the spring of Eq. (9), ``T = k (beta - beta_rest)``,
-  ``k = Tc / tau_c``; valid for motion small against ``tau_c``.
+``"linear"``
+    Eq. (9): ``T = k (beta - beta_rest)``, ``k = Tc / tau_c``. Valid only for
+    motion small against ``tau_c``.
 
-A model is pure arithmetic on scalars of any Drake scalar type; it declares
-how many continuous states it needs (``num_states``) and gives their time
-derivatives. Models with memory that changes at events (the hybrid Eq. 8
-model) extend this protocol with the rotor's event hooks.
+``"dahl"``
+    Continuous Dahl model (Fig. 8), the torque a continuous state::
+
+        dT/dt = (Tc/tau_c) beta' (1 - sgn(beta') T/Tc)^i
+
+    ``i`` the material factor (``params.friction.material_factor >= 1``).
+    For ``i = 1`` this is ``dT/dt = (Tc beta' - T |beta'|) / tau_c``, which
+    integrates to Eq. (8) exactly (ERRATA.md). Only continuous state, so a
+    diagram with it can be linearized; at rest (``beta' = 0``, ``T = 0``)
+    its linearization is the spring ``k = Tc/tau_c`` of Eq. (9).
+
+``"hybrid"``
+    Eq. (8) with reversal memory ``(beta_rev, T0, s)``, ``T0`` the torque at
+    the last reversal and ``s = +/-1`` the direction of motion since::
+
+        T = s Tc + (T0 - s Tc) exp(-|beta - beta_rev| / tau_c)
+
+    The report prints ``exp(-beta/tau_c)`` with ``beta`` "the angular change
+    from the last reversal"; it must be the unsigned excursion
+    ``|beta - beta_rev|`` (ERRATA.md). A Drake witness function on the
+    relative rate, ``w = s beta' + delta``, finds each reversal (``w``
+    turning non-positive) and an unrestricted update resets the memory
+    there: ``beta_rev = beta``, ``T0 = T`` (so the torque is continuous),
+    ``s = -s``, and counts it. At initialization ``beta_rev`` is the
+    starting angle and ``T0`` the starting torque
+    (``params.friction.initial_torque``); ``s`` is the sign of the starting
+    rate (``+1`` at rest: at rest the torque is ``T0`` whatever ``s`` is).
+
+    Near zero relative rate: ``delta`` is ``params.friction.
+    reversal_rate_deadband`` (rad/s, default 1e-7). A reversal is declared
+    only once the rate has turned past ``delta`` the other way, so a rate
+    dithering within ``+/-delta`` makes no events at all (the torque then
+    retraces its current branch, an error of at most ``2 Tc/tau_c`` times the
+    dither's excursion), and after each reversal the witness starts at
+    ``|beta'| + delta > 0``, so it cannot re-trigger at once. A dither
+    larger than ``delta`` is followed reversal by reversal; each costs the
+    simulator one event isolation, so the work grows with the number of
+    reversals, never without bound. Two reversals within one integrator step
+    are not seen (the rate has its old sign at both ends of the step).
+    The error-controlled integrators need ``context.SetAccuracy(...)`` for
+    the witness isolation; :func:`gree_drake.simulate.simulate` sets it.
+
+A model is arithmetic on scalars of any Drake scalar type; hosts (the rotor,
+:class:`BearingFriction`) give it its continuous states ``z`` and its
+memory, and :func:`declare_friction_events` declares its events on them.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-FRICTION_MODELS = ("none", "linear")
+import numpy as np
+from pydrake.math import exp
+from pydrake.systems.framework import (LeafSystem_, UnrestrictedUpdateEvent,
+                                       WitnessFunctionDirection)
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from ._scalar import absolute, clamp_nonnegative, sign
+
+FRICTION_MODELS = ("none", "linear", "dahl", "hybrid")
+
+# Memory layout of the hybrid model (a discrete state vector).
+MEM_BETA_REV, MEM_T0, MEM_DIR, MEM_COUNT = range(4)
 
 
-@dataclass(frozen=True)
-class NoFriction:
-    """No friction torque."""
+class _Model:
+    """No states, no memory, no events (the defaults of the protocol)."""
 
-    name = "none"
     num_states = 0
+    num_memory = 0
 
-    def torque(self, beta, beta_dot, z):
-        return beta * 0.0
+    def initial_state(self):
+        return []
 
-    def derivatives(self, beta, beta_dot, z):
+    def initial_memory(self):
+        return []
+
+    def derivatives(self, beta, beta_dot, z, mem):
         return []
 
 
 @dataclass(frozen=True)
-class LinearSpringFriction:
+class NoFriction(_Model):
+    """No friction torque."""
+
+    name = "none"
+
+    def torque(self, beta, beta_dot, z, mem):
+        return beta * 0.0
+
+
+@dataclass(frozen=True)
+class LinearSpringFriction(_Model):
     """Eq. (9): ``T = k (beta - beta_rest)``, k in N m/rad, beta_rest in rad."""
 
     k: float
     beta_rest: float = 0.0
     name = "linear"
-    num_states = 0
 
-    def torque(self, beta, beta_dot, z):
+    def torque(self, beta, beta_dot, z, mem):
         return self.k * (beta - self.beta_rest)
 
-    def derivatives(self, beta, beta_dot, z):
-        return []
+
+@dataclass(frozen=True)
+class DahlFriction(_Model):
+    """Continuous Dahl model with material factor ``i`` (Fig. 8).
+
+    ``Tc`` N m, ``tau_c`` rad, ``i >= 1``, ``T_init`` N m.
+    """
+
+    Tc: float
+    tau_c: float
+    i: float = 1.0
+    T_init: float = 0.0
+    name = "dahl"
+    num_states = 1
+
+    def initial_state(self):
+        return [self.T_init]
+
+    def torque(self, beta, beta_dot, z, mem):
+        return z[0]
+
+    def derivatives(self, beta, beta_dot, z, mem):
+        T = z[0]
+        if self.i == 1.0:
+            return [(self.Tc * beta_dot - T * absolute(beta_dot)) / self.tau_c]
+        base = clamp_nonnegative(1.0 - sign(beta_dot) * T / self.Tc)
+        return [self.Tc / self.tau_c * beta_dot * base ** self.i]
+
+
+@dataclass(frozen=True)
+class HybridDahlFriction(_Model):
+    """Eq. (8) with reversal memory ``[beta_rev, T0, s, count]``.
+
+    ``Tc`` N m, ``tau_c`` rad, ``T_init`` N m, ``deadband`` rad/s.
+    """
+
+    Tc: float
+    tau_c: float
+    T_init: float = 0.0
+    deadband: float = 1e-7
+    name = "hybrid"
+    num_memory = 4
+
+    def initial_memory(self):
+        return [0.0, self.T_init, 1.0, 0.0]
+
+    def torque(self, beta, beta_dot, z, mem):
+        s = mem[MEM_DIR]
+        return s * self.Tc + (mem[MEM_T0] - s * self.Tc) * exp(
+            -absolute(beta - mem[MEM_BETA_REV]) / self.tau_c)
+
+    def witness(self, beta_dot, mem):
+        """Positive while moving in direction ``s`` (or turned by < deadband)."""
+        return mem[MEM_DIR] * beta_dot + self.deadband
+
+    def on_reversal(self, beta, beta_dot, z, mem):
+        T = self.torque(beta, beta_dot, z, mem)
+        return [beta, T, -mem[MEM_DIR], mem[MEM_COUNT] + 1.0]
+
+    def on_initialize(self, beta, beta_dot, z, mem):
+        s = mem[MEM_DIR]
+        if abs(float(_value(beta_dot))) > self.deadband:
+            s = 1.0 if _value(beta_dot) > 0 else -1.0
+        return [beta, mem[MEM_T0], s, mem[MEM_COUNT]]
+
+
+def _value(x):
+    """The float value of a float or AutoDiffXd (events run on values)."""
+    return x.value() if hasattr(x, "value") else x
 
 
 def make_friction(kind: str, params):
     """The friction model named ``kind`` built from ``params.friction``."""
     from ._common import check_option
+
+    check_option("friction", kind, FRICTION_MODELS)
+    f = params.friction
     if kind == "none":
         return NoFriction()
     if kind == "linear":
-        return LinearSpringFriction(k=params.k,
-                                    beta_rest=params.friction.spring_rest_angle)
-    check_option("friction", kind, FRICTION_MODELS)
-    raise AssertionError(kind)  # a listed model without a constructor
+        return LinearSpringFriction(k=params.k, beta_rest=f.spring_rest_angle)
+    if kind == "dahl":
+        return DahlFriction(Tc=f.Tc, tau_c=f.tau_c, i=f.material_factor,
+                            T_init=f.initial_torque)
+    return HybridDahlFriction(Tc=f.Tc, tau_c=f.tau_c, T_init=f.initial_torque,
+                              deadband=f.reversal_rate_deadband)
+
+
+def declare_friction_events(system, model, motion, z_slice):
+    """Declare a friction model's memory and events on a LeafSystem host.
+
+    ``motion(context) -> (beta, beta_dot)`` gives the bearing's motion;
+    ``z_slice`` locates the model's continuous states in the host's state.
+    Returns ``(memory_index, witnesses)``: the discrete-state group holding
+    the memory (None if the model has none) and the list the host returns
+    from ``DoGetWitnessFunctions``.
+    """
+    if not model.num_memory:
+        return None, []
+    index = system.DeclareDiscreteState(np.array(model.initial_memory()))
+
+    def z_of(context):
+        return context.get_continuous_state_vector().CopyToVector()[z_slice]
+
+    def write(context, state, fn):
+        beta, beta_dot = motion(context)
+        mem = context.get_discrete_state(index).CopyToVector()
+        new = fn(beta, beta_dot, z_of(context), mem)
+        state.get_mutable_discrete_state().get_mutable_vector(index).SetFromVector(
+            np.array(new))
+
+    def on_init(context, state):
+        write(context, state, model.on_initialize)
+
+    def on_reversal(context, event, state):
+        write(context, state, model.on_reversal)
+
+    def calc(context):
+        _, beta_dot = motion(context)
+        return model.witness(beta_dot, context.get_discrete_state(index).CopyToVector())
+
+    system.DeclareInitializationUnrestrictedUpdateEvent(on_init)
+    witness = system.MakeWitnessFunction(
+        "bearing reversal", WitnessFunctionDirection.kPositiveThenNonPositive,
+        calc, UnrestrictedUpdateEvent(on_reversal))
+    return index, [witness]
+
+
+@TemplateSystem.define("BearingFriction_")
+def BearingFriction_(T):
+
+    class Impl(LeafSystem_[T]):
+        """The bearing friction alone, driven by a prescribed motion.
+
+        For studying the models (Figs. 8-9 hysteresis loops, the
+        hybrid/continuous cross-check): the same model objects the rotor
+        uses, hosted on their own.
+
+        .. pydrake_system::
+
+            name: BearingFriction
+            input_ports:
+            - motion
+            output_ports:
+            - torque
+            - reversals (hybrid only)
+
+        Ports (SI): ``motion`` ``[beta, beta']`` (rad, rad/s); ``torque`` T
+        (N m); ``reversals`` the count of reversals so far.
+        """
+
+        def _construct(self, params=None, friction: str = "hybrid",
+                       converter=None):
+            from ._common import resolve_params
+
+            LeafSystem_[T].__init__(self, converter)
+            self._params = resolve_params(params)
+            self._kind = friction
+            self._model = make_friction(friction, self._params)
+            self._in = self.DeclareVectorInputPort("motion", 2)
+            nz = self._model.num_states
+            if nz:
+                self.DeclareContinuousState(np.array(self._model.initial_state()))
+            self._mem, self._witnesses = declare_friction_events(
+                self, self._model, self._motion, slice(0, nz))
+            self.DeclareVectorOutputPort(
+                "torque", 1, self._calc_torque,
+                prerequisites_of_calc={self.all_state_ticket(), self._in.ticket()})
+            if self._mem is not None:
+                self.DeclareVectorOutputPort(
+                    "reversals", 1, self._calc_reversals,
+                    prerequisites_of_calc={self.xd_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._params, other._kind, converter=converter)
+
+        @property
+        def model(self):
+            return self._model
+
+        def _motion(self, context):
+            m = self._in.Eval(context)
+            return m[0], m[1]
+
+        def _memory(self, context):
+            if self._mem is None:
+                return []
+            return context.get_discrete_state(self._mem).CopyToVector()
+
+        def _calc_torque(self, context, output):
+            beta, beta_dot = self._motion(context)
+            z = context.get_continuous_state_vector().CopyToVector()
+            output.SetAtIndex(0, self._model.torque(beta, beta_dot, z,
+                                                    self._memory(context)))
+
+        def _calc_reversals(self, context, output):
+            output.SetAtIndex(0, self._memory(context)[MEM_COUNT])
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            if not self._model.num_states:
+                return
+            beta, beta_dot = self._motion(context)
+            z = context.get_continuous_state_vector().CopyToVector()
+            derivatives.get_mutable_vector().SetFromVector(np.array(
+                self._model.derivatives(beta, beta_dot, z, self._memory(context))))
+
+        def DoGetWitnessFunctions(self, context):
+            return self._witnesses
+
+    return Impl
+
+
+BearingFriction = BearingFriction_[None]

@@ -36,6 +36,7 @@ _POSITIVE = "positive"
 _NONNEGATIVE = "nonnegative"
 _REAL = "real"
 _POSITIVE_OR_INF = "positive_or_inf"
+_AT_LEAST_ONE = "at_least_one"
 
 
 def _rule(rule: str, doc: str):
@@ -59,6 +60,8 @@ def _check_value(path: str, value: Any, rule: str) -> float:
         raise ValueError(f"{path}: must be > 0 (got {v!r})")
     if rule == _NONNEGATIVE and not v >= 0.0:
         raise ValueError(f"{path}: must be >= 0 (got {v!r})")
+    if rule == _AT_LEAST_ONE and not v >= 1.0:
+        raise ValueError(f"{path}: must be >= 1 (got {v!r})")
     return v
 
 
@@ -140,6 +143,21 @@ class FrictionParams(_Validated):
     spring_rest_angle: float = field(default=0.0, metadata=_rule(
         _REAL, "encoder angle beta at which the linear spring (Eq. 9) is "
         "relaxed, rad"))
+    material_factor: float = field(default=1.0, metadata=_rule(
+        _AT_LEAST_ONE, "Dahl exponent i of Fig. 8 (i = 1 is Eq. 8), "
+        "dimensionless (rad/rad)"))
+    initial_torque: float = field(default=0.0, metadata=_rule(
+        _REAL, "starting torque T(0) of Eq. 8, |T(0)| <= Tc, N m"))
+    reversal_rate_deadband: float = field(default=1e-7, metadata=_rule(
+        _NONNEGATIVE, "hybrid model: a reversal is declared once the "
+        "relative rate has turned past this value, rad/s"))
+
+    def validate(self, prefix: str = "") -> None:
+        super().validate(prefix)
+        if abs(self.initial_torque) > self.Tc:
+            raise ValueError(
+                f"{prefix}initial_torque: must satisfy |initial_torque| <= Tc "
+                f"(got {self.initial_torque!r} with Tc = {self.Tc!r})")
 
 
 @dataclass
@@ -312,8 +330,10 @@ def _build(cls, data: Any, prefix: str):
         else:
             kwargs[name] = _check_value(prefix + name, _yaml_number(value),
                                         f.metadata["rule"])
-    obj = cls(**kwargs)
-    obj.validate(prefix=prefix)
+    try:
+        obj = cls(**kwargs)      # cross-field rules run here, without the path
+    except ValueError as e:
+        raise ValueError(f"{prefix}{e}") from None
     return obj
 
 

@@ -157,7 +157,7 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
     eps_port = _elevation_source(b, elev)
     b.Connect(eps_port, gree.GetInputPort("elevation"))
     vib = b.AddNamedSystem("no_vibration", ConstantVectorSource(np.zeros(2)))
-    b.Connect(vib.get_output_port(), gree.GetInputPort("base_acceleration"))
+    b.Connect(vib.get_output_port(), gree.GetInputPort("base_vibration"))
     logs = {}
     for port, _ in LOGGED:
         sink = b.AddNamedSystem(f"log_{port}", VectorLogSink(1, st.log_period))

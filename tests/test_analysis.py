@@ -16,6 +16,16 @@ from gree_drake.analysis import (analytic_error_response, closed_loop_poles,
                                  log_grid)
 
 GRID = log_grid(1e-3, 5e3, 300)
+
+
+def on_axis(p):
+    """The GREE on the elevation axis (l0 = 0): Eq. 11 leaves Eq. 5 out."""
+    p.mass.l0 = 0.0
+    return p
+
+
+PRINTED = lambda: on_axis(GreeParams())             # noqa: E731
+REPORT_KR = lambda: on_axis(GreeParams.report_rotor_gain())  # noqa: E731
 ERRATA_POINTS_DB = {0.001: -99.67, 0.01: -82.63, 0.1: -79.67, 1.0: -79.62,
                     10.0: -79.63, 100.0: -79.96, 500.0: -85.64, 1000.0: -93.60}
 
@@ -30,7 +40,7 @@ def _compare(h_drake, h_ref):
     return np.max(np.abs(_db(ratio))), np.max(np.abs(np.degrees(np.angle(ratio))))
 
 
-@pytest.mark.parametrize("params", [GreeParams(), GreeParams.report_rotor_gain()],
+@pytest.mark.parametrize("params", [PRINTED(), REPORT_KR()],
                          ids=["printed_I1", "report_k_r"])
 def test_reduced_closed_loop_matches_eq11(params):
     gains = design_pid(params, (0.01, 500.0, 500.0))
@@ -46,7 +56,7 @@ def test_reduced_closed_loop_matches_eq11(params):
 
 
 def test_errata_reference_points_with_report_rotor_gain():
-    p = GreeParams.report_rotor_gain()
+    p = REPORT_KR()
     d = build_gree_diagram(p, design_pid(p), fidelity="reduced", back_emf="absolute")
     f = np.array(list(ERRATA_POINTS_DB))
     got = frequency_response(d, f).magnitude_db
@@ -55,7 +65,7 @@ def test_errata_reference_points_with_report_rotor_gain():
 
 def test_printed_I1_shifts_the_error_floor_by_the_k_r_ratio():
     """With I1 = 1.28e-2 the floor is -79.60 dB, not ERRATA's -79.62 dB."""
-    p = GreeParams()
+    p = PRINTED()
     d = build_gree_diagram(p, design_pid(p), fidelity="reduced", back_emf="absolute")
     got = frequency_response(d, [1.0, 500.0]).magnitude_db
     shift = 20 * math.log10(p.k_r / 77.8)
@@ -67,7 +77,7 @@ def test_printed_I1_shifts_the_error_floor_by_the_k_r_ratio():
 def test_eq11_flat_band_claim():
     """Fig. 11: flat from 0.01 to 500 Hz at about -80 dB (within 3 dB of the floor
     from 0.1 Hz; -3 dB at 0.01 Hz and -6 dB at 500 Hz, the break frequencies)."""
-    p = GreeParams.report_rotor_gain()
+    p = REPORT_KR()
     d = build_gree_diagram(p, design_pid(p), fidelity="reduced", back_emf="absolute")
     f = log_grid(0.01, 500.0, 200)
     mag = frequency_response(d, f).magnitude_db
@@ -82,7 +92,7 @@ def test_relative_back_emf_departs_from_eq11_above_100_hz():
     linearization of the physical wiring matches the corrected closed form,
     and departs from Eq. 11 by |1 + j c w / k|: 0.53 dB at 500 Hz.
     """
-    p = GreeParams()
+    p = PRINTED()
     gains = design_pid(p)
     d = build_gree_diagram(p, gains, fidelity="reduced", back_emf="relative")
     h = frequency_response(d, GRID).response
@@ -98,7 +108,7 @@ def test_relative_back_emf_departs_from_eq11_above_100_hz():
     assert dev500 == pytest.approx(0.53, abs=0.01)
 
 
-@pytest.mark.parametrize("params", [GreeParams(), GreeParams.report_rotor_gain()],
+@pytest.mark.parametrize("params", [PRINTED(), REPORT_KR()],
                          ids=["printed_I1", "report_k_r"])
 @pytest.mark.parametrize("back_emf", ["relative", "absolute"])
 def test_full_closed_loop_with_report_pid_is_unstable(params, back_emf):
@@ -178,8 +188,9 @@ def test_full_closed_loop_with_physical_sensed_tilt():
     0.5 mrad/s higher, at the undamped pole, the error peaks at +35.7 dB.
     ERRATA.md's "-0.1 dB at 4.07 Hz" is not reproduced: it is the value a
     frequency grid happens to land on (the peak is ~1e-5 rad/s wide).
+    The GREE on the elevation axis (l0 = 0), as ERRATA's figures assume.
     """
-    p = GreeParams()
+    p = PRINTED()
     gains = design_pid(p)
     d = build_gree_diagram(p, gains, fidelity="full", sensor="physical")
     lin = linearize(d, "elevation", "elevation_error")
@@ -242,7 +253,7 @@ _FIELDS = [("mass", "I1"), ("mass", "m1"), ("mass", "m2"), ("mass", "l1"),
        f1=st.floats(1e-3, 1.0), f2=st.floats(5.0, 1000.0), f3=st.floats(5.0, 1000.0),
        f_eval=st.lists(st.floats(1e-3, 5e3), min_size=3, max_size=3))
 def test_property_reduced_linearization_matches_eq11(scales, f1, f2, f3, f_eval):
-    p = GreeParams()
+    p = PRINTED()
     for (group, name), s in zip(_FIELDS, scales):
         sub = getattr(p, group)
         setattr(sub, name, getattr(sub, name) * s)
@@ -256,13 +267,52 @@ def test_property_reduced_linearization_matches_eq11(scales, f1, f2, f3, f_eval)
     assert ddb7 < 0.01 and dph7 < 0.1
 
 
+@pytest.mark.parametrize("eps0_deg", [0.0, 45.0])
+def test_mount_offset_adds_the_tangential_acceleration_term(eps0_deg):
+    """Table 1's l0 = 1 m: Eq. 5's l0 eps'' drives the rotor's imbalance.
+
+    Drake's linearization of the diagram (mount block included) matches the
+    closed form with k_x l0 cos(eps0) s^2 added to the spring k, and departs
+    from Eq. 11 by |k - k_x l0 cos(eps0) w^2| / k: +14.1 dB at 20 Hz at
+    eps0 = 0 (10.4 dB at 45 deg), with a notch where the two torques cancel,
+    sqrt(k / (k_x l0 cos eps0)) = 8.1 Hz at eps0 = 0.
+    """
+    p = GreeParams()
+    assert p.mass.l0 == 1.0
+    eps0 = math.radians(eps0_deg)
+    p.friction.spring_rest_angle = eps0     # at rest, relaxed, at eps0
+    gains = design_pid(p)
+    d = build_gree_diagram(p, gains, fidelity="reduced", back_emf="absolute")
+    h = frequency_response(d, GRID, elevation=eps0).response
+    ref = analytic_error_response(p, gains, GRID, rotor="one_body", mount=True,
+                                  elevation=eps0)
+    ddb, dph = _compare(h, ref)
+    assert ddb < 1e-6 and dph < 1e-5
+    h20 = frequency_response(d, [20.0], elevation=eps0).response[0]
+    dev = _db(h20 / analytic_error_response(p, gains, [20.0])[0])
+    w = 2 * math.pi * 20.0
+    expected = 20 * math.log10(abs(p.k - p.k_x * 1.0 * math.cos(eps0) * w ** 2) / p.k)
+    assert dev == pytest.approx(expected, abs=0.01)
+    assert dev == pytest.approx({0.0: 14.1, 45.0: 10.37}[eps0_deg], abs=0.02)
+    f_notch = math.sqrt(p.k / (p.k_x * math.cos(eps0))) / (2 * math.pi)
+    assert abs(frequency_response(d, [f_notch], elevation=eps0).response[0]) < \
+        1e-6 * abs(h20)
+
+
+def test_operating_point_that_is_not_an_equilibrium_is_explained():
+    p = GreeParams()                 # spring relaxed at beta = 0
+    d = build_gree_diagram(p, fidelity="reduced")
+    with pytest.raises(ValueError, match="spring_rest_angle"):
+        linearize(d, elevation=0.5)
+
+
 def test_linearize_refuses_discrete_state_instead_of_aborting():
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ZeroOrderHold
     b = DiagramBuilder()
     gree = b.AddSystem(build_gree_diagram())
     zoh = b.AddSystem(ZeroOrderHold(1e-3, 2))
-    b.Connect(zoh.get_output_port(), gree.GetInputPort("base_acceleration"))
+    b.Connect(zoh.get_output_port(), gree.GetInputPort("base_vibration"))
     b.ExportInput(zoh.get_input_port(), "vibration")
     b.ExportInput(gree.GetInputPort("elevation"), "elevation")
     b.ExportOutput(gree.GetOutputPort("elevation_error"), "elevation_error")
@@ -290,7 +340,7 @@ def test_linearize_names_unknown_ports():
 
 def test_multi_element_input_needs_an_index():
     d = build_gree_diagram(fidelity="reduced")
-    lin = linearize(d, "base_acceleration", "elevation_error")
+    lin = linearize(d, "base_vibration", "elevation_error")
     with pytest.raises(ValueError, match="input_index"):
         lin.frequency_response([1.0])
     # Horizontal base acceleration -> error: torque -k_x y0'' through the loop.

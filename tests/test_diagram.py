@@ -13,10 +13,11 @@ from gree_drake import GreeParams, build_gree_diagram, design_pid
 from gree_drake.analysis import linearize
 from gree_drake.pid import Pid
 
-INPUTS = {"elevation": 3, "base_acceleration": 2}
+INPUTS = {"elevation": 3, "base_vibration": 2}
 OUTPUTS = {"encoder_angle": 1, "elevation_error": 1, "motor_voltage": 1,
            "motor_current": 1, "accelerometer_voltage": 1, "motor_torque": 1,
-           "friction_torque": 1, "sensed_tilt": 1, "rotor_state": 2}
+           "friction_torque": 1, "sensed_tilt": 1, "rotor_state": 2,
+           "base_acceleration": 2}
 VALID = [(f, s, e) for f, s, e in itertools.product(
     ("reduced", "full"), ("ideal", "physical"), ("relative", "absolute"))
     if not (f == "reduced" and s == "physical")]
@@ -101,7 +102,7 @@ def test_nonlinear_simulation_agrees_with_its_linearization(fidelity):
     b.Connect(eps, gree.GetInputPort("elevation"))
     b.Connect(eps, linsys.get_input_port())
     zero = b.AddSystem(ConstantVectorSource(np.zeros(2)))
-    b.Connect(zero.get_output_port(), gree.GetInputPort("base_acceleration"))
+    b.Connect(zero.get_output_port(), gree.GetInputPort("base_vibration"))
     log_nl = b.AddSystem(VectorLogSink(1))
     log_lin = b.AddSystem(VectorLogSink(1))
     b.Connect(gree.GetOutputPort("elevation_error"), log_nl.get_input_port())

@@ -101,6 +101,10 @@ def test_voltage_limit_inf_round_trips():
     ("accelerometer: {f_break_hz: -2000}", "accelerometer.f_break_hz", "> 0"),
     ("friction: {tau_c: 0}", "friction.tau_c", "> 0"),
     ("friction: {Tc: -1}", "friction.Tc", "> 0"),
+    ("friction: {material_factor: 0.5}", "friction.material_factor", ">= 1"),
+    ("friction: {initial_torque: 0.01}", "friction.initial_torque", "<= Tc"),
+    ("friction: {reversal_rate_deadband: -1}", "friction.reversal_rate_deadband",
+     ">= 0"),
     ("g: 0", "g", "> 0"),
     ("mass: {m1: abc}", "mass.m1", "must be a number"),
     ("mass: {m1: [1, 2]}", "mass.m1", "must be a number"),
@@ -137,7 +141,7 @@ def test_direct_construction_is_validated():
 
 def test_every_field_documents_a_unit():
     docs = field_docs()
-    assert len(docs) == 19
+    assert len(docs) == 22
     units = ("kg", "m", "ohm", "H", "V", "A", "rad", "Hz", "N m", "s^2")
     for name, doc in docs.items():
         assert doc and any(u in doc for u in units), (name, doc)

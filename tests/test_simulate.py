@@ -18,8 +18,9 @@ def test_reduced_jitter_response_matches_linear_analysis():
     elev = ElevationInput(eps0=math.radians(45), jitter_amplitude=1e-4, jitter_hz=20.0)
     r = simulate(p, options=ModelOptions(fidelity="reduced"), elevation=elev,
                  settings=SimulationSettings(duration=1.5, accuracy=1e-8))
+    p.friction.spring_rest_angle = elev.eps0
     d = build_gree_diagram(p, design_pid(p), fidelity="reduced")
-    gain = abs(frequency_response(d, [20.0]).response[0])
+    gain = abs(frequency_response(d, [20.0], elevation=elev.eps0).response[0])
     late = r.t > 1.0
     amp = np.max(np.abs(r.signals["elevation_error"][late]))
     # The transient of the slow integrator pole (0.01 Hz) is a small offset.
