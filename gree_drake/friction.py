@@ -25,20 +25,24 @@ The friction torque acts on the rotor as a function of the encoder angle
 
 ``"hybrid"``
     Eq. (8) with reversal memory ``(beta_rev, T0, s)``, ``T0`` the torque at
-    the last reversal and ``s = +/-1`` the direction of motion since::
+    the last reversal and ``s = +/-1`` the direction of motion since (``s =
+    0``: at rest, not yet moving)::
 
-        T = s Tc + (T0 - s Tc) exp(-|beta - beta_rev| / tau_c)
+        T = s Tc + (T0 - s Tc) exp(-|s| |beta - beta_rev| / tau_c)
+
+    (so ``T = T0`` at rest).
 
     The report prints ``exp(-beta/tau_c)`` with ``beta`` "the angular change
     from the last reversal"; it must be the unsigned excursion
     ``|beta - beta_rev|`` (ERRATA.md). A Drake witness function on the
-    relative rate, ``w = s beta' + delta``, finds each reversal (``w``
-    turning non-positive) and an unrestricted update resets the memory
-    there: ``beta_rev = beta``, ``T0 = T`` (so the torque is continuous),
-    ``s = -s``, and counts it. At initialization ``beta_rev`` is the
-    starting angle and ``T0`` the starting torque
-    (``params.friction.initial_torque``); ``s`` is the sign of the starting
-    rate (``+1`` at rest: at rest the torque is ``T0`` whatever ``s`` is).
+    relative rate, ``w = s beta' + delta`` (``w = delta - |beta'|`` at
+    rest), finds each reversal (``w`` turning non-positive) and an
+    unrestricted update resets the memory there: ``beta_rev = beta``,
+    ``T0 = T`` (so the torque is continuous), ``s = -s`` (from rest: the
+    sign of the rate), and counts the reversals (a start from rest is not
+    one). At initialization ``beta_rev`` is the starting angle, ``T0`` the
+    starting torque (``params.friction.initial_torque``) and ``s`` the sign
+    of the starting rate, or 0 if it is within the deadband.
 
     Near zero relative rate: ``delta`` is ``params.friction.
     reversal_rate_deadband`` (rad/s, default 1e-7). A reversal is declared
@@ -49,8 +53,12 @@ The friction torque acts on the rotor as a function of the encoder angle
     ``|beta'| + delta > 0``, so it cannot re-trigger at once. A dither
     larger than ``delta`` is followed reversal by reversal; each costs the
     simulator one event isolation, so the work grows with the number of
-    reversals, never without bound. Two reversals within one integrator step
-    are not seen (the rate has its old sign at both ends of the step).
+    reversals, never without bound. The witness is evaluated at the ends
+    of integrator steps: two reversals within one step are not seen (the
+    rate has its old sign at both ends), so keep the integrator's maximum
+    step below half the period of the fastest relative motion (a host with
+    stiff continuous dynamics, like the closed loop, does this by itself;
+    :class:`BearingFriction` alone has no state to limit the step).
     The error-controlled integrators need ``context.SetAccuracy(...)`` for
     the witness isolation; :func:`gree_drake.simulate.simulate` sets it.
 
@@ -65,7 +73,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import exp
-from pydrake.systems.framework import (LeafSystem_, UnrestrictedUpdateEvent,
+from pydrake.systems.framework import (BasicVector_, LeafSystem_,
+                                       UnrestrictedUpdateEvent_,
                                        WitnessFunctionDirection)
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -158,31 +167,39 @@ class HybridDahlFriction(_Model):
     num_memory = 4
 
     def initial_memory(self):
-        return [0.0, self.T_init, 1.0, 0.0]
+        return [0.0, self.T_init, 0.0, 0.0]
 
     def torque(self, beta, beta_dot, z, mem):
         s = mem[MEM_DIR]
         return s * self.Tc + (mem[MEM_T0] - s * self.Tc) * exp(
-            -absolute(beta - mem[MEM_BETA_REV]) / self.tau_c)
+            -absolute(s) * absolute(beta - mem[MEM_BETA_REV]) / self.tau_c)
 
     def witness(self, beta_dot, mem):
-        """Positive while moving in direction ``s`` (or turned by < deadband)."""
-        return mem[MEM_DIR] * beta_dot + self.deadband
+        """Positive while moving in direction ``s`` (or turned by < deadband);
+        at rest (``s = 0``), positive until the rate leaves the deadband."""
+        s = mem[MEM_DIR]
+        if _value(s) == 0:
+            return self.deadband - absolute(beta_dot)
+        return s * beta_dot + self.deadband
 
     def on_reversal(self, beta, beta_dot, z, mem):
         T = self.torque(beta, beta_dot, z, mem)
+        if _value(mem[MEM_DIR]) == 0:              # leaving rest: not a reversal
+            return [beta, T, _sign_of(beta_dot), mem[MEM_COUNT]]
         return [beta, T, -mem[MEM_DIR], mem[MEM_COUNT] + 1.0]
 
     def on_initialize(self, beta, beta_dot, z, mem):
-        s = mem[MEM_DIR]
-        if abs(float(_value(beta_dot))) > self.deadband:
-            s = 1.0 if _value(beta_dot) > 0 else -1.0
+        s = _sign_of(beta_dot) if abs(_value(beta_dot)) > self.deadband else 0.0
         return [beta, mem[MEM_T0], s, mem[MEM_COUNT]]
 
 
 def _value(x):
     """The float value of a float or AutoDiffXd (events run on values)."""
-    return x.value() if hasattr(x, "value") else x
+    return float(x.value()) if hasattr(x, "value") else float(x)
+
+
+def _sign_of(x) -> float:
+    return 1.0 if _value(x) > 0 else -1.0
 
 
 def make_friction(kind: str, params):
@@ -202,11 +219,12 @@ def make_friction(kind: str, params):
                               deadband=f.reversal_rate_deadband)
 
 
-def declare_friction_events(system, model, motion, z_slice):
+def declare_friction_events(system, T, model, motion, z_slice):
     """Declare a friction model's memory and events on a LeafSystem host.
 
     ``motion(context) -> (beta, beta_dot)`` gives the bearing's motion;
-    ``z_slice`` locates the model's continuous states in the host's state.
+    ``z_slice`` locates the model's continuous states in the host's state;
+    ``T`` is the host's scalar type.
     Returns ``(memory_index, witnesses)``: the discrete-state group holding
     the memory (None if the model has none) and the list the host returns
     from ``DoGetWitnessFunctions``.
@@ -238,7 +256,7 @@ def declare_friction_events(system, model, motion, z_slice):
     system.DeclareInitializationUnrestrictedUpdateEvent(on_init)
     witness = system.MakeWitnessFunction(
         "bearing reversal", WitnessFunctionDirection.kPositiveThenNonPositive,
-        calc, UnrestrictedUpdateEvent(on_reversal))
+        calc, UnrestrictedUpdateEvent_[T](on_reversal))
     return index, [witness]
 
 
@@ -250,7 +268,12 @@ def BearingFriction_(T):
 
         For studying the models (Figs. 8-9 hysteresis loops, the
         hybrid/continuous cross-check): the same model objects the rotor
-        uses, hosted on their own.
+        uses, hosted on their own. With ``"hybrid"`` the block has no
+        continuous state, and Drake's simulator does not integrate a diagram
+        without any: it steps from event to event. Give the diagram events
+        (a log sink with a publish period) or continuous states that keep
+        the steps below half the motion's shortest period, or reversals
+        between steps go unseen.
 
         .. pydrake_system::
 
@@ -276,9 +299,10 @@ def BearingFriction_(T):
             self._in = self.DeclareVectorInputPort("motion", 2)
             nz = self._model.num_states
             if nz:
-                self.DeclareContinuousState(np.array(self._model.initial_state()))
+                self.DeclareContinuousState(BasicVector_[T](
+                    np.array(self._model.initial_state(), float)))
             self._mem, self._witnesses = declare_friction_events(
-                self, self._model, self._motion, slice(0, nz))
+                self, T, self._model, self._motion, slice(0, nz))
             self.DeclareVectorOutputPort(
                 "torque", 1, self._calc_torque,
                 prerequisites_of_calc={self.all_state_ticket(), self._in.ticket()})

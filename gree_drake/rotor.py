@@ -199,7 +199,7 @@ def Rotor_(T):
                                    np.array(self._friction.initial_state(), float)])
             self.DeclareContinuousState(BasicVector_[T](init), nq, nq, nz)
             self._mem, self._witnesses = declare_friction_events(
-                self, self._friction, self._motion, self._z)
+                self, T, self._friction, self._motion, self._z)
 
             x = {self.xc_ticket()}
             x_eps = {self.xc_ticket(), self._eps_in.ticket()}
