@@ -17,7 +17,7 @@ the process, so :func:`linearize` refuses it with a ``ValueError`` first.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
@@ -31,6 +31,39 @@ from .pid import PidGains, design_pid
 DERIVATIVE_STACKED_INPUTS = {"elevation": 3}
 
 
+def balance(A: np.ndarray, max_sweeps: int = 100):
+    """Diagonal scaling ``d`` (powers of 2) with ``Ab = D^-1 A D`` balanced.
+
+    Osborne's iteration as in LAPACK's ``gebal`` (Parlett and Reinsch,
+    1969): each state is scaled until its row and column norms (off the
+    diagonal) are within a factor of 2. Written here on numpy; returns
+    ``(d, Ab)``.
+    """
+    Ab = np.array(A, dtype=float)
+    n = Ab.shape[0]
+    d = np.ones(n)
+    for _ in range(max_sweeps):
+        done = True
+        for i in range(n):
+            c = np.linalg.norm(np.delete(Ab[:, i], i))
+            r = np.linalg.norm(np.delete(Ab[i, :], i))
+            if c == 0.0 or r == 0.0:
+                continue
+            f, total = 1.0, c + r
+            while c < r / 2.0:
+                c, r, f = c * 2.0, r / 2.0, f * 2.0
+            while c >= r * 2.0:
+                c, r, f = c / 2.0, r * 2.0, f / 2.0
+            if c + r < 0.95 * total:
+                done = False
+                d[i] *= f
+                Ab[:, i] *= f
+                Ab[i, :] /= f
+        if done:
+            break
+    return d, Ab
+
+
 @dataclass
 class LinearModel:
     """``x' = A x + B u``, ``y = C x + D u`` about an operating point."""
@@ -41,6 +74,7 @@ class LinearModel:
     D: np.ndarray
     input_port: str = ""
     output_port: str = ""
+    _balanced: tuple | None = field(default=None, repr=False, compare=False)
 
     def poles(self) -> np.ndarray:
         """Eigenvalues of ``A`` (rad/s), sorted by real part then imaginary."""
@@ -48,12 +82,19 @@ class LinearModel:
             np.zeros(0, dtype=complex)
 
     def transfer(self, s: complex) -> np.ndarray:
-        """``C (s I - A)^-1 B + D`` at one complex frequency ``s`` (rad/s)."""
+        """``C (s I - A)^-1 B + D`` at one complex frequency ``s`` (rad/s).
+
+        Solved on the balanced ``D^-1 A D`` (:func:`balance`): GREE states span
+        ten orders of magnitude (a 1e-8 kg m^2 pendulum beside a 1e-2 rotor).
+        """
         n = self.A.shape[0]
         if n == 0:
             return self.D.astype(complex)
-        X = np.linalg.solve(s * np.eye(n) - self.A, self.B.astype(complex))
-        return self.C @ X + self.D
+        if self._balanced is None:
+            self._balanced = balance(self.A)
+        d, Ab = self._balanced
+        X = np.linalg.solve(s * np.eye(n) - Ab, (self.B / d[:, None]).astype(complex))
+        return (self.C * d[None, :]) @ X + self.D
 
     def frequency_response(self, f_hz, input_index=None, output_index: int = 0
                            ) -> np.ndarray:

@@ -72,7 +72,8 @@ def two_body_terms(p: GreeParams, q, v, accel):
 def rotor_energy(p: GreeParams, q, v) -> float:
     """Kinetic plus potential energy (J) without base motion, zero at rest hanging.
 
-    One body: ``q = [theta1]``; two bodies: ``q = [theta1, theta2]``.
+    One body: ``q = [theta1]``; two bodies: ``q = [theta1, theta2]`` (the
+    report's absolute angles).
     """
     m = p.mass
     if len(q) == 1:
@@ -82,6 +83,27 @@ def rotor_energy(p: GreeParams, q, v) -> float:
     kinetic = 0.5 * np.asarray(v) @ Mmat @ np.asarray(v)
     return float(kinetic + p.g * (p.k_x * (1 - np.cos(q[0]))
                                   + m.m2 * m.l2 * (1 - np.cos(q[1]))))
+
+
+def two_body_accelerations(p: GreeParams, q, v, accel, tau1, tau2):
+    """``[theta1'', thetaI'']`` in the pendulum's deflection coordinates.
+
+    ``q = [theta1, thetaI]``, ``thetaI = theta2 - theta1`` (the report's
+    theta_I: the pendulum's angle from the accelerometer case). With
+    ``theta = S q``, ``S = [[1, 0], [1, 1]]``, Eqs. (4a)-(4b) become
+    ``S^T M S q'' = S^T (G - b + [tau1 - tau2, tau2])``; the rotor row's
+    ``tau2`` cancels analytically (an internal torque). Solving for the
+    deflection directly keeps its digits: the rebalance servo holds it near
+    1e-10 of theta1 with the tabled I2, which ``theta2 - theta1`` would lose.
+    """
+    theta = [q[0], q[0] + q[1]]
+    omega = [v[0], v[0] + v[1]]
+    M, b, G = two_body_terms(p, theta, omega, accel)
+    Mq = np.array([[M[0, 0] + 2.0 * M[0, 1] + M[1, 1], M[0, 1] + M[1, 1]],
+                   [M[0, 1] + M[1, 1], M[1, 1]]])
+    f_rotor = G[0] + G[1] - b[0] - b[1] + tau1
+    f_pendulum = G[1] - b[1] + tau2
+    return _solve2(Mq, [f_rotor, f_pendulum])
 
 
 def _solve2(M, f):
@@ -110,10 +132,11 @@ def Rotor_(T):
 
         ``bodies="two_body"``: Eqs. (4a)-(4b), rotor plus pendulum
         (``theta2``, its COM ``l2`` from the accelerometer axis), see
-        :func:`two_body_terms`; the accelerometer's rebalance torque
-        ``tau2`` comes in on ``rebalance_torque`` and the pendulum's
-        deflection from the case, ``[theta2 - theta1, theta2' - theta1']``,
-        goes out on ``pendulum_deflection`` (wire both to an
+        :func:`two_body_terms`, integrated in the pendulum's deflection from
+        the case ``thetaI = theta2 - theta1`` (:func:`two_body_accelerations`);
+        the accelerometer's rebalance torque ``tau2`` comes in on
+        ``rebalance_torque`` and ``[thetaI, thetaI']`` goes out on
+        ``pendulum_deflection`` (wire both to an
         ``Accelerometer(dynamics="rebalance")``).
 
         ``T_f`` is the bearing friction (:mod:`gree_drake.friction`), a
@@ -161,7 +184,7 @@ def Rotor_(T):
         (rad, rad/s); ``base_acceleration`` ``[x0'', y0'']`` of the rotor
         axis (m/s^2, report axes; see :class:`gree_drake.mount.MountKinematics`);
         ``rebalance_torque`` tau2 (N m); ``state`` ``[q, q', z]`` with
-        ``q = [theta1]`` or ``[theta1, theta2]`` (rad, rad/s, friction
+        ``q = [theta1]`` or ``[theta1, thetaI]`` (rad, rad/s, friction
         states); ``encoder_angle`` beta (rad); ``elevation_error`` theta1
         (rad); ``sensed_tilt`` u (rad); ``sensed_tilt_rate`` u' (rad/s);
         ``friction_torque`` T_f (N m); ``relative_speed`` ``theta1' - eps'``,
@@ -284,8 +307,7 @@ def Rotor_(T):
                 J, G = one_body_terms(self._params, x[0], a)
                 return [(G + tau1) / J]
             tau2 = self._tau2_in.Eval(context)[0]
-            M, b, G = two_body_terms(self._params, x[:2], x[2:4], a)
-            return _solve2(M, [G[0] - b[0] + tau1 - tau2, G[1] - b[1] + tau2])
+            return two_body_accelerations(self._params, x[:2], x[2:4], a, tau1, tau2)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = context.get_continuous_state_vector().CopyToVector()
@@ -325,10 +347,11 @@ def Rotor_(T):
             # with theta2'' = theta1''), over m2 l2 g.
             m = self._params.mass
             J2 = m.I2 + m.m2 * m.l2 ** 2
-            d = x[1] - x[0]
+            d = x[1]
+            th2 = x[0] + x[1]
             hold = (J2 * qdd[0] + m.m2 * self._L * m.l2 * (cos(d) * qdd[0]
                                                           + sin(d) * x[2] ** 2)
-                    + m.m2 * m.l2 * ((g - a[0]) * sin(x[1]) + a[1] * cos(x[1])))
+                    + m.m2 * m.l2 * ((g - a[0]) * sin(th2) + a[1] * cos(th2)))
             output.SetAtIndex(0, hold / (m.m2 * m.l2 * g))
 
         def _calc_tilt_rate(self, context, output):
@@ -343,7 +366,7 @@ def Rotor_(T):
 
         def _calc_deflection(self, context, output):
             x = context.get_continuous_state_vector().CopyToVector()
-            output.SetFromVector(np.array([x[1] - x[0], x[3] - x[2]]))
+            output.SetFromVector(np.array([x[1], x[3]]))
 
         def _calc_reversals(self, context, output):
             output.SetAtIndex(0, self._memory(context)[MEM_COUNT])
