@@ -36,6 +36,8 @@ from pydrake.systems.primitives import (ConstantVectorSource, Multiplexer, Sine,
                                         VectorLogSink, Adder)
 
 from .diagram import ModelOptions, build_gree_diagram
+from .friction import FRICTION_MODELS
+from .rotor import ROTOR_MODELS
 from .params import GreeParams, _check_value
 from .pid import PidGains, design_pid
 
@@ -83,14 +85,18 @@ class SimulationSettings:
 
     ``duration`` simulated s; ``integrator`` a Drake scheme name
     (``GetIntegrationSchemes()``); ``accuracy`` the target accuracy of an
-    error-controlled scheme; ``max_step`` s (the step of a fixed-step
-    scheme); ``log_period`` s; ``error_bound`` rad, the elevation error
+    error-controlled scheme; ``event_accuracy`` the Context accuracy Drake
+    isolates witness events (friction reversals) with: a window of
+    ``0.01 x event_accuracy`` s (1 us by default; a reversal isolated that
+    closely moves the torque by ~1e-8 Tc at the report's jitter);
+    ``max_step`` s (the step of a fixed-step scheme); ``log_period`` s; ``error_bound`` rad, the elevation error
     past which the run is stopped as diverged; ``max_wall_seconds`` s.
     """
 
     duration: float = 2.0
     accuracy: float = 1e-6
     integrator: str = "runge_kutta3"
+    event_accuracy: float = 1e-4
     max_step: float = 1e-3
     log_period: float = 1e-3
     error_bound: float = 0.1
@@ -102,6 +108,7 @@ class SimulationSettings:
             raise ValueError(f"settings.integrator: unknown scheme {self.integrator!r} "
                              f"(one of {', '.join(GetIntegrationSchemes())})")
         for name, rule in (("duration", "positive"), ("accuracy", "positive"),
+                           ("event_accuracy", "positive"),
                            ("max_step", "positive"),
                            ("log_period", "positive"), ("error_bound", "positive"),
                            ("max_wall_seconds", "positive")):
@@ -174,6 +181,9 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
     if error_controlled:
         integ.set_target_accuracy(st.accuracy)
     ctx = sim.get_mutable_context()
+    # The witness isolation of friction reversals needs the context's accuracy
+    # under an error-controlled integrator; it sets the isolation window only.
+    ctx.SetAccuracy(st.event_accuracy)
     # The default context is the start: at rest with theta1 = 0, the rotor
     # hanging level and the encoder reading eps0.
 
@@ -215,6 +225,10 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
     t = eps_data.sample_times()
     signals = {port: logs[port].FindLog(ctx).data()[0] for port, _ in LOGGED}
     err = signals["elevation_error"]
+    reversals = None
+    if gree.HasOutputPort("friction_reversals"):
+        reversals = int(gree.GetOutputPort("friction_reversals").Eval(
+            gree.GetMyContextFromRoot(ctx))[0])
     summary = {
         "model": asdict(opts),
         "params": _params_summary(p),
@@ -222,12 +236,14 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
         "elevation": asdict(elev),
         "integrator": st.integrator,
         "accuracy": st.accuracy if error_controlled else None,
+        "event_accuracy": st.event_accuracy,
         "max_step_s": st.max_step,
         "duration_s": st.duration,
         "peak_error_mdeg": float(np.max(np.abs(err)) * RAD_TO_MDEG),
         "rms_error_mdeg": float(np.sqrt(np.mean(err ** 2)) * RAD_TO_MDEG),
         "peak_motor_voltage_V": float(np.max(np.abs(signals["motor_voltage"]))),
         "peak_motor_current_A": float(np.max(np.abs(signals["motor_current"]))),
+        "friction_reversals": reversals,
         "integrator_steps": int(integ.get_num_steps_taken()),
         "derivative_evaluations": int(integ.get_num_derivative_evaluations()),
         "wall_time_s": wall,
@@ -270,6 +286,7 @@ def _table(summary: dict) -> str:
             ("rms error", f"{summary['rms_error_mdeg']:.4g} mdeg"),
             ("peak motor voltage", f"{summary['peak_motor_voltage_V']:.4g} V"),
             ("peak motor current", f"{summary['peak_motor_current_A']:.4g} A"),
+            ("friction reversals", str(summary["friction_reversals"])),
             ("integrator", f"{summary['integrator']}, accuracy {summary['accuracy']}, "
                            f"{summary['integrator_steps']} steps"),
             ("wall time", f"{summary['wall_time_s']:.3g} s "
@@ -289,6 +306,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sensor", choices=("ideal", "physical"), default="ideal")
     ap.add_argument("--back-emf", choices=("relative", "absolute"),
                     default="relative")
+    ap.add_argument("--friction", choices=FRICTION_MODELS, default="linear")
+    ap.add_argument("--rotor", choices=ROTOR_MODELS, default="one_body")
     ap.add_argument("--pid-hz", type=float, nargs=3, metavar=("F1", "F2", "F3"),
                     default=(0.01, 500.0, 500.0),
                     help="Eq. 12 closed-loop break frequencies, Hz")
@@ -305,7 +324,8 @@ def main(argv=None) -> int:
         gains = design_pid(p, a.pid_hz)
         result = simulate(
             p, gains, ModelOptions(fidelity=a.fidelity, sensor=a.sensor,
-                                   back_emf=a.back_emf),
+                                   back_emf=a.back_emf, friction=a.friction,
+                                   rotor=a.rotor),
             ElevationInput(eps0=math.radians(a.elevation_deg),
                            jitter_amplitude=a.jitter_rad, jitter_hz=a.jitter_hz),
             SimulationSettings(duration=a.duration, accuracy=a.accuracy))

@@ -117,3 +117,43 @@ def test_nonlinear_simulation_agrees_with_its_linearization(fidelity):
     scale = np.max(np.abs(y_lin))
     assert scale > 0
     assert np.max(np.abs(y_nl - y_lin)) < 1e-5 * scale
+
+
+def _on_axis():
+    p = GreeParams()
+    p.mass.l0 = 0.0
+    return p
+
+
+@pytest.mark.parametrize("fidelity", ["reduced", "full"])
+def test_dahl_linearizes_to_the_linear_spring_at_rest(fidelity):
+    """At rest with T = 0 the continuous Dahl model is Eq. 9's spring k = Tc/tau_c.
+
+    Its torque is a state, so its linearization has one more pole, at 0
+    (the conserved T - k beta), which cancels in every transfer function.
+    """
+    from gree_drake.analysis import closed_loop_poles, frequency_response, log_grid
+    p = _on_axis()
+    g = design_pid(p, (0.01, 500, 500) if fidelity == "reduced" else (0.1, 20, 20))
+    f = log_grid(1e-3, 5e3, 60)
+    h_lin = frequency_response(build_gree_diagram(p, g, fidelity=fidelity,
+                                                  friction="linear"), f).response
+    d_dahl = build_gree_diagram(p, g, fidelity=fidelity, friction="dahl")
+    h_dahl = frequency_response(d_dahl, f).response
+    assert np.max(np.abs(h_dahl / h_lin - 1)) < 1e-9
+    poles_lin = closed_loop_poles(build_gree_diagram(p, g, fidelity=fidelity))
+    poles_dahl = closed_loop_poles(d_dahl)
+    assert len(poles_dahl) == len(poles_lin) + 1
+    assert np.min(np.abs(poles_dahl)) < 1e-9
+    rest = poles_dahl[np.abs(poles_dahl) > 1e-9]
+    assert np.sort_complex(rest) == pytest.approx(np.sort_complex(poles_lin), rel=1e-9)
+
+
+def test_hybrid_diagram_refuses_linearization_with_a_clear_error():
+    from gree_drake.analysis import closed_loop_poles, linearize
+    d = build_gree_diagram(friction="hybrid")
+    assert d.HasOutputPort("friction_reversals")
+    with pytest.raises(ValueError, match="discrete or abstract state.*dahl"):
+        linearize(d)
+    with pytest.raises(ValueError, match="discrete or abstract state"):
+        closed_loop_poles(d)

@@ -80,3 +80,48 @@ def test_cli_reports_divergence(tmp_path, capsys):
     assert main(["--fidelity", "full", "--duration", "0.5",
                  "--out", str(tmp_path / "y")]) == 2
     assert "exceeds the bound" in capsys.readouterr().err
+
+
+def _jitter_run(friction, amplitude=1e-3, f=20.0, duration=0.5, accuracy=1e-9,
+                integrator="runge_kutta3", max_wall=300.0):
+    p = GreeParams()
+    p.mass.l0 = 0.0
+    return simulate(p, options=ModelOptions(fidelity="reduced", friction=friction),
+                    elevation=ElevationInput(eps0=0.3, jitter_amplitude=amplitude,
+                                             jitter_hz=f),
+                    settings=SimulationSettings(duration=duration, accuracy=accuracy,
+                                                integrator=integrator,
+                                                max_wall_seconds=max_wall))
+
+
+@pytest.mark.parametrize("integrator", ["runge_kutta3", "radau3"])
+def test_hybrid_closed_loop_with_error_controlled_integrator(integrator):
+    """Eq. 8 in the closed loop: the simulator isolates each reversal (the
+    context's accuracy is set), the counts match the rate's sign changes,
+    and the error history equals the continuous Dahl (i = 1) model's."""
+    h = _jitter_run("hybrid", integrator=integrator)
+    d = _jitter_run("dahl", integrator=integrator)
+    # beta' = eps' - theta1' ~ A w cos(w t): reversals at (k + 1/2)/40 s.
+    assert h.summary["friction_reversals"] == 20
+    e_h, e_d = h.signals["elevation_error"], d.signals["elevation_error"]
+    assert len(e_h) == len(e_d)
+    # The Dahl torque is integrated to the integrator's accuracy, the hybrid
+    # one is exact between reversals: measured 3e-6 (RK3) and 8e-6 (Radau3)
+    # of the peak error.
+    assert np.max(np.abs(e_h - e_d)) < 1e-4 * np.max(np.abs(e_d))
+    T_h, T_d = h.signals["friction_torque"], d.signals["friction_torque"]
+    assert np.max(np.abs(T_h - T_d)) < 1e-6 * GreeParams().friction.Tc
+    # 1e-3 rad is 2.5 tau_c: the friction saturates, far from the spring.
+    assert np.max(np.abs(T_h)) > 0.8 * GreeParams().friction.Tc
+
+
+def test_hybrid_closed_loop_chatter_finishes():
+    """Elevation dither of 1e-9 rad at 300 Hz: the relative rate (2e-6 rad/s)
+    dithers around zero; 60 reversals in 0.1 s, finished within the budget."""
+    r = _jitter_run("hybrid", amplitude=1e-9, f=300.0, duration=0.1, max_wall=120.0)
+    assert r.summary["friction_reversals"] == 60
+    # The work the reversals add over the same loop without events (Dahl) is
+    # bounded per reversal.
+    base = _jitter_run("dahl", amplitude=1e-9, f=300.0, duration=0.1)
+    extra = r.summary["integrator_steps"] - base.summary["integrator_steps"]
+    assert extra < 40 * 60
