@@ -34,11 +34,15 @@ class SymbolicBlock:
         return out
 
 
+def as_expression(x):
+    """An Expression from an Expression, Variable or number."""
+    return x if isinstance(x, Expression) else Expression(x)
+
+
 def assert_same_expression(expr, expected, variables, seed=0, n=8, rel=1e-12):
     """``expr`` and ``expected`` agree at random points and use the same variables."""
-    expr = Expression(expr) if not isinstance(expr, Expression) else expr
-    expected = (Expression(expected) if not isinstance(expected, Expression)
-                else expected)
+    expr = as_expression(expr).Expand()
+    expected = as_expression(expected).Expand()
     got_vars = {v.get_id() for v in expr.GetVariables()}
     exp_vars = {v.get_id() for v in expected.GetVariables()}
     assert got_vars == exp_vars, (str(expr), str(expected))
