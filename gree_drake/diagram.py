@@ -54,6 +54,7 @@ from pydrake.systems.primitives import MatrixGain, PassThrough
 
 from ._common import check_option
 from .accelerometer import Accelerometer
+from .compensator import LeverArmCompensator
 from .friction import FRICTION_MODELS
 from .motor import Motor
 from .mount import MountKinematics
@@ -63,6 +64,7 @@ from .rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
 
 FIDELITIES = ("reduced", "full")
 BACK_EMF_MODELS = ("relative", "absolute")
+COMPENSATIONS = ("none", "lever_arm")
 
 
 @dataclass
@@ -86,6 +88,10 @@ class ModelOptions:
     - ``rotor``: ``"one_body"`` (Eq. 4b, pendulum locked) or ``"two_body"``
       (Eqs. 4a-4b with the accelerometer's rebalance servo; needs
       ``fidelity="full"`` and ``sensor="physical"``).
+    - ``compensation``: ``"none"`` or ``"lever_arm"``: subtract the rotor's
+      estimated angular acceleration from the sensed tilt
+      (:class:`gree_drake.compensator.LeverArmCompensator`; needs
+      ``sensor="physical"``).
     """
 
     fidelity: str = "full"
@@ -93,12 +99,14 @@ class ModelOptions:
     back_emf: str = "relative"
     friction: str = "linear"
     rotor: str = "one_body"
+    compensation: str = "none"
 
     def validate(self) -> None:
         for name, allowed in (("fidelity", FIDELITIES), ("sensor", SENSOR_MODELS),
                               ("back_emf", BACK_EMF_MODELS),
                               ("friction", FRICTION_MODELS),
-                              ("rotor", ROTOR_MODELS)):
+                              ("rotor", ROTOR_MODELS),
+                              ("compensation", COMPENSATIONS)):
             check_option(name, getattr(self, name), allowed)
         if self.fidelity == "reduced" and self.sensor == "physical":
             raise ValueError(
@@ -110,24 +118,35 @@ class ModelOptions:
             raise ValueError(
                 "rotor: 'two_body' models the accelerometer's own pendulum and "
                 "servo, so it needs fidelity='full' and sensor='physical'")
+        if self.compensation != "none" and self.sensor != "physical":
+            raise ValueError(
+                "compensation: 'lever_arm' removes what the physical sensor "
+                "senses of the rotor's acceleration; it needs sensor='physical'")
 
 
 def build_gree_diagram(params: GreeParams | None = None,
                        gains: PidGains | tuple | None = None,
                        fidelity: str = "full", sensor: str = "ideal",
                        back_emf: str = "relative", friction: str = "linear",
-                       rotor: str = "one_body", controller=None,
+                       rotor: str = "one_body", compensation: str = "none",
+                       controller=None, break_loop: bool = False,
                        name: str = "GREE"):
     """Wire the GREE blocks into a Drake ``Diagram``.
 
     ``params`` default to Tables 1-2, ``gains`` to ``design_pid(params)``
     (Eq. 12 with the report's 0.01/500/500 Hz). See :class:`ModelOptions` for
-    ``fidelity``, ``sensor``, ``back_emf``, ``friction`` and ``rotor``.
+    ``fidelity``, ``sensor``, ``back_emf``, ``friction``, ``rotor`` and
+    ``compensation``.
 
     ``controller``: optionally any System with input ports
     ``accelerometer_voltage`` and ``accelerometer_voltage_rate`` and output
     port ``voltage_command`` to use in place of the PID (``gains`` is then
     ignored).
+
+    ``break_loop=True`` opens the loop at the controller output for loop
+    analysis: the motor's voltage command becomes the input
+    ``motor_voltage_command`` and the controller's output the output
+    ``controller_output`` (see :func:`gree_drake.analysis.loop_transfer`).
 
     Returns a Diagram whose ports are listed in this module's docstring;
     its subsystems are named ``rotor``, ``motor``, ``accelerometer``,
@@ -136,7 +155,7 @@ def build_gree_diagram(params: GreeParams | None = None,
     p = GreeParams() if params is None else params
     p.validate()
     opts = ModelOptions(fidelity=fidelity, sensor=sensor, back_emf=back_emf,
-                        friction=friction, rotor=rotor)
+                        friction=friction, rotor=rotor, compensation=compensation)
     opts.validate()
     full = opts.fidelity == "full"
     two_body = opts.rotor == "two_body"
@@ -163,8 +182,12 @@ def build_gree_diagram(params: GreeParams | None = None,
     b.Connect(elevation.get_output_port(), mount.GetInputPort("elevation"))
     b.Connect(mount.GetOutputPort("base_acceleration"),
               rotor.GetInputPort("base_acceleration"))
-    b.Connect(ctrl.GetOutputPort("voltage_command"),
-              motor.GetInputPort("voltage_command"))
+    if break_loop:
+        b.ExportInput(motor.GetInputPort("voltage_command"), "motor_voltage_command")
+        b.ExportOutput(ctrl.GetOutputPort("voltage_command"), "controller_output")
+    else:
+        b.Connect(ctrl.GetOutputPort("voltage_command"),
+                  motor.GetInputPort("voltage_command"))
     b.Connect(motor.GetOutputPort("torque"), rotor.GetInputPort("motor_torque"))
     if opts.back_emf == "relative":
         b.Connect(rotor.GetOutputPort("relative_speed"),
@@ -188,9 +211,24 @@ def build_gree_diagram(params: GreeParams | None = None,
     if not full:
         b.Connect(rotor.GetOutputPort("sensed_tilt_rate"),
                   accel.GetInputPort("tilt_rate"))
-    b.Connect(accel.GetOutputPort("voltage"),
+    sensed = accel
+    if opts.compensation == "lever_arm":
+        comp = b.AddNamedSystem("compensator", LeverArmCompensator(
+            p, friction=opts.friction,
+            lever_arm=p.effective_lever_arm if two_body else p.sensor_lever_arm))
+        b.Connect(accel.GetOutputPort("voltage"),
+                  comp.GetInputPort("accelerometer_voltage"))
+        b.Connect(accel.GetOutputPort("voltage_rate"),
+                  comp.GetInputPort("accelerometer_voltage_rate"))
+        b.Connect(motor.GetOutputPort("current"), comp.GetInputPort("motor_current"))
+        b.Connect(rotor.GetOutputPort("encoder_angle"),
+                  comp.GetInputPort("encoder_angle"))
+        b.Connect(rotor.GetOutputPort("relative_speed"),
+                  comp.GetInputPort("relative_speed"))
+        sensed = comp
+    b.Connect(sensed.GetOutputPort("voltage"),
               ctrl.GetInputPort("accelerometer_voltage"))
-    b.Connect(accel.GetOutputPort("voltage_rate"),
+    b.Connect(sensed.GetOutputPort("voltage_rate"),
               ctrl.GetInputPort("accelerometer_voltage_rate"))
 
     b.ExportInput(elevation.get_input_port(), "elevation")

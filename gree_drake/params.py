@@ -100,7 +100,9 @@ class MassProperties(_Validated):
     l2: float = field(default=8.89e-3, metadata=_rule(
         _POSITIVE, "pendulum COM offset from the accelerometer axis, m"))
     k1: float = field(default=1.00e-2, metadata=_rule(
-        _NONNEGATIVE, "accelerometer axis distance from the rotor COM, m"))
+        _REAL, "accelerometer axis distance from the rotor COM along the "
+        "rotor's radial line, m (signed: l1 + k1 is the accelerometer's "
+        "distance from the rotor axis, negative past the axis)"))
     l0: float = field(default=1.00, metadata=_rule(
         _NONNEGATIVE, "GREE distance from the elevation axis, m"))
 
@@ -247,6 +249,15 @@ class GreeParams(_Validated):
     def sensor_lever_arm(self) -> float:
         """Distance of the accelerometer from the rotor axis, ``l1 + k1``, m."""
         return self.mass.l1 + self.mass.k1
+
+    @property
+    def effective_lever_arm(self) -> float:
+        """Two-body sensor lever arm ``L_eff = l1 + k1 + (I2 + m2 l2^2)/(m2 l2)``, m.
+
+        The pendulum held at null senses ``L_eff theta1''/g`` (ERRATA.md).
+        """
+        m = self.mass
+        return m.l1 + m.k1 + (m.I2 + m.m2 * m.l2 ** 2) / (m.m2 * m.l2)
 
     # ----- alternative parameter sets -----
     @classmethod

@@ -1,0 +1,138 @@
+"""Lever-arm compensation: the rotor's angular acceleration taken out of the sensed tilt.
+
+At ``L`` from the rotor axis the accelerometer senses ``theta1 + L theta1''/g``
+(ERRATA.md), so the loop is blind at ``sqrt(g/L)``. The rotor's angular
+acceleration can be estimated from signals the GREE measures: the motor
+current ``i`` and the encoder angle ``beta`` through the friction model::
+
+    theta1''_est = (k_tau i + T_f(beta, beta')) / J
+
+(Eq. 4b without its gravity term ``-M g sin(theta1)``, which needs the
+unknown ``theta1``, and without the base-acceleration torque, which needs a
+second accelerometer). :class:`LeverArmCompensator` passes ``L
+theta1''_est / g`` through a copy of the accelerometer's critically damped
+second order and subtracts it from the accelerometer's voltage and rate::
+
+    a'' + 2 p a' + p^2 a = p^2 SF L theta1''_est / g
+    y_c = y - a,     y_c' = y' - a'
+
+What is left is ``theta1 (1 - L M / J)``: a gain error of ``L M / J`` (0.6 %
+with Tables 1-2) instead of a pair of zeros on the imaginary axis; what base
+acceleration adds to the rotor's torque stays in the sensed tilt.
+"""
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from ._common import check_option, resolve_params
+from .friction import make_friction
+from .params import GreeParams
+
+#: The friction model the estimate uses, for each friction option of the
+#: plant. The hybrid Eq. 8 model's continuous twin (Dahl, i = 1) gives the
+#: same torque without events.
+ESTIMATOR_FRICTION = {"none": "none", "linear": "linear", "dahl": "dahl",
+                      "hybrid": "dahl"}
+
+
+@TemplateSystem.define("LeverArmCompensator_")
+def LeverArmCompensator_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Subtracts the estimated ``L theta1''/g`` from the accelerometer output.
+
+        See the module docstring for the equations. ``lever_arm`` L (m) is
+        ``l1 + k1`` for the one-body rotor, ``L_eff = l1 + k1 + (I2 + m2
+        l2^2)/(m2 l2)`` for the two-body one; ``friction`` names the plant's
+        friction option (the estimate uses :data:`ESTIMATOR_FRICTION` of it).
+
+        .. pydrake_system::
+
+            name: LeverArmCompensator
+            input_ports:
+            - accelerometer_voltage
+            - accelerometer_voltage_rate
+            - motor_current
+            - encoder_angle
+            - relative_speed
+            output_ports:
+            - voltage
+            - voltage_rate
+
+        Ports (SI): accelerometer voltage y (V) and its rate (V/s); motor
+        current i (A); encoder angle beta (rad); ``relative_speed``
+        ``theta1' - eps' = -beta'`` (rad/s); ``voltage``, ``voltage_rate``
+        the compensated y_c (V) and y_c' (V/s).
+        """
+
+        def _construct(self, params: GreeParams | None = None,
+                       friction: str = "linear", lever_arm: float | None = None,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._params = resolve_params(params)
+            self._friction_kind = check_option("friction", friction,
+                                               tuple(ESTIMATOR_FRICTION))
+            self._model = make_friction(ESTIMATOR_FRICTION[friction], self._params)
+            p = self._params
+            self._lever = p.sensor_lever_arm if lever_arm is None else float(lever_arm)
+            self._gain = p.accelerometer.SF * self._lever / p.g
+            self._J = p.rotor_inertia
+            self._k_tau = p.motor.k_tau
+            self._pa = p.p_accel
+            nz = self._model.num_states
+            self._y = self.DeclareVectorInputPort("accelerometer_voltage", 1)
+            self._yd = self.DeclareVectorInputPort("accelerometer_voltage_rate", 1)
+            self._i = self.DeclareVectorInputPort("motor_current", 1)
+            self._beta = self.DeclareVectorInputPort("encoder_angle", 1)
+            self._rel = self.DeclareVectorInputPort("relative_speed", 1)
+            init = np.concatenate([np.zeros(2),
+                                   np.array(self._model.initial_state(), float)])
+            self.DeclareContinuousState(BasicVector_[T](init))
+            self.DeclareVectorOutputPort(
+                "voltage", 1, self._calc_voltage,
+                prerequisites_of_calc={self.xc_ticket(), self._y.ticket()})
+            self.DeclareVectorOutputPort(
+                "voltage_rate", 1, self._calc_rate,
+                prerequisites_of_calc={self.xc_ticket(), self._yd.ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._params, other._friction_kind,
+                            other._lever, converter=converter)
+
+        @property
+        def lever_arm(self) -> float:
+            return self._lever
+
+        def _bearing(self, context):
+            return self._beta.Eval(context)[0], -self._rel.Eval(context)[0]
+
+        def theta1_ddot_estimate(self, context):
+            """``(k_tau i + T_f) / J`` (rad/s^2)."""
+            x = context.get_continuous_state_vector().CopyToVector()
+            beta, beta_dot = self._bearing(context)
+            T_f = self._model.torque(beta, beta_dot, x[2:], [])
+            return (self._k_tau * self._i.Eval(context)[0] + T_f) / self._J
+
+        def _calc_voltage(self, context, output):
+            a = context.get_continuous_state_vector().GetAtIndex(0)
+            output.SetAtIndex(0, self._y.Eval(context)[0] - a)
+
+        def _calc_rate(self, context, output):
+            ad = context.get_continuous_state_vector().GetAtIndex(1)
+            output.SetAtIndex(0, self._yd.Eval(context)[0] - ad)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            x = context.get_continuous_state_vector().CopyToVector()
+            pa = self._pa
+            add = (pa * pa * (self._gain * self.theta1_ddot_estimate(context) - x[0])
+                   - 2.0 * pa * x[1])
+            beta, beta_dot = self._bearing(context)
+            zdot = list(self._model.derivatives(beta, beta_dot, x[2:], []))
+            derivatives.get_mutable_vector().SetFromVector(np.array([x[1], add] + zdot))
+
+    return Impl
+
+
+LeverArmCompensator = LeverArmCompensator_[None]
