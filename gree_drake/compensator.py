@@ -28,7 +28,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from ._common import check_option, resolve_params
 from .friction import make_friction
-from .params import GreeParams
+from .params import GreeParams, _check_value
 
 #: The friction model the estimate uses, for each friction option of the
 #: plant. The hybrid Eq. 8 model's continuous twin (Dahl, i = 1) gives the
@@ -43,7 +43,9 @@ def LeverArmCompensator_(T):
     class Impl(LeafSystem_[T]):
         """Subtracts the estimated ``L theta1''/g`` from the accelerometer output.
 
-        See the module docstring for the equations. ``lever_arm`` L (m) is
+        See the module docstring for the equations; ``gain`` (kappa,
+        default 1) scales what is subtracted, ``a'' + 2 p a' + p^2 a = kappa
+        p^2 SF L theta1''_est / g``. ``lever_arm`` L (m) is
         ``l1 + k1`` for the one-body rotor, ``L_eff = l1 + k1 + (I2 + m2
         l2^2)/(m2 l2)`` for the two-body one; ``friction`` names the plant's
         friction option (the estimate uses :data:`ESTIMATOR_FRICTION` of it).
@@ -69,7 +71,7 @@ def LeverArmCompensator_(T):
 
         def _construct(self, params: GreeParams | None = None,
                        friction: str = "linear", lever_arm: float | None = None,
-                       converter=None):
+                       gain: float = 1.0, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self._params = resolve_params(params)
             self._friction_kind = check_option("friction", friction,
@@ -77,7 +79,8 @@ def LeverArmCompensator_(T):
             self._model = make_friction(ESTIMATOR_FRICTION[friction], self._params)
             p = self._params
             self._lever = p.sensor_lever_arm if lever_arm is None else float(lever_arm)
-            self._gain = p.accelerometer.SF * self._lever / p.g
+            self._kappa = _check_value("compensation_gain", gain, "positive")
+            self._gain = self._kappa * p.accelerometer.SF * self._lever / p.g
             self._J = p.rotor_inertia
             self._k_tau = p.motor.k_tau
             self._pa = p.p_accel
@@ -99,7 +102,7 @@ def LeverArmCompensator_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._params, other._friction_kind,
-                            other._lever, converter=converter)
+                            other._lever, other._kappa, converter=converter)
 
         @property
         def lever_arm(self) -> float:

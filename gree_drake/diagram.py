@@ -91,7 +91,9 @@ class ModelOptions:
     - ``compensation``: ``"none"`` or ``"lever_arm"``: subtract the rotor's
       estimated angular acceleration from the sensed tilt
       (:class:`gree_drake.compensator.LeverArmCompensator`; needs
-      ``sensor="physical"``).
+      ``sensor="physical"``); ``compensation_gain`` (kappa, default 1)
+      scales the subtracted estimate: kappa < 1 under-subtracts on purpose,
+      so that a model error cannot flip the sign of what remains.
     """
 
     fidelity: str = "full"
@@ -100,6 +102,7 @@ class ModelOptions:
     friction: str = "linear"
     rotor: str = "one_body"
     compensation: str = "none"
+    compensation_gain: float = 1.0
 
     def validate(self) -> None:
         for name, allowed in (("fidelity", FIDELITIES), ("sensor", SENSOR_MODELS),
@@ -118,6 +121,8 @@ class ModelOptions:
             raise ValueError(
                 "rotor: 'two_body' models the accelerometer's own pendulum and "
                 "servo, so it needs fidelity='full' and sensor='physical'")
+        from .params import _check_value
+        _check_value("compensation_gain", self.compensation_gain, "positive")
         if self.compensation != "none" and self.sensor != "physical":
             raise ValueError(
                 "compensation: 'lever_arm' removes what the physical sensor "
@@ -129,7 +134,8 @@ def build_gree_diagram(params: GreeParams | None = None,
                        fidelity: str = "full", sensor: str = "ideal",
                        back_emf: str = "relative", friction: str = "linear",
                        rotor: str = "one_body", compensation: str = "none",
-                       controller=None, break_loop: bool = False,
+                       compensation_gain: float = 1.0, controller=None, break_loop: bool = False,
+                       estimator_params: GreeParams | None = None,
                        name: str = "GREE"):
     """Wire the GREE blocks into a Drake ``Diagram``.
 
@@ -143,6 +149,9 @@ def build_gree_diagram(params: GreeParams | None = None,
     port ``voltage_command`` to use in place of the PID (``gains`` is then
     ignored).
 
+    ``estimator_params``: the parameters the lever-arm compensator believes
+    (default ``params``), to study what model error does to the remedy.
+
     ``break_loop=True`` opens the loop at the controller output for loop
     analysis: the motor's voltage command becomes the input
     ``motor_voltage_command`` and the controller's output the output
@@ -155,7 +164,8 @@ def build_gree_diagram(params: GreeParams | None = None,
     p = GreeParams() if params is None else params
     p.validate()
     opts = ModelOptions(fidelity=fidelity, sensor=sensor, back_emf=back_emf,
-                        friction=friction, rotor=rotor, compensation=compensation)
+                        friction=friction, rotor=rotor, compensation=compensation,
+                        compensation_gain=compensation_gain)
     opts.validate()
     full = opts.fidelity == "full"
     two_body = opts.rotor == "two_body"
@@ -213,9 +223,11 @@ def build_gree_diagram(params: GreeParams | None = None,
                   accel.GetInputPort("tilt_rate"))
     sensed = accel
     if opts.compensation == "lever_arm":
+        pe = p if estimator_params is None else estimator_params
         comp = b.AddNamedSystem("compensator", LeverArmCompensator(
-            p, friction=opts.friction,
-            lever_arm=p.effective_lever_arm if two_body else p.sensor_lever_arm))
+            pe, friction=opts.friction,
+            lever_arm=pe.effective_lever_arm if two_body else pe.sensor_lever_arm,
+            gain=opts.compensation_gain))
         b.Connect(accel.GetOutputPort("voltage"),
                   comp.GetInputPort("accelerometer_voltage"))
         b.Connect(accel.GetOutputPort("voltage_rate"),

@@ -1,8 +1,9 @@
 """Closed-loop simulation of the GREE, and the ``python -m gree_drake.simulate`` command.
 
-The elevation input is a constant elevation ``eps0`` plus an optional
-sinusoidal jitter ``A sin(2 pi f t)``; the base acceleration is zero (antenna
-vibration inputs and the report's Section IV scenarios are issue 5's work).
+The elevation input is an :class:`gree_drake.sources.ElevationInput`
+(constant elevation or a constant rate, a smooth step, sinusoidal jitter); the
+base vibration is zero (antenna vibration records and the report's Section
+IV scenarios are still to come).
 
 A Drake simulator monitor checks every step: all states finite, the
 elevation error within ``error_bound`` rad, and wall time within
@@ -32,14 +33,15 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import (ConstantVectorSource, Multiplexer, Sine,
-                                        VectorLogSink, Adder)
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from .diagram import ModelOptions, build_gree_diagram
+from .lead_pid import LeadPid, LeadPidDesign, design_lead_pid
+from .sources import ElevationInput, ElevationSource
 from .friction import FRICTION_MODELS
 from .rotor import ROTOR_MODELS
 from .params import GreeParams, _check_value
-from .pid import PidGains, design_pid
+from .pid import Pid, PidGains, design_pid
 
 RAD_TO_MDEG = 180.0 / math.pi * 1e3
 
@@ -59,24 +61,6 @@ FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
 class SimulationDivergedError(RuntimeError):
     """The closed loop left its bounds, produced a non-finite state, or ran
     past its wall-clock budget."""
-
-
-@dataclass
-class ElevationInput:
-    """Elevation ``eps(t) = eps0 + A sin(2 pi f t)``.
-
-    ``eps0`` rad; ``jitter_amplitude`` A, rad; ``jitter_hz`` f, Hz.
-    """
-
-    eps0: float = math.radians(45.0)
-    jitter_amplitude: float = 1e-4
-    jitter_hz: float = 20.0
-
-    def validate(self) -> None:
-        _check_value("elevation.eps0", self.eps0, "real")
-        _check_value("elevation.jitter_amplitude", self.jitter_amplitude,
-                     "nonnegative")
-        _check_value("elevation.jitter_hz", self.jitter_hz, "positive")
 
 
 @dataclass
@@ -125,30 +109,33 @@ class SimulationResult:
     summary: dict = field(default_factory=dict)
 
 
-def _elevation_source(b: DiagramBuilder, elev: ElevationInput):
-    """[eps, eps', eps''] = eps0 + A sin(w t) and its derivatives."""
-    w = 2.0 * math.pi * elev.jitter_hz
-    sine = b.AddNamedSystem("jitter", Sine(elev.jitter_amplitude, w, 0.0, 1))
-    mux = b.AddNamedSystem("jitter_mux", Multiplexer([1, 1, 1]))
-    for i in range(3):
-        b.Connect(sine.get_output_port(i), mux.get_input_port(i))
-    offset = b.AddNamedSystem("elevation0", ConstantVectorSource(
-        np.array([elev.eps0, 0.0, 0.0])))
-    add = b.AddNamedSystem("elevation_sum", Adder(2, 3))
-    b.Connect(mux.get_output_port(), add.get_input_port(0))
-    b.Connect(offset.get_output_port(), add.get_input_port(1))
-    return add.get_output_port()
+def make_controller(params: GreeParams, controller=None):
+    """A controller System from a spec: ``None`` (the report's PID, Eq. 12),
+    ``PidGains`` or a 3-tuple, a :class:`LeadPidDesign`, the names
+    ``"pid"`` / ``"lead_pid"`` (their default designs), or a System."""
+    if controller is None or controller == "pid":
+        return Pid(design_pid(params))
+    if controller == "lead_pid":
+        return LeadPid(design_lead_pid(params))
+    if isinstance(controller, LeadPidDesign):
+        return LeadPid(controller)
+    if isinstance(controller, (PidGains, tuple, list)):
+        return Pid(PidGains(*controller))
+    if isinstance(controller, str):
+        raise ValueError(f"controller: unknown {controller!r} (one of pid, lead_pid)")
+    return controller
 
 
-def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
+def simulate(params: GreeParams | None = None, controller=None,
              options: ModelOptions | None = None,
              elevation: ElevationInput | None = None,
              settings: SimulationSettings | None = None) -> SimulationResult:
     """Simulate the closed loop from rest under the elevation input.
 
-    With ``friction="linear"`` the spring's rest angle is set to ``eps0``:
-    the bearing is relaxed where the run starts (Eq. 9 is a linearization
-    about the friction state, not a spring to the housing's zero).
+    ``controller``: see :func:`make_controller`. With ``friction="linear"``
+    the spring's rest angle is set to ``eps0``: the bearing is relaxed where
+    the run starts (Eq. 9 is a linearization about the friction state, not a
+    spring to the housing's zero).
     """
     p = (GreeParams() if params is None else params).copy()
     opts = ModelOptions() if options is None else options
@@ -157,11 +144,13 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
     p.validate(), opts.validate(), elev.validate(), st.validate()
     if opts.friction == "linear":
         p.friction.spring_rest_angle = elev.eps0
-    gains = design_pid(p) if gains is None else PidGains(*gains)
+    ctrl = make_controller(p, controller)
 
     b = DiagramBuilder()
-    gree = b.AddNamedSystem("gree", build_gree_diagram(p, gains, **asdict(opts)))
-    eps_port = _elevation_source(b, elev)
+    gree = b.AddNamedSystem("gree", build_gree_diagram(p, controller=ctrl,
+                                                       **asdict(opts)))
+    eps_port = b.AddNamedSystem("elevation_source",
+                                ElevationSource(elev)).get_output_port()
     b.Connect(eps_port, gree.GetInputPort("elevation"))
     vib = b.AddNamedSystem("no_vibration", ConstantVectorSource(np.zeros(2)))
     b.Connect(vib.get_output_port(), gree.GetInputPort("base_vibration"))
@@ -215,9 +204,9 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
         m = re.search(r'failed with message: "(.*)"', msg, re.S)
         reason = m.group(1) if m else msg
         raise SimulationDivergedError(
-            f"simulation stopped: {reason}. Model {asdict(opts)} with PID "
-            f"{tuple(round(g, 6) for g in gains)}; check the closed-loop poles "
-            "with gree_drake.analysis.closed_loop_poles (the report's PID is "
+            f"simulation stopped: {reason}. Model {asdict(opts)} with "
+            f"{_describe(ctrl)}; check the closed-loop poles with "
+            "gree_drake.analysis.closed_loop_poles (the report's PID is "
             "unstable on the full model).") from None
     wall = time.monotonic() - wall0
 
@@ -232,7 +221,7 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
     summary = {
         "model": asdict(opts),
         "params": _params_summary(p),
-        "pid_gains": dict(zip(PidGains._fields, map(float, gains))),
+        "controller": _describe(ctrl),
         "elevation": asdict(elev),
         "integrator": st.integrator,
         "accuracy": st.accuracy if error_controlled else None,
@@ -251,6 +240,17 @@ def simulate(params: GreeParams | None = None, gains: PidGains | None = None,
     }
     return SimulationResult(t=t, eps=eps_data.data()[0], signals=signals,
                             summary=summary)
+
+
+def _describe(ctrl) -> str:
+    if isinstance(ctrl, Pid):
+        return "PID " + ", ".join(f"{k}={v:.6g}" for k, v in ctrl.gains._asdict().items())
+    if isinstance(ctrl, LeadPid):
+        g = ctrl.design.gains
+        leads = "; ".join(f"({z:.6g}, {p:.6g})" for z, p in ctrl.design.leads)
+        return (f"lead PID b1={g.b1:.6g}, b0={g.b0:.6g}, b_minus1={g.b_minus1:.6g}, "
+                f"lead (zero, pole) rad/s {leads}")
+    return type(ctrl).__name__
 
 
 def _params_summary(p: GreeParams) -> dict:
@@ -277,6 +277,7 @@ def write_outputs(result: SimulationResult, out_dir: str) -> None:
 
 def _table(summary: dict) -> str:
     rows = [("model", ", ".join(f"{k}={v}" for k, v in summary["model"].items())),
+            ("controller", summary["controller"]),
             ("elevation", "eps0 = {:.4g} deg, jitter {:.3g} rad at {:.3g} Hz".format(
                 math.degrees(summary["elevation"]["eps0"]),
                 summary["elevation"]["jitter_amplitude"],
@@ -308,6 +309,9 @@ def main(argv=None) -> int:
                     default="relative")
     ap.add_argument("--friction", choices=FRICTION_MODELS, default="linear")
     ap.add_argument("--rotor", choices=ROTOR_MODELS, default="one_body")
+    ap.add_argument("--compensation", choices=("none", "lever_arm"), default="none")
+    ap.add_argument("--controller", choices=("pid", "lead_pid"), default="pid",
+                    help="the report's PID or the full-model lead PID")
     ap.add_argument("--pid-hz", type=float, nargs=3, metavar=("F1", "F2", "F3"),
                     default=(0.01, 500.0, 500.0),
                     help="Eq. 12 closed-loop break frequencies, Hz")
@@ -321,11 +325,12 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     try:
         p = GreeParams.from_yaml(a.params) if a.params else GreeParams()
-        gains = design_pid(p, a.pid_hz)
+        ctrl = (design_pid(p, a.pid_hz) if a.controller == "pid"
+                else design_lead_pid(p, a.pid_hz))
         result = simulate(
-            p, gains, ModelOptions(fidelity=a.fidelity, sensor=a.sensor,
-                                   back_emf=a.back_emf, friction=a.friction,
-                                   rotor=a.rotor),
+            p, ctrl, ModelOptions(fidelity=a.fidelity, sensor=a.sensor,
+                                  back_emf=a.back_emf, friction=a.friction,
+                                  rotor=a.rotor, compensation=a.compensation),
             ElevationInput(eps0=math.radians(a.elevation_deg),
                            jitter_amplitude=a.jitter_rad, jitter_hz=a.jitter_hz),
             SimulationSettings(duration=a.duration, accuracy=a.accuracy))

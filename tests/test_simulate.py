@@ -125,3 +125,50 @@ def test_hybrid_closed_loop_chatter_finishes():
     base = _jitter_run("dahl", amplitude=1e-9, f=300.0, duration=0.1)
     extra = r.summary["integrator_steps"] - base.summary["integrator_steps"]
     assert extra < 40 * 60
+
+
+def _step_and_jitter():
+    return ElevationInput(eps0=0.5, step_amplitude=1e-3, step_time=0.05,
+                          step_rise_time=0.01, jitter_amplitude=1e-4, jitter_hz=20.0)
+
+
+def test_lead_pid_holds_a_step_and_jitter_on_the_nonlinear_full_model():
+    """Issue 4: the new design around the nonlinear Fig. 7 model with Dahl
+    friction, a smooth 1 mrad elevation step and 1e-4 rad of 20 Hz jitter.
+
+    The error stays at the -80 dB level of the linear design (1e-3 rad x
+    1e-4 = 1e-7 rad), settles after the step, and the report's PID on the same
+    model diverges."""
+    p = GreeParams()
+    p.mass.l0 = 0.0
+    opts = ModelOptions(fidelity="full", friction="dahl")
+    r = simulate(p, "lead_pid", opts, _step_and_jitter(),
+                 SimulationSettings(duration=0.3, integrator="radau3", accuracy=1e-6))
+    e = r.signals["elevation_error"]
+    assert np.all(np.isfinite(e))
+    assert np.max(np.abs(e)) < 1e-7
+    late = r.t > 0.2
+    # After the step only the jitter's response remains: ~ |theta1/eps(20 Hz)| A.
+    from gree_drake.lead_pid import LeadPid, design_lead_pid
+    d = build_gree_diagram(p, controller=LeadPid(design_lead_pid(p)), friction="dahl")
+    jitter_gain = abs(frequency_response(d, [20.0], elevation=0.5).response[0])
+    assert np.max(np.abs(e[late])) == pytest.approx(jitter_gain * 1e-4, rel=0.2)
+    with pytest.raises(SimulationDivergedError):
+        simulate(p, "pid", opts, _step_and_jitter(),
+                 SimulationSettings(duration=0.3, integrator="radau3"))
+
+
+def test_lead_pid_with_compensated_physical_sensor_on_the_nonlinear_model():
+    """The delivered remedy in the nonlinear loop (Dahl friction), 0.05 s: it
+    holds the step's start and the jitter at the same 1e-7 rad level."""
+    p = GreeParams()
+    p.mass.l0 = 0.0
+    elev = _step_and_jitter()
+    elev.step_time = 0.02
+    r = simulate(p, "lead_pid", ModelOptions(fidelity="full", friction="dahl",
+                                             sensor="physical",
+                                             compensation="lever_arm"),
+                 elev, SimulationSettings(duration=0.05, integrator="radau3",
+                                          accuracy=1e-6, max_wall_seconds=300))
+    e = r.signals["elevation_error"]
+    assert np.all(np.isfinite(e)) and np.max(np.abs(e)) < 1e-7

@@ -1,0 +1,166 @@
+"""The design summary: ``python -m gree_drake.design_report [--plots DIR]``.
+
+Prints, in Markdown, the report's design and the full-model design side by
+side on every fidelity, the lever-arm study and the mounting-offset study.
+The README's design summary is this output (``tests/test_design_report.py``
+checks that they agree); ``--plots DIR`` also writes the figures.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from . import studies
+from .lead_pid import design_lead_pid
+from .params import GreeParams
+
+BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
+END = "<!-- design-summary:end -->"
+
+LEVER_ARMS_M = (1e-3, 1e-4, 1e-5, 1e-6)
+MOUNT_OFFSETS_M = (0.01, 0.1, 1.0)
+
+
+def _num(x, fmt="{:.1f}"):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    if math.isinf(x):
+        return "none" if x > 0 else "-inf"
+    s = fmt.format(x)
+    return "0.0" if s in ("-0.0",) else s
+
+
+def _pole(q: complex) -> str:
+    return f"{q.real:.3g} {'+' if q.imag >= 0 else '-'} {abs(q.imag):.4g}j"
+
+
+def case_table(results) -> str:
+    rows = ["| design, model | stable | least damped pole (rad/s), zeta | PM (deg) "
+            "at crossover (Hz) | GM (dB) | Ms (dB) | error at 1 Hz (dB) | worst "
+            "error 0.01-100 Hz (dB) at (Hz) | error at sqrt(g/L) (dB) |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in results:
+        rows.append(
+            f"| {r.case.label} | {'yes' if r.stable else '**no**'} | "
+            f"{_pole(r.least_damped_pole)}, {r.min_damping:.2g} | "
+            f"{_num(r.phase_margin_deg)} at {_num(r.gain_crossover_hz, '{:.4g}')} | "
+            f"{_num(r.gain_margin_db)} | {_num(r.sensitivity_peak_db)} | "
+            f"{_num(r.error_1hz_db, '{:.2f}')} | "
+            f"{_num(r.worst_error_band_db, '{:.2f}')} at "
+            f"{_num(r.worst_error_hz, '{:.3g}')} | "
+            f"{_num(r.error_lever_arm_db, '{:.2f}')} |")
+    return "\n".join(rows)
+
+
+def robustness_table(rob: dict) -> str:
+    gains = sorted({k[0] for k in rob}, reverse=True)
+    arms = sorted({k[1] for k in rob}, reverse=True)
+    errs = sorted({k[2] for k in rob})
+    rows = ["| kappa | L | " + " | ".join(f"{e:+.0e}" if e else "exact"
+                                        for e in errs) + " |",
+            "| --- | --- | " + " | ".join("---" for _ in errs) + " |"]
+    for kappa in gains:
+        for L in arms:
+            cells = []
+            for e in errs:
+                v = rob[(kappa, L, e)]
+                cells.append("unstable" if v is None else f"{v:.1f}")
+            rows.append(f"| {kappa:g} | {L * 1e3:g} mm | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def summary_markdown(params: GreeParams | None = None) -> str:
+    p = studies.on_axis_params(params)
+    results = [studies.evaluate(c, p) for c in studies.CASES]
+    des = design_lead_pid(p)
+    g = des.gains
+    (zm, pm), (za, pa), _ = des.leads
+    L = p.sensor_lever_arm
+    f_lever = math.sqrt(p.g / L) / (2 * math.pi)
+    sweep = studies.lever_arm_sweep(LEVER_ARMS_M, p)
+    mount = studies.mounting_offset_floor(MOUNT_OFFSETS_M, [1.0, 20.0], p)
+    l0_max = studies.largest_mounting_offset(math.radians(1e-3), 0.01, 20.0, p.g)
+    w20 = 2 * math.pi * 20.0
+    tilt_1m = 1.0 * w20 ** 2 / p.g * 0.01
+    lines = [
+        BEGIN,
+        "Tables 1-2, GREE on the elevation axis (`l0 = 0`), Drake's linearization at "
+        "rest; margins of the loop broken at the controller output "
+        "(`analysis.margins`). GM is the gain rise to instability ('none': no "
+        "phase crossover with |L| < 1).",
+        "",
+        case_table(results),
+        "",
+        f"The lead PID (`lead_pid.design_lead_pid`): Eq. 12's PID at 0.01/500/500 Hz "
+        f"(b1 = {g.b1:.4g}, b0 = {g.b0:.4g}, b_-1 = {g.b_minus1:.4g}) followed by a "
+        f"lead with its zero on the motor pole ({zm:.4g} rad/s) and its pole at "
+        f"{pm:.4g} rad/s, and two with their zeros on the accelerometer's double pole "
+        f"({za:.4g} rad/s) and their poles at {pa:.4g} rad/s.",
+        "",
+        f"Lever arm. With the accelerometer {L * 1e3:.0f} mm off the rotor axis the "
+        f"sensed tilt includes L theta1''/g and the loop is blind at sqrt(g/L) = "
+        f"{f_lever:.3g} Hz. Moving the accelerometer onto the axis helps only at the "
+        "micrometre scale; worst error over 0.01-100 Hz of the lead PID with the "
+        "physical sensor, by L: " + ", ".join(
+            f"{Lv * 1e3:g} mm: {v:.1f} dB" for Lv, v in zip(sweep["lever_arm_m"],
+                                                         sweep["none"]))
+        + ". Lever-arm compensation (`compensation=\"lever_arm\"`: the rotor's "
+        "acceleration estimated from motor current and encoder angle through the "
+        "friction model, passed through the sensor's second order and subtracted) "
+        "gives " + ", ".join(f"{v:.1f} dB" for v in sweep["lever_arm"])
+        + " at the same L.",
+        "",
+        "The compensation cancels a term L w^2/g times the tilt (600 at the 1 kHz "
+        "crossover for L = 15 mm), so it needs the rotor's acceleration almost "
+        "exactly. Worst error over 0.01-100 Hz (dB; 'unstable' where a pole is in "
+        "the right half plane) when the estimator's rotor inertia is off by the "
+        "relative error in the column head, for compensation gain kappa (1: full, "
+        "0.99: deliberately 1 % short, so an error cannot flip the sign of the "
+        "remainder) and lever arm L:",
+        "",
+        robustness_table(studies.compensation_robustness(params=p)),
+        "",
+        "So at the report's 15 mm the remedy works only with an exact model (the "
+        "two-body rotor, whose pendulum the one-body estimate leaves out by 3e-6, "
+        "is unstable with it). What holds up: the accelerometer's effective lever "
+        "arm within 0.1 mm of the rotor axis and the compensation at kappa = 0.99.",
+        "",
+        "Mounting offset. At l0 from the elevation axis the accelerometer senses the "
+        "tangential acceleration l0 eps'' as tilt, about l0 w^2/g of the motion; no "
+        "controller removes it. Lead PID, physical sensor, compensated, |theta1/eps| "
+        "at 1 Hz and 20 Hz: " + "; ".join(
+            f"l0 = {l0:g} m: {r[0]:.1f} dB, {r[1]:.1f} dB (floor l0 w^2/g: "
+            f"{fl[0]:.1f}, {fl[1]:.1f} dB)"
+            for l0, r, fl in zip(mount["l0_m"], mount["response_db"],
+                                 mount["floor_db"]))
+        + f". The report's jitter, 0.01 rad at 20 Hz, at l0 = 1 m is an apparent "
+        f"tilt of {tilt_1m:.1f} rad in this linear model ({tilt_1m:.1f} g "
+        f"tangential; a real accelerometer saturates): the GREE cannot read "
+        f"elevation there. Keeping its "
+        f"error under 1 mdeg needs l0 < {l0_max * 1e6:.2f} um.",
+        END,
+    ]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m gree_drake.design_report",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--plots", metavar="DIR",
+                    help="also write fig11.png, lever_arm.png, mounting_offset.png")
+    a = ap.parse_args(argv)
+    print(summary_markdown())
+    if a.plots:
+        from . import plots
+        import os
+        for name, fn in (("fig11.png", plots.fig11), ("lever_arm.png", plots.lever_arm),
+                         ("mounting_offset.png", plots.mounting_offset)):
+            print("wrote", fn(os.path.join(a.plots, name)), file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,54 @@
+"""The design summary: the README's copy is the generator's output; figures; studies."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+from gree_drake import GreeParams
+from gree_drake import design_report, plots, studies
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_readme_design_summary_is_the_generated_one():
+    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+        readme = f.read()
+    start = readme.index(design_report.BEGIN)
+    end = readme.index(design_report.END) + len(design_report.END)
+    assert readme[start:end] == design_report.summary_markdown(), (
+        "README's design summary is stale: paste `python -m gree_drake.design_report`")
+
+
+def test_mounting_offset_floor_is_l0_w2_over_g():
+    """Within the loop's band the compensated GREE nulls the apparent tilt:
+    |theta1/eps| = l0 w^2 cos(eps)/g (to 0.2 dB at 20 Hz)."""
+    for eps0 in (0.0, 0.7):
+        d = studies.mounting_offset_floor([0.1, 1.0], [20.0], elevation=eps0)
+        assert d["response_db"][:, 0] == pytest.approx(d["floor_db"][:, 0], abs=0.2)
+    w = 2 * math.pi * 20.0
+    g = GreeParams().g
+    l0 = studies.largest_mounting_offset(math.radians(1e-3), 0.01, 20.0, g)
+    # independent: 1 mdeg = l0 w^2 A / g  ->  l0 = 1.745e-5 g / (w^2 0.01)
+    assert l0 == pytest.approx(math.radians(1e-3) * g / (w * w * 0.01), rel=1e-12)
+    assert l0 == pytest.approx(1.08e-6, abs=0.005e-6)
+
+
+def test_lever_arm_sweep_needs_micrometres_without_compensation():
+    d = studies.lever_arm_sweep([1e-3, 1e-5])
+    assert d["none"][0] > -75.0 > d["none"][1] - 0.2      # 1 mm fails, 10 um ~ meets
+    assert np.all(d["lever_arm"] < -79.0)
+
+
+def test_figures_are_written(tmp_path):
+    data = studies.fig11_data(studies.log_grid(1e-3, 5e3, 40))
+    for name, fn, kw in (("fig11.png", plots.fig11, {"data": data}),
+                         ("lever.png", plots.lever_arm,
+                          {"data": studies.lever_arm_sweep([1e-4, 1e-2])}),
+                         ("mount.png", plots.mounting_offset,
+                          {"data": studies.mounting_offset_floor(
+                              [0.0, 1.0], studies.log_grid(0.1, 10, 10))})):
+        path = fn(str(tmp_path / name), **kw)
+        with open(path, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+        assert os.path.getsize(path) > 10_000
