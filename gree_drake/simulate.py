@@ -38,6 +38,7 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 from .diagram import ModelOptions, build_gree_diagram
 from .lead_pid import LeadPid, LeadPidDesign, design_lead_pid
 from .sources import ElevationInput, ElevationSource
+from .vibration import UNITS, vibration_source
 from .friction import FRICTION_MODELS
 from .rotor import ROTOR_MODELS
 from .params import GreeParams, _check_value
@@ -60,7 +61,13 @@ FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
 
 class SimulationDivergedError(RuntimeError):
     """The closed loop left its bounds, produced a non-finite state, or ran
-    past its wall-clock budget."""
+    past its wall-clock budget. ``result`` holds what was simulated until then;
+    ``reason`` is ``"diverged"`` or ``"wall_budget"``."""
+
+    def __init__(self, message, result=None, reason="diverged"):
+        super().__init__(message)
+        self.result = result
+        self.reason = reason
 
 
 @dataclass
@@ -74,7 +81,9 @@ class SimulationSettings:
     ``0.01 x event_accuracy`` s (1 us by default; a reversal isolated that
     closely moves the torque by ~1e-8 Tc at the report's jitter);
     ``max_step`` s (the step of a fixed-step scheme); ``log_period`` s; ``error_bound`` rad, the elevation error
-    past which the run is stopped as diverged; ``max_wall_seconds`` s.
+    past which the run is stopped as diverged; ``current_bound`` A, the
+    motor current likewise (a runaway loop shows there first);
+    ``max_wall_seconds`` s.
     """
 
     duration: float = 2.0
@@ -84,6 +93,7 @@ class SimulationSettings:
     max_step: float = 1e-3
     log_period: float = 1e-3
     error_bound: float = 0.1
+    current_bound: float = 100.0
     max_wall_seconds: float = 600.0
 
     def validate(self) -> None:
@@ -93,7 +103,7 @@ class SimulationSettings:
                              f"(one of {', '.join(GetIntegrationSchemes())})")
         for name, rule in (("duration", "positive"), ("accuracy", "positive"),
                            ("event_accuracy", "positive"),
-                           ("max_step", "positive"),
+                           ("max_step", "positive"), ("current_bound", "positive"),
                            ("log_period", "positive"), ("error_bound", "positive"),
                            ("max_wall_seconds", "positive")):
             _check_value(f"settings.{name}", getattr(self, name), rule)
@@ -129,10 +139,14 @@ def make_controller(params: GreeParams, controller=None):
 def simulate(params: GreeParams | None = None, controller=None,
              options: ModelOptions | None = None,
              elevation: ElevationInput | None = None,
-             settings: SimulationSettings | None = None) -> SimulationResult:
+             settings: SimulationSettings | None = None,
+             vibration=None, progress: bool = False) -> SimulationResult:
     """Simulate the closed loop from rest under the elevation input.
 
-    ``controller``: see :func:`make_controller`. With ``friction="linear"``
+    ``controller``: see :func:`make_controller`; ``vibration``: a
+    :class:`gree_drake.vibration.VibrationRecord` for the ``base_vibration``
+    input (None: no vibration); ``progress``: draw a progress bar on stderr
+    once the run has taken 2 s. With ``friction="linear"``
     the spring's rest angle is set to ``eps0``: the bearing is relaxed where
     the run starts (Eq. 9 is a linearization about the friction state, not a
     spring to the housing's zero).
@@ -152,8 +166,13 @@ def simulate(params: GreeParams | None = None, controller=None,
     eps_port = b.AddNamedSystem("elevation_source",
                                 ElevationSource(elev)).get_output_port()
     b.Connect(eps_port, gree.GetInputPort("elevation"))
-    vib = b.AddNamedSystem("no_vibration", ConstantVectorSource(np.zeros(2)))
+    if vibration is None:
+        vib = b.AddNamedSystem("no_vibration", ConstantVectorSource(np.zeros(2)))
+    else:
+        vib = b.AddNamedSystem("vibration", vibration_source(vibration))
     b.Connect(vib.get_output_port(), gree.GetInputPort("base_vibration"))
+    vib_log = b.AddNamedSystem("log_vibration", VectorLogSink(2, st.log_period))
+    b.Connect(vib.get_output_port(), vib_log.get_input_port())
     logs = {}
     for port, _ in LOGGED:
         sink = b.AddNamedSystem(f"log_{port}", VectorLogSink(1, st.log_period))
@@ -178,10 +197,14 @@ def simulate(params: GreeParams | None = None, controller=None,
 
     wall0 = time.monotonic()
     err_port = gree.GetOutputPort("elevation_error")
+    cur_port = gree.GetOutputPort("motor_current")
+    bar = _ProgressBar(st.duration, wall0) if progress else None
 
     def monitor(root_context):
         x = root_context.get_continuous_state_vector().CopyToVector()
         t = root_context.get_time()
+        if bar is not None:
+            bar.update(t)
         if not np.all(np.isfinite(x)):
             return EventStatus.Failed(diagram, f"non-finite state at t = {t:.6g} s")
         e = err_port.Eval(gree.GetMyContextFromRoot(root_context))[0]
@@ -189,6 +212,11 @@ def simulate(params: GreeParams | None = None, controller=None,
             return EventStatus.Failed(
                 diagram, f"elevation error {e:.4g} rad exceeds the bound "
                 f"{st.error_bound:g} rad at t = {t:.6g} s")
+        i = cur_port.Eval(gree.GetMyContextFromRoot(root_context))[0]
+        if abs(i) > st.current_bound:
+            return EventStatus.Failed(
+                diagram, f"motor current {i:.4g} A exceeds the bound "
+                f"{st.current_bound:g} A at t = {t:.6g} s")
         if time.monotonic() - wall0 > st.max_wall_seconds:
             return EventStatus.Failed(
                 diagram, f"wall-clock budget of {st.max_wall_seconds:g} s "
@@ -196,18 +224,17 @@ def simulate(params: GreeParams | None = None, controller=None,
         return EventStatus.Succeeded()
 
     sim.set_monitor(monitor)
+    failure = None
     try:
         sim.Initialize()         # the monitor runs here too
         sim.AdvanceTo(st.duration)
     except RuntimeError as e:
         msg = str(e)
         m = re.search(r'failed with message: "(.*)"', msg, re.S)
-        reason = m.group(1) if m else msg
-        raise SimulationDivergedError(
-            f"simulation stopped: {reason}. Model {asdict(opts)} with "
-            f"{_describe(ctrl)}; check the closed-loop poles with "
-            "gree_drake.analysis.closed_loop_poles (the report's PID is "
-            "unstable on the full model).") from None
+        failure = m.group(1) if m else msg
+    finally:
+        if bar is not None:
+            bar.close()
     wall = time.monotonic() - wall0
 
     eps_data = eps_log.FindLog(ctx)
@@ -219,6 +246,10 @@ def simulate(params: GreeParams | None = None, controller=None,
         reversals = int(gree.GetOutputPort("friction_reversals").Eval(
             gree.GetMyContextFromRoot(ctx))[0])
     summary = {
+        "status": "ok" if failure is None else (
+            "wall_budget" if "wall-clock" in failure else "diverged"),
+        "message": failure,
+        "simulated_s": float(ctx.get_time()),
         "model": asdict(opts),
         "params": _params_summary(p),
         "controller": _describe(ctrl),
@@ -228,18 +259,60 @@ def simulate(params: GreeParams | None = None, controller=None,
         "event_accuracy": st.event_accuracy,
         "max_step_s": st.max_step,
         "duration_s": st.duration,
-        "peak_error_mdeg": float(np.max(np.abs(err)) * RAD_TO_MDEG),
-        "rms_error_mdeg": float(np.sqrt(np.mean(err ** 2)) * RAD_TO_MDEG),
-        "peak_motor_voltage_V": float(np.max(np.abs(signals["motor_voltage"]))),
-        "peak_motor_current_A": float(np.max(np.abs(signals["motor_current"]))),
+        "peak_error_mdeg": _peak(err) * RAD_TO_MDEG,
+        "rms_error_mdeg": _rms(err) * RAD_TO_MDEG,
+        "peak_motor_voltage_V": _peak(signals["motor_voltage"]),
+        "peak_motor_current_A": _peak(signals["motor_current"]),
+        "vibration": None if vibration is None else {
+            "source": vibration.source, "rms_m_s2": list(vibration.rms())},
         "friction_reversals": reversals,
         "integrator_steps": int(integ.get_num_steps_taken()),
         "derivative_evaluations": int(integ.get_num_derivative_evaluations()),
         "wall_time_s": wall,
-        "real_time_factor": st.duration / wall if wall > 0 else math.inf,
+        "real_time_factor": (float(ctx.get_time()) / wall if wall > 0 else None),
     }
-    return SimulationResult(t=t, eps=eps_data.data()[0], signals=signals,
-                            summary=summary)
+    signals["vibration_ax"], signals["vibration_ay"] = vib_log.FindLog(ctx).data()
+    result = SimulationResult(t=t, eps=eps_data.data()[0], signals=signals,
+                              summary=summary)
+    if failure is not None:
+        raise SimulationDivergedError(
+            f"simulation stopped: {failure}. Model {asdict(opts)} with "
+            f"{_describe(ctrl)}. Likely cause: an unstable closed loop (check "
+            "gree_drake.analysis.closed_loop_poles; the report's PID is unstable on "
+            "the full model) or, with the physical sensor, an apparent tilt the "
+            "loop follows (l0 eps'' / g).", result=result,
+            reason=summary["status"])
+    return result
+
+
+def _peak(x) -> float | None:
+    return float(np.max(np.abs(x))) if len(x) else None
+
+
+def _rms(x) -> float | None:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else None
+
+
+class _ProgressBar:
+    """A one-line progress bar on stderr, shown once a run takes 2 s."""
+
+    def __init__(self, duration, wall0):
+        self.duration, self.wall0, self.last, self.shown = duration, wall0, 0.0, False
+
+    def update(self, t):
+        now = time.monotonic()
+        if now - self.wall0 < 2.0 or now - self.last < 0.2:
+            return
+        self.last, self.shown = now, True
+        frac = min(max(float(t) / self.duration, 0.0), 1.0)
+        n = int(30 * frac)
+        sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  "
+                         f"t = {float(t):.3f} s  wall {now - self.wall0:.0f} s")
+        sys.stderr.flush()
+
+    def close(self):
+        if self.shown:
+            sys.stderr.write("\n")
 
 
 def _describe(ctrl) -> str:
@@ -261,28 +334,119 @@ def _params_summary(p: GreeParams) -> dict:
     return d
 
 
-def write_outputs(result: SimulationResult, out_dir: str) -> None:
+NPZ_ROWS = 200_000
+"""Runs logging more rows than this write ``timeseries.npz`` instead of CSV."""
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_WALL_BUDGET = 0, 2, 3, 4
+
+
+def run_scenario(sc, progress: bool = False) -> SimulationResult:
+    """Simulate a :class:`gree_drake.scenarios.Scenario` (already validated).
+
+    Raises :class:`SimulationDivergedError` (with the partial result) if the
+    monitor stops the run, ``ValueError`` for bad inputs.
+    """
+    p = sc.params.copy()
+    if sc.controller.kind == "pid":
+        ctrl = design_pid(p, sc.controller.f_hz)
+    else:
+        ctrl = design_lead_pid(p, sc.controller.f_hz)
+    st = SimulationSettings(**asdict(sc.settings))
+    vib = scenario_vibration(sc)
+    result = simulate(p, ctrl, sc.model, sc.track.elevation_input(), st,
+                      vibration=vib, progress=progress)
+    result.summary = _with_scenario(result.summary, sc)
+    return result
+
+
+def scenario_vibration(sc):
+    """The vibration record a scenario runs with (None for ``kind: none``): the
+    synthetic one covers the run's duration plus two log periods."""
+    from .vibration import load_vibration
+
+    if sc.vibration.kind == "synthetic":
+        return sc.vibration.synthetic.record(sc.settings.duration
+                                             + 2 * sc.settings.log_period)
+    if sc.vibration.kind == "file":
+        return load_vibration(sc.vibration.file, sc.vibration.unit)
+    return None
+
+
+def _with_scenario(summary: dict, sc) -> dict:
+    return {"scenario": sc.name, "description": sc.description,
+            "assumptions": list(sc.assumptions), **summary}
+
+
+def write_outputs(result: SimulationResult, out_dir: str, scenario=None) -> list:
+    """summary.json, timeseries.csv (or .npz), response.png and config.yaml."""
     os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
+    written = []
+    path = os.path.join(out_dir, "summary.json")
+    with open(path, "w", encoding="utf-8") as f:
         json.dump(result.summary, f, indent=2)
-    with open(os.path.join(out_dir, "timeseries.csv"), "w", newline="",
-              encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(["time_s", "eps_rad"] + [col for _, col in LOGGED])
-        cols = [result.signals[port] for port, _ in LOGGED]
-        for k in range(len(result.t)):
-            w.writerow([f"{result.t[k]:.9g}", f"{result.eps[k]:.12g}"]
-                       + [f"{c[k]:.9g}" for c in cols])
+    written.append(path)
+    cols = {"time_s": result.t, "eps_rad": result.eps}
+    cols.update({col: result.signals[port] for port, col in LOGGED})
+    if len(result.t) > NPZ_ROWS:
+        path = os.path.join(out_dir, "timeseries.npz")
+        np.savez_compressed(path, **cols)
+    else:
+        path = os.path.join(out_dir, "timeseries.csv")
+        with open(path, "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f)
+            w.writerow(list(cols))
+            for k in range(len(result.t)):
+                w.writerow([repr(float(c[k])) for c in cols.values()])
+    written.append(path)
+    written.append(_response_plot(result, os.path.join(out_dir, "response.png")))
+    if scenario is not None:
+        path = os.path.join(out_dir, "config.yaml")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(scenario.to_yaml())
+        written.append(path)
+    return written
+
+
+def _response_plot(result: SimulationResult, path: str) -> str:
+    """Fig. 13 style: the disturbance above, the elevation error (mdeg) below."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result.t
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    if len(t):
+        ax1.plot(t, (result.eps - result.eps[0]) * 1e3, lw=0.8, label="elevation eps - eps(0), mrad")
+        ax1b = ax1.twinx()
+        ax1b.plot(t, result.signals["vibration_ax"], lw=0.6, color="C1", alpha=0.8,
+                  label="vibration x (down), m/s^2")
+        ax1b.plot(t, result.signals["vibration_ay"], lw=0.6, color="C2", alpha=0.8,
+                  label="vibration y (horizontal), m/s^2")
+        ax1b.set_ylabel("vibration, m/s^2")
+        ax1b.legend(loc="upper right", fontsize=7)
+        ax2.plot(t, result.signals["elevation_error"] * RAD_TO_MDEG, lw=0.8, color="k")
+    s = result.summary
+    ax1.set_ylabel("elevation, mrad")
+    ax1.legend(loc="upper left", fontsize=7)
+    ax1.set_title(f"scenario {s.get('scenario', '?')}: disturbance")
+    ax2.set_ylabel("elevation error, mdeg")
+    ax2.set_xlabel("time, s")
+    peak = s.get("peak_error_mdeg")
+    ax2.set_title("GREE elevation error" + (f" (peak {peak:.3g} mdeg)" if peak else "")
+                  + ("" if s.get("status") == "ok" else f" - run {s.get('status')}"))
+    ax2.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 def _table(summary: dict) -> str:
-    rows = [("model", ", ".join(f"{k}={v}" for k, v in summary["model"].items())),
+    rows = [("scenario", summary.get("scenario", "")),
+            ("model", ", ".join(f"{k}={v}" for k, v in summary["model"].items())),
             ("controller", summary["controller"]),
-            ("elevation", "eps0 = {:.4g} deg, jitter {:.3g} rad at {:.3g} Hz".format(
-                math.degrees(summary["elevation"]["eps0"]),
-                summary["elevation"]["jitter_amplitude"],
-                summary["elevation"]["jitter_hz"])),
-            ("duration", f"{summary['duration_s']:g} s"),
+            ("simulated", f"{summary['simulated_s']:.4g} of {summary['duration_s']:g} s"
+                          f" ({summary['status']})"),
             ("peak error", f"{summary['peak_error_mdeg']:.4g} mdeg"),
             ("rms error", f"{summary['rms_error_mdeg']:.4g} mdeg"),
             ("peak motor voltage", f"{summary['peak_motor_voltage_V']:.4g} V"),
@@ -290,58 +454,79 @@ def _table(summary: dict) -> str:
             ("friction reversals", str(summary["friction_reversals"])),
             ("integrator", f"{summary['integrator']}, accuracy {summary['accuracy']}, "
                            f"{summary['integrator_steps']} steps"),
-            ("wall time", f"{summary['wall_time_s']:.3g} s "
-                          f"({summary['real_time_factor']:.3g}x real time)")]
+            ("wall time", f"{summary['wall_time_s']:.3g} s"
+                          + (f" ({summary['real_time_factor']:.3g}x real time)"
+                             if summary["real_time_factor"] else ""))]
     w = max(len(k) for k, _ in rows)
-    return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+    out = "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+    if summary.get("assumptions"):
+        out += "\nrests on:\n" + "\n".join(f"  - {a}" for a in summary["assumptions"])
+    return out
 
 
 def main(argv=None) -> int:
+    from . import scenarios as scn
+
     ap = argparse.ArgumentParser(
         prog="python -m gree_drake.simulate",
-        description="Simulate the GREE closed loop under elevation jitter and "
-                    "report the elevation error.")
-    ap.add_argument("--params", metavar="FILE.yaml",
-                    help="GREE parameters (Tables 1-2 by default)")
-    ap.add_argument("--fidelity", choices=("reduced", "full"), default="reduced")
-    ap.add_argument("--sensor", choices=("ideal", "physical"), default="ideal")
-    ap.add_argument("--back-emf", choices=("relative", "absolute"),
-                    default="relative")
-    ap.add_argument("--friction", choices=FRICTION_MODELS, default="linear")
-    ap.add_argument("--rotor", choices=ROTOR_MODELS, default="one_body")
-    ap.add_argument("--compensation", choices=("none", "lever_arm"), default="none")
-    ap.add_argument("--controller", choices=("pid", "lead_pid"), default="pid",
-                    help="the report's PID or the full-model lead PID")
-    ap.add_argument("--pid-hz", type=float, nargs=3, metavar=("F1", "F2", "F3"),
-                    default=(0.01, 500.0, 500.0),
-                    help="Eq. 12 closed-loop break frequencies, Hz")
-    ap.add_argument("--elevation-deg", type=float, default=45.0)
-    ap.add_argument("--jitter-rad", type=float, default=1e-4,
-                    help="elevation jitter amplitude, rad")
-    ap.add_argument("--jitter-hz", type=float, default=20.0)
-    ap.add_argument("--duration", type=float, default=2.0, help="simulated s")
-    ap.add_argument("--accuracy", type=float, default=1e-6)
-    ap.add_argument("--out", default="gree_out", help="output folder")
+        description="Simulate the GREE on an antenna (the report's Section IV) and "
+                    "report how well it reads elevation. Exit codes: 0 done, 2 bad "
+                    "input, 3 diverged, 4 wall-clock budget exceeded (3 and 4 still "
+                    "write what was simulated).")
+    ap.add_argument("--scenario", choices=tuple(scn.SCENARIOS), default=None,
+                    help="built-in scenario (default: paper, or the config's name)")
+    ap.add_argument("--config", metavar="FILE.yaml",
+                    help="scenario YAML: any subset of the keys of config.yaml, on "
+                         "top of the scenario it names or --scenario")
+    ap.add_argument("--duration", type=float, metavar="S", help="simulated seconds")
+    ap.add_argument("--vibration", metavar="FILE",
+                    help="vibration record (CSV or NPZ: time, ax, ay)")
+    ap.add_argument("--vibration-unit", choices=tuple(UNITS), default=None,
+                    help="unit of the record's ax, ay (default m/s^2)")
+    ap.add_argument("--seed", type=int, metavar="N", help="synthetic vibration seed")
+    ap.add_argument("--out", default="gree_out", metavar="DIR",
+                    help="output folder (default ./gree_out)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
     try:
-        p = GreeParams.from_yaml(a.params) if a.params else GreeParams()
-        ctrl = (design_pid(p, a.pid_hz) if a.controller == "pid"
-                else design_lead_pid(p, a.pid_hz))
-        result = simulate(
-            p, ctrl, ModelOptions(fidelity=a.fidelity, sensor=a.sensor,
-                                  back_emf=a.back_emf, friction=a.friction,
-                                  rotor=a.rotor, compensation=a.compensation),
-            ElevationInput(eps0=math.radians(a.elevation_deg),
-                           jitter_amplitude=a.jitter_rad, jitter_hz=a.jitter_hz),
-            SimulationSettings(duration=a.duration, accuracy=a.accuracy))
-    except (ValueError, SimulationDivergedError, OSError) as e:
+        base = a.scenario or "paper"
+        if a.config:
+            with open(a.config, encoding="utf-8") as f:
+                text = f.read()
+            sc = scn.from_yaml_string(text, base=a.scenario)
+        else:
+            sc = scn.scenario(base)
+        if a.duration is not None:
+            sc.settings.duration = a.duration
+        if a.seed is not None:
+            sc.vibration.synthetic.seed = a.seed
+        if a.vibration:
+            sc.vibration.kind, sc.vibration.file = "file", a.vibration
+        if a.vibration_unit:
+            sc.vibration.unit = a.vibration_unit
+        sc.validate()
+        SimulationSettings(**asdict(sc.settings)).validate()
+        if sc.vibration.kind == "file":      # check the record before anything runs
+            from .vibration import load_vibration
+            load_vibration(sc.vibration.file, sc.vibration.unit)
+    except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
-        return 2
-    write_outputs(result, a.out)
+        return EXIT_BAD_INPUT
+    code = EXIT_OK
+    try:
+        result = run_scenario(sc, progress=not a.quiet and sys.stderr.isatty())
+    except SimulationDivergedError as e:
+        result = e.result
+        result.summary = _with_scenario(result.summary, sc)
+        print(f"error: {e}", file=sys.stderr)
+        code = EXIT_WALL_BUDGET if e.reason == "wall_budget" else EXIT_DIVERGED
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    written = write_outputs(result, a.out, sc)
     print(_table(result.summary))
-    print(f"wrote {os.path.join(a.out, 'summary.json')} and "
-          f"{os.path.join(a.out, 'timeseries.csv')}")
-    return 0
+    print("wrote " + ", ".join(written))
+    return code
 
 
 if __name__ == "__main__":

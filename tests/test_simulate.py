@@ -53,33 +53,11 @@ def test_bad_settings_name_the_field(kw, field):
         simulate(**kw)
 
 
-def test_cli_writes_summary_and_timeseries(tmp_path, capsys):
-    out = tmp_path / "run"
-    rc = main(["--duration", "0.2", "--out", str(out)])
-    assert rc == 0
-    s = json.loads((out / "summary.json").read_text())
-    for key in ("model", "integrator", "accuracy", "duration_s", "peak_error_mdeg",
-                "rms_error_mdeg", "peak_motor_voltage_V", "peak_motor_current_A",
-                "wall_time_s", "real_time_factor"):
-        assert key in s
-    lines = (out / "timeseries.csv").read_text().splitlines()
-    assert lines[0].startswith("time_s,eps_rad,encoder_rad,error_rad")
-    assert len(lines) > 150
-    assert "peak error" in capsys.readouterr().out
-
-
 def test_cli_reports_bad_parameters(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("motor:\n  R: -3\n")
-    assert main(["--params", str(bad), "--out", str(tmp_path / "x")]) == 2
-    err = capsys.readouterr().err
-    assert "motor.R: must be > 0" in err
-
-
-def test_cli_reports_divergence(tmp_path, capsys):
-    assert main(["--fidelity", "full", "--duration", "0.5",
-                 "--out", str(tmp_path / "y")]) == 2
-    assert "exceeds the bound" in capsys.readouterr().err
+    bad.write_text("params:\n  motor:\n    R: -3\n")
+    assert main(["--config", str(bad), "--out", str(tmp_path / "x")]) == 2
+    assert "params.motor.R: must be > 0" in capsys.readouterr().err
 
 
 def _jitter_run(friction, amplitude=1e-3, f=20.0, duration=0.5, accuracy=1e-9,

@@ -1,0 +1,204 @@
+"""The simulate command, its scenarios, vibration inputs and bad-input handling (issue 5)."""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from gree_drake import scenarios
+from gree_drake.simulate import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OK, RAD_TO_MDEG,
+                                 main, run_scenario, simulate, SimulationSettings)
+from gree_drake.vibration import (SyntheticVibration, VibrationFileError, load_vibration,
+                                  write_vibration_csv)
+
+
+def _short(name, duration=0.3, **settings):
+    s = scenarios.scenario(name)
+    s.settings.duration = duration
+    for k, v in settings.items():
+        setattr(s.settings, k, v)
+    return s
+
+
+def test_command_runs_in_a_subprocess_and_writes_consistent_outputs(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "gree_drake.simulate", "--duration",
+                           "0.5", "--out", str(out)], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("summary.json", "timeseries.csv", "response.png", "config.yaml"):
+        assert (out / name).stat().st_size > 0
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("scenario", "model", "integrator", "accuracy", "duration_s",
+                "peak_error_mdeg", "rms_error_mdeg", "peak_motor_voltage_V",
+                "peak_motor_current_A", "friction_reversals", "wall_time_s",
+                "real_time_factor"):
+        assert key in s and s[key] is not None, key
+    assert s["scenario"] == "paper" and s["status"] == "ok"
+    with open(out / "timeseries.csv") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], float)
+    assert header[:4] == ["time_s", "eps_rad", "encoder_rad", "error_rad"]
+    err = data[:, header.index("error_rad")]
+    assert np.all(np.isfinite(data))
+    assert s["peak_error_mdeg"] == pytest.approx(np.max(np.abs(err)) * RAD_TO_MDEG,
+                                                 rel=1e-12)
+    assert s["rms_error_mdeg"] == pytest.approx(np.sqrt(np.mean(err ** 2)) * RAD_TO_MDEG,
+                                                rel=1e-12)
+    assert data[-1, 0] == pytest.approx(0.5)
+    # The resolved config repeats the run exactly.
+    again = tmp_path / "again"
+    assert main(["--config", str(out / "config.yaml"), "--out", str(again),
+                 "--quiet"]) == 0
+    s2 = json.loads((again / "summary.json").read_text())
+    assert s2["peak_error_mdeg"] == s["peak_error_mdeg"]
+    assert "Traceback" not in proc.stderr
+
+
+def test_paper_scenario_reproduces_the_1_mdeg_claim_resolved_to_1e_3_mdeg():
+    """The report's modelling under its disturbance: peak error 0.26 mdeg, under
+    1 mdeg; at 100x tighter accuracy the error history moves by < 1e-3 mdeg."""
+    r = run_scenario(_short("paper", 0.3))
+    assert r.summary["peak_error_mdeg"] < 1.0
+    assert r.summary["peak_error_mdeg"] == pytest.approx(0.26, abs=0.01)
+    assert r.summary["friction_reversals"] == 12      # 0.01 rad at 20 Hz, 0.3 s
+    tight = run_scenario(_short("paper", 0.3, accuracy=1e-9))
+    diff = np.max(np.abs(r.signals["elevation_error"] - tight.signals["elevation_error"]))
+    assert diff * RAD_TO_MDEG < 1e-3
+
+
+def test_physical_scenario_is_reported_as_it_comes_out(tmp_path):
+    """The physical GREE under the same disturbance: whatever it reaches within a
+    short wall budget is written, with its status and exit code."""
+    out = tmp_path / "phys"
+    cfg = tmp_path / "phys.yaml"
+    cfg.write_text("name: physical\nsettings: {max_wall_seconds: 5}\n")
+    code = main(["--config", str(cfg), "--out", str(out), "--quiet"])
+    s = json.loads((out / "summary.json").read_text())
+    assert (code, s["status"]) in ((0, "ok"), (3, "diverged"), (4, "wall_budget"))
+    assert s["scenario"] == "physical" and s["model"]["sensor"] == "physical"
+    assert s["simulated_s"] > 0 and (out / "response.png").exists()
+    assert s["peak_error_mdeg"] is not None and math.isfinite(s["peak_error_mdeg"])
+
+
+def test_csv_round_trip_drives_the_same_simulation(tmp_path):
+    from gree_drake.simulate import scenario_vibration
+    sc = _short("paper", 0.15)
+    sc.vibration.synthetic.seed = 3
+    rec = scenario_vibration(sc)
+    path = tmp_path / "vib.csv"
+    write_vibration_csv(rec, path)
+    loaded = load_vibration(path)
+    assert np.array_equal(loaded.ax, rec.ax) and np.array_equal(loaded.t, rec.t)
+    a = run_scenario(sc)
+    sc.vibration.kind, sc.vibration.file = "file", str(path)
+    b = run_scenario(sc)
+    assert np.array_equal(a.signals["elevation_error"], b.signals["elevation_error"])
+    # The same record in g, declared as g, is the same input.
+    g_path = tmp_path / "vib_g.csv"
+    write_vibration_csv(rec, g_path, unit="g")
+    assert load_vibration(g_path, unit="g").ax == pytest.approx(rec.ax, rel=1e-15)
+
+
+def test_seed_reproducibility():
+    a, b = SyntheticVibration(seed=7).record(5.0), SyntheticVibration(seed=7).record(5.0)
+    c = SyntheticVibration(seed=8).record(5.0)
+    assert np.array_equal(a.ax, b.ax) and np.array_equal(a.ay, b.ay)
+    assert not np.allclose(a.ax, c.ax)
+    s1, s2 = _short("paper", 0.1), _short("paper", 0.1)
+    r1, r2 = run_scenario(s1), run_scenario(s2)
+    assert np.array_equal(r1.signals["elevation_error"], r2.signals["elevation_error"])
+    s2.vibration.synthetic.seed = 99
+    r3 = run_scenario(s2)
+    assert not np.array_equal(r1.signals["vibration_ax"], r3.signals["vibration_ax"])
+
+
+def test_synthetic_spectrum_has_the_documented_rms():
+    """A long record's rms matches the PSD's integral (wind plus modes)."""
+    sv = SyntheticVibration(seed=1)
+    rec = sv.record(2000.0)
+    expected = math.sqrt(sv.wind_rms ** 2 + sum(m.rms ** 2 for m in sv.modes))
+    assert rec.rms()[0] == pytest.approx(expected, rel=0.05)
+
+
+def _write(path, text):
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize("content, message", [
+    ("time,ax\n0,1\n1,2\n", "missing column(s) ay"),
+    ("time,ax,ay\n0,0,0\n0.1,nan,0\n0.2,0,0\n", "non-finite value"),
+    ("time,ax,ay\n0,0,0\n0.2,0,0\n0.1,0,0\n", "time must increase strictly"),
+    ("time,ax,ay\n0,0,0\n", "at least two samples"),
+    ("time,ax,ay\n0,0,0\n0.1,abc,0\n", "not a number"),
+])
+def test_bad_vibration_files_fail_before_running(tmp_path, capsys, content, message):
+    f = _write(tmp_path / "v.csv", content)
+    t0 = time.monotonic()
+    assert main(["--vibration", f, "--out", str(tmp_path / "o")]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert message in err and f in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()             # nothing ran, nothing written
+    assert time.monotonic() - t0 < 30
+
+
+def test_bad_inputs_in_a_subprocess_exit_nonzero_without_traceback(tmp_path):
+    bad_unit = _write(tmp_path / "u.yaml", "vibration: {unit: furlongs}\n")
+    unknown = _write(tmp_path / "k.yaml", "model: {fidelty: full}\n")
+    missing = str(tmp_path / "nope.csv")
+    for args, message in (([("--config"), bad_unit], "vibration.unit: unknown unit"),
+                          (["--config", unknown], "model.fidelty: unknown key"),
+                          (["--vibration", missing], "no such file"),
+                          (["--vibration-unit", "furlongs"], "invalid choice")):
+        proc = subprocess.run([sys.executable, "-m", "gree_drake.simulate", *args,
+                               "--out", str(tmp_path / "o")], capture_output=True,
+                              text=True, timeout=120)
+        assert proc.returncode == EXIT_BAD_INPUT, (args, proc.stderr)
+        assert message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_npz_vibration_and_its_errors(tmp_path):
+    rec = SyntheticVibration(seed=2).record(1.0)
+    p = tmp_path / "v.npz"
+    np.savez(p, time=rec.t, ax=rec.ax, ay=rec.ay)
+    assert np.array_equal(load_vibration(p).ay, rec.ay)
+    q = tmp_path / "w.npz"
+    np.savez(q, time=rec.t, ax=rec.ax)
+    with pytest.raises(VibrationFileError, match="missing array"):
+        load_vibration(q)
+    with pytest.raises(VibrationFileError, match="unknown unit"):
+        load_vibration(p, unit="ft/s^2")
+
+
+def test_diverging_configuration_stops_quickly_with_the_message(tmp_path, capsys):
+    """The report's PID on the full model: stopped by the monitor, outputs kept."""
+    cfg = _write(tmp_path / "d.yaml", "name: paper\nmodel: {fidelity: full}\n")
+    t0 = time.monotonic()
+    code = main(["--config", cfg, "--duration", "2", "--out", str(tmp_path / "o"),
+                 "--quiet"])
+    assert code == EXIT_DIVERGED
+    assert time.monotonic() - t0 < 60
+    err = capsys.readouterr().err
+    assert "exceeds the bound" in err and "unstable" in err
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["status"] == "diverged" and s["simulated_s"] < 2.0
+
+
+def test_yaml_config_reaches_every_model_option():
+    s = scenarios.from_yaml_string(
+        "name: paper\nmodel: {fidelity: full, sensor: physical, rotor: two_body, "
+        "friction: dahl, compensation: lever_arm, compensation_gain: 0.99, "
+        "back_emf: absolute}\ncontroller: {kind: lead_pid}\n"
+        "params: {mass: {l0: 0.0, I2: 1e-9}}\ntrack: {kind: sidereal}\n")
+    assert s.model.rotor == "two_body" and s.model.compensation_gain == 0.99
+    assert s.params.mass.I2 == 1e-9 and s.track.elevation_input().rate > 0
+    with pytest.raises(ValueError, match="^model.rotor: unknown option"):
+        scenarios.from_yaml_string("model: {rotor: three_body}\n")
+    with pytest.raises(ValueError, match="^vibration.synthetic.modes\\[0\\].zeta"):
+        scenarios.from_yaml_string("vibration: {synthetic: {modes: [{zeta: -1}]}}\n")
