@@ -44,6 +44,7 @@ class TrackConfig:
     step_amplitude: float = 0.0
     step_time: float = 0.0
     step_rise_time: float = 0.01
+    fade_in_time: float = 0.0
 
     def elevation_input(self) -> ElevationInput:
         return ElevationInput(
@@ -51,17 +52,21 @@ class TrackConfig:
             rate=SIDEREAL_RATE if self.kind == "sidereal" else 0.0,
             step_amplitude=self.step_amplitude, step_time=self.step_time,
             step_rise_time=self.step_rise_time,
-            jitter_amplitude=self.jitter_amplitude, jitter_hz=self.jitter_hz)
+            jitter_amplitude=self.jitter_amplitude, jitter_hz=self.jitter_hz,
+            fade_in_time=self.fade_in_time)
 
 
 @dataclass
 class VibrationConfig:
     """``kind``: ``"synthetic"``, ``"file"`` or ``"none"``; ``file`` a CSV/NPZ
-    path with ``unit`` (``m/s^2`` or ``g``); ``synthetic`` its spectrum."""
+    path with ``unit`` (``m/s^2`` or ``g``); ``synthetic`` its spectrum;
+    ``fade_in_time`` s: the record is faded in by the quintic window (0: as
+    recorded from t = 0)."""
 
     kind: str = "synthetic"
     file: str = ""
     unit: str = "m/s^2"
+    fade_in_time: float = 0.0
     synthetic: SyntheticVibration = field(default_factory=SyntheticVibration)
 
 
@@ -174,6 +179,11 @@ def _physical() -> Scenario:
     s.settings.error_bound = 1.0
     s.settings.duration = 0.05
     s.settings.max_wall_seconds = 60.0
+    # Fade the disturbances in: at full amplitude from t = 0 the physical sensor
+    # reads a step of apparent tilt and the PID demands tens of kilovolts.
+    s.track.fade_in_time = 0.2
+    s.vibration.fade_in_time = 0.2
+    s.assumptions.append("jitter and vibration faded in over the first 0.2 s")
     return s
 
 
@@ -194,7 +204,9 @@ def _realistic() -> Scenario:
         "its wall budget ends",
     ]
     s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,
-                          jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0)
+                          jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
+                          fade_in_time=0.2)
+    s.assumptions.append("jitter and vibration faded in over the first 0.2 s")
     s.settings.error_bound = 1.0
     return s
 

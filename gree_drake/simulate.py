@@ -365,11 +365,19 @@ def scenario_vibration(sc):
     from .vibration import load_vibration
 
     if sc.vibration.kind == "synthetic":
-        return sc.vibration.synthetic.record(sc.settings.duration
-                                             + 2 * sc.settings.log_period)
-    if sc.vibration.kind == "file":
-        return load_vibration(sc.vibration.file, sc.vibration.unit)
-    return None
+        rec = sc.vibration.synthetic.record(sc.settings.duration
+                                            + 2 * sc.settings.log_period)
+    elif sc.vibration.kind == "file":
+        rec = load_vibration(sc.vibration.file, sc.vibration.unit)
+    else:
+        return None
+    T = sc.vibration.fade_in_time
+    if T > 0:
+        from .sources import fade_window
+        w = np.array([fade_window(t - rec.t[0], T)[0] for t in rec.t])
+        rec = type(rec)(rec.t, rec.ax * w, rec.ay * w, source=rec.source
+                        + f", faded in over {T:g} s")
+    return rec
 
 
 def _with_scenario(summary: dict, sc) -> dict:

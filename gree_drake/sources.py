@@ -20,7 +20,8 @@ class ElevationInput:
       ``step_rise_time`` s along the quintic ``10 u^3 - 15 u^4 + 6 u^5``
       (continuous rate and acceleration, zero at both ends);
     - jitter ``jitter_amplitude`` A rad at ``jitter_hz`` f Hz,
-      ``jitter_phase`` rad.
+      ``jitter_phase`` rad, faded in over ``fade_in_time`` s by the quintic
+      window ``w(t)`` (0: at full amplitude from t = 0, a jump in the rate).
     """
 
     eps0: float = math.radians(45.0)
@@ -31,13 +32,15 @@ class ElevationInput:
     jitter_amplitude: float = 1e-4
     jitter_hz: float = 20.0
     jitter_phase: float = 0.0
+    fade_in_time: float = 0.0
 
     def validate(self) -> None:
         for name, rule in (("eps0", "real"), ("rate", "real"),
                            ("step_amplitude", "real"), ("step_time", "nonnegative"),
                            ("step_rise_time", "positive"),
                            ("jitter_amplitude", "nonnegative"),
-                           ("jitter_hz", "positive"), ("jitter_phase", "real")):
+                           ("jitter_hz", "positive"), ("jitter_phase", "real"),
+                           ("fade_in_time", "nonnegative")):
             _check_value(f"elevation.{name}", getattr(self, name), rule)
 
     def at(self, t: float) -> np.ndarray:
@@ -55,10 +58,25 @@ class ElevationInput:
             w = 2 * math.pi * self.jitter_hz
             ph = w * t + self.jitter_phase
             A = self.jitter_amplitude
-            e += A * math.sin(ph)
-            ed += A * w * math.cos(ph)
-            edd -= A * w * w * math.sin(ph)
+            win, wd, wdd = fade_window(t, self.fade_in_time)
+            sn, cs = math.sin(ph), math.cos(ph)
+            e += A * win * sn
+            ed += A * (wd * sn + win * w * cs)
+            edd += A * (wdd * sn + 2 * wd * w * cs - win * w * w * sn)
         return np.array([e, ed, edd])
+
+
+def fade_window(t: float, T: float):
+    """The quintic fade-in ``w(t)`` over ``[0, T]`` and its two derivatives
+    (``w = 1`` for ``T = 0`` or ``t >= T``)."""
+    if T <= 0 or t >= T:
+        return 1.0, 0.0, 0.0
+    if t <= 0:
+        return 0.0, 0.0, 0.0
+    u = t / T
+    return (10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5,
+            (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / T,
+            (60 * u - 180 * u ** 2 + 120 * u ** 3) / T ** 2)
 
 
 @TemplateSystem.define("ElevationSource_")

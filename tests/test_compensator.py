@@ -121,3 +121,17 @@ def test_compensator_symbolic_equations():
 def test_compensation_needs_the_physical_sensor():
     with pytest.raises(ValueError, match="^compensation: 'lever_arm'"):
         build_gree_diagram(compensation="lever_arm")
+
+
+def test_the_physical_sensor_reads_vibration_as_tilt():
+    """Horizontal base acceleration y0'' is indistinguishable from tilt: within
+    the loop's band the compensated GREE nulls the sensed tilt, so
+    |theta1 / y0''| = 1/g rad per m/s^2 (1 mg reads as 57 mdeg)."""
+    p = _params()
+    d = _diagram(p, "lever_arm")
+    lin = linearize(d, "base_vibration", "elevation_error")
+    for f in (0.5, 2.0, 10.0):
+        h = abs(lin.frequency_response([f], input_index=1)[0])
+        assert h == pytest.approx(1 / p.g, rel=0.01)
+    mdeg_per_mg = 1e-3 * p.g * (1 / p.g) * 180 / math.pi * 1e3
+    assert mdeg_per_mg == pytest.approx(57.3, abs=0.05)
