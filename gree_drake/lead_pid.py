@@ -2,8 +2,8 @@
 
 The report's PID (Eq. 10, designed by Eq. 12 on the reduced Fig. 10 model)
 is unstable on the full model: the motor's L/R pole (555.6 rad/s) and the
-accelerometer's double pole (2 kHz) take 117 deg of phase at the 1 kHz
-crossover. :class:`LeadPid` keeps that PID and follows it with three lead
+accelerometer's double pole (2 kHz) turn its 76 deg phase margin into -41 deg
+(``tests/test_loop.py``). :class:`LeadPid` keeps that PID and follows it with three lead
 sections, one zero on each of those poles, so the loop is the reduced design's
 up to poles pushed ``motor_lead_ratio`` and ``accel_lead_ratio`` times higher.
 """
@@ -16,7 +16,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from .params import GreeParams, _check_value
-from .pid import PidGains, _as_gains, design_pid
+from .pid import PidGains, _as_gains, declare_controller_ports, design_pid
 
 
 class LeadSection(NamedTuple):
@@ -110,14 +110,9 @@ def LeadPid_(T):
                                       _check_value(f"leads[{i}].pole", p, "positive"))
                           for i, (z, p) in enumerate(design.leads))
             self._design = LeadPidDesign(gains, leads)
-            self._y_in = self.DeclareVectorInputPort("accelerometer_voltage", 1)
-            self._ydot_in = self.DeclareVectorInputPort(
-                "accelerometer_voltage_rate", 1)
             self.DeclareContinuousState(1 + len(leads))
-            self.DeclareVectorOutputPort(
-                "voltage_command", 1, self._calc_command,
-                prerequisites_of_calc={self.xc_ticket(), self._y_in.ticket(),
-                                       self._ydot_in.ticket()})
+            self._y_in, self._ydot_in = declare_controller_ports(
+                self, self._calc_command)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._design, converter=converter)

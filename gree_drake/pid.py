@@ -51,6 +51,18 @@ def design_pid(params: GreeParams | None = None,
         b_minus1=w1 * w2 * w3 / K)
 
 
+def declare_controller_ports(system, calc_command):
+    """The controllers' common ports: inputs ``accelerometer_voltage`` and
+    ``accelerometer_voltage_rate``, output ``voltage_command`` (computed by
+    ``calc_command`` from the state and both inputs). Returns the inputs."""
+    y = system.DeclareVectorInputPort("accelerometer_voltage", 1)
+    ydot = system.DeclareVectorInputPort("accelerometer_voltage_rate", 1)
+    system.DeclareVectorOutputPort(
+        "voltage_command", 1, calc_command,
+        prerequisites_of_calc={system.xc_ticket(), y.ticket(), ydot.ticket()})
+    return y, ydot
+
+
 def _as_gains(gains) -> PidGains:
     g = PidGains(*gains)
     for name, v in zip(PidGains._fields, g):
@@ -88,15 +100,9 @@ def Pid_(T):
         def _construct(self, gains=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self._gains = _as_gains(design_pid() if gains is None else gains)
-            self._y_in = self.DeclareVectorInputPort("accelerometer_voltage", 1)
-            self._ydot_in = self.DeclareVectorInputPort(
-                "accelerometer_voltage_rate", 1)
             self.DeclareContinuousState(1)
-            self.DeclareVectorOutputPort(
-                "voltage_command", 1, self._calc_command,
-                prerequisites_of_calc={self.xc_ticket(),
-                                       self._y_in.ticket(),
-                                       self._ydot_in.ticket()})
+            self._y_in, self._ydot_in = declare_controller_ports(
+                self, self._calc_command)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._gains, converter=converter)

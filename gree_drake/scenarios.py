@@ -15,6 +15,7 @@ import typing
 from dataclasses import dataclass, field
 
 from .diagram import ModelOptions
+from .simulate import SimulationSettings
 from .params import GreeParams, _check_value, _yaml_number, from_dict, to_dict
 from .sources import ElevationInput
 from .vibration import Mode, SyntheticVibration, UNITS
@@ -71,21 +72,6 @@ class VibrationConfig:
 
 
 @dataclass
-class SettingsConfig:
-    """Integration: see :class:`gree_drake.simulate.SimulationSettings`."""
-
-    duration: float = 3.0
-    integrator: str = "runge_kutta3"
-    accuracy: float = 1e-7
-    event_accuracy: float = 1e-4
-    max_step: float = 1e-3
-    log_period: float = 1e-3
-    error_bound: float = 0.1
-    current_bound: float = 100.0
-    max_wall_seconds: float = 600.0
-
-
-@dataclass
 class Scenario:
     """A complete simulation: see the module docstring."""
 
@@ -97,7 +83,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     track: TrackConfig = field(default_factory=TrackConfig)
     vibration: VibrationConfig = field(default_factory=VibrationConfig)
-    settings: SettingsConfig = field(default_factory=SettingsConfig)
+    settings: SimulationSettings = field(default_factory=SimulationSettings)
 
     def validate(self) -> None:
         self.params.validate(prefix="params.")
@@ -128,6 +114,7 @@ class Scenario:
         if self.vibration.kind == "file" and not self.vibration.file:
             raise ValueError("vibration.file: needed when vibration.kind is 'file'")
         self.vibration.synthetic.validate()
+        self.settings.validate()
 
     def to_yaml(self) -> str:
         from pydrake.common.yaml import yaml_dump
@@ -169,8 +156,8 @@ def _physical() -> Scenario:
         "the drive amplifier saturates at +/-48 V (the report gives no limit; an "
         "assumption: a common servo rail)",
         "vibration is the synthetic default (Fig. 12's record is not published)",
-        "slow to simulate: the saturated, stiff loop takes steps of ~5e-8 s; the run "
-        "reports what it reached when its wall budget ends",
+        "slow to simulate: the stiff loop takes very small steps; the run reports "
+        "what it reached when its wall budget ends",
     ]
     s.params.motor.voltage_limit = 48.0
     s.model = ModelOptions(fidelity="full", sensor="physical", friction="hybrid",
@@ -200,7 +187,7 @@ def _realistic() -> Scenario:
         "vibration is the synthetic default, 0.5-1 mg rms per mode (an assumption)",
         "the accelerometer senses the specific force at l1 + k1 (one-body rotor); "
         "issue 4's lead PID with lever-arm compensation; drive limit +/-48 V",
-        "slow to simulate (steps of ~1e-7 s); the run reports what it reached when "
+        "slow to simulate (very small steps); the run reports what it reached when "
         "its wall budget ends",
     ]
     s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,

@@ -76,18 +76,20 @@ class SimulationSettings:
 
     ``duration`` simulated s; ``integrator`` a Drake scheme name
     (``GetIntegrationSchemes()``); ``accuracy`` the target accuracy of an
-    error-controlled scheme; ``event_accuracy`` the Context accuracy Drake
+    error-controlled scheme (the default 1e-7 resolves the paper scenario's
+    error to better than 1e-3 mdeg, ``tests/test_scenarios.py``); ``event_accuracy`` the Context accuracy Drake
     isolates witness events (friction reversals) with: a window of
-    ``0.01 x event_accuracy`` s (1 us by default; a reversal isolated that
-    closely moves the torque by ~1e-8 Tc at the report's jitter);
+    ``0.01 x event_accuracy`` s (1 us by default; with it the hybrid and
+    continuous friction models agree within 1e-6 Tc in the closed loop,
+    ``tests/test_simulate.py``);
     ``max_step`` s (the step of a fixed-step scheme); ``log_period`` s; ``error_bound`` rad, the elevation error
     past which the run is stopped as diverged; ``current_bound`` A, the
     motor current likewise (a runaway loop shows there first);
     ``max_wall_seconds`` s.
     """
 
-    duration: float = 2.0
-    accuracy: float = 1e-6
+    duration: float = 3.0
+    accuracy: float = 1e-7
     integrator: str = "runge_kutta3"
     event_accuracy: float = 1e-4
     max_step: float = 1e-3
@@ -351,7 +353,7 @@ def run_scenario(sc, progress: bool = False) -> SimulationResult:
         ctrl = design_pid(p, sc.controller.f_hz)
     else:
         ctrl = design_lead_pid(p, sc.controller.f_hz)
-    st = SimulationSettings(**asdict(sc.settings))
+    st = sc.settings
     vib = scenario_vibration(sc)
     result = simulate(p, ctrl, sc.model, sc.track.elevation_input(), st,
                       vibration=vib, progress=progress)
@@ -513,7 +515,6 @@ def main(argv=None) -> int:
         if a.vibration_unit:
             sc.vibration.unit = a.vibration_unit
         sc.validate()
-        SimulationSettings(**asdict(sc.settings)).validate()
         if sc.vibration.kind == "file":      # check the record before anything runs
             from .vibration import load_vibration
             load_vibration(sc.vibration.file, sc.vibration.unit)
