@@ -1,0 +1,60 @@
+"""The GREE embedded as a sensor in an antenna elevation loop (issue 6)."""
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import (DiagramBuilder, InputPortSelection,
+                                       OutputPortSelection)
+from pydrake.systems.primitives import Linearize, VectorLogSink
+
+from gree_drake.antenna import AntennaParams, build_pointing_diagram
+
+RAD_TO_MDEG = 180 / math.pi * 1e3
+
+
+def _run(feedback, duration=5.0):
+    b = DiagramBuilder()
+    d = b.AddSystem(build_pointing_diagram(feedback))
+    log = b.AddSystem(VectorLogSink(1, 0.01))
+    b.Connect(d.GetOutputPort("pointing_error"), log.get_input_port())
+    sim = Simulator(b.Build())
+    sim.get_mutable_integrator().set_target_accuracy(1e-8)
+    sim.AdvanceTo(duration)
+    lg = log.FindLog(sim.get_context())
+    return lg.sample_times(), lg.data()[0] * RAD_TO_MDEG
+
+
+def test_gree_pointing_beats_the_gimbal_encoder_under_gravity_sag():
+    """The servo on the gimbal encoder points the axis, not the boresight: it
+    keeps the sag S0 cos(q) (4.4 mdeg at 0.5 rad). On the GREE it points the
+    reflector: after the start-up the error is several times smaller."""
+    a = AntennaParams()
+    sag = a.sag_amplitude * math.cos(0.5) * RAD_TO_MDEG
+    assert sag == pytest.approx(4.39, abs=0.01)
+    t, e_gimbal = _run("gimbal")
+    _, e_gree = _run("gree")
+    late = t > 3.0
+    rms_gimbal = np.sqrt(np.mean(e_gimbal[late] ** 2))
+    rms_gree = np.sqrt(np.mean(e_gree[late] ** 2))
+    assert rms_gimbal == pytest.approx(sag, rel=0.25)
+    assert rms_gree < 0.5 * rms_gimbal
+
+
+def test_the_gree_is_wired_by_port_name_and_the_loops_are_stable():
+    for feedback in ("gree", "gimbal"):
+        d = build_pointing_diagram(feedback, track_rate=0.0)
+        names = {s.get_name() for s in d.GetSystems()}
+        assert {"gree", "antenna", "servo"} <= names
+        gree = [s for s in d.GetSystems() if s.get_name() == "gree"][0]
+        assert gree.HasInputPort("elevation") and gree.HasOutputPort("encoder_angle")
+        lin = Linearize(d, d.CreateDefaultContext(), InputPortSelection.kNoInput,
+                        OutputPortSelection.kNoOutput, equilibrium_check_tolerance=1e-3)
+        poles = np.linalg.eigvals(lin.A())
+        # Dahl friction's conserved mode sits at 0 to rounding; all else is stable.
+        assert np.max(poles.real) < 1e-9
+
+
+def test_bad_feedback_option():
+    with pytest.raises(ValueError, match="^feedback: unknown option"):
+        build_pointing_diagram("radar")
