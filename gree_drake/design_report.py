@@ -150,7 +150,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.design_report",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--plots", metavar="DIR",
-                    help="also write fig11.png, lever_arm.png, mounting_offset.png")
+                    help="also write fig11.png, lever_arm.png, mounting_offset.png, "
+                         "fig13_paper.png and (with Graphviz) diagram.png")
     a = ap.parse_args(argv)
     print(summary_markdown())
     if a.plots:
@@ -159,6 +160,19 @@ def main(argv=None) -> int:
         for name, fn in (("fig11.png", plots.fig11), ("lever_arm.png", plots.lever_arm),
                          ("mounting_offset.png", plots.mounting_offset)):
             print("wrote", fn(os.path.join(a.plots, name)), file=sys.stderr)
+        # Fig. 13: the paper scenario, 1 s.
+        from . import scenarios
+        from .simulate import run_scenario, _response_plot
+        sc = scenarios.scenario("paper")
+        sc.settings.duration = 1.0
+        path = _response_plot(run_scenario(sc), os.path.join(a.plots, "fig13_paper.png"))
+        print("wrote", path, file=sys.stderr)
+        from .diagram import build_gree_diagram, render_png
+        try:
+            path = render_png(build_gree_diagram(), os.path.join(a.plots, "diagram.png"))
+            print("wrote", path, file=sys.stderr)
+        except RuntimeError as e:
+            print(f"skipped diagram.png: {e}", file=sys.stderr)
     return 0
 
 

@@ -351,3 +351,42 @@ def BearingFriction_(T):
 
 
 BearingFriction = BearingFriction_[None]
+
+
+def hysteresis_loop(params=None, amplitude: float = 4e-3, friction: str = "hybrid",
+                    f_hz: float = 1.0, cycles: float = 2.0, samples_per_cycle: int = 400,
+                    accuracy: float = 1e-10):
+    """The friction torque under ``beta = amplitude sin(2 pi f t)`` (Figs. 8-9).
+
+    Returns ``(beta, torque)`` arrays (rad, N m), sampled ``samples_per_cycle``
+    times a cycle (the sampling also keeps the simulator's steps short enough
+    for the hybrid model's reversals, see :class:`BearingFriction`).
+    """
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Multiplexer, Sine, VectorLogSink
+
+    from ._common import resolve_params
+
+    p = resolve_params(params)
+    w = 2 * math.pi * f_hz
+    h = 1.0 / (f_hz * samples_per_cycle)
+    b = DiagramBuilder()
+    sine = b.AddSystem(Sine(amplitude, w, 0.0, 1))
+    mux = b.AddSystem(Multiplexer([1, 1]))
+    b.Connect(sine.get_output_port(0), mux.get_input_port(0))
+    b.Connect(sine.get_output_port(1), mux.get_input_port(1))
+    block = b.AddSystem(BearingFriction(p, friction=friction))
+    b.Connect(mux.get_output_port(), block.get_input_port())
+    logT = b.AddSystem(VectorLogSink(1, h))
+    logB = b.AddSystem(VectorLogSink(2, h))
+    b.Connect(block.GetOutputPort("torque"), logT.get_input_port())
+    b.Connect(mux.get_output_port(), logB.get_input_port())
+    sim = Simulator(b.Build())
+    sim.get_mutable_context().SetAccuracy(accuracy)
+    sim.get_mutable_integrator().set_target_accuracy(accuracy)
+    sim.get_mutable_integrator().set_maximum_step_size(h)
+    sim.get_mutable_integrator().request_initial_step_size_target(h)
+    sim.AdvanceTo(cycles / f_hz)
+    ctx = sim.get_context()
+    return logB.FindLog(ctx).data()[0], logT.FindLog(ctx).data()[0]

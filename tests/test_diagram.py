@@ -157,3 +157,16 @@ def test_hybrid_diagram_refuses_linearization_with_a_clear_error():
         linearize(d)
     with pytest.raises(ValueError, match="discrete or abstract state"):
         closed_loop_poles(d)
+
+
+def test_render_png_draws_with_dot_or_says_what_is_missing(tmp_path, monkeypatch):
+    import shutil
+    from gree_drake.diagram import render_png
+    d = build_gree_diagram()
+    if shutil.which("dot"):
+        path = render_png(d, str(tmp_path / "d.png"))
+        with open(path, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(RuntimeError, match="apt-get install graphviz"):
+        render_png(d, str(tmp_path / "e.png"))
