@@ -19,6 +19,19 @@ second order and subtracts it from the accelerometer's voltage and rate::
 What is left is ``theta1 (1 - L M / J)``: a gain error of ``L M / J`` (0.6 %
 with Tables 1-2) instead of a pair of zeros on the imaginary axis; what base
 acceleration adds to the rotor's torque stays in the sensed tilt.
+
+Two forms, the same linear model (the sensor is linear, so filtering the
+difference is differencing the filtered signals):
+
+- ``form="output"``: as a digital implementation would do it, on the
+  accelerometer's output (the copy of its second order above);
+- ``form="input"``: ``L theta1''_est / g`` subtracted from the sensed tilt
+  before the accelerometer's own filter (output ``tilt_correction``). The
+  cancellation of the large ``L theta1''/g`` is then algebraic, to machine
+  precision; in the output form each filter is integrated to the integrator's
+  accuracy and that error, times ``L w^2/g``, acts like the model error the
+  compensation cannot stand (see the design summary). The diagram uses it for
+  the one-body rotor; the two-body rotor's accelerometer has no tilt input.
 """
 from __future__ import annotations
 
@@ -60,8 +73,9 @@ def LeverArmCompensator_(T):
             - encoder_angle
             - relative_speed
             output_ports:
-            - voltage
-            - voltage_rate
+            - voltage (output form)
+            - voltage_rate (output form)
+            - tilt_correction (input form)
 
         Ports (SI): accelerometer voltage y (V) and its rate (V/s); motor
         current i (A); encoder angle beta (rad); ``relative_speed``
@@ -71,7 +85,7 @@ def LeverArmCompensator_(T):
 
         def _construct(self, params: GreeParams | None = None,
                        friction: str = "linear", lever_arm: float | None = None,
-                       gain: float = 1.0, converter=None):
+                       gain: float = 1.0, form: str = "output", converter=None):
             LeafSystem_[T].__init__(self, converter)
             self._params = resolve_params(params)
             self._friction_kind = check_option("friction", friction,
@@ -80,29 +94,40 @@ def LeverArmCompensator_(T):
             p = self._params
             self._lever = p.sensor_lever_arm if lever_arm is None else float(lever_arm)
             self._kappa = _check_value("compensation_gain", gain, "positive")
+            self._form = check_option("compensator.form", form, ("output", "input"))
             self._gain = self._kappa * p.accelerometer.SF * self._lever / p.g
             self._J = p.rotor_inertia
             self._k_tau = p.motor.k_tau
             self._pa = p.p_accel
             nz = self._model.num_states
-            self._y = self.DeclareVectorInputPort("accelerometer_voltage", 1)
-            self._yd = self.DeclareVectorInputPort("accelerometer_voltage_rate", 1)
+            self._nf = nf = 2 if form == "output" else 0
+            if form == "output":
+                self._y = self.DeclareVectorInputPort("accelerometer_voltage", 1)
+                self._yd = self.DeclareVectorInputPort("accelerometer_voltage_rate", 1)
             self._i = self.DeclareVectorInputPort("motor_current", 1)
             self._beta = self.DeclareVectorInputPort("encoder_angle", 1)
             self._rel = self.DeclareVectorInputPort("relative_speed", 1)
-            init = np.concatenate([np.zeros(2),
+            init = np.concatenate([np.zeros(nf),
                                    np.array(self._model.initial_state(), float)])
-            self.DeclareContinuousState(BasicVector_[T](init))
-            self.DeclareVectorOutputPort(
-                "voltage", 1, self._calc_voltage,
-                prerequisites_of_calc={self.xc_ticket(), self._y.ticket()})
-            self.DeclareVectorOutputPort(
-                "voltage_rate", 1, self._calc_rate,
-                prerequisites_of_calc={self.xc_ticket(), self._yd.ticket()})
+            if len(init):
+                self.DeclareContinuousState(BasicVector_[T](init))
+            if form == "output":
+                self.DeclareVectorOutputPort(
+                    "voltage", 1, self._calc_voltage,
+                    prerequisites_of_calc={self.xc_ticket(), self._y.ticket()})
+                self.DeclareVectorOutputPort(
+                    "voltage_rate", 1, self._calc_rate,
+                    prerequisites_of_calc={self.xc_ticket(), self._yd.ticket()})
+            else:
+                self.DeclareVectorOutputPort(
+                    "tilt_correction", 1, self._calc_correction,
+                    prerequisites_of_calc={self.xc_ticket(), self._i.ticket(),
+                                           self._beta.ticket(), self._rel.ticket()})
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._params, other._friction_kind,
-                            other._lever, other._kappa, converter=converter)
+                            other._lever, other._kappa, other._form,
+                            converter=converter)
 
         @property
         def lever_arm(self) -> float:
@@ -115,8 +140,12 @@ def LeverArmCompensator_(T):
             """``(k_tau i + T_f) / J`` (rad/s^2)."""
             x = context.get_continuous_state_vector().CopyToVector()
             beta, beta_dot = self._bearing(context)
-            T_f = self._model.torque(beta, beta_dot, x[2:], [])
+            T_f = self._model.torque(beta, beta_dot, x[self._nf:], [])
             return (self._k_tau * self._i.Eval(context)[0] + T_f) / self._J
+
+        def _calc_correction(self, context, output):
+            output.SetAtIndex(0, self._kappa * self._lever / self._params.g
+                              * self.theta1_ddot_estimate(context))
 
         def _calc_voltage(self, context, output):
             a = context.get_continuous_state_vector().GetAtIndex(0)
@@ -128,12 +157,16 @@ def LeverArmCompensator_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = context.get_continuous_state_vector().CopyToVector()
-            pa = self._pa
-            add = (pa * pa * (self._gain * self.theta1_ddot_estimate(context) - x[0])
-                   - 2.0 * pa * x[1])
+            if not len(x):
+                return
             beta, beta_dot = self._bearing(context)
-            zdot = list(self._model.derivatives(beta, beta_dot, x[2:], []))
-            derivatives.get_mutable_vector().SetFromVector(np.array([x[1], add] + zdot))
+            xdot = list(self._model.derivatives(beta, beta_dot, x[self._nf:], []))
+            if self._form == "output":
+                pa = self._pa
+                add = (pa * pa * (self._gain * self.theta1_ddot_estimate(context) - x[0])
+                       - 2.0 * pa * x[1])
+                xdot = [x[1], add] + xdot
+            derivatives.get_mutable_vector().SetFromVector(np.array(xdot))
 
     return Impl
 

@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import MatrixGain, PassThrough
+from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
 
 from ._common import check_option
 from .accelerometer import Accelerometer
@@ -211,32 +211,43 @@ def build_gree_diagram(params: GreeParams | None = None,
         speed = b.AddNamedSystem("rotor_absolute_speed", MatrixGain(sel))
         b.Connect(rotor.GetOutputPort("state"), speed.get_input_port())
         b.Connect(speed.get_output_port(), motor.GetInputPort("shaft_speed"))
+    pe = p if estimator_params is None else estimator_params
+    comp_form = "output" if two_body else "input"
+    comp = None
+    if opts.compensation == "lever_arm":
+        comp = b.AddNamedSystem("compensator", LeverArmCompensator(
+            pe, friction=opts.friction,
+            lever_arm=pe.effective_lever_arm if two_body else pe.sensor_lever_arm,
+            gain=opts.compensation_gain, form=comp_form))
+        b.Connect(motor.GetOutputPort("current"), comp.GetInputPort("motor_current"))
+        b.Connect(rotor.GetOutputPort("encoder_angle"),
+                  comp.GetInputPort("encoder_angle"))
+        b.Connect(rotor.GetOutputPort("relative_speed"),
+                  comp.GetInputPort("relative_speed"))
     if two_body:
         b.Connect(rotor.GetOutputPort("pendulum_deflection"),
                   accel.GetInputPort("pendulum_deflection"))
         b.Connect(accel.GetOutputPort("rebalance_torque"),
                   rotor.GetInputPort("rebalance_torque"))
+    elif comp is not None:
+        # Input form: the accelerometer senses the tilt less the estimate.
+        mux = b.AddNamedSystem("tilt_and_correction", Multiplexer([1, 1]))
+        diff = b.AddNamedSystem("compensated_tilt", MatrixGain(np.array([[1.0, -1.0]])))
+        b.Connect(rotor.GetOutputPort("sensed_tilt"), mux.get_input_port(0))
+        b.Connect(comp.GetOutputPort("tilt_correction"), mux.get_input_port(1))
+        b.Connect(mux.get_output_port(), diff.get_input_port())
+        b.Connect(diff.get_output_port(), accel.GetInputPort("tilt"))
     else:
         b.Connect(rotor.GetOutputPort("sensed_tilt"), accel.GetInputPort("tilt"))
     if not full:
         b.Connect(rotor.GetOutputPort("sensed_tilt_rate"),
                   accel.GetInputPort("tilt_rate"))
     sensed = accel
-    if opts.compensation == "lever_arm":
-        pe = p if estimator_params is None else estimator_params
-        comp = b.AddNamedSystem("compensator", LeverArmCompensator(
-            pe, friction=opts.friction,
-            lever_arm=pe.effective_lever_arm if two_body else pe.sensor_lever_arm,
-            gain=opts.compensation_gain))
+    if comp is not None and comp_form == "output":
         b.Connect(accel.GetOutputPort("voltage"),
                   comp.GetInputPort("accelerometer_voltage"))
         b.Connect(accel.GetOutputPort("voltage_rate"),
                   comp.GetInputPort("accelerometer_voltage_rate"))
-        b.Connect(motor.GetOutputPort("current"), comp.GetInputPort("motor_current"))
-        b.Connect(rotor.GetOutputPort("encoder_angle"),
-                  comp.GetInputPort("encoder_angle"))
-        b.Connect(rotor.GetOutputPort("relative_speed"),
-                  comp.GetInputPort("relative_speed"))
         sensed = comp
     b.Connect(sensed.GetOutputPort("voltage"),
               ctrl.GetInputPort("accelerometer_voltage"))

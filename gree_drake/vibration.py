@@ -3,8 +3,8 @@
 A record is the vibration acceleration at the GREE, ``[x0v'', y0v'']`` in
 report axes (x down along gravity, y horizontal), sampled at increasing
 times; :func:`vibration_source` feeds it to the diagram's ``base_vibration``
-input with Drake's ``TrajectorySource`` of a first-order-hold
-``PiecewisePolynomial``. Fig. 12's DSS-14 data are not published with the
+input with Drake's ``TrajectorySource`` of a ``PiecewisePolynomial`` (a
+C2 cubic spline through the samples). Fig. 12's DSS-14 data are not published with the
 report, so :class:`SyntheticVibration` makes a default.
 
 File formats:
@@ -236,10 +236,24 @@ class SyntheticVibration:
         return VibrationRecord(t, axes[0], axes[1], source=f"synthetic(seed={self.seed})")
 
 
-def vibration_source(record: VibrationRecord):
-    """A Drake ``TrajectorySource`` of ``[ax, ay]`` (first-order hold); held at
-    the last sample after the record ends."""
+def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
+    """A Drake ``TrajectorySource`` of ``[ax, ay]``.
+
+    ``interpolation``: ``"cubic"`` (default; a cubic spline with continuous
+    second derivative through the samples) or ``"linear"`` (first-order
+    hold). The spline matters to a high-gain loop: a first-order hold's slope
+    jumps at every sample, and the physical sensor passes those jumps to the
+    controller's derivative.
+    """
     from pydrake.systems.primitives import TrajectorySource
 
-    traj = PiecewisePolynomial.FirstOrderHold(record.t, np.vstack([record.ax, record.ay]))
+    values = np.vstack([record.ax, record.ay])
+    if interpolation == "cubic" and len(record.t) >= 3:
+        traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+            record.t, values, np.zeros(2), np.zeros(2))
+    elif interpolation in ("cubic", "linear"):
+        traj = PiecewisePolynomial.FirstOrderHold(record.t, values)
+    else:
+        raise ValueError(f"interpolation: unknown option {interpolation!r} "
+                         "(one of cubic, linear)")
     return TrajectorySource(traj)

@@ -135,3 +135,14 @@ def test_the_physical_sensor_reads_vibration_as_tilt():
         assert h == pytest.approx(1 / p.g, rel=0.01)
     mdeg_per_mg = 1e-3 * p.g * (1 / p.g) * 180 / math.pi * 1e3
     assert mdeg_per_mg == pytest.approx(57.3, abs=0.05)
+
+
+def test_input_form_correction_is_the_estimate_times_L_over_g():
+    """The diagram's one-body form: kappa L theta1''_est / g, subtracted from
+    the sensed tilt before the accelerometer's filter."""
+    p = GreeParams()
+    b = SymbolicBlock(LeverArmCompensator(p, friction="linear", gain=0.9, form="input"))
+    u = {k: v[0] for k, v in b.u.items()}
+    est = (p.motor.k_tau * u["motor_current"] + p.k * u["encoder_angle"]) / p.rotor_inertia
+    assert_same_expression(b.output("tilt_correction")[0],
+                           0.9 * p.sensor_lever_arm / p.g * est, b.variables())
