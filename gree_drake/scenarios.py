@@ -164,7 +164,7 @@ def _physical() -> Scenario:
                            compensation="lever_arm")
     s.controller = ControllerConfig("lead_pid")
     s.settings.error_bound = 1.0
-    s.settings.duration = 0.05
+    s.settings.duration = 0.5           # past the fade-in; the wall budget may end it
     s.settings.max_wall_seconds = 60.0
     # Fade the disturbances in: at full amplitude from t = 0 the physical sensor
     # reads a step of apparent tilt and the PID demands tens of kilovolts.
@@ -181,9 +181,9 @@ def _realistic() -> Scenario:
                      "sees: the synthetic vibration plus elevation jitter of 1 mdeg "
                      "rms at 2 Hz, on a sidereal track.")
     s.assumptions = [
-        "elevation jitter 1.41 mdeg amplitude (1 mdeg rms) at 2 Hz: of the order of "
-        "the 70-m antennas' servo error under wind and of their 1-3 Hz structural "
-        "modes (an assumption, not a measurement)",
+        "elevation jitter 1.41 mdeg amplitude (1 mdeg rms) at 2 Hz: an assumed "
+        "figure of a mdeg rms at a few Hz, near the 1-3 Hz structural modes assumed "
+        "for the vibration; not a measurement",
         "vibration is the synthetic default, 0.5-1 mg rms per mode (an assumption)",
         "the accelerometer senses the specific force at l1 + k1 (one-body rotor); "
         "issue 4's lead PID with lever-arm compensation; drive limit +/-48 V",
@@ -193,6 +193,7 @@ def _realistic() -> Scenario:
     s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,
                           jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
                           fade_in_time=0.2)
+    s.settings.duration = 1.0
     s.assumptions.append("jitter and vibration faded in over the first 0.2 s")
     s.settings.error_bound = 1.0
     return s
