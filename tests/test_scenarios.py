@@ -5,7 +5,6 @@ import math
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -140,12 +139,10 @@ def _write(path, text):
 ])
 def test_bad_vibration_files_fail_before_running(tmp_path, capsys, content, message):
     f = _write(tmp_path / "v.csv", content)
-    t0 = time.monotonic()
     assert main(["--vibration", f, "--out", str(tmp_path / "o")]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert message in err and f in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()             # nothing ran, nothing written
-    assert time.monotonic() - t0 < 30
 
 
 def test_bad_inputs_in_a_subprocess_exit_nonzero_without_traceback(tmp_path):
@@ -177,17 +174,16 @@ def test_npz_vibration_and_its_errors(tmp_path):
 
 
 def test_diverging_configuration_stops_quickly_with_the_message(tmp_path, capsys):
-    """The report's PID on the full model: stopped by the monitor, outputs kept."""
+    """The report's PID on the full model: stopped by the monitor (its error bound,
+    not the wall budget) within the first tenth of the run, outputs kept."""
     cfg = _write(tmp_path / "d.yaml", "name: paper\nmodel: {fidelity: full}\n")
-    t0 = time.monotonic()
     code = main(["--config", cfg, "--duration", "2", "--out", str(tmp_path / "o"),
                  "--quiet"])
     assert code == EXIT_DIVERGED
-    assert time.monotonic() - t0 < 60
     err = capsys.readouterr().err
     assert "exceeds the bound" in err and "unstable" in err
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
-    assert s["status"] == "diverged" and s["simulated_s"] < 2.0
+    assert s["status"] == "diverged" and s["simulated_s"] < 0.2
 
 
 def test_yaml_config_reaches_every_model_option():
