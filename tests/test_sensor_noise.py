@@ -1,0 +1,76 @@
+"""Accelerometer noise (issue 7, item 1): the report's 0.32 mdeg over 250 Hz."""
+import math
+
+import numpy as np
+import pytest
+from pydrake.common import RandomGenerator
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import VectorLogSink
+
+from gree_drake import GreeParams, build_gree_diagram
+from gree_drake.accelerometer import Accelerometer
+from gree_drake.analysis import linearize
+from gree_drake.sensor_noise import (REPORT_NOISE_RMS_RAD, band_rms, density_from_rms,
+                                     tilt_noise_source, welch_psd)
+
+
+def _noise_run(seed, duration=4.0, dt=1e-4):
+    p = GreeParams()
+    b = DiagramBuilder()
+    noise = tilt_noise_source(b, density_from_rms(), dt)
+    acc = b.AddSystem(Accelerometer(p))
+    b.Connect(noise, acc.GetInputPort("tilt"))
+    log = b.AddSystem(VectorLogSink(1, dt))
+    b.Connect(acc.GetOutputPort("voltage"), log.get_input_port())
+    d = b.Build()
+    sim = Simulator(d)
+    d.SetRandomContext(sim.get_mutable_context(), RandomGenerator(seed))
+    sim.get_mutable_integrator().set_maximum_step_size(dt)
+    sim.AdvanceTo(duration)
+    return log.FindLog(sim.get_context()).data()[0] / p.accelerometer.SF
+
+
+def test_density_of_the_report_figure():
+    assert math.degrees(density_from_rms()) * 1e3 == pytest.approx(0.02024, abs=1e-5)
+
+
+def test_noise_only_run_reproduces_0_32_mdeg_over_250_hz():
+    """Through the accelerometer's 2 kHz second order, measured by our Welch
+    estimate: 0.32 mdeg rms over 0-250 Hz within 10 %."""
+    tilt = _noise_run(seed=11, duration=1.0)
+    f, P = welch_psd(tilt, fs=1e4, nperseg=2048)
+    rms = band_rms(f, P, 250.0)
+    assert rms == pytest.approx(REPORT_NOISE_RMS_RAD, rel=0.10)
+    # White: the density is flat across the band (halves of the band agree).
+    assert band_rms(f, P, 125.0) ** 2 == pytest.approx(
+        band_rms(f, P, 250.0, 125.0) ** 2, rel=0.2)
+
+
+def test_seeded_noise_is_reproducible():
+    assert np.array_equal(_noise_run(3, 0.05), _noise_run(3, 0.05))
+    assert not np.array_equal(_noise_run(3, 0.05), _noise_run(4, 0.05))
+
+
+def test_a_diagram_with_noise_is_never_handed_to_linearize():
+    b = DiagramBuilder()
+    gree = b.AddSystem(build_gree_diagram(fidelity="reduced"))
+    from pydrake.systems.primitives import Multiplexer, ConstantVectorSource
+    noise = tilt_noise_source(b, density_from_rms())
+    mux = b.AddSystem(Multiplexer([1, 1]))
+    b.Connect(noise, mux.get_input_port(0))
+    zero = b.AddSystem(ConstantVectorSource([0.0]))
+    b.Connect(zero.get_output_port(), mux.get_input_port(1))
+    b.Connect(mux.get_output_port(), gree.GetInputPort("base_vibration"))
+    b.ExportInput(gree.GetInputPort("elevation"), "elevation")
+    b.ExportOutput(gree.GetOutputPort("elevation_error"), "elevation_error")
+    with pytest.raises(ValueError, match="discrete or abstract state"):
+        linearize(b.Build())
+
+
+def test_welch_recovers_a_known_sine_power():
+    fs, n = 1000.0, 2 ** 16
+    t = np.arange(n) / fs
+    x = 2.0 * np.sin(2 * np.pi * 50.0 * t)
+    f, P = welch_psd(x, fs, nperseg=2048)
+    assert band_rms(f, P, 60.0, 40.0) == pytest.approx(2.0 / math.sqrt(2), rel=0.02)
