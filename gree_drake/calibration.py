@@ -45,6 +45,20 @@ class Calibration:
     delta_std: float
     phi_std: float
     residual_rms: float
+    covariance: list | None = None
+
+    def elevation_std(self, eps) -> np.ndarray:
+        """Standard error (rad) of the corrected elevation at ``eps`` (rad)
+        from the fit's covariance (the offset and tilt estimates correlate)."""
+        if self.covariance is None:
+            raise ValueError("covariance: this calibration carries none")
+        e = np.atleast_1d(np.asarray(eps, float))
+        h = 1e-7
+        g = np.column_stack([np.ones_like(e),
+                             (reading(e, 0.0, self.phi + h) - reading(e, 0.0, self.phi - h))
+                             / (2 * h)])
+        cov = np.asarray(self.covariance)
+        return np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", g, cov, g), 0.0))
 
     def correct(self, eps_read):
         """True elevation (rad) from readings (rad), inverting the model."""
@@ -53,9 +67,12 @@ class Calibration:
 
 
 def calibrate(eps_true, eps_read, phi0: float = math.radians(1.0),
-              iterations: int = 50) -> Calibration:
+              iterations: int = 50, reading_sigma: float | None = None) -> Calibration:
     """Least-squares ``(delta, phi)`` from readings ``eps_read`` at known
-    elevations ``eps_true`` (rad; at least three, not all at 0 or 90 deg)."""
+    elevations ``eps_true`` (rad; at least three, not all at 0 or 90 deg).
+
+    The covariance uses ``reading_sigma`` (rad, each reading's error) when
+    it is known, else the residual variance of the fit."""
     t = np.asarray(eps_true, float)
     y = np.asarray(eps_read, float)
     if t.shape != y.shape or t.ndim != 1 or len(t) < 3:
@@ -78,10 +95,14 @@ def calibrate(eps_true, eps_read, phi0: float = math.radians(1.0),
     r = y - reading(t, x[0], x[1])
     dof = max(len(t) - 2, 1)
     s2 = float(r @ r) / dof
+    if reading_sigma is not None:
+        _check_value("reading_sigma", reading_sigma, "positive")
+        s2 = reading_sigma ** 2
     J = np.column_stack([np.ones_like(t),
                          (reading(t, 0.0, x[1] + 1e-7) - reading(t, 0.0, x[1] - 1e-7)) / 2e-7])
     cov = s2 * np.linalg.pinv(J.T @ J)
     return Calibration(delta=float(x[0]), phi=float(x[1]),
                        delta_std=float(math.sqrt(max(cov[0, 0], 0.0))),
                        phi_std=float(math.sqrt(max(cov[1, 1], 0.0))),
-                       residual_rms=float(math.sqrt(np.mean(r ** 2))))
+                       residual_rms=float(math.sqrt(np.mean(r ** 2))),
+                       covariance=cov.tolist())

@@ -6,6 +6,7 @@
     input_ports:
     - elevation
     - base_vibration
+    - sensor_noise (noise_input=True only)
     output_ports:
     - encoder_angle
     - elevation_error
@@ -136,7 +137,7 @@ def build_gree_diagram(params: GreeParams | None = None,
                        rotor: str = "one_body", compensation: str = "none",
                        compensation_gain: float = 1.0, controller=None, break_loop: bool = False,
                        estimator_params: GreeParams | None = None,
-                       name: str = "GREE"):
+                       noise_input: bool = False, name: str = "GREE"):
     """Wire the GREE blocks into a Drake ``Diagram``.
 
     ``params`` default to Tables 1-2, ``gains`` to ``design_pid(params)``
@@ -157,6 +158,15 @@ def build_gree_diagram(params: GreeParams | None = None,
     ``motor_voltage_command`` and the controller's output the output
     ``controller_output`` (see :func:`gree_drake.analysis.loop_transfer`).
 
+    ``noise_input=True`` adds the input ``sensor_noise`` (rad): an error
+    added to the tilt the accelerometer senses (its white noise, its bias).
+    Full fidelity: one element, ``n``, filtered by the accelerometer's
+    dynamics. Reduced fidelity (static sensor): two, ``[n, n']``, since the
+    PID's derivative reads the sensor's rate. Fix it to zero (or leave it to
+    the analysis) for the noise-free diagram; connect
+    :func:`gree_drake.sensor_noise.tilt_noise_source` to it for a noisy run.
+    The two-body rotor's pendulum senses its own input: not offered there.
+
     Returns a Diagram whose ports are listed in this module's docstring;
     its subsystems are named ``rotor``, ``motor``, ``accelerometer``,
     ``controller``, ``mount``.
@@ -169,6 +179,9 @@ def build_gree_diagram(params: GreeParams | None = None,
     opts.validate()
     full = opts.fidelity == "full"
     two_body = opts.rotor == "two_body"
+    if noise_input and two_body:
+        raise ValueError("noise_input: not offered for rotor='two_body' (its "
+                         "pendulum senses the tilt itself); use rotor='one_body'")
 
     b = DiagramBuilder()
     rotor = b.AddNamedSystem("rotor", Rotor(p, friction=opts.friction,
@@ -229,19 +242,28 @@ def build_gree_diagram(params: GreeParams | None = None,
                   accel.GetInputPort("pendulum_deflection"))
         b.Connect(accel.GetOutputPort("rebalance_torque"),
                   rotor.GetInputPort("rebalance_torque"))
-    elif comp is not None:
-        # Input form: the accelerometer senses the tilt less the estimate.
-        mux = b.AddNamedSystem("tilt_and_correction", Multiplexer([1, 1]))
-        diff = b.AddNamedSystem("compensated_tilt", MatrixGain(np.array([[1.0, -1.0]])))
-        b.Connect(rotor.GetOutputPort("sensed_tilt"), mux.get_input_port(0))
-        b.Connect(comp.GetOutputPort("tilt_correction"), mux.get_input_port(1))
-        b.Connect(mux.get_output_port(), diff.get_input_port())
-        b.Connect(diff.get_output_port(), accel.GetInputPort("tilt"))
     else:
-        b.Connect(rotor.GetOutputPort("sensed_tilt"), accel.GetInputPort("tilt"))
-    if not full:
-        b.Connect(rotor.GetOutputPort("sensed_tilt_rate"),
-                  accel.GetInputPort("tilt_rate"))
+        tilt = rotor.GetOutputPort("sensed_tilt")
+        if comp is not None:
+            # Input form: the accelerometer senses the tilt less the estimate.
+            mux = b.AddNamedSystem("tilt_and_correction", Multiplexer([1, 1]))
+            diff = b.AddNamedSystem("compensated_tilt",
+                                    MatrixGain(np.array([[1.0, -1.0]])))
+            b.Connect(tilt, mux.get_input_port(0))
+            b.Connect(comp.GetOutputPort("tilt_correction"), mux.get_input_port(1))
+            b.Connect(mux.get_output_port(), diff.get_input_port())
+            tilt = diff.get_output_port()
+        tilt_rate = None if full else rotor.GetOutputPort("sensed_tilt_rate")
+        if noise_input:
+            noise = b.AddNamedSystem("sensor_noise", PassThrough(1 if full else 2))
+            b.ExportInput(noise.get_input_port(), "sensor_noise")
+            tilt = _add(b, "noisy_tilt", tilt, noise.get_output_port(), 0)
+            if not full:
+                tilt_rate = _add(b, "noisy_tilt_rate", tilt_rate,
+                                 noise.get_output_port(), 1)
+        b.Connect(tilt, accel.GetInputPort("tilt"))
+        if tilt_rate is not None:
+            b.Connect(tilt_rate, accel.GetInputPort("tilt_rate"))
     sensed = accel
     if comp is not None and comp_form == "output":
         b.Connect(accel.GetOutputPort("voltage"),
@@ -272,6 +294,20 @@ def build_gree_diagram(params: GreeParams | None = None,
     diagram = b.Build()
     diagram.set_name(name)
     return diagram
+
+
+def _add(b, name, signal, noise, index):
+    """``signal + noise[index]`` as a MatrixGain on their Multiplexer."""
+    n = noise.size()
+    mux = b.AddNamedSystem(name + "_inputs", Multiplexer([1, n]))
+    row = np.zeros((1, 1 + n))
+    row[0, 0] = 1.0
+    row[0, 1 + index] = 1.0
+    add = b.AddNamedSystem(name, MatrixGain(row))
+    b.Connect(signal, mux.get_input_port(0))
+    b.Connect(noise, mux.get_input_port(1))
+    b.Connect(mux.get_output_port(), add.get_input_port())
+    return add.get_output_port()
 
 
 def render_png(diagram, path: str, max_depth: int = 1) -> str:

@@ -81,6 +81,55 @@ def mounting_offset(path: str, data: dict | None = None) -> str:
     return _save(fig, path)
 
 
+def noise_spectrum(path: str, tilt=None, fs: float = 1e4, scenario=None) -> str:
+    """Fig. 4a's kind of plot: the Welch spectrum of a simulated noise-only
+    run of the accelerometer (:func:`gree_drake.sensor_noise.sensor_noise_run`),
+    its rms over 250 Hz, and what the closed loop of ``scenario`` (default
+    ``paper``) passes of it to the encoder reading (from the linearization)."""
+    from . import budget, scenarios, sensor_noise as sn
+    x = sn.sensor_noise_run() if tilt is None else tilt
+    f, P = sn.welch_psd(x, fs, nperseg=2048)
+    rms = sn.band_rms(f, P, 250.0)
+    sc = scenarios.scenario("paper") if scenario is None else scenario
+    H = budget.noise_path(sc).response(f[1:])
+    D = sn.density_from_rms()
+    k = budget.RAD_TO_MDEG
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.loglog(f[1:], np.sqrt(P[1:]) * k, lw=0.8,
+              label=f"simulated sensor noise (Welch); {rms * k:.3f} mdeg rms over 0-250 Hz")
+    ax.loglog(f[1:], D * np.abs(H) * k, "--",
+              label=f"encoder reading, {sc.name} loop (linearized)")
+    ax.axhline(D * k, color="grey", lw=0.8, label=f"density {D * k:.4f} mdeg/sqrt(Hz)")
+    ax.axvline(250.0, color="k", ls=":", lw=0.8)
+    ax.set_xlabel("frequency, Hz")
+    ax.set_ylabel("mdeg/sqrt(Hz)")
+    ax.set_title("Accelerometer noise spectrum (Fig. 4a's kind): 0.32 mdeg over 250 Hz")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    return _save(fig, path)
+
+
+def allan(path: str, seed: int = 0) -> str:
+    """Allan deviation of the simulated bias drift (fitted to the 27-day
+    figure), sampled every 60 s over 27 days, against ``q sqrt(tau/3)``."""
+    from . import budget, drift as dr
+    d = dr.BiasDrift.fit_to_report()
+    t, b = d.sample(dr.REPORT_RECORD_S, 60.0, seed=seed)
+    taus = 60.0 * np.unique(np.logspace(0, math.log10(len(b) / 2.5), 30).astype(int))
+    adev = dr.allan_deviation(dr.detrended(t, b), 60.0, taus)
+    k = budget.RAD_TO_MDEG
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.loglog(taus / 3600, adev * k, "o-", ms=3, label=f"simulated drift (seed {seed}), detrended")
+    ax.loglog(taus / 3600, d.q * np.sqrt(taus / 3) * k, "--",
+              label="random walk q sqrt(tau/3)")
+    ax.set_xlabel("averaging time tau, h")
+    ax.set_ylabel("Allan deviation, mdeg")
+    ax.set_title("Bias drift fitted to 0.8 mdeg 3-sigma over 27 days")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    return _save(fig, path)
+
+
 def _save(fig, path: str) -> str:
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.tight_layout()

@@ -52,6 +52,36 @@ def tilt_noise_source(builder, density: float, dt: float = 1e-4, name: str = "ti
     return gain.get_output_port()
 
 
+def sensor_noise_run(duration: float = 1.0, seed: int = 11, dt: float = 1e-4,
+                     density: float | None = None, params=None):
+    """The white tilt noise through the accelerometer block alone (its 2 kHz
+    second order), as a spectrum analyser on the breadboard would see it
+    (Fig. 4a). Returns the sensed tilt (accelerometer voltage / SF, rad)
+    every ``dt`` s over ``duration`` s."""
+    from pydrake.common import RandomGenerator
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import VectorLogSink
+
+    from .accelerometer import Accelerometer
+    from .params import GreeParams
+
+    _check_value("duration", duration, "positive")
+    p = GreeParams() if params is None else params
+    b = DiagramBuilder()
+    noise = tilt_noise_source(b, density_from_rms() if density is None else density, dt)
+    acc = b.AddSystem(Accelerometer(p))
+    b.Connect(noise, acc.GetInputPort("tilt"))
+    log = b.AddSystem(VectorLogSink(1, dt))
+    b.Connect(acc.GetOutputPort("voltage"), log.get_input_port())
+    d = b.Build()
+    sim = Simulator(d)
+    d.SetRandomContext(sim.get_mutable_context(), RandomGenerator(seed))
+    sim.get_mutable_integrator().set_maximum_step_size(dt)
+    sim.AdvanceTo(duration)
+    return log.FindLog(sim.get_context()).data()[0] / p.accelerometer.SF
+
+
 def welch_psd(x, fs: float, nperseg: int = 4096):
     """One-sided PSD by Welch's method (Hann window, 50 % overlap).
 

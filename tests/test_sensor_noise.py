@@ -12,23 +12,11 @@ from gree_drake import GreeParams, build_gree_diagram
 from gree_drake.accelerometer import Accelerometer
 from gree_drake.analysis import linearize
 from gree_drake.sensor_noise import (REPORT_NOISE_RMS_RAD, band_rms, density_from_rms,
-                                     tilt_noise_source, welch_psd)
+                                     sensor_noise_run, tilt_noise_source, welch_psd)
 
 
-def _noise_run(seed, duration=4.0, dt=1e-4):
-    p = GreeParams()
-    b = DiagramBuilder()
-    noise = tilt_noise_source(b, density_from_rms(), dt)
-    acc = b.AddSystem(Accelerometer(p))
-    b.Connect(noise, acc.GetInputPort("tilt"))
-    log = b.AddSystem(VectorLogSink(1, dt))
-    b.Connect(acc.GetOutputPort("voltage"), log.get_input_port())
-    d = b.Build()
-    sim = Simulator(d)
-    d.SetRandomContext(sim.get_mutable_context(), RandomGenerator(seed))
-    sim.get_mutable_integrator().set_maximum_step_size(dt)
-    sim.AdvanceTo(duration)
-    return log.FindLog(sim.get_context()).data()[0] / p.accelerometer.SF
+def _noise_run(seed, duration):
+    return sensor_noise_run(duration, seed)
 
 
 def test_density_of_the_report_figure():
