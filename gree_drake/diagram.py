@@ -137,7 +137,8 @@ def build_gree_diagram(params: GreeParams | None = None,
                        rotor: str = "one_body", compensation: str = "none",
                        compensation_gain: float = 1.0, controller=None, break_loop: bool = False,
                        estimator_params: GreeParams | None = None,
-                       noise_input: bool = False, name: str = "GREE"):
+                       noise_input: bool = False, fast: bool = False,
+                       name: str = "GREE"):
     """Wire the GREE blocks into a Drake ``Diagram``.
 
     ``params`` default to Tables 1-2, ``gains`` to ``design_pid(params)``
@@ -167,6 +168,11 @@ def build_gree_diagram(params: GreeParams | None = None,
     :func:`gree_drake.sensor_noise.tilt_noise_source` to it for a noisy run.
     The two-body rotor's pendulum senses its own input: not offered there.
 
+    ``fast=True``: the linear blocks (motor, accelerometer, controller, and
+    the compensator where linear) as Drake C++ ``LinearSystem``s compiled
+    from the Python blocks themselves (:mod:`gree_drake.fast`); the same
+    equations, cheaper to evaluate.
+
     Returns a Diagram whose ports are listed in this module's docstring;
     its subsystems are named ``rotor``, ``motor``, ``accelerometer``,
     ``controller``, ``mount``.
@@ -183,18 +189,20 @@ def build_gree_diagram(params: GreeParams | None = None,
         raise ValueError("noise_input: not offered for rotor='two_body' (its "
                          "pendulum senses the tilt itself); use rotor='one_body'")
 
+    from .fast import compiled
+    speed = compiled if fast else (lambda system: system)
     b = DiagramBuilder()
     rotor = b.AddNamedSystem("rotor", Rotor(p, friction=opts.friction,
                                             sensor=opts.sensor, bodies=opts.rotor))
-    motor = b.AddNamedSystem("motor", Motor(p, dynamics="inductive" if full
-                                            else "static"))
+    motor = b.AddNamedSystem("motor", speed(Motor(p, dynamics="inductive" if full
+                                                  else "static")))
     accel_dynamics = ("rebalance" if two_body else
                       "second_order" if full else "ideal")
-    accel = b.AddNamedSystem("accelerometer", Accelerometer(p, accel_dynamics))
+    accel = b.AddNamedSystem("accelerometer", speed(Accelerometer(p, accel_dynamics)))
     mount = b.AddNamedSystem("mount", MountKinematics(p))
     if controller is None:
         controller = Pid(design_pid(p) if gains is None else gains)
-    ctrl = b.AddNamedSystem("controller", controller)
+    ctrl = b.AddNamedSystem("controller", speed(controller))
     elevation = b.AddNamedSystem("elevation", PassThrough(3))
     eps_select = b.AddNamedSystem(
         "elevation_to_rotor", MatrixGain(np.array([[1.0, 0.0, 0.0],
@@ -228,10 +236,10 @@ def build_gree_diagram(params: GreeParams | None = None,
     comp_form = "output" if two_body else "input"
     comp = None
     if opts.compensation == "lever_arm":
-        comp = b.AddNamedSystem("compensator", LeverArmCompensator(
+        comp = b.AddNamedSystem("compensator", speed(LeverArmCompensator(
             pe, friction=opts.friction,
             lever_arm=pe.effective_lever_arm if two_body else pe.sensor_lever_arm,
-            gain=opts.compensation_gain, form=comp_form))
+            gain=opts.compensation_gain, form=comp_form)))
         b.Connect(motor.GetOutputPort("current"), comp.GetInputPort("motor_current"))
         b.Connect(rotor.GetOutputPort("encoder_angle"),
                   comp.GetInputPort("encoder_angle"))

@@ -262,6 +262,10 @@ def _build(cls, data, prefix):
             if not isinstance(value, str):
                 raise ValueError(f"{path}: must be text (got {value!r})")
             kwargs[name] = value
+        elif hint is bool or isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ValueError(f"{path}: must be true or false (got {value!r})")
+            kwargs[name] = value
         elif hint is int or (isinstance(default, int) and not isinstance(default, bool)):
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"{path}: must be a whole number (got {value!r})")

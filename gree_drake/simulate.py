@@ -85,7 +85,9 @@ class SimulationSettings:
     ``max_step`` s (the step of a fixed-step scheme); ``log_period`` s; ``error_bound`` rad, the elevation error
     past which the run is stopped as diverged; ``current_bound`` A, the
     motor current likewise (a runaway loop shows there first);
-    ``max_wall_seconds`` s.
+    ``max_wall_seconds`` s; ``fast_path``: build the diagram with its linear
+    blocks compiled to Drake C++ ``LinearSystem``s (the same trajectories to
+    1e-9 rad, ``tests/test_fast.py``; False runs the Python blocks).
     """
 
     duration: float = 3.0
@@ -97,6 +99,7 @@ class SimulationSettings:
     error_bound: float = 0.1
     current_bound: float = 100.0
     max_wall_seconds: float = 600.0
+    fast_path: bool = True
 
     def validate(self) -> None:
         from pydrake.systems.analysis import GetIntegrationSchemes
@@ -164,6 +167,7 @@ def simulate(params: GreeParams | None = None, controller=None,
 
     b = DiagramBuilder()
     gree = b.AddNamedSystem("gree", build_gree_diagram(p, controller=ctrl,
+                                                       fast=bool(st.fast_path),
                                                        **asdict(opts)))
     eps_port = b.AddNamedSystem("elevation_source",
                                 ElevationSource(elev)).get_output_port()

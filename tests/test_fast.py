@@ -1,0 +1,71 @@
+"""The fast path (issue 8): linear blocks compiled to C++ from the Python blocks."""
+import math
+
+import numpy as np
+import pytest
+
+from gree_drake import GreeParams, build_gree_diagram
+from gree_drake.accelerometer import Accelerometer
+from gree_drake.fast import compiled, is_linear, linear_model
+from gree_drake.lead_pid import LeadPid, design_lead_pid
+from gree_drake.motor import Motor
+from gree_drake.pid import Pid, design_pid
+from gree_drake.rotor import Rotor
+from gree_drake.scenarios import from_yaml_string, scenario
+from gree_drake.simulate import SimulationSettings, run_scenario, simulate
+from gree_drake.sources import ElevationInput
+
+
+def test_linear_blocks_compile_and_nonlinear_ones_stay_python():
+    p = GreeParams()
+    for block in (Motor(p), Motor(p, "static"), Accelerometer(p), Accelerometer(p, "ideal"),
+                  Pid(design_pid(p)), LeadPid(design_lead_pid(p))):
+        fast = compiled(block)
+        assert fast is not block
+        assert [fast.get_input_port(i).get_name() for i in range(fast.num_input_ports())] == \
+            [block.get_input_port(i).get_name() for i in range(block.num_input_ports())]
+    rotor = Rotor(p)
+    assert compiled(rotor) is rotor                # sin(theta1): not linear
+    assert not is_linear(rotor, linear_model(rotor))
+    p.motor.voltage_limit = 48.0
+    limited = compiled(Motor(p))
+    assert limited.HasInputPort("voltage_command") and limited.HasOutputPort("voltage")
+
+
+def test_compiled_block_keeps_the_python_blocks_feedthrough():
+    p = GreeParams()
+    fast = compiled(Motor(p))
+    # torque depends on the state only; voltage on the command only
+    assert not fast.HasDirectFeedthrough(0, 0)      # command -> torque
+    assert fast.HasDirectFeedthrough(0, 2)          # command -> applied voltage
+    assert not fast.HasDirectFeedthrough(1, 2)      # speed -> applied voltage
+
+
+@pytest.mark.parametrize("opts,controller,limit", [
+    (dict(fidelity="reduced", friction="hybrid"), "pid", math.inf),
+    (dict(fidelity="full", friction="hybrid"), "lead_pid", 48.0),
+    (dict(fidelity="full", sensor="physical", friction="dahl",
+          compensation="lever_arm"), "lead_pid", 48.0),
+])
+def test_fast_and_plain_paths_give_the_same_trajectories(opts, controller, limit):
+    """Same equations: the elevation-error histories agree within 1e-9 rad
+    under jitter that drives the 48 V limit and the friction through reversals."""
+    from gree_drake.diagram import ModelOptions
+    p = GreeParams()
+    p.motor.voltage_limit = limit
+    elev = ElevationInput(eps0=math.radians(45.0), jitter_amplitude=2e-3, jitter_hz=20.0)
+    runs = []
+    for fast in (False, True):
+        st = SimulationSettings(duration=0.004 if "sensor" in opts else 0.05,
+                                fast_path=fast, max_wall_seconds=120.0)
+        runs.append(simulate(p, controller, ModelOptions(**opts), elev, st))
+    e0, e1 = (r.signals["elevation_error"] for r in runs)
+    assert np.max(np.abs(e0)) > 1e-7
+    assert np.max(np.abs(e0 - e1)) < 1e-9
+
+
+def test_fast_path_is_a_setting_of_the_scenario():
+    sc = from_yaml_string("settings: {fast_path: false}", base="paper")
+    assert sc.settings.fast_path is False
+    with pytest.raises(ValueError, match="settings.fast_path: must be true or false"):
+        from_yaml_string("settings: {fast_path: 3}", base="paper")
