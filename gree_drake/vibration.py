@@ -247,6 +247,11 @@ def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
     """
     from pydrake.systems.primitives import TrajectorySource
 
+    return TrajectorySource(vibration_trajectory(record, interpolation))
+
+
+def vibration_trajectory(record: VibrationRecord, interpolation: str = "cubic"):
+    """The ``PiecewisePolynomial`` of ``[ax, ay]`` :func:`vibration_source` plays."""
     values = np.vstack([record.ax, record.ay])
     if interpolation == "cubic" and len(record.t) >= 3:
         traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
@@ -256,4 +261,4 @@ def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
     else:
         raise ValueError(f"interpolation: unknown option {interpolation!r} "
                          "(one of cubic, linear)")
-    return TrajectorySource(traj)
+    return traj

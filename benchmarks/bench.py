@@ -1,0 +1,212 @@
+"""Benchmark: our Drake diagram against a flat numpy model and a python-control peer.
+
+Run: ``python benchmarks/bench.py [--quick] [--out bench.json]``. Needs scipy
+(and python-control for the peer; skipped with a note when missing). Every
+figure is measured in this one process, side by side; the JSON holds the table.
+
+Cases:
+
+- ``paper`` and ``physical`` scenarios as built in (hybrid friction), our
+  simulator, fast path and plain path; ``physical`` is bounded by its wall
+  budget (the table gives what it reached).
+- The comparison at matched accuracy uses the ``paper`` scenario with the
+  continuous Dahl friction (``i = 1``, equal to the hybrid model to 1e-6 Tc):
+  the same equations written flat in numpy (:func:`flat_rhs`), integrated by
+  ``scipy.integrate.solve_ivp`` with RK45, LSODA and Radau (a finite-
+  difference Jacobian), and as one python-control ``nlsys`` run by
+  ``input_output_response``. Accuracy: each run's elevation error against a
+  tight reference (Radau at rtol 1e-11), within 1e-3 mdeg.
+- Scaling: wall time of ours at 1, 10 and 60 s simulated, and at vibration
+  record rates of 100, 200 and 800 Hz.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from gree_drake.pid import design_pid  # noqa: E402
+from gree_drake.scenarios import scenario  # noqa: E402
+from gree_drake.simulate import (RAD_TO_MDEG, SimulationDivergedError,  # noqa: E402
+                                 run_scenario, scenario_vibration)
+from gree_drake.vibration import vibration_trajectory  # noqa: E402
+
+
+def paper_dahl(duration):
+    sc = scenario("paper")
+    sc.model.friction = "dahl"
+    sc.settings.duration = duration
+    sc.settings.max_wall_seconds = 3600.0
+    return sc
+
+
+# ---------------------------------------------------------------- flat numpy
+def flat_model(sc):
+    """The ``paper`` scenario's reduced model with Dahl friction as one numpy
+    right-hand side ``f(t, x)``, ``x = [theta1, theta1', T_f, int v]``, built
+    from the same parameters, elevation input and vibration spline."""
+    p = sc.params
+    b1, b0, bm1 = design_pid(p, sc.controller.f_hz)
+    elev = sc.track.elevation_input()
+    traj = vibration_trajectory(scenario_vibration(sc))
+    J, kx, g, l0 = p.rotor_inertia, p.k_x, p.g, p.mass.l0
+    SF, R, kt, kv = p.accelerometer.SF, p.motor.R, p.motor.k_tau, p.motor.k_v
+    Tc, tc = p.friction.Tc, p.friction.tau_c
+
+    def vib_at(t):
+        return np.asarray(traj.value(t)).reshape(-1)[:2]
+
+    def rhs(t, x):
+        th, thd, T, zi = x
+        e, ed, edd = elev.at(t)
+        vx, vy = vib_at(t)
+        s, c = math.sin(e), math.cos(e)
+        ax = vx - l0 * (s * edd + c * ed * ed)
+        ay = vy - l0 * (c * edd - s * ed * ed)
+        G = -kx * (g - ax) * math.sin(th) - kx * ay * math.cos(th)
+        beta_dot = ed - thd
+        v = SF * math.sin(th)
+        vdot = SF * math.cos(th) * thd
+        u = -(b1 * vdot + b0 * v + bm1 * zi)
+        tau = kt * (u - kv * (thd - ed)) / R
+        return np.array([thd, (G + tau + T) / J,
+                         (Tc * beta_dot - T * abs(beta_dot)) / tc, v])
+
+    return rhs, traj
+
+
+def run_ours(sc, fast=True):
+    sc.settings.fast_path = fast
+    t0 = time.perf_counter()
+    status = "ok"
+    try:
+        r = run_scenario(sc)
+    except SimulationDivergedError as e:
+        r, status = e.result, e.reason
+    wall = time.perf_counter() - t0
+    s = r.summary
+    return {"wall_s": wall, "simulated_s": float(r.t[-1]),
+            "derivative_evaluations": s.get("derivative_evaluations"),
+            "steps": s.get("integrator_steps"), "status": status,
+            "t": r.t, "error": r.signals["elevation_error"]}
+
+
+def run_scipy(sc, method, rtol, atol, t_eval):
+    from scipy.integrate import solve_ivp
+    rhs, _ = flat_model(sc)
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, sc.settings.duration), np.zeros(4), method=method,
+                    rtol=rtol, atol=atol, t_eval=t_eval, max_step=sc.settings.max_step)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "simulated_s": sc.settings.duration,
+            "derivative_evaluations": int(sol.nfev), "steps": None,
+            "status": "ok" if sol.success else sol.message, "t": sol.t, "error": sol.y[0]}
+
+
+def run_control(sc, rtol, atol, t_eval):
+    import control as ct
+    rhs, _ = flat_model(sc)
+    sys_ = ct.nlsys(lambda t, x, u, params: rhs(t, x), lambda t, x, u, params: x[:1],
+                    states=4, inputs=0, outputs=1, name="gree_flat")
+    t0 = time.perf_counter()
+    resp = ct.input_output_response(sys_, t_eval, 0, np.zeros(4), solve_ivp_method="LSODA",
+                                    solve_ivp_kwargs={"rtol": rtol, "atol": atol,
+                                                      "max_step": sc.settings.max_step})
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "simulated_s": sc.settings.duration,
+            "derivative_evaluations": None, "steps": None, "status": "ok",
+            "t": resp.time, "error": np.asarray(resp.outputs).reshape(-1)}
+
+
+def _err_vs(ref_t, ref_e, t, e):
+    return float(np.max(np.abs(np.interp(ref_t, t, e) - ref_e))) * RAD_TO_MDEG
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="tiny durations (the test suite checks the benchmark runs)")
+    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--physical-wall", type=float, default=60.0,
+                    help="wall budget of the physical scenario, s")
+    ap.add_argument("--out", default="bench.json")
+    a = ap.parse_args(argv)
+    T = 0.05 if a.quick else a.duration
+    rows = {}
+
+    # Built-in scenarios as they are.
+    for name in ("paper", "physical"):
+        for fast in (True, False):
+            sc = scenario(name)
+            sc.settings.duration = T
+            if name == "physical":
+                sc.settings.max_wall_seconds = 5.0 if a.quick else a.physical_wall
+                if not fast:
+                    sc.settings.max_wall_seconds /= 2
+            rows[f"{name} ({'fast' if fast else 'plain'} path)"] = run_ours(sc, fast)
+
+    # Matched accuracy: paper with Dahl friction.
+    sc = paper_dahl(T)
+    t_eval = np.arange(0.0, T + 1e-12, sc.settings.log_period)
+    comp = {"ours: Drake (paper, Dahl)": run_ours(paper_dahl(T), True)}
+    try:
+        import scipy  # noqa: F401
+    except ImportError:
+        print("scipy not installed: the flat-model rows and the accuracy check are skipped")
+    else:
+        ref = run_scipy(paper_dahl(T), "Radau", 1e-11, 1e-14, t_eval)
+        for method, rtol in (("RK45", 1e-8), ("LSODA", 1e-8), ("Radau", 1e-8)):
+            comp[f"scipy solve_ivp {method}"] = run_scipy(paper_dahl(T), method, rtol,
+                                                         1e-12, t_eval)
+        try:
+            comp["python-control nlsys (LSODA)"] = run_control(paper_dahl(T), 1e-8, 1e-12,
+                                                               t_eval)
+        except ImportError:
+            print("python-control not installed: its row is skipped")
+        for k, v in comp.items():
+            v["max_error_vs_reference_mdeg"] = _err_vs(ref["t"], ref["error"], v["t"],
+                                                       v["error"])
+    rows.update(comp)
+
+    # Scaling.
+    scaling = {"duration": {}, "vibration_rate_hz": {}}
+    for d in ((0.02, 0.05) if a.quick else (1.0, 10.0, 60.0)):
+        sc = scenario("paper")
+        sc.settings.duration = d
+        scaling["duration"][str(d)] = run_ours(sc)["wall_s"]
+    for fs in ((100.0, 200.0) if a.quick else (100.0, 200.0, 800.0)):
+        sc = scenario("paper")
+        sc.settings.duration = 0.05 if a.quick else 1.0
+        sc.vibration.synthetic.sample_rate_hz = fs
+        scaling["vibration_rate_hz"][str(fs)] = run_ours(sc)["wall_s"]
+
+    ours = rows["ours: Drake (paper, Dahl)"]["wall_s"]
+    print(f"{'case':<34} {'wall s':>8} {'sim s':>7} {'RTF':>8} {'evals':>9} {'steps':>8} "
+          f"{'/ours':>7} {'err mdeg':>9}  status")
+    table = []
+    for k, v in rows.items():
+        rtf = v["simulated_s"] / v["wall_s"] if v["wall_s"] > 0 else math.inf
+        err = v.get("max_error_vs_reference_mdeg")
+        ratio = v["wall_s"] / ours
+        print(f"{k:<34} {v['wall_s']:8.3f} {v['simulated_s']:7.3f} {rtf:8.3f} "
+              f"{v['derivative_evaluations'] or '-':>9} {v['steps'] or '-':>8} {ratio:7.2f} "
+              f"{'-' if err is None else f'{err:.2e}':>9}  {v['status']}")
+        table.append({"case": k, **{kk: vv for kk, vv in v.items() if kk not in ("t", "error")},
+                      "real_time_factor": rtf, "wall_ratio_to_ours": ratio})
+    print("scaling, wall s:", json.dumps(scaling))
+    with open(a.out, "w", encoding="utf-8") as f:
+        json.dump({"duration_s": T, "rows": table, "scaling_wall_s": scaling,
+                   "accuracy_reference": "scipy Radau rtol 1e-11 atol 1e-14"}, f, indent=2)
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
