@@ -9,7 +9,9 @@ Cases:
 - ``paper`` and ``physical`` scenarios as built in (hybrid friction), our
   simulator, fast path and plain path; ``physical`` is bounded by its wall
   budget (the table gives what it reached).
-- The comparison at matched accuracy uses the ``paper`` scenario with the
+- The comparison at matched accuracy (each tool at the fastest of a few
+  tolerances whose error history stays within 1e-3 mdeg of the reference)
+  uses the ``paper`` scenario with the
   continuous Dahl friction (``i = 1``, equal to the hybrid model to 1e-6 Tc):
   the same equations written flat in numpy (:func:`flat_rhs`), integrated by
   ``scipy.integrate.solve_ivp`` with RK45, LSODA and Radau (a finite-
@@ -95,6 +97,8 @@ def run_ours(sc, fast=True):
     return {"wall_s": wall, "simulated_s": float(r.t[-1]),
             "derivative_evaluations": s.get("derivative_evaluations"),
             "steps": s.get("integrator_steps"), "status": status,
+            "friction_reversals": s.get("friction_reversals"),
+            "peak_motor_voltage_V": s.get("peak_motor_voltage_V"),
             "t": r.t, "error": r.signals["elevation_error"]}
 
 
@@ -155,24 +159,53 @@ def main(argv=None) -> int:
     # Matched accuracy: paper with Dahl friction.
     sc = paper_dahl(T)
     t_eval = np.arange(0.0, T + 1e-12, sc.settings.log_period)
-    comp = {"ours: Drake (paper, Dahl)": run_ours(paper_dahl(T), True)}
+    # Each tool at the loosest of its tolerances that keeps the error history
+    # within 1e-3 mdeg of the reference ("matched accuracy"), the fastest such.
+    def ours_at(integrator, accuracy, fast=True):
+        sc = paper_dahl(T)
+        sc.settings.integrator, sc.settings.accuracy = integrator, accuracy
+        return run_ours(sc, fast)
+
+    candidates = {"ours: Drake (paper, Dahl)": [
+        (f"{i} {acc:g}", lambda i=i, acc=acc: ours_at(i, acc))
+        for i, acc in (("runge_kutta3", 1e-7), ("runge_kutta3", 1e-6),
+                       ("runge_kutta5", 1e-6), ("runge_kutta5", 1e-5))],
+        "ours, plain path (paper, Dahl)": [
+        ("runge_kutta3 1e-07", lambda: ours_at("runge_kutta3", 1e-7, fast=False))]}
+    ref = None
     try:
         import scipy  # noqa: F401
     except ImportError:
         print("scipy not installed: the flat-model rows and the accuracy check are skipped")
     else:
         ref = run_scipy(paper_dahl(T), "Radau", 1e-11, 1e-14, t_eval)
-        for method, rtol in (("RK45", 1e-8), ("LSODA", 1e-8), ("Radau", 1e-8)):
-            comp[f"scipy solve_ivp {method}"] = run_scipy(paper_dahl(T), method, rtol,
-                                                         1e-12, t_eval)
+        for method in ("RK45", "LSODA", "Radau"):
+            candidates[f"scipy solve_ivp {method}"] = [
+                (f"rtol {r:g}", lambda m=method, r=r: run_scipy(paper_dahl(T), m, r,
+                                                               r * 1e-4, t_eval))
+                for r in (1e-5, 1e-6, 1e-7, 1e-8)]
         try:
-            comp["python-control nlsys (LSODA)"] = run_control(paper_dahl(T), 1e-8, 1e-12,
-                                                               t_eval)
+            import control  # noqa: F401
+            candidates["python-control nlsys (LSODA)"] = [
+                (f"rtol {r:g}", lambda r=r: run_control(paper_dahl(T), r, r * 1e-4, t_eval))
+                for r in (1e-5, 1e-6, 1e-7, 1e-8)]
         except ImportError:
             print("python-control not installed: its row is skipped")
-        for k, v in comp.items():
-            v["max_error_vs_reference_mdeg"] = _err_vs(ref["t"], ref["error"], v["t"],
-                                                       v["error"])
+    comp = {}
+    for case, tries in candidates.items():
+        best = None
+        for label, fn in tries:
+            v = fn()
+            v["setting"] = label
+            if ref is not None:
+                v["max_error_vs_reference_mdeg"] = _err_vs(ref["t"], ref["error"], v["t"],
+                                                           v["error"])
+                if v["max_error_vs_reference_mdeg"] >= 1e-3:
+                    continue
+            if best is None or v["wall_s"] < best["wall_s"]:
+                best = v
+        if best is not None:
+            comp[case] = best
     rows.update(comp)
 
     # Scaling.
@@ -197,7 +230,8 @@ def main(argv=None) -> int:
         ratio = v["wall_s"] / ours
         print(f"{k:<34} {v['wall_s']:8.3f} {v['simulated_s']:7.3f} {rtf:8.3f} "
               f"{v['derivative_evaluations'] or '-':>9} {v['steps'] or '-':>8} {ratio:7.2f} "
-              f"{'-' if err is None else f'{err:.2e}':>9}  {v['status']}")
+              f"{'-' if err is None else f'{err:.2e}':>9}  {v['status']}"
+              f"{'  [' + v['setting'] + ']' if v.get('setting') else ''}")
         table.append({"case": k, **{kk: vv for kk, vv in v.items() if kk not in ("t", "error")},
                       "real_time_factor": rtf, "wall_ratio_to_ours": ratio})
     print("scaling, wall s:", json.dumps(scaling))

@@ -168,10 +168,13 @@ def build_gree_diagram(params: GreeParams | None = None,
     :func:`gree_drake.sensor_noise.tilt_noise_source` to it for a noisy run.
     The two-body rotor's pendulum senses its own input: not offered there.
 
-    ``fast=True``: the linear blocks (motor, accelerometer, controller, and
-    the compensator where linear) as Drake C++ ``LinearSystem``s compiled
-    from the Python blocks themselves (:mod:`gree_drake.fast`); the same
-    equations, cheaper to evaluate.
+    ``fast=True``: every block that allows it compiled to Drake C++
+    primitives from the Python block itself (:mod:`gree_drake.fast`): the
+    linear ones (motor, accelerometer, controller) to ``LinearSystem``s,
+    the smooth ones (the rotor with continuous friction, the mount, the
+    compensator) to ``SymbolicVectorSystem``s from their symbolic form. The
+    hybrid friction's rotor (discrete memory, witness events) stays Python.
+    The same equations, cheaper to evaluate.
 
     Returns a Diagram whose ports are listed in this module's docstring;
     its subsystems are named ``rotor``, ``motor``, ``accelerometer``,
@@ -192,14 +195,14 @@ def build_gree_diagram(params: GreeParams | None = None,
     from .fast import compiled
     speed = compiled if fast else (lambda system: system)
     b = DiagramBuilder()
-    rotor = b.AddNamedSystem("rotor", Rotor(p, friction=opts.friction,
-                                            sensor=opts.sensor, bodies=opts.rotor))
+    rotor = b.AddNamedSystem("rotor", speed(Rotor(p, friction=opts.friction,
+                                                  sensor=opts.sensor, bodies=opts.rotor)))
     motor = b.AddNamedSystem("motor", speed(Motor(p, dynamics="inductive" if full
                                                   else "static")))
     accel_dynamics = ("rebalance" if two_body else
                       "second_order" if full else "ideal")
     accel = b.AddNamedSystem("accelerometer", speed(Accelerometer(p, accel_dynamics)))
-    mount = b.AddNamedSystem("mount", MountKinematics(p))
+    mount = b.AddNamedSystem("mount", speed(MountKinematics(p)))
     if controller is None:
         controller = Pid(design_pid(p) if gains is None else gains)
     ctrl = b.AddNamedSystem("controller", speed(controller))

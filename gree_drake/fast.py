@@ -96,20 +96,176 @@ def is_linear(system, model, trials: int = 3, seed: int = 0, rtol: float = 1e-9)
 
 
 def compiled(system, name: str | None = None):
-    """``system`` as C++ primitives with the same port names if it is a
-    linear continuous Python leaf (or the motor with its voltage limit);
-    otherwise ``system`` itself."""
+    """``system`` as C++ primitives with the same port names: a
+    ``LinearSystem`` if it is linear (the motor with its voltage limit
+    behind a ``Saturation``), else ``SymbolicVectorSystem``s from its own
+    symbolic form if it has one (continuous state, no branching on values);
+    otherwise ``system`` itself. Either way checked against the Python
+    block at random points (:func:`agrees`, :func:`is_linear`)."""
     if not isinstance(system, LeafSystem):
         return system
     if _is_limited_motor(system):
         return _limited_motor(system, name)
+    name = name or system.get_name()
     try:
         model = linear_model(system)
     except (ValueError, RuntimeError):
+        model = None
+    if model is not None and is_linear(system, model):
+        return _wrap(system, model, name)
+    try:
+        sym = _symbolic_wrap(system, name)
+    except ValueError:
         return system
-    if not is_linear(system, model):
-        return system
-    return _wrap(system, model, name or system.get_name())
+    return sym if agrees(system, sym) else system
+
+
+def symbolic_form(system):
+    """``(x, us, f, gs)``: the block's state variables, one variable vector
+    per input port, its derivatives and one expression vector per output
+    port, from its own conversion to ``symbolic.Expression``. Raises
+    ``ValueError`` for a block with discrete or abstract state (or one whose
+    code branches on its values: Python cannot branch on an Expression)."""
+    from pydrake.symbolic import MakeVectorVariable
+
+    c0 = system.CreateDefaultContext()
+    if c0.num_discrete_state_groups() or c0.num_abstract_states():
+        raise ValueError("not continuous")
+    try:
+        sym = system.ToSymbolic()
+        ctx = sym.CreateDefaultContext()
+        n = ctx.num_continuous_states()
+        x = MakeVectorVariable(n, "x") if n else np.zeros(0, dtype=object)
+        if n:
+            ctx.SetContinuousState(x)
+        us = []
+        for p in _ports(sym, "in"):
+            u = MakeVectorVariable(p.size(), p.get_name())
+            p.FixValue(ctx, u)
+            us.append(u)
+        f = sym.EvalTimeDerivatives(ctx).CopyToVector() if n else np.zeros(0, dtype=object)
+        gs = [np.asarray(p.Eval(ctx), dtype=object) for p in _ports(sym, "out")]
+    except (RuntimeError, TypeError) as e:
+        raise ValueError(f"no symbolic form: {e}") from None
+    return x, us, f, gs
+
+
+def _symbolic_wrap(system, name):
+    """The block as ``SymbolicVectorSystem``s (C++): one holding the state,
+    whose output carries every output port that reads the state alone (no
+    feedthrough), and per output port that reads inputs, one system of the
+    state and exactly the input ports it reads (so the feedthrough is the
+    Python block's). Those carry one constant dummy state: a stateless
+    ``SymbolicVectorSystem`` inside a Diagram aborts the process when
+    derivatives are evaluated (drake 1.51.1)."""
+    from pydrake.symbolic import Expression, Variable, Variables
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    x, us, f, gs = symbolic_form(system)
+    ins, outs = _ports(system, "in"), _ports(system, "out")
+    n = len(x)
+    b = DiagramBuilder()
+    feeds = []
+    for p in ins:
+        pt = b.AddNamedSystem(f"in_{p.get_name()}", PassThrough(p.size()))
+        b.ExportInput(pt.get_input_port(), p.get_name())
+        feeds.append(pt.get_output_port())
+
+    def expr(e):
+        return e if isinstance(e, Expression) else Expression(e)
+
+    plan = []                         # (port, exprs, deps, uses_x)
+    for j, p in enumerate(outs):
+        g = [expr(e) for e in gs[j]]
+        used = Variables()
+        for e in g:
+            used.insert(e.GetVariables())
+        deps = [i for i, u in enumerate(us) if any(used.include(v) for v in u)]
+        uses_x = bool(n) and any(used.include(v) for v in x)
+        plan.append((p, g, deps, uses_x))
+    state_only = [k for k, (_, _, deps, _) in enumerate(plan) if not deps]
+    if n == 0 and state_only:
+        raise ValueError("constant outputs")       # nothing to gain; keep Python
+    dyn_ports = {}
+    if n:
+        u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
+        y = [expr(v) for v in x] + [e for k in state_only for e in plan[k][1]]
+        dyn = b.AddNamedSystem("dynamics", SymbolicVectorSystem(
+            state=x, input=u_all, dynamics=f, output=y))
+        if us:
+            mux = b.AddNamedSystem("inputs", Multiplexer([p.size() for p in ins]))
+            for i, fd in enumerate(feeds):
+                b.Connect(fd, mux.get_input_port(i))
+            b.Connect(mux.get_output_port(), dyn.get_input_port())
+        demux = b.AddNamedSystem("dynamics_outputs", Demultiplexer(
+            [n] + [len(plan[k][1]) for k in state_only]))
+        b.Connect(dyn.get_output_port(), demux.get_input_port())
+        x_port = demux.get_output_port(0)
+        for m, k in enumerate(state_only):
+            dyn_ports[k] = demux.get_output_port(m + 1)
+    for k, (p, g, deps, uses_x) in enumerate(plan):
+        if k in dyn_ports:
+            b.ExportOutput(dyn_ports[k], p.get_name())
+            continue
+        parts, srcs = [], []
+        if uses_x:
+            parts.append(x)
+            srcs.append(x_port)
+        for i in deps:
+            parts.append(us[i])
+            srcs.append(feeds[i])
+        dummy = Variable(f"{p.get_name()}_dummy")
+        out = b.AddNamedSystem(f"out_{p.get_name()}", SymbolicVectorSystem(
+            state=[dummy], dynamics=[Expression(0.0)], input=np.concatenate(parts),
+            output=g))
+        m = b.AddNamedSystem(f"{p.get_name()}_inputs", Multiplexer([len(q) for q in parts]))
+        for i, src in enumerate(srcs):
+            b.Connect(src, m.get_input_port(i))
+        b.Connect(m.get_output_port(), out.get_input_port())
+        b.ExportOutput(out.get_output_port(), p.get_name())
+    d = b.Build()
+    d.set_name(name)
+    return d
+
+
+def agrees(system, other, trials: int = 3, seed: int = 1, rtol: float = 1e-9) -> bool:
+    """Whether two systems with the same ports give the same outputs and
+    derivatives at random states and inputs (relative ``rtol``)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(trials):
+        scale = 10.0 ** rng.uniform(-3, 0)
+        ca, cb = system.CreateDefaultContext(), other.CreateDefaultContext()
+        n = ca.num_continuous_states()
+        x = scale * rng.standard_normal(n)
+        ca.SetContinuousState(x)
+        dyn = None
+        if cb.num_continuous_states() == n:
+            cb.SetContinuousState(x)
+        elif n and other.HasSubsystemNamed("dynamics"):
+            # a symbolic wrap: the block's state is its "dynamics" subsystem's
+            dyn = other.GetSubsystemByName("dynamics")
+            other.GetMutableSubsystemContext(dyn, cb).SetContinuousState(x)
+        elif n:
+            return False
+        for i in range(system.num_input_ports()):
+            p = system.get_input_port(i)
+            u = scale * rng.standard_normal(p.size())
+            p.FixValue(ca, u)
+            other.GetInputPort(p.get_name()).FixValue(cb, u)
+        pairs = []
+        if n:
+            got = (dyn.EvalTimeDerivatives(other.GetSubsystemContext(dyn, cb))
+                   if dyn is not None else other.EvalTimeDerivatives(cb)).CopyToVector()
+            pairs.append((system.EvalTimeDerivatives(ca).CopyToVector(), got))
+        for j in range(system.num_output_ports()):
+            p = system.get_output_port(j)
+            pairs.append((p.Eval(ca), other.GetOutputPort(p.get_name()).Eval(cb)))
+        for got, ref in pairs:
+            got, ref = np.asarray(got, float), np.asarray(ref, float)
+            tol = rtol * (1.0 + np.max(np.abs(ref), initial=0.0))
+            if got.shape != ref.shape or not np.all(np.abs(got - ref) <= tol):
+                return False
+    return True
 
 
 def _is_limited_motor(system) -> bool:
@@ -186,3 +342,61 @@ def _wrap(system, model, name):
     d = b.Build()
     d.set_name(name)
     return d
+
+
+def elevation_source(elevation, name: str = "elevation_source"):
+    """:class:`gree_drake.sources.ElevationSource` as a C++
+    ``SymbolicVectorSystem`` of time: the same ``ElevationInput.at``
+    formulas written as Expressions (``if_then_else`` where ``at`` branches
+    on ``t``). Checked against the Python source at sample times; returns
+    the Python source if they disagree."""
+    from pydrake.symbolic import Expression, Variable, cos, if_then_else, min as smin, sin
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    from .sources import ElevationSource
+
+    el = elevation
+    t = Variable("t")
+    te = Expression(t)
+    e, ed, edd = Expression(el.eps0) + el.rate * te, Expression(el.rate), Expression(0.0)
+    if el.step_amplitude:
+        S, Tr = el.step_amplitude, el.step_rise_time
+        u = if_then_else(te > el.step_time, smin((te - el.step_time) / Tr, Expression(1.0)),
+                         Expression(0.0))
+        rising = if_then_else(u < 1.0, Expression(1.0), Expression(0.0))
+        on = if_then_else(te > el.step_time, Expression(1.0), Expression(0.0))
+        e = e + on * S * (10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5)
+        ed = ed + on * rising * S * (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / Tr
+        edd = edd + on * rising * S * (60 * u - 180 * u ** 2 + 120 * u ** 3) / Tr ** 2
+    if el.jitter_amplitude:
+        w = 2 * math.pi * el.jitter_hz
+        ph = w * te + el.jitter_phase
+        A = el.jitter_amplitude
+        T = el.fade_in_time
+        if T > 0:
+            v = te / T
+            inside = if_then_else(te >= T, Expression(0.0),
+                                  if_then_else(te <= 0.0, Expression(0.0), Expression(1.0)))
+            after = if_then_else(te >= T, Expression(1.0), Expression(0.0))
+            win = after + inside * (10 * v ** 3 - 15 * v ** 4 + 6 * v ** 5)
+            wd = inside * (30 * v ** 2 - 60 * v ** 3 + 30 * v ** 4) / T
+            wdd = inside * (60 * v - 180 * v ** 2 + 120 * v ** 3) / T ** 2
+        else:
+            win, wd, wdd = Expression(1.0), Expression(0.0), Expression(0.0)
+        sn, cs = sin(ph), cos(ph)
+        e = e + A * win * sn
+        ed = ed + A * (wd * sn + win * w * cs)
+        edd = edd + A * (wdd * sn + 2 * wd * w * cs - win * w * w * sn)
+    dummy = Variable("elevation_dummy")    # see _symbolic_wrap: no stateless SVS
+    fast = SymbolicVectorSystem(time=t, state=[dummy], dynamics=[Expression(0.0)],
+                                output=[e, ed, edd])
+    fast.set_name(name)
+    ctx = fast.CreateDefaultContext()
+    span = max(1.0, 3 * (el.step_time + el.step_rise_time + el.fade_in_time))
+    for tk in np.concatenate([np.linspace(0.0, span, 97), [el.step_time, el.fade_in_time]]):
+        ctx.SetTime(float(tk))
+        got = fast.get_output_port().Eval(ctx)
+        ref = el.at(float(tk))
+        if not np.allclose(got, ref, rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(ref)))):
+            return ElevationSource(el)
+    return fast

@@ -169,8 +169,12 @@ def simulate(params: GreeParams | None = None, controller=None,
     gree = b.AddNamedSystem("gree", build_gree_diagram(p, controller=ctrl,
                                                        fast=bool(st.fast_path),
                                                        **asdict(opts)))
-    eps_port = b.AddNamedSystem("elevation_source",
-                                ElevationSource(elev)).get_output_port()
+    if st.fast_path:
+        from .fast import elevation_source
+        eps_sys = elevation_source(elev)
+    else:
+        eps_sys = ElevationSource(elev)
+    eps_port = b.AddNamedSystem("elevation_source", eps_sys).get_output_port()
     b.Connect(eps_port, gree.GetInputPort("elevation"))
     if vibration is None:
         vib = b.AddNamedSystem("no_vibration", ConstantVectorSource(np.zeros(2)))

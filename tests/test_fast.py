@@ -6,7 +6,8 @@ import pytest
 
 from gree_drake import GreeParams, build_gree_diagram
 from gree_drake.accelerometer import Accelerometer
-from gree_drake.fast import compiled, is_linear, linear_model
+from gree_drake.fast import agrees, compiled, is_linear, linear_model
+from gree_drake.mount import MountKinematics
 from gree_drake.lead_pid import LeadPid, design_lead_pid
 from gree_drake.motor import Motor
 from gree_drake.pid import Pid, design_pid
@@ -25,20 +26,36 @@ def test_linear_blocks_compile_and_nonlinear_ones_stay_python():
         assert [fast.get_input_port(i).get_name() for i in range(fast.num_input_ports())] == \
             [block.get_input_port(i).get_name() for i in range(block.num_input_ports())]
     rotor = Rotor(p)
-    assert compiled(rotor) is rotor                # sin(theta1): not linear
-    assert not is_linear(rotor, linear_model(rotor))
+    assert not is_linear(rotor, linear_model(rotor))   # sin(theta1)
+    fast = compiled(rotor)                             # ... but smooth: symbolic
+    assert fast is not rotor and agrees(rotor, fast)
+    assert fast.HasSubsystemNamed("dynamics")
+    hybrid = Rotor(p, friction="hybrid")               # discrete memory, witnesses
+    assert compiled(hybrid) is hybrid
+    mount = MountKinematics(p)
+    assert agrees(mount, compiled(mount))
     p.motor.voltage_limit = 48.0
     limited = compiled(Motor(p))
     assert limited.HasInputPort("voltage_command") and limited.HasOutputPort("voltage")
 
 
-def test_compiled_block_keeps_the_python_blocks_feedthrough():
+def _feedthrough(s):
+    return {(s.get_input_port(i).get_name(), s.get_output_port(j).get_name())
+            for i in range(s.num_input_ports()) for j in range(s.num_output_ports())
+            if s.HasDirectFeedthrough(i, j)}
+
+
+@pytest.mark.parametrize("make", [
+    lambda p: Motor(p), lambda p: Accelerometer(p, "ideal"),
+    lambda p: Rotor(p, friction="dahl"), lambda p: Rotor(p, friction="dahl", sensor="physical"),
+    lambda p: MountKinematics(p)])
+def test_compiled_block_keeps_the_python_blocks_feedthrough(make):
+    """Port by port: no spurious algebraic loops from the compiled form."""
     p = GreeParams()
-    fast = compiled(Motor(p))
-    # torque depends on the state only; voltage on the command only
-    assert not fast.HasDirectFeedthrough(0, 0)      # command -> torque
-    assert fast.HasDirectFeedthrough(0, 2)          # command -> applied voltage
-    assert not fast.HasDirectFeedthrough(1, 2)      # speed -> applied voltage
+    block = make(p)
+    fast = compiled(block)
+    assert fast is not block
+    assert _feedthrough(fast) <= _feedthrough(block)
 
 
 @pytest.mark.parametrize("opts,controller,limit", [
