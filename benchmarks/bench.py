@@ -156,6 +156,18 @@ def main(argv=None) -> int:
                     sc.settings.max_wall_seconds /= 2
             rows[f"{name} ({'fast' if fast else 'plain'} path)"] = run_ours(sc, fast)
 
+    # The physical scenario with the continuous Dahl friction (Eq. 8 is Dahl
+    # with i = 1): the whole loop compiles to one C++ system.
+    for integ, acc in (("runge_kutta3", 1e-7), ("bogacki_shampine3", 1e-5)):
+        sc = scenario("physical")
+        sc.model.friction = "dahl"
+        sc.settings.duration = T
+        sc.settings.integrator, sc.settings.accuracy = integ, acc
+        sc.settings.max_wall_seconds = 5.0 if a.quick else a.physical_wall
+        row = run_ours(sc, True)
+        row["setting"] = f"{integ} {acc:g}"
+        rows[f"physical, Dahl (fast, {integ.split('_')[0]})"] = row
+
     # Matched accuracy: paper with Dahl friction.
     sc = paper_dahl(T)
     t_eval = np.arange(0.0, T + 1e-12, sc.settings.log_period)
@@ -169,7 +181,9 @@ def main(argv=None) -> int:
     candidates = {"ours: Drake (paper, Dahl)": [
         (f"{i} {acc:g}", lambda i=i, acc=acc: ours_at(i, acc))
         for i, acc in (("runge_kutta3", 1e-7), ("runge_kutta3", 1e-6),
-                       ("runge_kutta5", 1e-6), ("runge_kutta5", 1e-5))],
+                       ("runge_kutta3", 1e-5), ("runge_kutta5", 1e-6),
+                       ("runge_kutta5", 1e-5), ("bogacki_shampine3", 1e-6),
+                       ("bogacki_shampine3", 1e-5))],
         "ours, plain path (paper, Dahl)": [
         ("runge_kutta3 1e-07", lambda: ours_at("runge_kutta3", 1e-7, fast=False))]}
     ref = None
@@ -183,12 +197,12 @@ def main(argv=None) -> int:
             candidates[f"scipy solve_ivp {method}"] = [
                 (f"rtol {r:g}", lambda m=method, r=r: run_scipy(paper_dahl(T), m, r,
                                                                r * 1e-4, t_eval))
-                for r in (1e-5, 1e-6, 1e-7, 1e-8)]
+                for r in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
         try:
             import control  # noqa: F401
             candidates["python-control nlsys (LSODA)"] = [
                 (f"rtol {r:g}", lambda r=r: run_control(paper_dahl(T), r, r * 1e-4, t_eval))
-                for r in (1e-5, 1e-6, 1e-7, 1e-8)]
+                for r in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
         except ImportError:
             print("python-control not installed: its row is skipped")
     comp = {}

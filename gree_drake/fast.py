@@ -400,3 +400,46 @@ def elevation_source(elevation, name: str = "elevation_source"):
         if not np.allclose(got, ref, rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(ref)))):
             return ElevationSource(el)
     return fast
+
+
+def monolithic(diagram, name: str | None = None):
+    """A whole continuous-state diagram as ONE ``SymbolicVectorSystem``:
+    its derivatives and every exported output as Expressions of its state
+    and inputs, from the diagram's own conversion to Expression. For a
+    diagram whose inputs come from sources (the closed loop in
+    :func:`gree_drake.simulate.simulate`): every output is then declared to
+    depend on every input, so do not close a loop around it from an output
+    to an input without a state in between. Returns ``diagram`` itself if
+    any block has no symbolic form (the hybrid friction's rotor) or the two
+    disagree at random points."""
+    from pydrake.symbolic import Expression
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    try:
+        x, us, f, gs = symbolic_form(diagram)
+    except ValueError:
+        return diagram
+    if len(x) == 0:
+        return diagram
+
+    def expr(e):
+        return e if isinstance(e, Expression) else Expression(e)
+
+    ins, outs = _ports(diagram, "in"), _ports(diagram, "out")
+    b = DiagramBuilder()
+    u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
+    y = [expr(e) for g in gs for e in g]
+    core = b.AddNamedSystem("closed_loop", SymbolicVectorSystem(
+        state=x, input=u_all, dynamics=[expr(e) for e in f], output=y))
+    if ins:
+        mux = b.AddNamedSystem("inputs", Multiplexer([p.size() for p in ins]))
+        b.Connect(mux.get_output_port(), core.get_input_port())
+        for i, p in enumerate(ins):
+            b.ExportInput(mux.get_input_port(i), p.get_name())
+    demux = b.AddNamedSystem("outputs", Demultiplexer([p.size() for p in outs]))
+    b.Connect(core.get_output_port(), demux.get_input_port())
+    for j, p in enumerate(outs):
+        b.ExportOutput(demux.get_output_port(j), p.get_name())
+    d = b.Build()
+    d.set_name(name or diagram.get_name())
+    return d if agrees(diagram, d) else diagram

@@ -166,9 +166,13 @@ def simulate(params: GreeParams | None = None, controller=None,
     ctrl = make_controller(p, controller)
 
     b = DiagramBuilder()
-    gree = b.AddNamedSystem("gree", build_gree_diagram(p, controller=ctrl,
-                                                       fast=bool(st.fast_path),
-                                                       **asdict(opts)))
+    gree_sys = build_gree_diagram(p, controller=ctrl, fast=bool(st.fast_path),
+                                  **asdict(opts))
+    if st.fast_path:
+        # With continuous friction the whole loop is one C++ SymbolicVectorSystem.
+        from .fast import monolithic
+        gree_sys = monolithic(gree_sys, "GREE")
+    gree = b.AddNamedSystem("gree", gree_sys)
     if st.fast_path:
         from .fast import elevation_source
         eps_sys = elevation_source(elev)
