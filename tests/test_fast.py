@@ -86,3 +86,30 @@ def test_fast_path_is_a_setting_of_the_scenario():
     assert sc.settings.fast_path is False
     with pytest.raises(ValueError, match="settings.fast_path: must be true or false"):
         from_yaml_string("settings: {fast_path: 3}", base="paper")
+
+
+def test_continuous_loop_compiles_to_one_system_and_hybrid_does_not():
+    from gree_drake.fast import monolithic
+    p = GreeParams()
+    d = build_gree_diagram(p, fidelity="reduced", friction="dahl", fast=True)
+    mono = monolithic(d)
+    assert mono is not d and mono.HasSubsystemNamed("closed_loop")
+    assert agrees(d, mono)
+    assert [mono.get_output_port(i).get_name() for i in range(mono.num_output_ports())] == \
+        [d.get_output_port(i).get_name() for i in range(d.num_output_ports())]
+    hybrid = build_gree_diagram(p, fidelity="reduced", friction="hybrid", fast=True)
+    assert monolithic(hybrid) is hybrid
+
+
+def test_monolithic_paper_loop_matches_the_plain_python_blocks():
+    """The paper scenario with Dahl friction (one C++ system on the fast
+    path) against the plain Python blocks: 1e-9 rad over 0.3 s."""
+    runs = []
+    for fast in (True, False):
+        sc = scenario("paper")
+        sc.model.friction = "dahl"
+        sc.settings.duration = 0.3
+        sc.settings.fast_path = fast
+        runs.append(run_scenario(sc).signals["elevation_error"])
+    assert np.max(np.abs(runs[0])) > 1e-7
+    assert np.max(np.abs(runs[0] - runs[1])) < 1e-9
