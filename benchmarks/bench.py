@@ -182,8 +182,9 @@ def main(argv=None) -> int:
         (f"{i} {acc:g}", lambda i=i, acc=acc: ours_at(i, acc))
         for i, acc in (("runge_kutta3", 1e-7), ("runge_kutta3", 1e-6),
                        ("runge_kutta3", 1e-5), ("runge_kutta5", 1e-6),
-                       ("runge_kutta5", 1e-5), ("bogacki_shampine3", 1e-6),
-                       ("bogacki_shampine3", 1e-5))],
+                       ("runge_kutta3", 3e-5), ("runge_kutta5", 1e-5),
+                       ("bogacki_shampine3", 1e-6), ("bogacki_shampine3", 1e-5),
+                       ("bogacki_shampine3", 3e-5))],
         "ours, plain path (paper, Dahl)": [
         ("runge_kutta3 1e-07", lambda: ours_at("runge_kutta3", 1e-7, fast=False))]}
     ref = None
@@ -197,12 +198,12 @@ def main(argv=None) -> int:
             candidates[f"scipy solve_ivp {method}"] = [
                 (f"rtol {r:g}", lambda m=method, r=r: run_scipy(paper_dahl(T), m, r,
                                                                r * 1e-4, t_eval))
-                for r in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
+                for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
         try:
             import control  # noqa: F401
             candidates["python-control nlsys (LSODA)"] = [
                 (f"rtol {r:g}", lambda r=r: run_control(paper_dahl(T), r, r * 1e-4, t_eval))
-                for r in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
+                for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
         except ImportError:
             print("python-control not installed: its row is skipped")
     comp = {}

@@ -55,6 +55,9 @@ LOGGED = (("encoder_angle", "encoder_rad"),
           ("friction_torque", "friction_torque_Nm"))
 
 
+#: The simulator monitor checks output bounds and wall time every this many steps.
+MONITOR_STRIDE = 8
+
 #: Drake schemes without error control: they run at ``max_step``.
 FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
 
@@ -214,6 +217,8 @@ def simulate(params: GreeParams | None = None, controller=None,
     cur_port = gree.GetOutputPort("motor_current")
     bar = _ProgressBar(st.duration, wall0) if progress else None
 
+    calls = [0]
+
     def monitor(root_context):
         x = root_context.get_continuous_state_vector().CopyToVector()
         t = root_context.get_time()
@@ -221,6 +226,12 @@ def simulate(params: GreeParams | None = None, controller=None,
             bar.update(t)
         if not np.all(np.isfinite(x)):
             return EventStatus.Failed(diagram, f"non-finite state at t = {t:.6g} s")
+        # The state's finiteness every step; the output bounds and the wall
+        # clock every MONITOR_STRIDE-th step (a port evaluation costs about as
+        # much as a step of the compiled loop; a runaway grows over many steps).
+        calls[0] += 1
+        if calls[0] % MONITOR_STRIDE != 1 and MONITOR_STRIDE > 1:
+            return EventStatus.Succeeded()
         e = err_port.Eval(gree.GetMyContextFromRoot(root_context))[0]
         if abs(e) > st.error_bound:
             return EventStatus.Failed(
