@@ -52,6 +52,24 @@ def tilt_noise_source(builder, density: float, dt: float = 1e-4, name: str = "ti
     return gain.get_output_port()
 
 
+def sensor_error_source(builder, density: float, bias: float = 0.0, dt: float = 1e-4,
+                        name: str = "sensor_error"):
+    """White tilt noise (``density`` rad/sqrt(Hz)) plus a constant bias
+    (rad), e.g. a :class:`gree_drake.drift.BiasDrift` sample at the hour of
+    interest: the drift is far slower than any run, so within a run it is a
+    constant. Returns the output port to connect to the diagram's
+    ``sensor_noise`` input (``build_gree_diagram(..., noise_input=True)``)."""
+    from pydrake.systems.primitives import Adder, ConstantVectorSource
+
+    _check_value("bias", bias, "real")
+    noise = tilt_noise_source(builder, density, dt, name=name + "_noise")
+    offset = builder.AddNamedSystem(name + "_bias", ConstantVectorSource([float(bias)]))
+    add = builder.AddNamedSystem(name, Adder(2, 1))
+    builder.Connect(noise, add.get_input_port(0))
+    builder.Connect(offset.get_output_port(), add.get_input_port(1))
+    return add.get_output_port()
+
+
 def sensor_noise_run(duration: float = 1.0, seed: int = 11, dt: float = 1e-4,
                      density: float | None = None, params=None):
     """The white tilt noise through the accelerometer block alone (its 2 kHz

@@ -62,3 +62,24 @@ def test_welch_recovers_a_known_sine_power():
     x = 2.0 * np.sin(2 * np.pi * 50.0 * t)
     f, P = welch_psd(x, fs, nperseg=2048)
     assert band_rms(f, P, 60.0, 40.0) == pytest.approx(2.0 / math.sqrt(2), rel=0.02)
+
+
+def test_sensor_error_source_is_noise_plus_the_drift_bias():
+    from gree_drake.drift import BiasDrift
+    from gree_drake.sensor_noise import sensor_error_source
+    _, b = BiasDrift.fit_to_report().sample(7 * 86400.0, 3600.0, seed=2)
+    bias = float(b[-1])                        # the drift a week after calibration
+    builder = DiagramBuilder()
+    port = sensor_error_source(builder, density_from_rms(), bias, dt=1e-4)
+    log = builder.AddSystem(VectorLogSink(1, 1e-4))
+    builder.Connect(port, log.get_input_port())
+    d = builder.Build()
+    sim = Simulator(d)
+    d.SetRandomContext(sim.get_mutable_context(), RandomGenerator(5))
+    sim.AdvanceTo(2.0)
+    x = log.FindLog(sim.get_context()).data()[0]
+    sigma = density_from_rms() / math.sqrt(2e-4)
+    assert np.mean(x) == pytest.approx(bias, abs=4 * sigma / math.sqrt(x.size))
+    assert np.std(x) == pytest.approx(sigma, rel=0.05)
+    with pytest.raises(ValueError, match="^bias: "):
+        sensor_error_source(DiagramBuilder(), 1e-7, float("nan"))
