@@ -208,18 +208,21 @@ def main(argv=None) -> int:
             print("python-control not installed: its row is skipped")
     comp = {}
     for case, tries in candidates.items():
-        best = None
+        best, tried = None, []
         for label, fn in tries:
             v = fn()
             v["setting"] = label
             if ref is not None:
                 v["max_error_vs_reference_mdeg"] = _err_vs(ref["t"], ref["error"], v["t"],
                                                            v["error"])
-                if v["max_error_vs_reference_mdeg"] >= 1e-3:
-                    continue
+            tried.append({"setting": label, "wall_s": v["wall_s"],
+                          "max_error_vs_reference_mdeg": v.get("max_error_vs_reference_mdeg")})
+            if ref is not None and v["max_error_vs_reference_mdeg"] >= 1e-3:
+                continue                  # not matched: not a candidate
             if best is None or v["wall_s"] < best["wall_s"]:
                 best = v
-        if best is not None:
+        if best is not None:            # a tool that never matches has no row
+            best["tried"] = tried
             comp[case] = best
     rows.update(comp)
 

@@ -49,6 +49,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .analysis import LinearModel, balance
 from .params import _check_value
 
 RAD_TO_MDEG = 180.0 / math.pi * 1e3
@@ -152,9 +153,7 @@ def analysis_diagram(sc, noise_input: bool = True):
     spring (Eq. 9, relaxed at the operating elevation). Returns
     ``(diagram, eps0)``."""
     from .diagram import build_gree_diagram
-    from .lead_pid import design_lead_pid
-    from .pid import design_pid
-    from .simulate import make_controller
+    from .simulate import make_controller, scenario_controller_design
 
     p = sc.params.copy()
     eps0 = sc.track.elevation_input().eps0
@@ -163,35 +162,22 @@ def analysis_diagram(sc, noise_input: bool = True):
         opts["friction"] = "linear"
     if opts["friction"] == "linear":
         p.friction.spring_rest_angle = eps0
-    design = (design_pid(p, sc.controller.f_hz) if sc.controller.kind == "pid"
-              else design_lead_pid(p, sc.controller.f_hz))
+    design = scenario_controller_design(sc, p)
     d = build_gree_diagram(p, controller=make_controller(p, design),
                            noise_input=noise_input, **opts)
     return d, eps0
 
 
-@dataclass
-class NoisePath:
-    """State space from white tilt noise (rad) to the elevation error (rad):
-    ``x' = A x + B n``, ``y = C x + D n`` (balanced)."""
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
+class NoisePath(LinearModel):
+    """State space from white tilt noise (rad, one input) to one output
+    (rad or V): ``x' = A x + B n``, ``y = C x + D n``; the frequency
+    response and balancing are :class:`gree_drake.analysis.LinearModel`'s."""
 
     def response(self, f_hz) -> np.ndarray:
-        f = np.atleast_1d(np.asarray(f_hz, float))
-        n = self.A.shape[0]
-        out = np.empty(f.size, complex)
-        for i, fi in enumerate(f):
-            s = 2j * math.pi * fi
-            out[i] = (self.C @ np.linalg.solve(s * np.eye(n) - self.A, self.B)
-                      ).item() + self.D.item()
-        return out
+        return self.frequency_response(f_hz, input_index=0)
 
     def dc_gain(self) -> float:
-        return float(abs(self.response([0.0])[0]))
+        return float(abs(self.transfer(0.0)[0, 0]))
 
     def with_readout(self, readout_hz: float | None) -> "NoisePath":
         """Followed by ``w/(s + w)``, ``w = 2 pi readout_hz``."""
@@ -206,7 +192,7 @@ class NoisePath:
         return NoisePath(A, B, C, np.zeros((1, 1)))
 
     def white_noise_rms(self, density: float) -> float:
-        """rms output (rad) for one-sided density ``density`` rad/sqrt(Hz)."""
+        """rms output for one-sided input density ``density`` rad/sqrt(Hz)."""
         if abs(self.D.item()) > 0:
             raise ValueError(
                 "readout_hz: the raw reading passes white noise straight through "
@@ -214,8 +200,10 @@ class NoisePath:
         if np.max(np.linalg.eigvals(self.A).real) >= 0:
             raise ValueError("scenario: its closed loop is unstable; no noise "
                              "variance exists (see gree_drake.analysis.closed_loop_poles)")
-        P = lyapunov(self.A, self.B @ self.B.T * density ** 2 / 2.0)
-        return float(math.sqrt(max((self.C @ P @ self.C.T).item(), 0.0)))
+        d, Ab = balance(self.A)           # states span orders of magnitude
+        Bb, Cb = self.B / d[:, None], self.C * d[None, :]
+        P = lyapunov(Ab, Bb @ Bb.T * density ** 2 / 2.0)
+        return float(math.sqrt(max((Cb @ P @ Cb.T).item(), 0.0)))
 
 
 def noisy_run(sc, duration: float = 1.0, seed: int = 0, dt: float = 1e-4,
@@ -290,33 +278,22 @@ def lyapunov(A, Q):
     return 0.5 * (P + P.T)
 
 
-def noise_path(sc, output_port: str = "elevation_error") -> NoisePath:
+def noise_path(sc, output_port: str = "elevation_error", diagram=None) -> NoisePath:
     """:class:`NoisePath` of a scenario from Drake's linearization of its
-    noise-free :func:`analysis_diagram`. With the reduced model the sensor is
-    static and its rate input ``n'`` is folded in:
+    noise-free :func:`analysis_diagram` (or ``diagram``, ``(diagram, eps0)``
+    from it, to linearize one build to several outputs). With the reduced
+    model the sensor is static and its rate input ``n'`` is folded in:
     ``C (sI - A)^-1 (B0 + s B1) = C B1 + C (sI - A)^-1 (B0 + A B1)``."""
-    from .analysis import balance, linearize
+    from .analysis import linearize
 
-    d, eps0 = analysis_diagram(sc)
+    d, eps0 = analysis_diagram(sc) if diagram is None else diagram
     lin = linearize(d, "sensor_noise", output_port, elevation=eps0)
     A, B, C, D = lin.A, lin.B, lin.C, lin.D
     if B.shape[1] == 2:
         B0, B1 = B[:, :1], B[:, 1:]
         D = D[:, :1] + C @ B1
         B = B0 + A @ B1
-    T, Ti = _balancer(A, balance)
-    return NoisePath(Ti @ A @ T, Ti @ B, C @ T, np.atleast_2d(D))
-
-
-def _balancer(A, balance):
-    out = balance(A)
-    T = out[0] if isinstance(out, tuple) else out
-    T = np.asarray(T)
-    if T.ndim == 1:
-        T = np.diag(T)
-    if T.shape != A.shape:
-        T = np.eye(A.shape[0])
-    return T, np.linalg.inv(T)
+    return NoisePath(A, B, C, np.atleast_2d(D))
 
 
 def noise_term(sc, density: float | None = None,
@@ -324,10 +301,11 @@ def noise_term(sc, density: float | None = None,
     from .sensor_noise import density_from_rms
     D = density_from_rms() if density is None else density
     _check_value("density", D, "nonnegative")
-    raw = noise_path(sc)
+    built = analysis_diagram(sc)
+    raw = noise_path(sc, diagram=built)
     path = raw.with_readout(readout_hz)
     rms = path.white_noise_rms(D)
-    volts = noise_path(sc, "motor_voltage")
+    volts = noise_path(sc, "motor_voltage", diagram=built)
     v_rms = volts.white_noise_rms(D) if abs(volts.D.item()) == 0 else math.inf
     limit = sc.params.motor.voltage_limit
     return BudgetTerm(

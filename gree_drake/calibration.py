@@ -35,6 +35,12 @@ def reading(eps, delta: float = 0.0, phi: float = 0.0):
     return np.arctan2(np.sin(eps), np.cos(eps) * math.cos(phi)) + delta
 
 
+def _jacobian(eps, phi: float, h: float = 1e-7):
+    """d(reading)/d(delta, phi) at true elevations ``eps`` (central difference in phi)."""
+    return np.column_stack([np.ones_like(eps),
+                            (reading(eps, 0.0, phi + h) - reading(eps, 0.0, phi - h)) / (2 * h)])
+
+
 @dataclass
 class Calibration:
     """Estimated ``delta`` and ``phi`` (rad, ``phi >= 0``), their standard
@@ -52,11 +58,7 @@ class Calibration:
         from the fit's covariance (the offset and tilt estimates correlate)."""
         if self.covariance is None:
             raise ValueError("covariance: this calibration carries none")
-        e = np.atleast_1d(np.asarray(eps, float))
-        h = 1e-7
-        g = np.column_stack([np.ones_like(e),
-                             (reading(e, 0.0, self.phi + h) - reading(e, 0.0, self.phi - h))
-                             / (2 * h)])
+        g = _jacobian(np.atleast_1d(np.asarray(eps, float)), self.phi)
         cov = np.asarray(self.covariance)
         return np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", g, cov, g), 0.0))
 
@@ -84,9 +86,7 @@ def calibrate(eps_true, eps_read, phi0: float = math.radians(1.0),
     x = np.array([float(np.mean(y - t)), float(phi0)])
     for _ in range(iterations):
         r = y - reading(t, x[0], x[1])
-        h = 1e-7
-        J = np.column_stack([np.ones_like(t),
-                             (reading(t, 0.0, x[1] + h) - reading(t, 0.0, x[1] - h)) / (2 * h)])
+        J = _jacobian(t, x[1])
         step, *_ = np.linalg.lstsq(J, r, rcond=None)
         x = x + step
         x[1] = abs(x[1])
@@ -98,8 +98,7 @@ def calibrate(eps_true, eps_read, phi0: float = math.radians(1.0),
     if reading_sigma is not None:
         _check_value("reading_sigma", reading_sigma, "positive")
         s2 = reading_sigma ** 2
-    J = np.column_stack([np.ones_like(t),
-                         (reading(t, 0.0, x[1] + 1e-7) - reading(t, 0.0, x[1] - 1e-7)) / 2e-7])
+    J = _jacobian(t, x[1])
     cov = s2 * np.linalg.pinv(J.T @ J)
     return Calibration(delta=float(x[0]), phi=float(x[1]),
                        delta_std=float(math.sqrt(max(cov[0, 0], 0.0))),

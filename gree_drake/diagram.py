@@ -257,13 +257,8 @@ def build_gree_diagram(params: GreeParams | None = None,
         tilt = rotor.GetOutputPort("sensed_tilt")
         if comp is not None:
             # Input form: the accelerometer senses the tilt less the estimate.
-            mux = b.AddNamedSystem("tilt_and_correction", Multiplexer([1, 1]))
-            diff = b.AddNamedSystem("compensated_tilt",
-                                    MatrixGain(np.array([[1.0, -1.0]])))
-            b.Connect(tilt, mux.get_input_port(0))
-            b.Connect(comp.GetOutputPort("tilt_correction"), mux.get_input_port(1))
-            b.Connect(mux.get_output_port(), diff.get_input_port())
-            tilt = diff.get_output_port()
+            tilt = _add(b, "compensated_tilt", tilt, comp.GetOutputPort("tilt_correction"),
+                        0, sign=-1.0)
         tilt_rate = None if full else rotor.GetOutputPort("sensed_tilt_rate")
         if noise_input:
             noise = b.AddNamedSystem("sensor_noise", PassThrough(1 if full else 2))
@@ -307,16 +302,16 @@ def build_gree_diagram(params: GreeParams | None = None,
     return diagram
 
 
-def _add(b, name, signal, noise, index):
-    """``signal + noise[index]`` as a MatrixGain on their Multiplexer."""
-    n = noise.size()
+def _add(b, name, signal, other, index, sign=1.0):
+    """``signal + sign * other[index]`` as a MatrixGain on their Multiplexer."""
+    n = other.size()
     mux = b.AddNamedSystem(name + "_inputs", Multiplexer([1, n]))
     row = np.zeros((1, 1 + n))
     row[0, 0] = 1.0
-    row[0, 1 + index] = 1.0
+    row[0, 1 + index] = sign
     add = b.AddNamedSystem(name, MatrixGain(row))
     b.Connect(signal, mux.get_input_port(0))
-    b.Connect(noise, mux.get_input_port(1))
+    b.Connect(other, mux.get_input_port(1))
     b.Connect(mux.get_output_port(), add.get_input_port())
     return add.get_output_port()
 

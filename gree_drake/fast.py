@@ -1,21 +1,26 @@
-"""The diagram's fast path: linear blocks compiled to Drake's C++ ``LinearSystem``.
+"""The diagram's fast path: Fig. 7 blocks compiled to Drake C++ primitives.
 
-Each Fig. 7 block stays a readable Python ``LeafSystem``, the source of truth.
-:func:`compiled` takes such a block, and if it is linear, returns a small
-Diagram of Drake C++ primitives with the same named ports: a
-``LinearSystem`` whose ``A, B, C, D`` are Drake's own linearization of the
-Python block (exact for a linear block), between a ``Multiplexer`` and a
-``Demultiplexer``. Linearity is checked, not assumed: the Python block and
-the compiled one must agree on derivatives and outputs at random states and
-inputs to 1e-9 (relative), else the Python block is kept. The motor's
-drive-voltage limit is the one nonlinearity handled here, by a C++
-``Saturation`` in front of the unlimited motor.
+Each block stays a readable Python ``LeafSystem``, the source of truth;
+:func:`compiled` derives a C++ equivalent from it, with the same named ports
+and the same per-port direct feedthrough:
 
-The rotor (trigonometric gravity, friction with reversal events), the mount
-kinematics (Eq. 5) and the hybrid-friction compensator stay Python: their
-nonlinearity is the physics. ``build_gree_diagram(..., fast=True)`` uses this;
-``tests/test_fast.py`` shows the fast and plain diagrams give the same
-trajectories to 1e-9 rad.
+- a linear block (motor, accelerometer, PID, lead PID) becomes a
+  ``LinearSystem`` from its own AutoDiffXd Jacobians (:func:`linear_model`);
+  the motor's drive-voltage limit becomes a ``Saturation`` in front of it;
+- a smooth nonlinear block (the rotor with continuous friction, the mount
+  kinematics of Eq. 5, the compensator) becomes ``SymbolicVectorSystem`` blocks
+  from its own conversion to ``symbolic.Expression`` (:func:`symbolic_form`);
+- a block with discrete state (the hybrid friction's rotor: reversal memory
+  and witness events) stays Python.
+
+Nothing is assumed: each compiled block is compared with its Python block
+at random states and inputs (:func:`is_linear`, :func:`agrees`, 1e-9
+relative) and the Python block is kept if they differ. :func:`monolithic`
+turns a whole continuous-state closed loop into one ``SymbolicVectorSystem``;
+:func:`elevation_source` does the same for the elevation input.
+``build_gree_diagram(..., fast=True)`` and ``simulate`` (``settings.fast_path``)
+use this; ``tests/test_fast.py`` shows fast and plain trajectories agree to
+1e-9 rad.
 """
 from __future__ import annotations
 
@@ -23,9 +28,8 @@ import math
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import (Demultiplexer, LinearSystem, Linearize,
-                                        MatrixGain, Multiplexer, PassThrough,
-                                        Saturation)
+from pydrake.systems.primitives import (Demultiplexer, LinearSystem, MatrixGain,
+                                        Multiplexer, PassThrough, Saturation)
 
 
 def _ports(system, kind):
@@ -34,12 +38,31 @@ def _ports(system, kind):
     return [get(i) for i in range(n)]
 
 
+def _input_feeds(b, ins):
+    """Export a ``PassThrough`` per input port of ``ins`` under its name;
+    returns their outputs, to fan each input out inside the wrapper."""
+    feeds = []
+    for p in ins:
+        pt = b.AddNamedSystem(f"in_{p.get_name()}", PassThrough(p.size()))
+        b.ExportInput(pt.get_input_port(), p.get_name())
+        feeds.append(pt.get_output_port())
+    return feeds
+
+
+def _mux_into(b, name, sources, sink):
+    """Stack output ports ``sources`` into input port ``sink``."""
+    m = b.AddNamedSystem(name, Multiplexer([s.size() for s in sources]))
+    for i, src in enumerate(sources):
+        b.Connect(src, m.get_input_port(i))
+    b.Connect(m.get_output_port(), sink)
+
+
 def linear_model(system):
     """``(A, B, C, D)`` of ``system`` over all its input and output ports
     (stacked in port order): the Jacobians at zero state and input, taken
     with AutoDiffXd through the block's own scalar conversion. (Drake's
     ``Linearize`` on some port pairs of a Python leaf crashes drake 1.51.1.)"""
-    from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, InitializeAutoDiff
+    from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 
     c0 = system.CreateDefaultContext()
     if c0.num_discrete_state_groups() or c0.num_abstract_states():
@@ -165,11 +188,7 @@ def _symbolic_wrap(system, name):
     ins, outs = _ports(system, "in"), _ports(system, "out")
     n = len(x)
     b = DiagramBuilder()
-    feeds = []
-    for p in ins:
-        pt = b.AddNamedSystem(f"in_{p.get_name()}", PassThrough(p.size()))
-        b.ExportInput(pt.get_input_port(), p.get_name())
-        feeds.append(pt.get_output_port())
+    feeds = _input_feeds(b, ins)
 
     def expr(e):
         return e if isinstance(e, Expression) else Expression(e)
@@ -193,10 +212,7 @@ def _symbolic_wrap(system, name):
         dyn = b.AddNamedSystem("dynamics", SymbolicVectorSystem(
             state=x, input=u_all, dynamics=f, output=y))
         if us:
-            mux = b.AddNamedSystem("inputs", Multiplexer([p.size() for p in ins]))
-            for i, fd in enumerate(feeds):
-                b.Connect(fd, mux.get_input_port(i))
-            b.Connect(mux.get_output_port(), dyn.get_input_port())
+            _mux_into(b, "inputs", feeds, dyn.get_input_port())
         demux = b.AddNamedSystem("dynamics_outputs", Demultiplexer(
             [n] + [len(plan[k][1]) for k in state_only]))
         b.Connect(dyn.get_output_port(), demux.get_input_port())
@@ -218,10 +234,7 @@ def _symbolic_wrap(system, name):
         out = b.AddNamedSystem(f"out_{p.get_name()}", SymbolicVectorSystem(
             state=[dummy], dynamics=[Expression(0.0)], input=np.concatenate(parts),
             output=g))
-        m = b.AddNamedSystem(f"{p.get_name()}_inputs", Multiplexer([len(q) for q in parts]))
-        for i, src in enumerate(srcs):
-            b.Connect(src, m.get_input_port(i))
-        b.Connect(m.get_output_port(), out.get_input_port())
+        _mux_into(b, f"{p.get_name()}_inputs", srcs, out.get_input_port())
         b.ExportOutput(out.get_output_port(), p.get_name())
     d = b.Build()
     d.set_name(name)
@@ -306,20 +319,12 @@ def _wrap(system, model, name):
     A, B, C, D = model
     ins, outs = _ports(system, "in"), _ports(system, "out")
     b = DiagramBuilder()
-    feeds = []
-    for p in ins:
-        pt = b.AddNamedSystem(f"in_{p.get_name()}", PassThrough(p.size()))
-        b.ExportInput(pt.get_input_port(), p.get_name())
-        feeds.append(pt.get_output_port())
+    feeds = _input_feeds(b, ins)
     in_off = np.cumsum([0] + [p.size() for p in ins])
     out_off = np.cumsum([0] + [p.size() for p in outs])
-    n = A.shape[0]
     lin = b.AddNamedSystem("linear", LinearSystem(A, B, C, np.zeros_like(D)))
     if ins:
-        mux = b.AddNamedSystem("inputs", Multiplexer([p.size() for p in ins]))
-        for i, f in enumerate(feeds):
-            b.Connect(f, mux.get_input_port(i))
-        b.Connect(mux.get_output_port(), lin.get_input_port())
+        _mux_into(b, "inputs", feeds, lin.get_input_port())
     demux = b.AddNamedSystem("state_outputs", Demultiplexer([p.size() for p in outs]))
     b.Connect(lin.get_output_port(), demux.get_input_port())
     for j, p in enumerate(outs):
@@ -329,15 +334,11 @@ def _wrap(system, model, name):
         if not deps:
             b.ExportOutput(demux.get_output_port(j), p.get_name())
             continue
-        sizes = [p.size()] + [ins[i].size() for i in deps]
-        m = b.AddNamedSystem(f"{p.get_name()}_terms", Multiplexer(sizes))
-        b.Connect(demux.get_output_port(j), m.get_input_port(0))
-        for k, i in enumerate(deps):
-            b.Connect(feeds[i], m.get_input_port(k + 1))
         gain = np.hstack([np.eye(p.size())]
                          + [D[rows, in_off[i]:in_off[i + 1]] for i in deps])
         g = b.AddNamedSystem(f"{p.get_name()}_sum", MatrixGain(gain))
-        b.Connect(m.get_output_port(), g.get_input_port())
+        _mux_into(b, f"{p.get_name()}_terms",
+                  [demux.get_output_port(j)] + [feeds[i] for i in deps], g.get_input_port())
         b.ExportOutput(g.get_output_port(), p.get_name())
     d = b.Build()
     d.set_name(name)
@@ -346,50 +347,21 @@ def _wrap(system, model, name):
 
 def elevation_source(elevation, name: str = "elevation_source"):
     """:class:`gree_drake.sources.ElevationSource` as a C++
-    ``SymbolicVectorSystem`` of time: the same ``ElevationInput.at``
-    formulas written as Expressions (``if_then_else`` where ``at`` branches
-    on ``t``). Checked against the Python source at sample times; returns
-    the Python source if they disagree."""
-    from pydrake.symbolic import Expression, Variable, cos, if_then_else, min as smin, sin
+    ``SymbolicVectorSystem`` of time, from ``ElevationInput.terms``
+    evaluated on an Expression of time. Checked against the Python source
+    at sample times; returns the Python source if they disagree."""
+    from pydrake.symbolic import Expression, Variable, cos, max as smax, min as smin, sin
     from pydrake.systems.primitives import SymbolicVectorSystem
 
     from .sources import ElevationSource
 
     el = elevation
     t = Variable("t")
-    te = Expression(t)
-    e, ed, edd = Expression(el.eps0) + el.rate * te, Expression(el.rate), Expression(0.0)
-    if el.step_amplitude:
-        S, Tr = el.step_amplitude, el.step_rise_time
-        u = if_then_else(te > el.step_time, smin((te - el.step_time) / Tr, Expression(1.0)),
-                         Expression(0.0))
-        rising = if_then_else(u < 1.0, Expression(1.0), Expression(0.0))
-        on = if_then_else(te > el.step_time, Expression(1.0), Expression(0.0))
-        e = e + on * S * (10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5)
-        ed = ed + on * rising * S * (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / Tr
-        edd = edd + on * rising * S * (60 * u - 180 * u ** 2 + 120 * u ** 3) / Tr ** 2
-    if el.jitter_amplitude:
-        w = 2 * math.pi * el.jitter_hz
-        ph = w * te + el.jitter_phase
-        A = el.jitter_amplitude
-        T = el.fade_in_time
-        if T > 0:
-            v = te / T
-            inside = if_then_else(te >= T, Expression(0.0),
-                                  if_then_else(te <= 0.0, Expression(0.0), Expression(1.0)))
-            after = if_then_else(te >= T, Expression(1.0), Expression(0.0))
-            win = after + inside * (10 * v ** 3 - 15 * v ** 4 + 6 * v ** 5)
-            wd = inside * (30 * v ** 2 - 60 * v ** 3 + 30 * v ** 4) / T
-            wdd = inside * (60 * v - 180 * v ** 2 + 120 * v ** 3) / T ** 2
-        else:
-            win, wd, wdd = Expression(1.0), Expression(0.0), Expression(0.0)
-        sn, cs = sin(ph), cos(ph)
-        e = e + A * win * sn
-        ed = ed + A * (wd * sn + win * w * cs)
-        edd = edd + A * (wdd * sn + 2 * wd * w * cs - win * w * w * sn)
+    exprs = [e if isinstance(e, Expression) else Expression(e) for e in el.terms(
+        Expression(t), sin=sin, cos=cos, clamp=lambda x: smin(smax(x, 0.0), 1.0))]
     dummy = Variable("elevation_dummy")    # see _symbolic_wrap: no stateless SVS
     fast = SymbolicVectorSystem(time=t, state=[dummy], dynamics=[Expression(0.0)],
-                                output=[e, ed, edd])
+                                output=exprs)
     fast.set_name(name)
     ctx = fast.CreateDefaultContext()
     span = max(1.0, 3 * (el.step_time + el.step_rise_time + el.fade_in_time))

@@ -53,12 +53,9 @@ def lever_arm(path: str, data: dict | None = None) -> str:
     ax.semilogx(L, d["lever_arm"], "s--", label="with lever-arm compensation")
     ax.axhline(-75, color="grey", lw=0.8, label="target -75 dB")
     ax.axvline(0.015, color="k", lw=0.8, ls=":", label="Table 1: l1 + k1 = 15 mm")
-    ax.set_xlabel("accelerometer distance from the rotor axis L, m")
-    ax.set_ylabel("worst |theta1/eps| over 0.01-100 Hz, dB")
-    ax.set_title("Lead PID, full model: the accelerometer's lever arm")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, ax, path, "accelerometer distance from the rotor axis L, m",
+                   "worst |theta1/eps| over 0.01-100 Hz, dB",
+                   "Lead PID, full model: the accelerometer's lever arm")
 
 
 def mounting_offset(path: str, data: dict | None = None) -> str:
@@ -73,12 +70,8 @@ def mounting_offset(path: str, data: dict | None = None) -> str:
         if l0 > 0:
             ax.semilogx(d["f_hz"], d["floor_db"][k], ":", color=line.get_color())
     ax.axhline(0, color="grey", lw=0.8)
-    ax.set_xlabel("frequency, Hz")
-    ax.set_ylabel("|theta1/eps|, dB")
-    ax.set_title("Mounting offset: apparent tilt l0 w^2/g (dotted) sets the floor")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, ax, path, "frequency, Hz", "|theta1/eps|, dB",
+                   "Mounting offset: apparent tilt l0 w^2/g (dotted) sets the floor")
 
 
 def noise_spectrum(path: str, tilt=None, fs: float = 1e4, scenario=None) -> str:
@@ -101,12 +94,8 @@ def noise_spectrum(path: str, tilt=None, fs: float = 1e4, scenario=None) -> str:
               label=f"encoder reading, {sc.name} loop (linearized)")
     ax.axhline(D * k, color="grey", lw=0.8, label=f"density {D * k:.4f} mdeg/sqrt(Hz)")
     ax.axvline(250.0, color="k", ls=":", lw=0.8)
-    ax.set_xlabel("frequency, Hz")
-    ax.set_ylabel("mdeg/sqrt(Hz)")
-    ax.set_title("Accelerometer noise spectrum (Fig. 4a's kind): 0.32 mdeg over 250 Hz")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, ax, path, "frequency, Hz", "mdeg/sqrt(Hz)",
+                   "Accelerometer noise spectrum (Fig. 4a's kind): 0.32 mdeg over 250 Hz")
 
 
 def allan(path: str, seed: int = 0) -> str:
@@ -122,9 +111,15 @@ def allan(path: str, seed: int = 0) -> str:
     ax.loglog(taus / 3600, adev * k, "o-", ms=3, label=f"simulated drift (seed {seed}), detrended")
     ax.loglog(taus / 3600, d.q * np.sqrt(taus / 3) * k, "--",
               label="random walk q sqrt(tau/3)")
-    ax.set_xlabel("averaging time tau, h")
-    ax.set_ylabel("Allan deviation, mdeg")
-    ax.set_title("Bias drift fitted to 0.8 mdeg 3-sigma over 27 days")
+    return _finish(fig, ax, path, "averaging time tau, h", "Allan deviation, mdeg",
+                   "Bias drift fitted to 0.8 mdeg 3-sigma over 27 days")
+
+
+def _finish(fig, ax, path: str, xlabel: str, ylabel: str, title: str) -> str:
+    """Label, legend, grid and save a one-axes figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     return _save(fig, path)

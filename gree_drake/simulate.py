@@ -88,9 +88,10 @@ class SimulationSettings:
     ``max_step`` s (the step of a fixed-step scheme); ``log_period`` s; ``error_bound`` rad, the elevation error
     past which the run is stopped as diverged; ``current_bound`` A, the
     motor current likewise (a runaway loop shows there first);
-    ``max_wall_seconds`` s; ``fast_path``: build the diagram with its linear
-    blocks compiled to Drake C++ ``LinearSystem``s (the same trajectories to
-    1e-9 rad, ``tests/test_fast.py``; False runs the Python blocks).
+    ``max_wall_seconds`` s; ``fast_path``: run the blocks compiled to Drake
+    C++ primitives (:mod:`gree_drake.fast`; with continuous friction the
+    whole loop is one C++ system) instead of the Python blocks; the same
+    trajectories to 1e-9 rad (``tests/test_fast.py``).
     """
 
     duration: float = 3.0
@@ -230,7 +231,7 @@ def simulate(params: GreeParams | None = None, controller=None,
         # clock every MONITOR_STRIDE-th step (a port evaluation costs about as
         # much as a step of the compiled loop; a runaway grows over many steps).
         calls[0] += 1
-        if calls[0] % MONITOR_STRIDE != 1 and MONITOR_STRIDE > 1:
+        if (calls[0] - 1) % MONITOR_STRIDE:
             return EventStatus.Succeeded()
         e = err_port.Eval(gree.GetMyContextFromRoot(root_context))[0]
         if abs(e) > st.error_bound:
@@ -365,6 +366,14 @@ NPZ_ROWS = 200_000
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_WALL_BUDGET = 0, 2, 3, 4
 
 
+def scenario_controller_design(sc, params: GreeParams):
+    """The controller design a scenario names: the report's PID (Eq. 12) or
+    the lead PID, at the scenario's break frequencies."""
+    if sc.controller.kind == "pid":
+        return design_pid(params, sc.controller.f_hz)
+    return design_lead_pid(params, sc.controller.f_hz)
+
+
 def run_scenario(sc, progress: bool = False) -> SimulationResult:
     """Simulate a :class:`gree_drake.scenarios.Scenario` (already validated).
 
@@ -372,10 +381,7 @@ def run_scenario(sc, progress: bool = False) -> SimulationResult:
     monitor stops the run, ``ValueError`` for bad inputs.
     """
     p = sc.params.copy()
-    if sc.controller.kind == "pid":
-        ctrl = design_pid(p, sc.controller.f_hz)
-    else:
-        ctrl = design_lead_pid(p, sc.controller.f_hz)
+    ctrl = scenario_controller_design(sc, p)
     st = sc.settings
     vib = scenario_vibration(sc)
     result = simulate(p, ctrl, sc.model, sc.track.elevation_input(), st,

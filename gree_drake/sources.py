@@ -45,38 +45,52 @@ class ElevationInput:
 
     def at(self, t: float) -> np.ndarray:
         """``[eps, eps', eps'']`` at time ``t`` (rad, rad/s, rad/s^2)."""
+        return np.array(self.terms(t))
+
+    def terms(self, t, sin=math.sin, cos=math.cos, clamp=None):
+        """``(eps, eps', eps'')`` at ``t``, written once for any scalar:
+        floats by default; pass ``pydrake.symbolic``'s ``sin``, ``cos`` and
+        a clamp to [0, 1] for Expressions of time
+        (:func:`gree_drake.fast.elevation_source`)."""
+        clamp = _clamp01 if clamp is None else clamp
         e = self.eps0 + self.rate * t
         ed, edd = self.rate, 0.0
-        if self.step_amplitude and t > self.step_time:
-            u = min((t - self.step_time) / self.step_rise_time, 1.0)
+        if self.step_amplitude:
+            # the quintic's rate and acceleration vanish at both ends, so
+            # clamping its argument gives the step before, during and after
             S, Tr = self.step_amplitude, self.step_rise_time
-            e += S * (10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5)
-            if u < 1.0:
-                ed += S * (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / Tr
-                edd += S * (60 * u - 180 * u ** 2 + 120 * u ** 3) / Tr ** 2
+            q, qd, qdd = _quintic(clamp((t - self.step_time) / Tr), Tr)
+            e, ed, edd = e + S * q, ed + S * qd, edd + S * qdd
         if self.jitter_amplitude:
             w = 2 * math.pi * self.jitter_hz
             ph = w * t + self.jitter_phase
             A = self.jitter_amplitude
-            win, wd, wdd = fade_window(t, self.fade_in_time)
-            sn, cs = math.sin(ph), math.cos(ph)
-            e += A * win * sn
-            ed += A * (wd * sn + win * w * cs)
-            edd += A * (wdd * sn + 2 * wd * w * cs - win * w * w * sn)
-        return np.array([e, ed, edd])
+            win, wd, wdd = fade_window(t, self.fade_in_time, clamp)
+            sn, cs = sin(ph), cos(ph)
+            e = e + A * win * sn
+            ed = ed + A * (wd * sn + win * w * cs)
+            edd = edd + A * (wdd * sn + 2 * wd * w * cs - win * w * w * sn)
+        return e, ed, edd
 
 
-def fade_window(t: float, T: float):
-    """The quintic fade-in ``w(t)`` over ``[0, T]`` and its two derivatives
-    (``w = 1`` for ``T = 0`` or ``t >= T``)."""
-    if T <= 0 or t >= T:
-        return 1.0, 0.0, 0.0
-    if t <= 0:
-        return 0.0, 0.0, 0.0
-    u = t / T
+def _clamp01(x):
+    return min(max(x, 0.0), 1.0)
+
+
+def _quintic(u, T: float):
+    """``10 u^3 - 15 u^4 + 6 u^5`` and its first two time derivatives for
+    ``u = (t - t0) / T``."""
     return (10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5,
             (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / T,
             (60 * u - 180 * u ** 2 + 120 * u ** 3) / T ** 2)
+
+
+def fade_window(t, T: float, clamp=None):
+    """The quintic fade-in ``w(t)`` over ``[0, T]`` and its two derivatives
+    (``w = 1`` for ``T = 0`` or ``t >= T``)."""
+    if T <= 0:
+        return 1.0, 0.0, 0.0
+    return _quintic((_clamp01 if clamp is None else clamp)(t / T), T)
 
 
 @TemplateSystem.define("ElevationSource_")

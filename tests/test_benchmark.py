@@ -8,7 +8,7 @@ import pytest
 BENCH = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "bench.py")
 
 
-def test_benchmark_runs_and_matches_accuracy(tmp_path):
+def test_benchmark_runs_and_every_tool_matches_the_reference(tmp_path):
     spec = importlib.util.spec_from_file_location("bench", BENCH)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
@@ -18,7 +18,14 @@ def test_benchmark_runs_and_matches_accuracy(tmp_path):
     rows = {r["case"]: r for r in data["rows"]}
     assert "ours: Drake (paper, Dahl)" in rows
     pytest.importorskip("scipy")
-    # the same equations: every integrator's error history within 1e-3 mdeg
-    for name, r in rows.items():
-        if "max_error_vs_reference_mdeg" in r:
-            assert r["max_error_vs_reference_mdeg"] < 1e-3, name
+    pytest.importorskip("control")
+    # The same equations: a tool keeps its row only if some tolerance brings
+    # its error history within 1e-3 mdeg of the Radau reference; our
+    # tightest setting and each peer's tightest must be well inside it.
+    for name in ("ours: Drake (paper, Dahl)", "ours, plain path (paper, Dahl)",
+                 "scipy solve_ivp RK45", "scipy solve_ivp LSODA", "scipy solve_ivp Radau",
+                 "python-control nlsys (LSODA)"):
+        assert name in rows, name
+        tightest = min(rows[name]["tried"],
+                       key=lambda r: float(r["setting"].split()[-1]))
+        assert tightest["max_error_vs_reference_mdeg"] < 1e-4, name

@@ -132,9 +132,10 @@ def test_noise_and_allan_plots(tmp_path):
     from gree_drake import plots
     rng = np.random.default_rng(0)
     tilt = rng.normal(scale=density_from_rms() * math.sqrt(1e4 / 2), size=8192)
-    assert (tmp_path / "n.png").name in plots.noise_spectrum(str(tmp_path / "n.png"), tilt=tilt)
-    assert (tmp_path / "n.png").stat().st_size > 0
-    assert (tmp_path / "a.png").stat().st_size > 0 if plots.allan(str(tmp_path / "a.png")) else False
+    for path in (plots.noise_spectrum(str(tmp_path / "n.png"), tilt=tilt),
+                 plots.allan(str(tmp_path / "a.png"))):
+        with open(path, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
 
 
 def test_noise_input_port_and_its_limits():

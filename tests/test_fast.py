@@ -113,3 +113,21 @@ def test_monolithic_paper_loop_matches_the_plain_python_blocks():
         runs.append(run_scenario(sc).signals["elevation_error"])
     assert np.max(np.abs(runs[0])) > 1e-7
     assert np.max(np.abs(runs[0] - runs[1])) < 1e-9
+
+
+@pytest.mark.parametrize("elev", [
+    ElevationInput(),
+    ElevationInput(jitter_amplitude=0.01, jitter_hz=20.0, fade_in_time=0.2),
+    ElevationInput(step_amplitude=0.01, step_time=0.1, rate=1e-4, jitter_amplitude=0.0)])
+def test_elevation_source_compiles_from_the_same_formulas(elev):
+    """ElevationInput.terms on an Expression of time gives the C++ source;
+    it matched the float formulas at its sample times (else it is Python)."""
+    from pydrake.systems.primitives import SymbolicVectorSystem
+    from gree_drake.fast import elevation_source
+    fast = elevation_source(elev)
+    assert isinstance(fast, SymbolicVectorSystem)
+    ctx = fast.CreateDefaultContext()
+    for t in (0.05, 0.1049, 0.15, 0.7):
+        ctx.SetTime(t)
+        assert fast.get_output_port().Eval(ctx) == pytest.approx(elev.at(t), rel=1e-12,
+                                                                abs=1e-15)
