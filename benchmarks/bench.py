@@ -34,11 +34,12 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from gree_drake.pid import design_pid  # noqa: E402
-from gree_drake.scenarios import scenario  # noqa: E402
-from gree_drake.simulate import (RAD_TO_MDEG, SimulationDivergedError,  # noqa: E402
-                                 run_scenario, scenario_vibration)
-from gree_drake.vibration import vibration_trajectory  # noqa: E402
+from gree_drake.controllers.pid import design_pid  # noqa: E402
+from gree_drake.simulation.scenarios import scenario  # noqa: E402
+from gree_drake.simulation.scenarios import run_scenario  # noqa: E402
+from gree_drake.simulation.settings import SimulationDivergedError  # noqa: E402
+from gree_drake.units import RAD_TO_MDEG  # noqa: E402
+from gree_drake.simulation.vibration import vibration_trajectory  # noqa: E402
 
 
 def paper_dahl(duration):
@@ -57,7 +58,7 @@ def flat_model(sc):
     p = sc.params
     b1, b0, bm1 = design_pid(p, sc.controller.f_hz)
     elev = sc.track.elevation_input()
-    traj = vibration_trajectory(scenario_vibration(sc))
+    traj = vibration_trajectory(sc.vibration_record())
     J, kx, g, l0 = p.rotor_inertia, p.k_x, p.g, p.mass.l0
     SF, R, kt, kv = p.accelerometer.SF, p.motor.R, p.motor.k_tau, p.motor.k_v
     Tc, tc = p.friction.Tc, p.friction.tau_c
@@ -133,52 +134,41 @@ def _err_vs(ref_t, ref_e, t, e):
     return float(np.max(np.abs(np.interp(ref_t, t, e) - ref_e))) * RAD_TO_MDEG
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true",
-                    help="tiny durations (the test suite checks the benchmark runs)")
-    ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--physical-wall", type=float, default=60.0,
-                    help="wall budget of the physical scenario, s")
-    ap.add_argument("--out", default="bench.json")
-    a = ap.parse_args(argv)
-    T = 0.05 if a.quick else a.duration
+def builtin_rows(T, quick, physical_wall) -> dict:
+    """The built-in scenarios as they are, fast and plain; ``physical`` with
+    the continuous Dahl friction too (Eq. 8 is Dahl with i = 1: the whole
+    loop compiles to one C++ system)."""
     rows = {}
-
-    # Built-in scenarios as they are.
     for name in ("paper", "physical"):
         for fast in (True, False):
             sc = scenario(name)
             sc.settings.duration = T
             if name == "physical":
-                sc.settings.max_wall_seconds = 5.0 if a.quick else a.physical_wall
+                sc.settings.max_wall_seconds = 5.0 if quick else physical_wall
                 if not fast:
                     sc.settings.max_wall_seconds /= 2
             rows[f"{name} ({'fast' if fast else 'plain'} path)"] = run_ours(sc, fast)
-
-    # The physical scenario with the continuous Dahl friction (Eq. 8 is Dahl
-    # with i = 1): the whole loop compiles to one C++ system.
     for integ, acc in (("runge_kutta3", 1e-7), ("bogacki_shampine3", 1e-5)):
         sc = scenario("physical")
         sc.model.friction = "dahl"
         sc.settings.duration = T
         sc.settings.integrator, sc.settings.accuracy = integ, acc
-        sc.settings.max_wall_seconds = 5.0 if a.quick else a.physical_wall
+        sc.settings.max_wall_seconds = 5.0 if quick else physical_wall
         row = run_ours(sc, True)
         row["setting"] = f"{integ} {acc:g}"
         rows[f"physical, Dahl (fast, {integ.split('_')[0]})"] = row
+    return rows
 
-    # Matched accuracy: paper with Dahl friction.
-    sc = paper_dahl(T)
-    t_eval = np.arange(0.0, T + 1e-12, sc.settings.log_period)
-    # Each tool at the loosest of its tolerances that keeps the error history
-    # within 1e-3 mdeg of the reference ("matched accuracy"), the fastest such.
+
+def candidates(T, t_eval) -> dict:
+    """``{tool: [(setting, run)]}``: every tool at each of its tolerances on
+    the paper scenario with Dahl friction (peers only where installed)."""
     def ours_at(integrator, accuracy, fast=True):
         sc = paper_dahl(T)
         sc.settings.integrator, sc.settings.accuracy = integrator, accuracy
         return run_ours(sc, fast)
 
-    candidates = {"ours: Drake (paper, Dahl)": [
+    out = {"ours: Drake (paper, Dahl)": [
         (f"{i} {acc:g}", lambda i=i, acc=acc: ours_at(i, acc))
         for i, acc in (("runge_kutta3", 1e-7), ("runge_kutta3", 1e-6),
                        ("runge_kutta3", 1e-5), ("runge_kutta5", 1e-6),
@@ -187,27 +177,32 @@ def main(argv=None) -> int:
                        ("bogacki_shampine3", 3e-5))],
         "ours, plain path (paper, Dahl)": [
         ("runge_kutta3 1e-07", lambda: ours_at("runge_kutta3", 1e-7, fast=False))]}
-    ref = None
     try:
         import scipy  # noqa: F401
     except ImportError:
-        print("scipy not installed: the flat-model rows and the accuracy check are skipped")
-    else:
-        ref = run_scipy(paper_dahl(T), "Radau", 1e-11, 1e-14, t_eval)
-        for method in ("RK45", "LSODA", "Radau"):
-            candidates[f"scipy solve_ivp {method}"] = [
-                (f"rtol {r:g}", lambda m=method, r=r: run_scipy(paper_dahl(T), m, r,
-                                                               r * 1e-4, t_eval))
-                for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
-        try:
-            import control  # noqa: F401
-            candidates["python-control nlsys (LSODA)"] = [
-                (f"rtol {r:g}", lambda r=r: run_control(paper_dahl(T), r, r * 1e-4, t_eval))
-                for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
-        except ImportError:
-            print("python-control not installed: its row is skipped")
-    comp = {}
-    for case, tries in candidates.items():
+        return out
+    for method in ("RK45", "LSODA", "Radau"):
+        out[f"scipy solve_ivp {method}"] = [
+            (f"rtol {r:g}", lambda m=method, r=r: run_scipy(paper_dahl(T), m, r,
+                                                           r * 1e-4, t_eval))
+            for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
+    try:
+        import control  # noqa: F401
+    except ImportError:
+        print("python-control not installed: its row is skipped")
+        return out
+    out["python-control nlsys (LSODA)"] = [
+        (f"rtol {r:g}", lambda r=r: run_control(paper_dahl(T), r, r * 1e-4, t_eval))
+        for r in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)]
+    return out
+
+
+def matched_rows(cands, ref) -> dict:
+    """Each tool at the fastest of its tolerances whose error history stays
+    within 1e-3 mdeg of the reference ("matched accuracy"); a tool that never
+    matches has no row."""
+    rows = {}
+    for case, tries in cands.items():
         best, tried = None, []
         for label, fn in tries:
             v = fn()
@@ -221,23 +216,29 @@ def main(argv=None) -> int:
                 continue                  # not matched: not a candidate
             if best is None or v["wall_s"] < best["wall_s"]:
                 best = v
-        if best is not None:            # a tool that never matches has no row
+        if best is not None:
             best["tried"] = tried
-            comp[case] = best
-    rows.update(comp)
+            rows[case] = best
+    return rows
 
-    # Scaling.
-    scaling = {"duration": {}, "vibration_rate_hz": {}}
-    for d in ((0.02, 0.05) if a.quick else (1.0, 10.0, 60.0)):
+
+def scaling(quick) -> dict:
+    """Wall time against the simulated duration and the vibration record's rate."""
+    out = {"duration": {}, "vibration_rate_hz": {}}
+    for d in ((0.02, 0.05) if quick else (1.0, 10.0, 60.0)):
         sc = scenario("paper")
         sc.settings.duration = d
-        scaling["duration"][str(d)] = run_ours(sc)["wall_s"]
-    for fs in ((100.0, 200.0) if a.quick else (100.0, 200.0, 800.0)):
+        out["duration"][str(d)] = run_ours(sc)["wall_s"]
+    for fs in ((100.0, 200.0) if quick else (100.0, 200.0, 800.0)):
         sc = scenario("paper")
-        sc.settings.duration = 0.05 if a.quick else 1.0
+        sc.settings.duration = 0.05 if quick else 1.0
         sc.vibration.synthetic.sample_rate_hz = fs
-        scaling["vibration_rate_hz"][str(fs)] = run_ours(sc)["wall_s"]
+        out["vibration_rate_hz"][str(fs)] = run_ours(sc)["wall_s"]
+    return out
 
+
+def report(rows) -> list:
+    """Print the table (walls as ratios to ours) and return its rows."""
     ours = rows["ours: Drake (paper, Dahl)"]["wall_s"]
     print(f"{'case':<34} {'wall s':>8} {'sim s':>7} {'RTF':>8} {'evals':>9} {'steps':>8} "
           f"{'/ours':>7} {'err mdeg':>9}  status")
@@ -252,9 +253,33 @@ def main(argv=None) -> int:
               f"{'  [' + v['setting'] + ']' if v.get('setting') else ''}")
         table.append({"case": k, **{kk: vv for kk, vv in v.items() if kk not in ("t", "error")},
                       "real_time_factor": rtf, "wall_ratio_to_ours": ratio})
-    print("scaling, wall s:", json.dumps(scaling))
+    return table
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="tiny durations (the test suite checks the benchmark runs)")
+    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--physical-wall", type=float, default=60.0,
+                    help="wall budget of the physical scenario, s")
+    ap.add_argument("--out", default="bench.json")
+    a = ap.parse_args(argv)
+    T = 0.05 if a.quick else a.duration
+    rows = builtin_rows(T, a.quick, a.physical_wall)
+    t_eval = np.arange(0.0, T + 1e-12, scenario("paper").settings.log_period)
+    cands = candidates(T, t_eval)
+    ref = None
+    if "scipy solve_ivp Radau" in cands:
+        ref = run_scipy(paper_dahl(T), "Radau", 1e-11, 1e-14, t_eval)
+    else:
+        print("scipy not installed: the flat-model rows and the accuracy check are skipped")
+    rows.update(matched_rows(cands, ref))
+    scale = scaling(a.quick)
+    table = report(rows)
+    print("scaling, wall s:", json.dumps(scale))
     with open(a.out, "w", encoding="utf-8") as f:
-        json.dump({"duration_s": T, "rows": table, "scaling_wall_s": scaling,
+        json.dump({"duration_s": T, "rows": table, "scaling_wall_s": scale,
                    "accuracy_reference": "scipy Radau rtol 1e-11 atol 1e-14"}, f, indent=2)
     print(f"wrote {a.out}")
     return 0

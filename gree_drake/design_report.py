@@ -9,13 +9,17 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 
-import numpy as np
 
-from . import studies
-from .lead_pid import design_lead_pid
+from . import plots
+from .analysis import studies
+from .controllers.lead_pid import design_lead_pid
+from .diagram.build import build_gree_diagram
+from .diagram.render import render_png
 from .params import GreeParams
+from .simulation.scenarios import run_scenario, scenario
 
 BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
 END = "<!-- design-summary:end -->"
@@ -94,7 +98,7 @@ def summary_markdown(params: GreeParams | None = None) -> str:
         "",
         case_table(results),
         "",
-        f"The lead PID (`lead_pid.design_lead_pid`): Eq. 12's PID at 0.01/500/500 Hz "
+        f"The lead PID (`controllers.lead_pid.design_lead_pid`): Eq. 12's PID at 0.01/500/500 Hz "
         f"(b1 = {g.b1:.4g}, b0 = {g.b0:.4g}, b_-1 = {g.b_minus1:.4g}) followed by a "
         f"lead with its zero on the motor pole ({zm:.4g} rad/s) and its pole at "
         f"{pm:.4g} rad/s, and two with their zeros on the accelerometer's double pole "
@@ -146,6 +150,22 @@ def summary_markdown(params: GreeParams | None = None) -> str:
     return "\n".join(lines)
 
 
+def write_figures(out_dir: str) -> list:
+    """The design figures, Fig. 13 again (the paper scenario, 1 s) and, with
+    Graphviz, the diagram; returns the paths written."""
+    written = [fn(os.path.join(out_dir, name)) for name, fn in (
+        ("fig11.png", plots.fig11), ("lever_arm.png", plots.lever_arm),
+        ("mounting_offset.png", plots.mounting_offset))]
+    sc = scenario("paper")
+    sc.settings.duration = 1.0
+    written.append(plots.response(run_scenario(sc), os.path.join(out_dir, "fig13_paper.png")))
+    try:
+        written.append(render_png(build_gree_diagram(), os.path.join(out_dir, "diagram.png")))
+    except RuntimeError as e:
+        print(f"skipped diagram.png: {e}", file=sys.stderr)
+    return written
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.design_report",
                                  description=__doc__.splitlines()[0])
@@ -155,24 +175,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     print(summary_markdown())
     if a.plots:
-        from . import plots
-        import os
-        for name, fn in (("fig11.png", plots.fig11), ("lever_arm.png", plots.lever_arm),
-                         ("mounting_offset.png", plots.mounting_offset)):
-            print("wrote", fn(os.path.join(a.plots, name)), file=sys.stderr)
-        # Fig. 13: the paper scenario, 1 s.
-        from . import scenarios
-        from .simulate import run_scenario, _response_plot
-        sc = scenarios.scenario("paper")
-        sc.settings.duration = 1.0
-        path = _response_plot(run_scenario(sc), os.path.join(a.plots, "fig13_paper.png"))
-        print("wrote", path, file=sys.stderr)
-        from .diagram import build_gree_diagram, render_png
-        try:
-            path = render_png(build_gree_diagram(), os.path.join(a.plots, "diagram.png"))
+        for path in write_figures(a.plots):
             print("wrote", path, file=sys.stderr)
-        except RuntimeError as e:
-            print(f"skipped diagram.png: {e}", file=sys.stderr)
     return 0
 
 

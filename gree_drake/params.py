@@ -9,8 +9,9 @@ Rounding in the tables
 Table 1 prints ``k_r = 77.8`` but ``1 / (I1 + m1 l1^2)`` with the printed
 ``I1 = 1.28e-2`` is 77.97. The printed ``I1`` has three significant digits,
 and ``I1 = 1/77.8 - m1 l1^2 = 1.2828e-2`` also prints as ``1.28e-2``, so the
-table is consistent within its own rounding. The figures quoted in ERRATA.md
-(``b1 = 35.36``, ``omega_N = 32.17``, ``-79.62 dB`` at 1 Hz) are those of
+table is consistent within its own rounding. The figures of the independent re-derivation
+(``b1 = 35.36``, ``omega_N = 32.17``, ``-79.62 dB`` at 1 Hz; docs/errata.md says
+where they and the code differ) are those of
 ``k_r = 77.8``; ``GreeParams.report_rotor_gain()`` gives that parameter set.
 The default ``GreeParams()`` uses the printed base values as they stand
 (``tests/test_params.py`` checks both).
@@ -23,46 +24,18 @@ YAML
 """
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass, field
-from typing import Any
 
-STANDARD_GRAVITY = 9.80665
-"""Standard gravity, m/s^2 (the report's "gravitational constant" g)."""
-
-# Rules: "positive" (> 0), "nonnegative" (>= 0), "real" (any finite number),
-# "positive_or_inf" (> 0, may be +inf: an absent limit).
-_POSITIVE = "positive"
-_NONNEGATIVE = "nonnegative"
-_REAL = "real"
-_POSITIVE_OR_INF = "positive_or_inf"
-_AT_LEAST_ONE = "at_least_one"
+from .config import from_mapping, load_yaml_mapping, to_plain
+from .units import STANDARD_GRAVITY
+from .validation import (AT_LEAST_ONE as _AT_LEAST_ONE, NONNEGATIVE as _NONNEGATIVE,
+                         POSITIVE as _POSITIVE, POSITIVE_OR_INF as _POSITIVE_OR_INF,
+                         REAL as _REAL, check_value)
 
 
 def _rule(rule: str, doc: str):
     """A dataclass field metadata entry: the validation rule and the unit doc."""
     return {"rule": rule, "doc": doc}
-
-
-def _check_value(path: str, value: Any, rule: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{path}: must be a number (got {value!r})")
-    v = float(value)
-    if math.isnan(v):
-        raise ValueError(f"{path}: must be a number (got NaN)")
-    if rule == _POSITIVE_OR_INF:
-        if not v > 0.0:
-            raise ValueError(f"{path}: must be > 0 or .inf (got {v!r})")
-        return v
-    if math.isinf(v):
-        raise ValueError(f"{path}: must be finite (got {v!r})")
-    if rule == _POSITIVE and not v > 0.0:
-        raise ValueError(f"{path}: must be > 0 (got {v!r})")
-    if rule == _NONNEGATIVE and not v >= 0.0:
-        raise ValueError(f"{path}: must be >= 0 (got {v!r})")
-    if rule == _AT_LEAST_ONE and not v >= 1.0:
-        raise ValueError(f"{path}: must be >= 1 (got {v!r})")
-    return v
 
 
 class _Validated:
@@ -80,7 +53,7 @@ class _Validated:
             elif "rule" in f.metadata:
                 # Store as float so that ints from YAML or user code behave.
                 object.__setattr__(self, f.name,
-                                   _check_value(path, value, f.metadata["rule"]))
+                                   check_value(path, value, f.metadata["rule"]))
 
 
 @dataclass
@@ -91,7 +64,7 @@ class MassProperties(_Validated):
         _POSITIVE, "rotor inertia about its COM, kg m^2"))
     I2: float = field(default=5.65e-4, metadata=_rule(
         _POSITIVE, "accelerometer pendulum inertia about its COM, kg m^2 "
-        "(ERRATA: the printed value is implausible; 1e-9..1e-8 is plausible)"))
+        "(docs/errata.md: the printed value is implausible; 1e-9..1e-8 is plausible)"))
     m1: float = field(default=1.02, metadata=_rule(_POSITIVE, "rotor mass, kg"))
     m2: float = field(default=1.20e-4, metadata=_rule(
         _POSITIVE, "accelerometer pendulous mass, kg"))
@@ -254,7 +227,7 @@ class GreeParams(_Validated):
     def effective_lever_arm(self) -> float:
         """Two-body sensor lever arm ``L_eff = l1 + k1 + (I2 + m2 l2^2)/(m2 l2)``, m.
 
-        The pendulum held at null senses ``L_eff theta1''/g`` (ERRATA.md).
+        The pendulum held at null senses ``L_eff theta1''/g`` (docs/errata.md).
         """
         m = self.mass
         return m.l1 + m.k1 + (m.I2 + m.m2 * m.l2 ** 2) / (m.m2 * m.l2)
@@ -265,7 +238,8 @@ class GreeParams(_Validated):
         """Tables 1-2 with ``I1`` chosen so ``k_r`` is the printed 77.8.
 
         ``I1 = 1/77.8 - m1 l1^2 = 1.2828e-2`` (prints as Table 1's 1.28e-2).
-        This is the parameter set behind ERRATA.md's design figures.
+        This is the parameter set behind the independent re-derivation's design
+        figures (b1 = 35.36, omega_N = 32.17 rad/s).
         """
         p = cls()
         p.mass.I1 = 1.0 / 77.8 - p.mass.m1 * p.mass.l1 ** 2
@@ -285,15 +259,7 @@ class GreeParams(_Validated):
 
     @classmethod
     def from_yaml_string(cls, text: str) -> "GreeParams":
-        from pydrake.common.yaml import yaml_load
-
-        try:
-            data = yaml_load(data=text) if text.strip() else {}
-        except Exception as e:  # malformed YAML
-            raise ValueError(f"GREE parameters: not valid YAML: {e}") from None
-        if data is None:
-            data = {}
-        return from_dict(data)
+        return from_dict(load_yaml_mapping(text, "GREE parameters"))
 
     def to_yaml(self) -> str:
         from pydrake.common.yaml import yaml_dump_typed
@@ -305,57 +271,21 @@ class GreeParams(_Validated):
             f.write(self.to_yaml())
 
 
-def _yaml_number(value):
-    """YAML 1.1 reads ``1e-9`` (no dot) as a string; take it as the number.
-
-    Only strings that are plain decimal literals are converted, so ``abc``,
-    ``nan`` or ``inf`` spelled out still fail validation.
-    """
-    if isinstance(value, str):
-        text = value.strip()
-        if text and all(ch in "0123456789+-.eE" for ch in text):
-            try:
-                return float(text)
-            except ValueError:
-                pass
-    return value
-
-
-def _build(cls, data: Any, prefix: str):
-    if not isinstance(data, dict):
-        where = prefix.rstrip(".") or "GREE parameters"
-        raise ValueError(f"{where}: must be a mapping of keys to values "
-                         f"(got {type(data).__name__})")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - set(fields))
-    if unknown:
-        raise ValueError(
-            f"{prefix}{unknown[0]}: unknown key (allowed at "
-            f"{prefix.rstrip('.') or 'top level'}: {', '.join(fields)})")
-    kwargs = {}
-    for name, value in data.items():
-        f = fields[name]
-        sub = f.default_factory if f.default_factory is not dataclasses.MISSING else None
-        if sub is not None and isinstance(sub, type) and dataclasses.is_dataclass(sub):
-            kwargs[name] = _build(sub, value, prefix + name + ".")
-        else:
-            kwargs[name] = _check_value(prefix + name, _yaml_number(value),
-                                        f.metadata["rule"])
-    try:
-        obj = cls(**kwargs)      # cross-field rules run here, without the path
-    except ValueError as e:
-        raise ValueError(f"{prefix}{e}") from None
-    return obj
-
-
 def from_dict(data: dict) -> GreeParams:
     """Build ``GreeParams`` from nested dicts (as YAML gives), with validation."""
-    return _build(GreeParams, data, "")
+    return from_mapping(GreeParams, data, "")
 
 
 def to_dict(p: GreeParams) -> dict:
     """Nested dicts of the base values (no derived quantities)."""
-    return dataclasses.asdict(p)
+    return to_plain(p)
+
+
+def resolve_params(params: GreeParams | None) -> GreeParams:
+    """A validated private copy of ``params`` (Tables 1-2 when None)."""
+    p = GreeParams() if params is None else params
+    p.validate()
+    return p.copy()
 
 
 def field_docs(cls=GreeParams, prefix: str = "") -> dict:

@@ -1,4 +1,5 @@
-"""Figures of the design studies (matplotlib, headless Agg backend)."""
+"""Every figure of the package (matplotlib, headless Agg backend): the design
+studies, a run's response (Fig. 13 style), the noise spectrum and the drift."""
 from __future__ import annotations
 
 import math
@@ -10,7 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import studies  # noqa: E402
+from .analysis import studies  # noqa: E402
+from .errors import budget, drift as dr, sensor_noise as sn  # noqa: E402
+from .simulation import scenarios  # noqa: E402
+from .units import RAD_TO_MDEG  # noqa: E402
 
 
 def _db(h):
@@ -76,17 +80,16 @@ def mounting_offset(path: str, data: dict | None = None) -> str:
 
 def noise_spectrum(path: str, tilt=None, fs: float = 1e4, scenario=None) -> str:
     """Fig. 4a's kind of plot: the Welch spectrum of a simulated noise-only
-    run of the accelerometer (:func:`gree_drake.sensor_noise.sensor_noise_run`),
+    run of the accelerometer (:func:`gree_drake.errors.sensor_noise.sensor_noise_run`),
     its rms over 250 Hz, and what the closed loop of ``scenario`` (default
     ``paper``) passes of it to the encoder reading (from the linearization)."""
-    from . import budget, scenarios, sensor_noise as sn
     x = sn.sensor_noise_run() if tilt is None else tilt
     f, P = sn.welch_psd(x, fs, nperseg=2048)
     rms = sn.band_rms(f, P, 250.0)
     sc = scenarios.scenario("paper") if scenario is None else scenario
     H = budget.noise_path(sc).response(f[1:])
     D = sn.density_from_rms()
-    k = budget.RAD_TO_MDEG
+    k = RAD_TO_MDEG
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.loglog(f[1:], np.sqrt(P[1:]) * k, lw=0.8,
               label=f"simulated sensor noise (Welch); {rms * k:.3f} mdeg rms over 0-250 Hz")
@@ -101,18 +104,46 @@ def noise_spectrum(path: str, tilt=None, fs: float = 1e4, scenario=None) -> str:
 def allan(path: str, seed: int = 0) -> str:
     """Allan deviation of the simulated bias drift (fitted to the 27-day
     figure), sampled every 60 s over 27 days, against ``q sqrt(tau/3)``."""
-    from . import budget, drift as dr
     d = dr.BiasDrift.fit_to_report()
     t, b = d.sample(dr.REPORT_RECORD_S, 60.0, seed=seed)
     taus = 60.0 * np.unique(np.logspace(0, math.log10(len(b) / 2.5), 30).astype(int))
     adev = dr.allan_deviation(dr.detrended(t, b), 60.0, taus)
-    k = budget.RAD_TO_MDEG
+    k = RAD_TO_MDEG
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.loglog(taus / 3600, adev * k, "o-", ms=3, label=f"simulated drift (seed {seed}), detrended")
     ax.loglog(taus / 3600, d.q * np.sqrt(taus / 3) * k, "--",
               label="random walk q sqrt(tau/3)")
     return _finish(fig, ax, path, "averaging time tau, h", "Allan deviation, mdeg",
                    "Bias drift fitted to 0.8 mdeg 3-sigma over 27 days")
+
+
+def response(result, path: str) -> str:
+    """Fig. 13 style: the disturbance above, the elevation error (mdeg) below,
+    of a :class:`gree_drake.simulation.settings.SimulationResult`."""
+    t = result.t
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    if len(t):
+        ax1.plot(t, (result.eps - result.eps[0]) * 1e3, lw=0.8,
+                 label="elevation eps - eps(0), mrad")
+        ax1b = ax1.twinx()
+        ax1b.plot(t, result.signals["vibration_ax"], lw=0.6, color="C1", alpha=0.8,
+                  label="vibration x (down), m/s^2")
+        ax1b.plot(t, result.signals["vibration_ay"], lw=0.6, color="C2", alpha=0.8,
+                  label="vibration y (horizontal), m/s^2")
+        ax1b.set_ylabel("vibration, m/s^2")
+        ax1b.legend(loc="upper right", fontsize=7)
+        ax2.plot(t, result.signals["elevation_error"] * RAD_TO_MDEG, lw=0.8, color="k")
+    s = result.summary
+    ax1.set_ylabel("elevation, mrad")
+    ax1.legend(loc="upper left", fontsize=7)
+    ax1.set_title(f"scenario {s.get('scenario', '?')}: disturbance")
+    ax2.set_ylabel("elevation error, mdeg")
+    ax2.set_xlabel("time, s")
+    peak = s.get("peak_error_mdeg")
+    ax2.set_title("GREE elevation error" + (f" (peak {peak:.3g} mdeg)" if peak else "")
+                  + ("" if s.get("status") == "ok" else f" - run {s.get('status')}"))
+    ax2.grid(True, alpha=0.3)
+    return _save(fig, path, dpi=100)
 
 
 def _finish(fig, ax, path: str, xlabel: str, ylabel: str, title: str) -> str:
@@ -125,9 +156,9 @@ def _finish(fig, ax, path: str, xlabel: str, ylabel: str, title: str) -> str:
     return _save(fig, path)
 
 
-def _save(fig, path: str) -> str:
+def _save(fig, path: str, dpi: int = 110) -> str:
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path

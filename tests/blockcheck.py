@@ -1,7 +1,9 @@
 """Helpers for checking a block in float, AutoDiffXd and symbolic form."""
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd, InitializeAutoDiff, ExtractGradient
+from pydrake.autodiffutils import InitializeAutoDiff, ExtractGradient
 from pydrake.symbolic import Expression, Variable
+
+from gree_drake.ports import fix_inputs, input_ports
 
 
 class SymbolicBlock:
@@ -57,9 +59,7 @@ def assert_autodiff_matches_finite_differences(system, x0, inputs, seed=1,
                                                rtol=1e-6):
     """d(xdot)/d(x, u) from AutoDiffXd equals central differences of float."""
     nx = len(x0)
-    names = [system.get_input_port(i).get_name()
-             for i in range(system.num_input_ports())]
-    sizes = [system.get_input_port(i).size() for i in range(len(names))]
+    names = [p.get_name() for p in input_ports(system)]
     z0 = np.concatenate([np.asarray(x0, float)] + [np.asarray(inputs[n], float)
                                                   for n in names])
 
@@ -67,10 +67,7 @@ def assert_autodiff_matches_finite_differences(system, x0, inputs, seed=1,
         ctx = system.CreateDefaultContext()
         if nx:
             ctx.SetContinuousState(z[:nx])
-        k = nx
-        for i, s in enumerate(sizes):
-            system.get_input_port(i).FixValue(ctx, z[k:k + s])
-            k += s
+        fix_inputs(system, ctx, z[nx:])
         return system.EvalTimeDerivatives(ctx).CopyToVector()
 
     ad = system.ToAutoDiffXd()
@@ -78,10 +75,7 @@ def assert_autodiff_matches_finite_differences(system, x0, inputs, seed=1,
     z_ad = InitializeAutoDiff(z0).flatten()
     if nx:
         ctx.SetContinuousState(z_ad[:nx])
-    k = nx
-    for i, s in enumerate(sizes):
-        ad.get_input_port(i).FixValue(ctx, z_ad[k:k + s])
-        k += s
+    fix_inputs(ad, ctx, z_ad[nx:])
     xdot_ad = ad.EvalTimeDerivatives(ctx).CopyToVector()
     J_ad = ExtractGradient(xdot_ad)
     J_fd = np.zeros_like(J_ad)

@@ -8,7 +8,7 @@ from pydrake.systems.primitives import Linearize
 from blockcheck import (SymbolicBlock, assert_autodiff_matches_finite_differences,
                         assert_same_expression)
 from gree_drake import GreeParams
-from gree_drake.accelerometer import Accelerometer
+from gree_drake.blocks.accelerometer import Accelerometer
 
 
 def test_second_order_symbolic_equation():

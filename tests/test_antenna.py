@@ -8,7 +8,7 @@ from pydrake.systems.framework import (DiagramBuilder, InputPortSelection,
                                        OutputPortSelection)
 from pydrake.systems.primitives import Linearize, VectorLogSink
 
-from gree_drake.antenna import AntennaParams, build_pointing_diagram
+from gree_drake.examples.antenna import AntennaParams, build_pointing_diagram
 
 RAD_TO_MDEG = 180 / math.pi * 1e3
 

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from gree_drake import budget as bd
-from gree_drake.drift import BiasDrift
-from gree_drake.scenarios import scenario
-from gree_drake.sensor_noise import density_from_rms
-from gree_drake.simulate import run_scenario
+from gree_drake.errors import budget as bd
+from gree_drake.errors.drift import BiasDrift
+from gree_drake.simulation.scenarios import scenario
+from gree_drake.errors.sensor_noise import density_from_rms
+from gree_drake.simulation.scenarios import run_scenario
 
 MDEG = math.radians(1e-3)
 
@@ -118,14 +118,15 @@ def test_analysis_diagram_is_noise_free_and_continuous():
 
 
 def test_budget_cli(tmp_path, capsys):
+    from gree_drake.budget import main
     out = tmp_path / "b.json"
-    assert bd.main(["--duration", "0.2", "--horizon-days", "1", "--json", str(out)]) == 0
+    assert main(["--duration", "0.2", "--horizon-days", "1", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert [t["name"] for t in data["terms"]][0] == "noise"
     assert "Ka-band" in capsys.readouterr().out
-    assert bd.main(["--horizon-days", "-1"]) == 2
+    assert main(["--horizon-days", "-1"]) == 2
     assert "horizon_days: must be > 0" in capsys.readouterr().err
-    assert bd.main(["--scenario", "nope"]) == 2
+    assert main(["--scenario", "nope"]) == 2
 
 
 def test_noise_and_allan_plots(tmp_path):

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from gree_drake import GreeParams
-from gree_drake import design_report, plots, studies
+from gree_drake import design_report, plots
+from gree_drake.analysis import studies
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -11,7 +11,7 @@ from pydrake.systems.primitives import (LinearSystem, Multiplexer, Sine,
 
 from gree_drake import GreeParams, build_gree_diagram, design_pid
 from gree_drake.analysis import linearize
-from gree_drake.pid import Pid
+from gree_drake.controllers.pid import Pid
 
 INPUTS = {"elevation": 3, "base_vibration": 2}
 OUTPUTS = {"encoder_angle": 1, "elevation_error": 1, "motor_voltage": 1,
@@ -161,7 +161,7 @@ def test_hybrid_diagram_refuses_linearization_with_a_clear_error():
 
 def test_render_png_draws_with_dot_or_says_what_is_missing(tmp_path, monkeypatch):
     import shutil
-    from gree_drake.diagram import render_png
+    from gree_drake.diagram.render import render_png
     d = build_gree_diagram()
     if shutil.which("dot"):
         path = render_png(d, str(tmp_path / "d.png"))

@@ -5,16 +5,19 @@ import numpy as np
 import pytest
 
 from gree_drake import GreeParams, build_gree_diagram
-from gree_drake.accelerometer import Accelerometer
-from gree_drake.fast import agrees, compiled, is_linear, linear_model
-from gree_drake.mount import MountKinematics
-from gree_drake.lead_pid import LeadPid, design_lead_pid
-from gree_drake.motor import Motor
-from gree_drake.pid import Pid, design_pid
-from gree_drake.rotor import Rotor
-from gree_drake.scenarios import from_yaml_string, scenario
-from gree_drake.simulate import SimulationSettings, run_scenario, simulate
-from gree_drake.sources import ElevationInput
+from gree_drake.blocks.accelerometer import Accelerometer
+from gree_drake.diagram.compile import (PythonFallbackWarning, agrees, compiled, is_linear,
+                                       linear_model)
+from gree_drake.blocks.mount import MountKinematics
+from gree_drake.controllers.lead_pid import LeadPid, design_lead_pid
+from gree_drake.blocks.motor import Motor
+from gree_drake.controllers.pid import Pid, design_pid
+from gree_drake.blocks.rotor import Rotor
+from gree_drake.simulation.scenarios import from_yaml_string, scenario
+from gree_drake.simulation.run import simulate
+from gree_drake.simulation.scenarios import run_scenario
+from gree_drake.simulation.settings import SimulationSettings
+from gree_drake.blocks.sources import ElevationInput
 
 
 def test_linear_blocks_compile_and_nonlinear_ones_stay_python():
@@ -31,7 +34,8 @@ def test_linear_blocks_compile_and_nonlinear_ones_stay_python():
     assert fast is not rotor and agrees(rotor, fast)
     assert fast.HasSubsystemNamed("dynamics")
     hybrid = Rotor(p, friction="hybrid")               # discrete memory, witnesses
-    assert compiled(hybrid) is hybrid
+    with pytest.warns(PythonFallbackWarning):
+        assert compiled(hybrid) is hybrid
     mount = MountKinematics(p)
     assert agrees(mount, compiled(mount))
     p.motor.voltage_limit = 48.0
@@ -89,7 +93,7 @@ def test_fast_path_is_a_setting_of_the_scenario():
 
 
 def test_continuous_loop_compiles_to_one_system_and_hybrid_does_not():
-    from gree_drake.fast import monolithic
+    from gree_drake.diagram.compile import monolithic
     p = GreeParams()
     d = build_gree_diagram(p, fidelity="reduced", friction="dahl", fast=True)
     mono = monolithic(d)
@@ -123,7 +127,7 @@ def test_elevation_source_compiles_from_the_same_formulas(elev):
     """ElevationInput.terms on an Expression of time gives the C++ source;
     it matched the float formulas at its sample times (else it is Python)."""
     from pydrake.systems.primitives import SymbolicVectorSystem
-    from gree_drake.fast import elevation_source
+    from gree_drake.diagram.compile import elevation_source
     fast = elevation_source(elev)
     assert isinstance(fast, SymbolicVectorSystem)
     ctx = fast.CreateDefaultContext()
@@ -131,3 +135,19 @@ def test_elevation_source_compiles_from_the_same_formulas(elev):
         ctx.SetTime(t)
         assert fast.get_output_port().Eval(ctx) == pytest.approx(elev.at(t), rel=1e-12,
                                                                 abs=1e-15)
+
+
+def test_compiled_says_when_it_falls_back_to_python():
+    """A block without a compiled form is returned as it is, with a warning
+    naming it and why; ``strict=True`` raises instead."""
+    import warnings
+
+    hybrid = Rotor(GreeParams(), friction="hybrid")
+    hybrid.set_name("hybrid_rotor")
+    with pytest.warns(PythonFallbackWarning, match="hybrid_rotor: runs as Python .*discrete"):
+        assert compiled(hybrid) is hybrid
+    with pytest.raises(ValueError, match="hybrid_rotor: runs as Python"):
+        compiled(hybrid, strict=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PythonFallbackWarning)
+        assert compiled(Rotor(GreeParams(), friction="dahl")) is not None

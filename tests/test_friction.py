@@ -9,7 +9,7 @@ from pydrake.systems.primitives import MatrixGain, Multiplexer, Sine, VectorLogS
 
 from blockcheck import SymbolicBlock, assert_same_expression
 from gree_drake import GreeParams
-from gree_drake.friction import (BearingFriction, DahlFriction, HybridDahlFriction,
+from gree_drake.blocks.friction import (BearingFriction, DahlFriction, HybridDahlFriction,
                                  make_friction)
 
 P = GreeParams()

@@ -10,9 +10,9 @@ from blockcheck import (SymbolicBlock, assert_autodiff_matches_finite_difference
 from gree_drake import GreeParams, build_gree_diagram
 from gree_drake.analysis import (closed_loop_poles, damping_ratios, linearize,
                                  loop_transfer, margins)
-from gree_drake.lead_pid import LeadPid, LeadPidDesign, LeadSection, design_lead_pid
-from gree_drake.pid import PidGains
-from gree_drake.studies import worst_error
+from gree_drake.controllers.lead_pid import LeadPid, LeadPidDesign, LeadSection, design_lead_pid
+from gree_drake.controllers.pid import PidGains
+from gree_drake.analysis.studies import worst_error
 
 
 def _params():

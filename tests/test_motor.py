@@ -7,7 +7,7 @@ import pytest
 from blockcheck import (SymbolicBlock, assert_autodiff_matches_finite_differences,
                         assert_same_expression)
 from gree_drake import GreeParams
-from gree_drake.motor import Motor
+from gree_drake.blocks.motor import Motor
 
 
 def test_inductive_motor_symbolic_equation_is_eq6():

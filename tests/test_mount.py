@@ -5,7 +5,7 @@ from pydrake.math import cos, sin
 
 from blockcheck import SymbolicBlock, assert_same_expression
 from gree_drake import GreeParams
-from gree_drake.mount import MountKinematics
+from gree_drake.blocks.mount import MountKinematics
 
 
 def test_symbolic_equation_is_eq5():

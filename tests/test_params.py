@@ -5,7 +5,8 @@ import pytest
 from pydrake.common.yaml import yaml_load_typed
 
 from gree_drake import GreeParams
-from gree_drake.params import STANDARD_GRAVITY, field_docs, to_dict
+from gree_drake.params import field_docs, to_dict
+from gree_drake.units import STANDARD_GRAVITY
 
 
 def test_derived_quantities_from_base_values():

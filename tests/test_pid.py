@@ -6,7 +6,7 @@ import pytest
 from blockcheck import (SymbolicBlock, assert_autodiff_matches_finite_differences,
                         assert_same_expression)
 from gree_drake import GreeParams, design_pid
-from gree_drake.pid import Pid, PidGains
+from gree_drake.controllers.pid import Pid, PidGains
 
 
 def _eq12_by_hand(k_r, f=(0.01, 500.0, 500.0)):

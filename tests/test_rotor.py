@@ -10,8 +10,8 @@ from pydrake.systems.primitives import Linearize
 from blockcheck import (SymbolicBlock, assert_autodiff_matches_finite_differences,
                         assert_same_expression)
 from gree_drake import GreeParams
-from gree_drake.motor import Motor
-from gree_drake.rotor import Rotor
+from gree_drake.blocks.motor import Motor
+from gree_drake.blocks.rotor import Rotor
 
 
 def _lin_rotor(p, friction):
@@ -179,8 +179,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (FixedOffsetFrame, RevoluteJoint, RotationalInertia,
                                     SpatialInertia, WeldJoint)
 
-from gree_drake.accelerometer import Accelerometer
-from gree_drake.rotor import one_body_terms, rotor_energy, two_body_terms
+from gree_drake.blocks.accelerometer import Accelerometer
+from gree_drake.blocks.rotor import one_body_terms, rotor_energy, two_body_terms
 
 
 def _disk(Izz):

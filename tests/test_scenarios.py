@@ -2,17 +2,17 @@
 import csv
 import json
 import math
-import os
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from gree_drake import scenarios
-from gree_drake.simulate import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OK, RAD_TO_MDEG,
-                                 main, run_scenario, simulate, SimulationSettings)
-from gree_drake.vibration import (SyntheticVibration, VibrationFileError, load_vibration,
+from gree_drake.simulation import scenarios
+from gree_drake.simulate import EXIT_BAD_INPUT, EXIT_DIVERGED, main
+from gree_drake.simulation.scenarios import run_scenario
+from gree_drake.units import RAD_TO_MDEG
+from gree_drake.simulation.vibration import (SyntheticVibration, VibrationFileError, load_vibration,
                                   write_vibration_csv)
 
 
@@ -86,10 +86,9 @@ def test_physical_scenario_is_reported_as_it_comes_out(tmp_path):
 
 
 def test_csv_round_trip_drives_the_same_simulation(tmp_path):
-    from gree_drake.simulate import scenario_vibration
     sc = _short("paper", 0.15)
     sc.vibration.synthetic.seed = 3
-    rec = scenario_vibration(sc)
+    rec = sc.vibration_record()
     path = tmp_path / "vib.csv"
     write_vibration_csv(rec, path)
     loaded = load_vibration(path)

@@ -1,5 +1,4 @@
 """Closed-loop simulation and the command line."""
-import json
 import math
 
 import numpy as np
@@ -7,9 +6,11 @@ import pytest
 
 from gree_drake import GreeParams, ModelOptions, design_pid
 from gree_drake.analysis import frequency_response
+from gree_drake.blocks.sources import ElevationInput
 from gree_drake.diagram import build_gree_diagram
-from gree_drake.simulate import (ElevationInput, SimulationDivergedError,
-                                 SimulationSettings, main, simulate)
+from gree_drake.simulate import main
+from gree_drake.simulation.run import simulate
+from gree_drake.simulation.settings import SimulationDivergedError, SimulationSettings
 
 
 def test_reduced_jitter_response_matches_linear_analysis():
@@ -127,7 +128,7 @@ def test_lead_pid_holds_a_step_and_jitter_on_the_nonlinear_full_model():
     assert np.max(np.abs(e)) < 1e-7
     late = r.t > 0.2
     # After the step only the jitter's response remains: ~ |theta1/eps(20 Hz)| A.
-    from gree_drake.lead_pid import LeadPid, design_lead_pid
+    from gree_drake.controllers.lead_pid import LeadPid, design_lead_pid
     d = build_gree_diagram(p, controller=LeadPid(design_lead_pid(p)), friction="dahl")
     jitter_gain = abs(frequency_response(d, [20.0], elevation=0.5).response[0])
     assert np.max(np.abs(e[late])) == pytest.approx(jitter_gain * 1e-4, rel=0.2)

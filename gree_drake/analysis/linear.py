@@ -1,0 +1,298 @@
+"""Linear analysis of GREE diagrams from Drake's linearization.
+
+- :func:`linearize`: Drake's ``Linearize`` of any exported input -> output
+  pair, as a :class:`LinearModel` ``(A, B, C, D)``.
+- :func:`frequency_response`: the response over a grid of Hz. The
+  ``elevation`` input carries ``[eps, eps', eps'']``, so its transfer
+  function to an output is ``G0(s) + s G1(s) + s^2 G2(s)``: the response to
+  the elevation signal itself (pass ``input_index`` for one raw column).
+- :func:`closed_loop_poles`, :func:`damping_ratios`.
+- :func:`analytic_error_response`: the report's closed-form Eq. (11).
+
+Loop analysis (margins of the loop broken at the controller) is in
+:mod:`gree_drake.analysis.loop`.
+
+Everything here is written on numpy linear algebra; no control-systems
+library is used. A diagram with discrete or abstract state (noise sources,
+the hybrid friction memory) cannot be linearized by Drake; it would abort
+the process, so :func:`linearize` refuses it with a ``ValueError`` first.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import InputPortSelection, OutputPortSelection
+from pydrake.systems.primitives import Linearize
+
+from ..controllers.pid import PidGains, design_pid
+from ..params import GreeParams, resolve_params
+from ..validation import check_option
+
+#: Inputs whose vector stacks a signal and its time derivatives.
+DERIVATIVE_STACKED_INPUTS = {"elevation": 3}
+
+
+def balance(A: np.ndarray, max_sweeps: int = 100):
+    """Diagonal scaling ``d`` (powers of 2) with ``Ab = D^-1 A D`` balanced.
+
+    Osborne's iteration as in LAPACK's ``gebal`` (Parlett and Reinsch,
+    1969): each state is scaled until its row and column norms (off the
+    diagonal) are within a factor of 2. Written here on numpy; returns
+    ``(d, Ab)``.
+    """
+    Ab = np.array(A, dtype=float)
+    n = Ab.shape[0]
+    d = np.ones(n)
+    for _ in range(max_sweeps):
+        done = True
+        for i in range(n):
+            c = np.linalg.norm(np.delete(Ab[:, i], i))
+            r = np.linalg.norm(np.delete(Ab[i, :], i))
+            if c == 0.0 or r == 0.0:
+                continue
+            f, total = 1.0, c + r
+            while c < r / 2.0:
+                c, r, f = c * 2.0, r / 2.0, f * 2.0
+            while c >= r * 2.0:
+                c, r, f = c / 2.0, r * 2.0, f / 2.0
+            if c + r < 0.95 * total:
+                done = False
+                d[i] *= f
+                Ab[:, i] *= f
+                Ab[i, :] /= f
+        if done:
+            break
+    return d, Ab
+
+
+@dataclass
+class LinearModel:
+    """``x' = A x + B u``, ``y = C x + D u`` about an operating point."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    input_port: str = ""
+    output_port: str = ""
+    _balanced: tuple | None = field(default=None, repr=False, compare=False)
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of ``A`` (rad/s), sorted by real part then imaginary."""
+        return np.sort_complex(np.linalg.eigvals(self.A)) if self.A.size else \
+            np.zeros(0, dtype=complex)
+
+    def transfer(self, s: complex) -> np.ndarray:
+        """``C (s I - A)^-1 B + D`` at one complex frequency ``s`` (rad/s).
+
+        Solved on the balanced ``D^-1 A D`` (:func:`balance`): GREE states span
+        ten orders of magnitude (a 1e-8 kg m^2 pendulum beside a 1e-2 rotor).
+        """
+        n = self.A.shape[0]
+        if n == 0:
+            return self.D.astype(complex)
+        if self._balanced is None:
+            self._balanced = balance(self.A)
+        d, Ab = self._balanced
+        X = np.linalg.solve(s * np.eye(n) - Ab, (self.B / d[:, None]).astype(complex))
+        return (self.C * d[None, :]) @ X + self.D
+
+    def frequency_response(self, f_hz, input_index=None, output_index: int = 0
+                           ) -> np.ndarray:
+        """Complex response at ``f_hz`` (Hz) from one input to one output.
+
+        ``input_index=None``: for a derivative-stacked input (``elevation``)
+        the combined ``sum_k s^k G_k``; for a one-element input its only
+        column; otherwise an index is required.
+        """
+        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+        m = self.B.shape[1]
+        stacked = DERIVATIVE_STACKED_INPUTS.get(self.input_port)
+        if input_index is None and stacked != m and m != 1:
+            raise ValueError(
+                f"input_index: input {self.input_port!r} has {m} elements; "
+                f"choose one (0..{m - 1})")
+        out = np.empty(f.shape, dtype=complex)
+        for i, fi in enumerate(f):
+            s = 2j * math.pi * fi
+            G = self.transfer(s)[output_index]
+            if input_index is not None:
+                out[i] = G[input_index]
+            elif stacked == m:
+                out[i] = sum(G[k] * s ** k for k in range(m))
+            else:
+                out[i] = G[0]
+        return out
+
+
+@dataclass
+class FrequencyResponse:
+    """A frequency response: ``f_hz`` (Hz) and the complex ``response``."""
+
+    f_hz: np.ndarray
+    response: np.ndarray
+
+    @property
+    def magnitude_db(self) -> np.ndarray:
+        return 20.0 * np.log10(np.abs(self.response))
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        """Unwrapped phase, degrees."""
+        return np.degrees(np.unwrap(np.angle(self.response)))
+
+
+def _operating_context(diagram, context=None, elevation: float = 0.0):
+    """Default: zero state, inputs zero, the ``elevation`` input at
+    ``[elevation, 0, 0]`` (rad): the GREE at rest at that elevation."""
+    if context is None:
+        context = diagram.CreateDefaultContext()
+        for i in range(diagram.num_input_ports()):
+            port = diagram.get_input_port(i)
+            if not port.HasValue(context):
+                value = np.zeros(port.size())
+                if port.get_name() == "elevation":
+                    value[0] = elevation
+                port.FixValue(context, value)
+    return context
+
+
+def _linearize(diagram, context, **kw):
+    try:
+        return Linearize(diagram, context, **kw)
+    except RuntimeError as e:
+        if "equilibrium" not in str(e):
+            raise
+        raise ValueError(
+            f"operating point: not an equilibrium of {diagram.get_name()!r} "
+            "(with friction='linear' the spring must be relaxed there: set "
+            "params.friction.spring_rest_angle to the operating elevation; "
+            "or pass a context at an equilibrium)") from None
+
+
+def linearize(diagram, input_port: str = "elevation",
+              output_port: str = "elevation_error", context=None,
+              elevation: float = 0.0,
+              equilibrium_check_tolerance: float = 1e-6) -> LinearModel:
+    """Drake's ``Linearize`` from one exported input to one exported output.
+
+    The operating point is ``context``; by default the GREE at rest at
+    ``elevation`` (rad): zero state, every other input zero. With the linear
+    spring that is an equilibrium only where the spring is relaxed
+    (``params.friction.spring_rest_angle == elevation``). Inputs other than
+    ``input_port`` stay at their values in the context.
+    """
+    for kind, has, names in (
+            ("input", diagram.HasInputPort, input_port),
+            ("output", diagram.HasOutputPort, output_port)):
+        if not has(names):
+            ports = [diagram.get_input_port(i).get_name() for i in
+                     range(diagram.num_input_ports())] if kind == "input" else [
+                diagram.get_output_port(i).get_name() for i in
+                range(diagram.num_output_ports())]
+            raise ValueError(f"{kind}_port: {names!r} is not a port of "
+                             f"{diagram.get_name()!r} (ports: {', '.join(ports)})")
+    context = _operating_context(diagram, context, elevation)
+    if not context.has_only_continuous_state():
+        raise ValueError(
+            f"diagram {diagram.get_name()!r}: has discrete or abstract state "
+            "(noise sources, hybrid friction memory); Drake's Linearize would "
+            "abort the process. Linearize the noise-free, continuous-state "
+            "variant (friction='dahl' or 'linear').")
+    lin = _linearize(diagram, context,
+                    input_port_index=diagram.GetInputPort(input_port).get_index(),
+                    output_port_index=diagram.GetOutputPort(output_port).get_index(),
+                    equilibrium_check_tolerance=equilibrium_check_tolerance)
+    return LinearModel(A=np.array(lin.A()), B=np.array(lin.B()),
+                       C=np.array(lin.C()), D=np.array(lin.D()),
+                       input_port=input_port, output_port=output_port)
+
+
+def frequency_response(diagram, f_hz, input_port: str = "elevation",
+                       output_port: str = "elevation_error",
+                       input_index=None, output_index: int = 0,
+                       context=None, elevation: float = 0.0) -> FrequencyResponse:
+    """Frequency response of a diagram from Drake's linearization."""
+    lin = linearize(diagram, input_port, output_port, context=context,
+                    elevation=elevation)
+    f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+    return FrequencyResponse(f, lin.frequency_response(f, input_index,
+                                                       output_index))
+
+
+def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarray:
+    """Eigenvalues (rad/s) of a closed-loop diagram's linearization."""
+    context = _operating_context(diagram, context, elevation)
+    if not context.has_only_continuous_state():
+        raise ValueError(
+            f"diagram {diagram.get_name()!r}: has discrete or abstract state; "
+            "Drake's Linearize would abort the process")
+    lin = _linearize(diagram, context,
+                    input_port_index=InputPortSelection.kNoInput,
+                    output_port_index=OutputPortSelection.kNoOutput)
+    return LinearModel(A=np.array(lin.A()), B=np.zeros((lin.A().shape[0], 0)),
+                       C=np.zeros((0, lin.A().shape[0])),
+                       D=np.zeros((0, 0))).poles()
+
+
+def damping_ratios(poles) -> np.ndarray:
+    """``zeta = -Re(p) / |p|`` for each pole (1 for a pole at 0)."""
+    p = np.asarray(poles, dtype=complex)
+    mag = np.abs(p)
+    return np.where(mag > 0, -p.real / np.where(mag > 0, mag, 1.0), 1.0)
+
+
+def analytic_error_response(params: GreeParams | None = None,
+                            gains: PidGains | tuple | None = None,
+                            f_hz=(1.0,), back_emf: str = "absolute",
+                            rotor: str = "eq7", mount: bool = False,
+                            elevation: float = 0.0) -> np.ndarray:
+    """The reduced-model error response ``theta1/eps`` in closed form.
+
+    ``back_emf="absolute"`` is the report's Eq. (11)::
+
+        theta1/eps = k k_r s / (s^3 + [2 zeta omega_N + K b1] s^2
+                                    + [K b0 + omega_N^2] s + K b_minus1)
+
+    with ``K = k_tau SF k_r / R`` and the Eq. (7) ``k_r``. With
+    ``back_emf="relative"`` (stator on the housing) the back EMF also couples
+    the housing's motion into the rotor and the numerator becomes
+    ``k_r (k + c s) s``, ``c = k_tau k_v / R``.
+
+    ``rotor="eq7"`` uses Eq. (7)'s ``k_r = 1/(I1 + m1 l1^2)`` and
+    ``omega0^2 = m1 l1 g k_r``; ``rotor="one_body"`` uses the rotor block's
+    exact ``k_r = 1/J`` and ``omega0^2 = k_x g / J`` (the accelerometer mass
+    included, see :class:`gree_drake.blocks.rotor.Rotor`). The gains are used as
+    given either way.
+
+    ``mount=True`` adds what Eq. (11) leaves out of Eq. (5): at ``l0`` from
+    the elevation axis the tangential acceleration ``l0 cos(eps0) eps''``
+    drives the rotor's imbalance, adding ``k_x l0 cos(eps0) s^2`` to
+    ``k + ...`` in the numerator (ideal tilt sensor; ``elevation`` eps0 rad).
+    """
+    check_option("back_emf", back_emf, ("absolute", "relative"))
+    check_option("rotor", rotor, ("eq7", "one_body"))
+    p = resolve_params(params)
+    b1, b0, bm1 = design_pid(p) if gains is None else PidGains(*gains)
+    s = 2j * math.pi * np.atleast_1d(np.asarray(f_hz, dtype=float))
+    mo = p.motor
+    if rotor == "eq7":
+        k_r, w0sq = p.k_r, p.omega0 ** 2
+    else:
+        k_r, w0sq = 1.0 / p.rotor_inertia, p.k_x * p.g / p.rotor_inertia
+    c = mo.k_tau * mo.k_v / mo.R          # back-EMF damping, N m s/rad
+    K = mo.k_tau * p.accelerometer.SF * k_r / mo.R
+    den = (s ** 3 + (c * k_r + K * b1) * s ** 2
+           + (K * b0 + w0sq + p.k * k_r) * s + K * bm1)
+    spring = p.k + (c * s if back_emf == "relative" else 0.0)
+    if mount:
+        spring = spring + p.k_x * p.mass.l0 * math.cos(elevation) * s ** 2
+    num = k_r * spring * s
+    return num / den
+
+
+def log_grid(f_min: float = 1e-3, f_max: float = 5e3, n: int = 400) -> np.ndarray:
+    """A logarithmic grid of frequencies in Hz."""
+    return np.logspace(math.log10(f_min), math.log10(f_max), n)

@@ -1,0 +1,115 @@
+"""Dataclasses from nested mappings (as YAML gives) and back: one loader, one serializer.
+
+:func:`from_mapping` builds any of the package's config dataclasses
+(``GreeParams``, ``Scenario`` and their parts) from nested dicts, field by
+field from the type hints: a field with a validation rule in its metadata
+(``{"rule": ...}``) is checked by :func:`gree_drake.validation.check_value`,
+nested dataclasses and ``list[...]`` fields recursively. Unknown keys and
+wrongly typed values raise ``ValueError`` naming the dotted field.
+:func:`to_plain` is the inverse.
+"""
+from __future__ import annotations
+
+import dataclasses
+import typing
+
+from .validation import REAL, check_value
+
+
+def yaml_number(value):
+    """YAML 1.1 reads ``1e-9`` (no dot) as a string; take it as the number.
+
+    Only strings that are plain decimal literals are converted, so ``abc``,
+    ``nan`` or ``inf`` spelled out still fail validation.
+    """
+    if isinstance(value, str):
+        text = value.strip()
+        if text and all(ch in "0123456789+-.eE" for ch in text):
+            try:
+                return float(text)
+            except ValueError:
+                pass
+    return value
+
+
+def load_yaml_mapping(text: str, where: str) -> dict:
+    """The YAML document ``text`` as a dict ({} when empty); ``where`` names
+    it in the error for malformed YAML or a document that is not a mapping."""
+    from pydrake.common.yaml import yaml_load
+
+    try:
+        data = yaml_load(data=text) if text.strip() else {}
+    except Exception as e:  # malformed YAML
+        raise ValueError(f"{where}: not valid YAML: {e}") from None
+    data = {} if data is None else data
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: must be a mapping of keys to values "
+                         f"(got {type(data).__name__})")
+    return data
+
+
+def to_plain(obj):
+    """Dataclasses as nested dicts and lists of plain values (YAML-ready)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclasses.asdict(obj)
+    if isinstance(obj, list):
+        return [to_plain(v) for v in obj]
+    return obj
+
+
+def from_mapping(cls, data, prefix: str = ""):
+    """An instance of dataclass ``cls`` from the mapping ``data``; keys left
+    out keep their defaults. ``prefix`` is the dotted path of ``data``."""
+    where = prefix.rstrip(".") or cls.__name__
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: must be a mapping of keys to values "
+                         f"(got {type(data).__name__})")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields), key=str)
+    if unknown:
+        raise ValueError(f"{prefix}{unknown[0]}: unknown key (allowed at "
+                         f"{prefix.rstrip('.') or 'top level'}: {', '.join(fields)})")
+    hints = typing.get_type_hints(cls)
+    kwargs = {name: _field_value(fields[name], hints[name], value, prefix + name)
+              for name, value in data.items()}
+    try:
+        return cls(**kwargs)       # cross-field rules run here, without the path
+    except ValueError as e:
+        raise ValueError(f"{prefix}{e}") from None
+
+
+def _field_value(f, hint, value, path):
+    if "rule" in f.metadata:
+        return check_value(path, yaml_number(value), f.metadata["rule"])
+    if dataclasses.is_dataclass(hint):
+        return from_mapping(hint, value, path + ".")
+    if typing.get_origin(hint) is list:
+        if not isinstance(value, list):
+            raise ValueError(f"{path}: must be a list (got {value!r})")
+        (item,) = typing.get_args(hint) or (object,)
+        return [_item_value(item, v, f"{path}[{i}]") for i, v in enumerate(value)]
+    return _scalar_value(hint, value, path)
+
+
+def _item_value(item, value, path):
+    if dataclasses.is_dataclass(item):
+        return from_mapping(item, value, path + ".")
+    if item is str:
+        return str(value)
+    return _scalar_value(item, value, path)
+
+
+def _scalar_value(hint, value, path):
+    if hint is str:
+        if not isinstance(value, str):
+            raise ValueError(f"{path}: must be text (got {value!r})")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"{path}: must be true or false (got {value!r})")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{path}: must be a whole number (got {value!r})")
+        return value
+    return check_value(path, yaml_number(value), REAL)

@@ -1,0 +1,7 @@
+"""The GREE diagram: its build (``ModelOptions``), its compiled fast path, its drawing."""
+from .build import OPTION_VALUES, ModelOptions, build_gree_diagram
+from .compile import compiled, elevation_source, monolithic
+from .render import render_png
+
+__all__ = ["OPTION_VALUES", "ModelOptions", "build_gree_diagram", "compiled",
+           "elevation_source", "monolithic", "render_png"]

@@ -1,0 +1,339 @@
+"""The GREE block diagram: Fig. 7 (``"full"``) or Fig. 10 (``"reduced"``).
+
+.. pydrake_system::
+
+    name: GREE
+    input_ports:
+    - elevation
+    - base_vibration
+    - sensor_noise (noise_input=True only)
+    output_ports:
+    - encoder_angle
+    - elevation_error
+    - motor_voltage
+    - motor_current
+    - accelerometer_voltage
+    - motor_torque
+    - friction_torque
+    - sensed_tilt
+    - rotor_state
+    - base_acceleration
+    - friction_reversals (hybrid friction only)
+
+Inputs (SI): ``elevation`` ``[eps, eps', eps'']`` (rad, rad/s, rad/s^2; the
+layout of ``TrajectorySource(traj, output_derivative_order=2)``), and
+``base_vibration`` ``[x0v'', y0v'']``, the antenna's vibration acceleration at
+the GREE in report axes (x down along gravity, y horizontal; m/s^2). The
+mount kinematics (Eq. 5, :class:`gree_drake.blocks.mount.MountKinematics`) add
+the elevation motion's acceleration at ``l0`` from the elevation axis.
+
+Outputs (SI): ``encoder_angle`` beta = eps - theta1 (rad), ``elevation_error``
+theta1 (rad), ``motor_voltage`` applied drive voltage (V), ``motor_current``
+(A), ``accelerometer_voltage`` (V), ``motor_torque`` (N m), ``friction_torque``
+(N m), ``sensed_tilt`` (rad), ``rotor_state`` (see
+:class:`gree_drake.blocks.rotor.Rotor`), ``base_acceleration`` of the rotor
+axis (m/s^2), ``friction_reversals`` (count).
+
+Internal wiring::
+
+    elevation ─┬─> [eps, eps'] ──────────────> Rotor ── sensed_tilt ──> Accelerometer
+               └─> MountKinematics <─ base_vibration  ^ │                    │ voltage,
+                         └── base_acceleration ───────┘ │ relative_speed     │ rate
+                                                torque  │                    v
+                                                     Motor <── voltage_command ── Pid
+
+How each block is modelled is :class:`ModelOptions` (the one place the
+options are documented).
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
+
+from ..blocks.accelerometer import Accelerometer
+from ..blocks.friction import FRICTION_MODELS
+from ..blocks.motor import Motor
+from ..blocks.mount import MountKinematics
+from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
+from ..controllers.compensator import LeverArmCompensator
+from ..controllers.factory import make_controller
+from ..params import GreeParams, resolve_params
+from ..validation import POSITIVE, check_option, check_value
+from .compile import compiled
+
+FIDELITIES = ("reduced", "full")
+BACK_EMF_MODELS = ("relative", "absolute")
+COMPENSATIONS = ("none", "lever_arm")
+
+#: Every model option with a fixed set of values, and those values.
+OPTION_VALUES = {"fidelity": FIDELITIES, "sensor": SENSOR_MODELS,
+                 "back_emf": BACK_EMF_MODELS, "friction": FRICTION_MODELS,
+                 "rotor": ROTOR_MODELS, "compensation": COMPENSATIONS}
+
+
+@dataclass
+class ModelOptions:
+    """How the GREE is modelled: the diagram's model options, documented here only.
+
+    ``fidelity``
+        ``"full"`` (default): Fig. 7, the motor's L/R pole and back EMF, the
+        accelerometer's double pole at its break frequency. ``"reduced"``:
+        Fig. 10, the motor as the static gain ``k_tau/R`` with its back EMF as
+        damping, the accelerometer as the static gain SF.
+    ``sensor``
+        ``"ideal"`` (default): the report's gravity-only tilt ``sin(theta1)``.
+        ``"physical"``: the specific force at the accelerometer's place,
+        ``L = l1 + k1`` off the rotor axis
+        (:func:`gree_drake.blocks.rotor.sensed_tilt`): it also senses base
+        acceleration and ``L theta1''/g``, so the loop is blind at
+        ``sqrt(g/L)``. Needs ``fidelity="full"`` (with a static motor and
+        sensor the ``theta1''`` term closes an algebraic loop).
+    ``back_emf``
+        ``"relative"`` (default): the stator sits on the GREE housing, so the
+        back EMF comes from the rotor's speed relative to it, ``theta1' -
+        eps'``. ``"absolute"``: the report's Eq. (6) and Fig. 7 (``k_v s
+        theta``), EMF from ``theta1'``; Eq. (11) holds exactly only with it.
+    ``friction``
+        The bearing (:mod:`gree_drake.blocks.friction`): ``"linear"``
+        (default, Eq. 9's spring), ``"dahl"`` (continuous, material factor
+        ``i``), ``"hybrid"`` (Eq. 8 with reversal memory and witness events;
+        not linearizable), ``"none"``.
+    ``rotor``
+        ``"one_body"`` (default): Eq. (4b), the pendulum locked. ``"two_body"``:
+        Eqs. (4a)-(4b) with the accelerometer's pendulum and its rebalance
+        servo; needs ``fidelity="full"`` and ``sensor="physical"``.
+    ``compensation``
+        ``"none"`` (default) or ``"lever_arm"``: subtract the rotor's
+        estimated angular acceleration from the sensed tilt
+        (:class:`gree_drake.controllers.compensator.LeverArmCompensator`);
+        needs ``sensor="physical"``. ``compensation_gain`` (kappa, > 0,
+        default 1) scales the estimate: kappa < 1 under-subtracts on purpose,
+        so that a model error cannot flip the sign of what remains.
+    """
+
+    fidelity: str = "full"
+    sensor: str = "ideal"
+    back_emf: str = "relative"
+    friction: str = "linear"
+    rotor: str = "one_body"
+    compensation: str = "none"
+    compensation_gain: float = 1.0
+
+    def validate(self) -> None:
+        for name, allowed in OPTION_VALUES.items():
+            check_option(name, getattr(self, name), allowed)
+        check_value("compensation_gain", self.compensation_gain, POSITIVE)
+        if self.fidelity == "reduced" and self.sensor == "physical":
+            raise ValueError(
+                "sensor: 'physical' needs fidelity='full' (with the reduced "
+                "model's static motor and accelerometer, the sensed "
+                "L theta1''/g term closes an algebraic loop)")
+        if self.rotor == "two_body" and (self.fidelity != "full"
+                                         or self.sensor != "physical"):
+            raise ValueError(
+                "rotor: 'two_body' models the accelerometer's own pendulum and "
+                "servo, so it needs fidelity='full' and sensor='physical'")
+        if self.compensation != "none" and self.sensor != "physical":
+            raise ValueError(
+                "compensation: 'lever_arm' removes what the physical sensor "
+                "senses of the rotor's acceleration; it needs sensor='physical'")
+
+    def with_changes(self, **changes) -> "ModelOptions":
+        """A copy with ``changes``; an unknown name is refused."""
+        names = [f.name for f in dataclasses.fields(self)]
+        for k in changes:
+            if k not in names:
+                raise ValueError(f"{k}: not a model option (one of {', '.join(names)})")
+        return dataclasses.replace(self, **changes)
+
+
+def build_gree_diagram(params: GreeParams | None = None, gains=None,
+                       options: ModelOptions | None = None, *, controller=None,
+                       break_loop: bool = False,
+                       estimator_params: GreeParams | None = None,
+                       noise_input: bool = False, fast: bool = False,
+                       name: str = "GREE", **model_options):
+    """Wire the GREE blocks into a Drake ``Diagram`` (ports: the module docstring).
+
+    ``params`` default to Tables 1-2; ``options`` a :class:`ModelOptions`
+    (default ``ModelOptions()``), any of whose fields may also be passed as
+    keywords (``fidelity="reduced"``), which override it. ``controller``:
+    anything :func:`gree_drake.controllers.factory.make_controller` takes, a
+    System with inputs ``accelerometer_voltage`` and
+    ``accelerometer_voltage_rate`` and output ``voltage_command`` among them;
+    by default the report's PID with ``gains`` (default Eq. 12 at
+    0.01/500/500 Hz).
+
+    ``estimator_params``: the parameters the lever-arm compensator believes
+    (default ``params``). ``break_loop=True`` opens the loop at the
+    controller output for loop analysis: input ``motor_voltage_command``,
+    output ``controller_output``. ``noise_input=True`` adds the input
+    ``sensor_noise`` (rad) added to the sensed tilt: one element ``n`` at
+    full fidelity, ``[n, n']`` at reduced (the static sensor's rate); not
+    offered for the two-body rotor, whose pendulum senses the tilt itself.
+    ``fast=True``: every block compiled to Drake C++ primitives from the
+    Python block itself (:func:`gree_drake.diagram.compile.compiled`); the
+    hybrid friction's rotor stays Python.
+
+    Subsystems are named ``rotor``, ``motor``, ``accelerometer``,
+    ``controller``, ``mount`` (and ``compensator``).
+    """
+    p = resolve_params(params)
+    opts = (ModelOptions() if options is None else options).with_changes(**model_options)
+    opts.validate()
+    if noise_input and opts.rotor == "two_body":
+        raise ValueError("noise_input: not offered for rotor='two_body' (its "
+                         "pendulum senses the tilt itself); use rotor='one_body'")
+    b = DiagramBuilder()
+    blocks = _add_blocks(b, p, opts, make_controller(p, gains if controller is None
+                                                     else controller),
+                         estimator_params, fast)
+    _wire_elevation(b, blocks)
+    _wire_drive(b, blocks, opts, break_loop)
+    _wire_sensor(b, blocks, opts, noise_input)
+    _export_outputs(b, blocks)
+    diagram = b.Build()
+    diagram.set_name(name)
+    return diagram
+
+
+def _add_blocks(b, p, opts, controller, estimator_params, fast) -> dict:
+    """The blocks of Fig. 7 under their names, compiled when ``fast``."""
+    full, two_body = opts.fidelity == "full", opts.rotor == "two_body"
+    rotor = Rotor(p, friction=opts.friction, sensor=opts.sensor, bodies=opts.rotor)
+    blocks = {
+        "rotor": rotor,
+        "motor": Motor(p, dynamics="inductive" if full else "static"),
+        "accelerometer": Accelerometer(p, "rebalance" if two_body else
+                                       "second_order" if full else "ideal"),
+        "mount": MountKinematics(p),
+        "controller": controller,
+    }
+    if opts.compensation == "lever_arm":
+        pe = p if estimator_params is None else estimator_params
+        blocks["compensator"] = LeverArmCompensator(
+            pe, friction=opts.friction,
+            lever_arm=pe.effective_lever_arm if two_body else pe.sensor_lever_arm,
+            gain=opts.compensation_gain, form="output" if two_body else "input")
+    added = {}
+    for key, system in blocks.items():
+        # the hybrid friction's rotor has discrete memory: it stays Python
+        python_only = key == "rotor" and opts.friction == "hybrid"
+        if fast and not python_only:
+            system = compiled(system)
+        added[key] = b.AddNamedSystem(key, system)
+    return added
+
+
+def _wire_elevation(b, blk):
+    """``elevation`` to the rotor (``[eps, eps']``) and the mount (all three)."""
+    elevation = b.AddNamedSystem("elevation", PassThrough(3))
+    select = b.AddNamedSystem("elevation_to_rotor", MatrixGain(
+        np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])))
+    b.Connect(elevation.get_output_port(), select.get_input_port())
+    b.Connect(select.get_output_port(), blk["rotor"].GetInputPort("elevation"))
+    b.Connect(elevation.get_output_port(), blk["mount"].GetInputPort("elevation"))
+    b.Connect(blk["mount"].GetOutputPort("base_acceleration"),
+              blk["rotor"].GetInputPort("base_acceleration"))
+    b.ExportInput(elevation.get_input_port(), "elevation")
+    b.ExportInput(blk["mount"].GetInputPort("vibration"), "base_vibration")
+
+
+def _wire_drive(b, blk, opts, break_loop):
+    """Controller to motor (or the broken loop's ports), motor to rotor, back EMF."""
+    motor, rotor, ctrl = blk["motor"], blk["rotor"], blk["controller"]
+    if break_loop:
+        b.ExportInput(motor.GetInputPort("voltage_command"), "motor_voltage_command")
+        b.ExportOutput(ctrl.GetOutputPort("voltage_command"), "controller_output")
+    else:
+        b.Connect(ctrl.GetOutputPort("voltage_command"),
+                  motor.GetInputPort("voltage_command"))
+    b.Connect(motor.GetOutputPort("torque"), rotor.GetInputPort("motor_torque"))
+    if opts.back_emf == "relative":
+        b.Connect(rotor.GetOutputPort("relative_speed"), motor.GetInputPort("shaft_speed"))
+    else:
+        select = np.zeros((1, rotor.GetOutputPort("state").size()))
+        select[0, 2 if opts.rotor == "two_body" else 1] = 1.0      # theta1'
+        absolute = b.AddNamedSystem("rotor_absolute_speed", MatrixGain(select))
+        b.Connect(rotor.GetOutputPort("state"), absolute.get_input_port())
+        b.Connect(absolute.get_output_port(), motor.GetInputPort("shaft_speed"))
+    comp = blk.get("compensator")
+    if comp is not None:
+        b.Connect(motor.GetOutputPort("current"), comp.GetInputPort("motor_current"))
+        b.Connect(rotor.GetOutputPort("encoder_angle"), comp.GetInputPort("encoder_angle"))
+        b.Connect(rotor.GetOutputPort("relative_speed"),
+                  comp.GetInputPort("relative_speed"))
+
+
+def _wire_sensor(b, blk, opts, noise_input):
+    """Rotor to accelerometer (through the compensation and the noise input)
+    and the accelerometer's voltage and rate to the controller."""
+    rotor, accel, comp = blk["rotor"], blk["accelerometer"], blk.get("compensator")
+    sensed = accel
+    if opts.rotor == "two_body":
+        b.Connect(rotor.GetOutputPort("pendulum_deflection"),
+                  accel.GetInputPort("pendulum_deflection"))
+        b.Connect(accel.GetOutputPort("rebalance_torque"),
+                  rotor.GetInputPort("rebalance_torque"))
+        if comp is not None:            # output form: on the accelerometer's voltage
+            for port in ("voltage", "voltage_rate"):
+                b.Connect(accel.GetOutputPort(port),
+                          comp.GetInputPort(f"accelerometer_{port}"))
+            sensed = comp
+    else:
+        _wire_tilt(b, rotor, accel, comp, opts.fidelity == "full", noise_input)
+    for port in ("voltage", "voltage_rate"):
+        b.Connect(sensed.GetOutputPort(port),
+                  blk["controller"].GetInputPort(f"accelerometer_{port}"))
+
+
+def _wire_tilt(b, rotor, accel, comp, full, noise_input):
+    """The one-body rotor's sensed tilt (less the compensator's estimate,
+    plus the noise input) into the accelerometer; its rate when static."""
+    tilt = rotor.GetOutputPort("sensed_tilt")
+    if comp is not None:                # input form: before the sensor's filter
+        tilt = _add(b, "compensated_tilt", tilt, comp.GetOutputPort("tilt_correction"),
+                    0, sign=-1.0)
+    tilt_rate = None if full else rotor.GetOutputPort("sensed_tilt_rate")
+    if noise_input:
+        noise = b.AddNamedSystem("sensor_noise", PassThrough(1 if full else 2))
+        b.ExportInput(noise.get_input_port(), "sensor_noise")
+        tilt = _add(b, "noisy_tilt", tilt, noise.get_output_port(), 0)
+        if not full:
+            tilt_rate = _add(b, "noisy_tilt_rate", tilt_rate, noise.get_output_port(), 1)
+    b.Connect(tilt, accel.GetInputPort("tilt"))
+    if tilt_rate is not None:
+        b.Connect(tilt_rate, accel.GetInputPort("tilt_rate"))
+
+
+def _export_outputs(b, blk):
+    rotor, motor = blk["rotor"], blk["motor"]
+    for system, port, name in (
+            (rotor, "encoder_angle", "encoder_angle"),
+            (rotor, "elevation_error", "elevation_error"),
+            (motor, "voltage", "motor_voltage"), (motor, "current", "motor_current"),
+            (blk["accelerometer"], "voltage", "accelerometer_voltage"),
+            (motor, "torque", "motor_torque"),
+            (rotor, "friction_torque", "friction_torque"),
+            (rotor, "sensed_tilt", "sensed_tilt"), (rotor, "state", "rotor_state"),
+            (blk["mount"], "base_acceleration", "base_acceleration")):
+        b.ExportOutput(system.GetOutputPort(port), name)
+    if rotor.HasOutputPort("friction_reversals"):
+        b.ExportOutput(rotor.GetOutputPort("friction_reversals"), "friction_reversals")
+
+
+def _add(b, name, signal, other, index, sign=1.0):
+    """``signal + sign * other[index]`` as a MatrixGain on their Multiplexer."""
+    n = other.size()
+    mux = b.AddNamedSystem(name + "_inputs", Multiplexer([1, n]))
+    row = np.zeros((1, 1 + n))
+    row[0, 0], row[0, 1 + index] = 1.0, sign
+    add = b.AddNamedSystem(name, MatrixGain(row))
+    b.Connect(signal, mux.get_input_port(0))
+    b.Connect(other, mux.get_input_port(1))
+    b.Connect(mux.get_output_port(), add.get_input_port())
+    return add.get_output_port()

@@ -1,0 +1,420 @@
+"""The diagram's fast path: Fig. 7 blocks compiled to Drake C++ primitives.
+
+Each block stays a readable Python ``LeafSystem``, the source of truth;
+:func:`compiled` derives a C++ equivalent from it, with the same named ports
+and the same per-port direct feedthrough:
+
+- a linear block (motor, accelerometer, PID, lead PID) becomes a
+  ``LinearSystem`` from its own AutoDiffXd Jacobians (:func:`linear_model`);
+  the motor's drive-voltage limit becomes a ``Saturation`` in front of it;
+- a smooth nonlinear block (the rotor with continuous friction, the mount
+  kinematics of Eq. 5, the compensator) becomes ``SymbolicVectorSystem`` blocks
+  from its own conversion to ``symbolic.Expression`` (:func:`symbolic_form`);
+- a block with discrete state (the hybrid friction's rotor: reversal memory
+  and witness events) stays Python.
+
+Nothing is assumed: each compiled block is compared with its Python block
+at random states and inputs (:func:`is_linear`, :func:`agrees`, 1e-9
+relative) and the Python block is kept if they differ; :func:`compiled`
+says so with a :class:`PythonFallbackWarning` (``strict=True`` raises). :func:`monolithic`
+turns a whole continuous-state closed loop into one ``SymbolicVectorSystem``;
+:func:`elevation_source` does the same for the elevation input.
+``build_gree_diagram(..., fast=True)`` and
+:func:`gree_drake.simulation.run.simulate` (``settings.fast_path``) use this;
+``tests/test_fast.py`` shows fast and plain trajectories agree to 1e-9 rad.
+
+The compiled path is for simulation. Linearize the plain blocks: with Dahl
+friction at rest Drake's symbolic derivative of the compiled ``|beta'|`` is
+NaN (``tests/test_options.py``), where the Python block's AutoDiff
+``absolute`` has slope 0.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+from pydrake.symbolic import (Expression, MakeVectorVariable, Variable, Variables, cos,
+                              max as smax, min as smin, sin)
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import (Demultiplexer, LinearSystem, MatrixGain,
+                                        Multiplexer, PassThrough, Saturation,
+                                        SymbolicVectorSystem)
+
+from ..blocks.motor import Motor
+from ..blocks.sources import ElevationSource
+from ..ports import eval_outputs, fix_inputs, input_ports, input_size, output_ports
+
+
+class PythonFallbackWarning(UserWarning):
+    """A block :func:`compiled` could not compile runs as its Python self."""
+
+
+def _ports(system, kind):
+    return input_ports(system) if kind == "in" else output_ports(system)
+
+
+def _expr(e):
+    """An Expression from an Expression or a number."""
+    return e if isinstance(e, Expression) else Expression(e)
+
+
+def _input_feeds(b, ins):
+    """Export a ``PassThrough`` per input port of ``ins`` under its name;
+    returns their outputs, to fan each input out inside the wrapper."""
+    feeds = []
+    for p in ins:
+        pt = b.AddNamedSystem(f"in_{p.get_name()}", PassThrough(p.size()))
+        b.ExportInput(pt.get_input_port(), p.get_name())
+        feeds.append(pt.get_output_port())
+    return feeds
+
+
+def _mux_into(b, name, sources, sink):
+    """Stack output ports ``sources`` into input port ``sink``."""
+    m = b.AddNamedSystem(name, Multiplexer([s.size() for s in sources]))
+    for i, src in enumerate(sources):
+        b.Connect(src, m.get_input_port(i))
+    b.Connect(m.get_output_port(), sink)
+
+
+def linear_model(system):
+    """``(A, B, C, D)`` of ``system`` over all its input and output ports
+    (stacked in port order): the Jacobians at zero state and input, taken
+    with AutoDiffXd through the block's own scalar conversion. (Drake's
+    ``Linearize`` on some port pairs of a Python leaf crashes drake 1.51.1.)"""
+    c0 = system.CreateDefaultContext()
+    if c0.num_discrete_state_groups() or c0.num_abstract_states():
+        raise ValueError("not continuous")
+    ad = system.ToAutoDiffXd()
+    ctx = ad.CreateDefaultContext()
+    n = ctx.num_continuous_states()
+    m = input_size(ad)
+    z = InitializeAutoDiff(np.zeros(n + m)).reshape(-1)
+    if n:
+        ctx.SetContinuousState(z[:n])
+    fix_inputs(ad, ctx, z[n:])
+
+    def jac(values):
+        values = list(values)
+        if not values:
+            return np.zeros((0, n + m))
+        J = ExtractGradient(np.array(values, dtype=object))
+        return J if J.shape[1] == n + m else np.zeros((len(values), n + m))
+
+    fx = jac(ad.EvalTimeDerivatives(ctx).CopyToVector()) if n else np.zeros((0, n + m))
+    gy = jac(eval_outputs(ad, ctx)) if ad.num_output_ports() else np.zeros((0, n + m))
+    return fx[:, :n], fx[:, n:], gy[:, :n], gy[:, n:]
+
+
+def is_linear(system, model, trials: int = 3, seed: int = 0, rtol: float = 1e-9) -> bool:
+    """Whether ``system`` matches ``x' = A x + B u``, ``y = C x + D u`` at
+    random states and inputs (scaled 1e-3 .. 1e1)."""
+    A, B, C, D = model
+    rng = np.random.default_rng(seed)
+    for k in range(trials):
+        scale = 10.0 ** rng.uniform(-3, 1)
+        ctx = system.CreateDefaultContext()
+        x = scale * rng.standard_normal(ctx.num_continuous_states())
+        u = scale * rng.standard_normal(B.shape[1])
+        ctx.SetContinuousState(x)
+        fix_inputs(system, ctx, u)
+        y = eval_outputs(system, ctx)
+        xdot = system.EvalTimeDerivatives(ctx).CopyToVector()
+        ref_y, ref_x = C @ x + D @ u, A @ x + B @ u
+        for got, ref in ((y, ref_y), (xdot, ref_x)):
+            tol = rtol * (1.0 + np.max(np.abs(ref), initial=0.0))
+            if not np.all(np.abs(got - ref) <= tol):
+                return False
+    return True
+
+
+def compiled(system, name: str | None = None, strict: bool = False):
+    """``system`` as C++ primitives with the same port names: a
+    ``LinearSystem`` if it is linear (the motor with its voltage limit
+    behind a ``Saturation``), else ``SymbolicVectorSystem``s from its own
+    symbolic form if it has one (continuous state, no branching on values).
+    Either way checked against the Python block at random points
+    (:func:`agrees`, :func:`is_linear`). A block that cannot be compiled is
+    returned as it is, with a :class:`PythonFallbackWarning` saying why, or
+    with ``strict=True`` a ``ValueError``. A Diagram is returned as it is
+    (compile its leaves before building it)."""
+    if not isinstance(system, LeafSystem):
+        return system
+    name = name or system.get_name()
+    if isinstance(system, Motor) and math.isfinite(system.voltage_limit):
+        out, reason = _limited_motor(system, name, strict), None
+    else:
+        out, reason = _compile_leaf(system, name)
+    if out is system and reason is not None:
+        message = f"{name or type(system).__name__}: runs as Python ({reason})"
+        if strict:
+            raise ValueError(message)
+        warnings.warn(message, PythonFallbackWarning, stacklevel=2)
+    return out
+
+
+def _compile_leaf(system, name):
+    """``(compiled, None)``, or ``(system, why not)``."""
+    try:
+        model = linear_model(system)
+    except (ValueError, RuntimeError):
+        model = None
+    if model is not None and is_linear(system, model):
+        return _wrap(system, model, name), None
+    try:
+        sym = _symbolic_wrap(system, name)
+    except ValueError as e:
+        return system, str(e)
+    if not agrees(system, sym):
+        return system, "its symbolic form disagrees with it at random points"
+    return sym, None
+
+
+def symbolic_form(system):
+    """``(x, us, f, gs)``: the block's state variables, one variable vector
+    per input port, its derivatives and one expression vector per output
+    port, from its own conversion to ``symbolic.Expression``. Raises
+    ``ValueError`` for a block with discrete or abstract state (or one whose
+    code branches on its values: Python cannot branch on an Expression)."""
+    c0 = system.CreateDefaultContext()
+    if c0.num_discrete_state_groups() or c0.num_abstract_states():
+        raise ValueError("it has discrete or abstract state")
+    try:
+        sym = system.ToSymbolic()
+        ctx = sym.CreateDefaultContext()
+        n = ctx.num_continuous_states()
+        x = MakeVectorVariable(n, "x") if n else np.zeros(0, dtype=object)
+        if n:
+            ctx.SetContinuousState(x)
+        us = []
+        for p in _ports(sym, "in"):
+            u = MakeVectorVariable(p.size(), p.get_name())
+            p.FixValue(ctx, u)
+            us.append(u)
+        f = sym.EvalTimeDerivatives(ctx).CopyToVector() if n else np.zeros(0, dtype=object)
+        gs = [np.asarray(p.Eval(ctx), dtype=object) for p in _ports(sym, "out")]
+    except (RuntimeError, TypeError) as e:
+        raise ValueError(f"no symbolic form: {e}") from None
+    return x, us, f, gs
+
+
+def _symbolic_wrap(system, name):
+    """The block as ``SymbolicVectorSystem``s (C++): one holding the state,
+    whose output carries every output port that reads the state alone (no
+    feedthrough), and per output port that reads inputs, one system of the
+    state and exactly the input ports it reads (so the feedthrough is the
+    Python block's). Those carry one constant dummy state: a stateless
+    ``SymbolicVectorSystem`` inside a Diagram aborts the process when
+    derivatives are evaluated (drake 1.51.1)."""
+    x, us, f, gs = symbolic_form(system)
+    ins, outs = _ports(system, "in"), _ports(system, "out")
+    n = len(x)
+    b = DiagramBuilder()
+    feeds = _input_feeds(b, ins)
+
+    plan = []                         # (port, exprs, deps, uses_x)
+    for j, p in enumerate(outs):
+        g = [_expr(e) for e in gs[j]]
+        used = Variables()
+        for e in g:
+            used.insert(e.GetVariables())
+        deps = [i for i, u in enumerate(us) if any(used.include(v) for v in u)]
+        uses_x = bool(n) and any(used.include(v) for v in x)
+        plan.append((p, g, deps, uses_x))
+    state_only = [k for k, (_, _, deps, _) in enumerate(plan) if not deps]
+    if n == 0 and state_only:
+        raise ValueError("its outputs are constant: nothing to compile")
+    dyn_ports = {}
+    if n:
+        u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
+        y = [_expr(v) for v in x] + [e for k in state_only for e in plan[k][1]]
+        dyn = b.AddNamedSystem("dynamics", SymbolicVectorSystem(
+            state=x, input=u_all, dynamics=f, output=y))
+        if us:
+            _mux_into(b, "inputs", feeds, dyn.get_input_port())
+        demux = b.AddNamedSystem("dynamics_outputs", Demultiplexer(
+            [n] + [len(plan[k][1]) for k in state_only]))
+        b.Connect(dyn.get_output_port(), demux.get_input_port())
+        x_port = demux.get_output_port(0)
+        for m, k in enumerate(state_only):
+            dyn_ports[k] = demux.get_output_port(m + 1)
+    for k, (p, g, deps, uses_x) in enumerate(plan):
+        if k in dyn_ports:
+            b.ExportOutput(dyn_ports[k], p.get_name())
+            continue
+        parts, srcs = [], []
+        if uses_x:
+            parts.append(x)
+            srcs.append(x_port)
+        for i in deps:
+            parts.append(us[i])
+            srcs.append(feeds[i])
+        dummy = Variable(f"{p.get_name()}_dummy")
+        out = b.AddNamedSystem(f"out_{p.get_name()}", SymbolicVectorSystem(
+            state=[dummy], dynamics=[Expression(0.0)], input=np.concatenate(parts),
+            output=g))
+        _mux_into(b, f"{p.get_name()}_inputs", srcs, out.get_input_port())
+        b.ExportOutput(out.get_output_port(), p.get_name())
+    d = b.Build()
+    d.set_name(name)
+    return d
+
+
+def agrees(system, other, trials: int = 3, seed: int = 1, rtol: float = 1e-9) -> bool:
+    """Whether two systems with the same ports give the same outputs and
+    derivatives at random states and inputs (relative ``rtol``)."""
+    names = [[p.get_name() for p in input_ports(s)] for s in (system, other)]
+    if names[0] != names[1]:
+        return False
+    rng = np.random.default_rng(seed)
+    for _ in range(trials):
+        scale = 10.0 ** rng.uniform(-3, 0)
+        ca, cb = system.CreateDefaultContext(), other.CreateDefaultContext()
+        n = ca.num_continuous_states()
+        x = scale * rng.standard_normal(n)
+        ca.SetContinuousState(x)
+        dyn = None
+        if cb.num_continuous_states() == n:
+            cb.SetContinuousState(x)
+        elif n and other.HasSubsystemNamed("dynamics"):
+            # a symbolic wrap: the block's state is its "dynamics" subsystem's
+            dyn = other.GetSubsystemByName("dynamics")
+            other.GetMutableSubsystemContext(dyn, cb).SetContinuousState(x)
+        elif n:
+            return False
+        u = scale * rng.standard_normal(input_size(system))
+        fix_inputs(system, ca, u)
+        fix_inputs(other, cb, u)
+        pairs = []
+        if n:
+            got = (dyn.EvalTimeDerivatives(other.GetSubsystemContext(dyn, cb))
+                   if dyn is not None else other.EvalTimeDerivatives(cb)).CopyToVector()
+            pairs.append((system.EvalTimeDerivatives(ca).CopyToVector(), got))
+        for j in range(system.num_output_ports()):
+            p = system.get_output_port(j)
+            pairs.append((p.Eval(ca), other.GetOutputPort(p.get_name()).Eval(cb)))
+        for got, ref in pairs:
+            got, ref = np.asarray(got, float), np.asarray(ref, float)
+            tol = rtol * (1.0 + np.max(np.abs(ref), initial=0.0))
+            if got.shape != ref.shape or not np.all(np.abs(got - ref) <= tol):
+                return False
+    return True
+
+
+def _limited_motor(motor, name, strict):
+    """The motor's linear part compiled, behind a ``Saturation`` at its limit."""
+    p = motor.params
+    V = p.motor.voltage_limit
+    p.motor.voltage_limit = math.inf
+    lin = compiled(Motor(p, dynamics=motor.dynamics), strict=strict)
+    b = DiagramBuilder()
+    sat = b.AddNamedSystem("voltage_limit", Saturation([-V], [V]))
+    core = b.AddNamedSystem("motor_linear", lin)
+    b.ExportInput(sat.get_input_port(), "voltage_command")
+    b.Connect(sat.get_output_port(), core.GetInputPort("voltage_command"))
+    for p_ in _ports(core, "in"):
+        if p_.get_name() != "voltage_command":
+            b.ExportInput(p_, p_.get_name())
+    for p_ in _ports(core, "out"):
+        b.ExportOutput(p_, p_.get_name())
+    d = b.Build()
+    d.set_name(name)
+    return d
+
+
+def _wrap(system, model, name):
+    """``x' = A x + B u`` as a ``LinearSystem`` with no feedthrough; each
+    output port ``C_j x`` plus, only where its rows of ``D`` are nonzero,
+    ``D_j`` times exactly the input ports it depends on (so the compiled
+    block declares the same direct feedthrough as the Python one: no
+    spurious algebraic loops)."""
+    A, B, C, D = model
+    ins, outs = _ports(system, "in"), _ports(system, "out")
+    b = DiagramBuilder()
+    feeds = _input_feeds(b, ins)
+    in_off = np.cumsum([0] + [p.size() for p in ins])
+    out_off = np.cumsum([0] + [p.size() for p in outs])
+    lin = b.AddNamedSystem("linear", LinearSystem(A, B, C, np.zeros_like(D)))
+    if ins:
+        _mux_into(b, "inputs", feeds, lin.get_input_port())
+    demux = b.AddNamedSystem("state_outputs", Demultiplexer([p.size() for p in outs]))
+    b.Connect(lin.get_output_port(), demux.get_input_port())
+    for j, p in enumerate(outs):
+        rows = slice(out_off[j], out_off[j + 1])
+        deps = [i for i in range(len(ins))
+                if np.any(D[rows, in_off[i]:in_off[i + 1]] != 0.0)]
+        if not deps:
+            b.ExportOutput(demux.get_output_port(j), p.get_name())
+            continue
+        gain = np.hstack([np.eye(p.size())]
+                         + [D[rows, in_off[i]:in_off[i + 1]] for i in deps])
+        g = b.AddNamedSystem(f"{p.get_name()}_sum", MatrixGain(gain))
+        _mux_into(b, f"{p.get_name()}_terms",
+                  [demux.get_output_port(j)] + [feeds[i] for i in deps], g.get_input_port())
+        b.ExportOutput(g.get_output_port(), p.get_name())
+    d = b.Build()
+    d.set_name(name)
+    return d
+
+
+def elevation_source(elevation, name: str = "elevation_source"):
+    """:class:`gree_drake.blocks.sources.ElevationSource` as a C++
+    ``SymbolicVectorSystem`` of time, from ``ElevationInput.terms``
+    evaluated on an Expression of time. Checked against the Python source
+    at sample times; returns the Python source if they disagree."""
+    el = elevation
+    t = Variable("t")
+    exprs = [e if isinstance(e, Expression) else Expression(e) for e in el.terms(
+        Expression(t), sin=sin, cos=cos, clamp=lambda x: smin(smax(x, 0.0), 1.0))]
+    dummy = Variable("elevation_dummy")    # see _symbolic_wrap: no stateless SVS
+    fast = SymbolicVectorSystem(time=t, state=[dummy], dynamics=[Expression(0.0)],
+                                output=exprs)
+    fast.set_name(name)
+    ctx = fast.CreateDefaultContext()
+    span = max(1.0, 3 * (el.step_time + el.step_rise_time + el.fade_in_time))
+    for tk in np.concatenate([np.linspace(0.0, span, 97), [el.step_time, el.fade_in_time]]):
+        ctx.SetTime(float(tk))
+        got = fast.get_output_port().Eval(ctx)
+        ref = el.at(float(tk))
+        if not np.allclose(got, ref, rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(ref)))):
+            return ElevationSource(el)
+    return fast
+
+
+def monolithic(diagram, name: str | None = None):
+    """A whole continuous-state diagram as ONE ``SymbolicVectorSystem``:
+    its derivatives and every exported output as Expressions of its state
+    and inputs, from the diagram's own conversion to Expression. For a
+    diagram whose inputs come from sources (the closed loop in
+    :func:`gree_drake.simulation.run.simulate`): every output is then declared to
+    depend on every input, so do not close a loop around it from an output
+    to an input without a state in between. Returns ``diagram`` itself if
+    any block has no symbolic form (the hybrid friction's rotor) or the two
+    disagree at random points."""
+    try:
+        x, us, f, gs = symbolic_form(diagram)
+    except ValueError:
+        return diagram
+    if len(x) == 0:
+        return diagram
+
+    ins, outs = _ports(diagram, "in"), _ports(diagram, "out")
+    b = DiagramBuilder()
+    u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
+    y = [_expr(e) for g in gs for e in g]
+    core = b.AddNamedSystem("closed_loop", SymbolicVectorSystem(
+        state=x, input=u_all, dynamics=[_expr(e) for e in f], output=y))
+    if ins:
+        mux = b.AddNamedSystem("inputs", Multiplexer([p.size() for p in ins]))
+        b.Connect(mux.get_output_port(), core.get_input_port())
+        for i, p in enumerate(ins):
+            b.ExportInput(mux.get_input_port(i), p.get_name())
+    demux = b.AddNamedSystem("outputs", Demultiplexer([p.size() for p in outs]))
+    b.Connect(core.get_output_port(), demux.get_input_port())
+    for j, p in enumerate(outs):
+        b.ExportOutput(demux.get_output_port(j), p.get_name())
+    d = b.Build()
+    d.set_name(name or diagram.get_name())
+    return d if agrees(diagram, d) else diagram

@@ -1,0 +1,1 @@
+"""The GREE's errors: accelerometer noise, bias drift, mounting calibration, the budget."""

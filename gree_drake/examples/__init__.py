@@ -1,0 +1,1 @@
+"""Examples that embed the GREE in a larger diagram."""

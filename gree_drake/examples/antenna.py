@@ -1,0 +1,252 @@
+"""An example antenna elevation loop with the GREE embedded as a sensor.
+
+Why a GREE (the report's Section I): the gimbal encoder reads the elevation
+axis, but the reflector's boresight differs from it by gravity sag and
+structural flexure. The GREE, bolted to the reflector, reads the boresight's
+elevation against gravity. :func:`build_pointing_diagram` puts both in one
+diagram and lets the elevation servo close its loop on either.
+
+Model (an example, not a particular antenna; parameters in
+:class:`AntennaParams`):
+
+- elevation axis: ``J q'' = tau`` (kg m^2, N m), ``q`` the gimbal angle;
+- reflector boresight ``eps_b = q + S0 cos(q) + eta``: gravity sag ``S0
+  cos(q)`` (largest at the horizon) and a flexible mode ``eta'' + 2 zeta w
+  eta' + w^2 eta = -q''`` (base-excited by the axis);
+- servo: PID on ``e = eps_cmd - measured`` plus acceleration feedforward,
+  ``tau = J (eps_cmd'' + kp e + kd e' + ki int e)``, the measured angle being
+  the gimbal encoder ``q`` or the GREE's encoder reading.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.math import cos, sin
+from pydrake.systems.framework import BasicVector_, DiagramBuilder, LeafSystem_
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multiplexer
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from ..blocks.sources import ElevationInput, ElevationSource
+from ..diagram.build import build_gree_diagram
+from ..params import GreeParams, resolve_params
+from ..validation import check_option, check_value
+
+
+@dataclass
+class AntennaParams:
+    """Example elevation axis and structure.
+
+    ``J`` kg m^2; ``sag_amplitude`` S0 rad (sag ``S0 cos q``); ``mode_hz`` Hz
+    and ``mode_zeta`` of the flexible mode; ``servo_hz`` Hz, the servo's
+    bandwidth (its PID poles, kept well below the mode); ``filter_ratio``:
+    the measurement filter's corner over ``servo_hz``.
+    """
+
+    J: float = 1.0e6
+    sag_amplitude: float = math.radians(5e-3)
+    mode_hz: float = 2.0
+    mode_zeta: float = 0.02
+    servo_hz: float = 0.3
+    filter_ratio: float = 5.0
+
+    def validate(self):
+        for name in ("J", "mode_hz", "mode_zeta", "servo_hz", "filter_ratio"):
+            check_value(f"antenna.{name}", getattr(self, name), "positive")
+        check_value("antenna.sag_amplitude", self.sag_amplitude, "real")
+
+
+#: The axis and reflector's state: gimbal angle and rate, flexible mode and rate.
+AntennaState = namedview("AntennaState", ["q", "qdot", "eta", "etadot"])
+
+
+@TemplateSystem.define("AntennaElevation_")
+def AntennaElevation_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Elevation axis and reflector: torque in, gimbal angle and boresight out.
+
+        States ``[q, q', eta, eta']``. See the module docstring for the
+        equations.
+
+        .. pydrake_system::
+
+            name: AntennaElevation
+            input_ports:
+            - torque
+            output_ports:
+            - gimbal_angle
+            - boresight
+
+        Ports (SI): ``torque`` (N m); ``gimbal_angle`` q (rad);
+        ``boresight`` ``[eps_b, eps_b', eps_b'']`` (rad, rad/s, rad/s^2), the
+        layout of the GREE's ``elevation`` input.
+        """
+
+        def _construct(self, antenna: AntennaParams | None = None, q0: float = 0.0,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._a = AntennaParams() if antenna is None else antenna
+            self._a.validate()
+            self._q0 = float(q0)
+            self._tau = self.DeclareVectorInputPort("torque", 1)
+            self.DeclareContinuousState(BasicVector_[T](np.array([q0, 0.0, 0.0, 0.0])),
+                                        1, 1, 2)
+            self.DeclareVectorOutputPort("gimbal_angle", 1, self._calc_q,
+                                         prerequisites_of_calc={self.xc_ticket()})
+            self.DeclareVectorOutputPort("boresight", 3, self._calc_boresight)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._a, other._q0, converter=converter)
+
+        def _accels(self, context):
+            x = AntennaState(context.get_continuous_state_vector().CopyToVector())
+            w = 2 * math.pi * self._a.mode_hz
+            qdd = self._tau.Eval(context)[0] / self._a.J
+            etadd = -qdd - 2 * self._a.mode_zeta * w * x.etadot - w * w * x.eta
+            return x, qdd, etadd
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            x, qdd, etadd = self._accels(context)
+            derivatives.get_mutable_vector().SetFromVector(
+                np.array([x.qdot, qdd, x.etadot, etadd]))
+
+        def _calc_q(self, context, output):
+            output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
+
+        def _calc_boresight(self, context, output):
+            x, qdd, etadd = self._accels(context)
+            S = self._a.sag_amplitude
+            q, qd = x.q, x.qdot
+            e = q + S * cos(q) + x.eta
+            ed = qd - S * sin(q) * qd + x.etadot
+            edd = qdd - S * (cos(q) * qd * qd + sin(q) * qdd) + etadd
+            output.SetFromVector(np.array([e, ed, edd]))
+
+    return Impl
+
+
+AntennaElevation = AntennaElevation_[None]
+
+
+@TemplateSystem.define("ElevationServo_")
+def ElevationServo_(T):
+
+    class Impl(LeafSystem_[T]):
+        """PID elevation servo with acceleration feedforward.
+
+        ``tau = J (eps_cmd'' + kp e + kd e' + ki z)``, ``e = eps_cmd -
+        m``, ``z' = e``, ``e' = eps_cmd' - m'``, where ``m`` is the measured
+        angle through a critically damped second order at ``w_f`` =
+        ``filter_ratio`` x the servo bandwidth (``m'' = w_f^2 (measured - m) - 2 w_f m'``; it starts
+        at ``measured0``). The torque depends on the states and the command
+        only, so the loop has no algebraic part. Gains put the three
+        closed-loop poles at ``-2 pi servo_hz``.
+
+        .. pydrake_system::
+
+            name: ElevationServo
+            input_ports:
+            - command
+            - measured
+            output_ports:
+            - torque
+
+        Ports (SI): ``command`` ``[eps, eps', eps'']`` (rad, rad/s, rad/s^2);
+        ``measured`` the angle the loop closes on (rad); ``torque`` (N m).
+        """
+
+        def _construct(self, antenna: AntennaParams | None = None,
+                       measured0: float = 0.0, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._a = AntennaParams() if antenna is None else antenna
+            self._m0 = float(measured0)
+            w = 2 * math.pi * self._a.servo_hz
+            self._kd, self._kp, self._ki = 3 * w, 3 * w * w, w ** 3
+            self._wf = self._a.filter_ratio * w
+            self._cmd = self.DeclareVectorInputPort("command", 3)
+            self._meas = self.DeclareVectorInputPort("measured", 1)
+            self.DeclareContinuousState(BasicVector_[T](np.array([0.0, self._m0, 0.0])))
+            self.DeclareVectorOutputPort(
+                "torque", 1, self._calc,
+                prerequisites_of_calc={self.xc_ticket(), self._cmd.ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._a, other._m0, converter=converter)
+
+        def _calc(self, context, output):
+            c = self._cmd.Eval(context)
+            z, m, md = context.get_continuous_state_vector().CopyToVector()
+            output.SetAtIndex(0, self._a.J * (c[2] + self._kp * (c[0] - m)
+                                              + self._kd * (c[1] - md) + self._ki * z))
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            c = self._cmd.Eval(context)
+            z, m, md = context.get_continuous_state_vector().CopyToVector()
+            y = self._meas.Eval(context)[0]
+            wf = self._wf
+            derivatives.get_mutable_vector().SetFromVector(np.array(
+                [c[0] - m, md, wf * wf * (y - m) - 2 * wf * md]))
+
+    return Impl
+
+
+ElevationServo = ElevationServo_[None]
+
+
+def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None = None,
+                           gree_params: GreeParams | None = None, eps0: float = 0.5,
+                           track_rate: float = 7.2921159e-5, gree_options=None):
+    """The antenna elevation loop with the GREE on the reflector.
+
+    ``feedback``: ``"gree"`` (the servo reads the GREE's encoder) or
+    ``"gimbal"`` (the axis encoder). ``eps0`` rad, ``track_rate`` rad/s: the
+    commanded celestial track ``eps_cmd = eps0 + rate t``. The GREE is the
+    Diagram of :func:`gree_drake.diagram.build.build_gree_diagram` (``gree_options``
+    its keyword arguments; default the report's reduced model with Dahl
+    friction, on the elevation axis), wired by port name.
+
+    Outputs: ``pointing_error`` ``eps_b - eps_cmd`` (rad), ``gimbal_angle``
+    (rad), ``gree_reading`` (rad), ``boresight`` ``[eps_b, eps_b', eps_b'']``.
+    The run starts at rest, pointed by the fed-back sensor.
+    """
+    check_option("feedback", feedback, ("gree", "gimbal"))
+    a = AntennaParams() if antenna is None else antenna
+    p = resolve_params(gree_params)
+    opts = dict(fidelity="reduced", friction="dahl")
+    opts.update(gree_options or {})
+    b = DiagramBuilder()
+    # Start at rest where the fed-back angle reads eps0: the gimbal at eps0, or
+    # (GREE feedback) the axis where the boresight q + S0 cos q is eps0.
+    q0 = eps0
+    if feedback == "gree":
+        for _ in range(30):
+            q0 = eps0 - a.sag_amplitude * math.cos(q0)
+    p.friction.spring_rest_angle = eps0 if feedback == "gimbal" else q0 + \
+        a.sag_amplitude * math.cos(q0)
+    ant = b.AddNamedSystem("antenna", AntennaElevation(a, q0=q0))
+    servo = b.AddNamedSystem("servo", ElevationServo(a, measured0=eps0))
+    gree = b.AddNamedSystem("gree", build_gree_diagram(p, **opts))
+    cmd = b.AddNamedSystem("command", ElevationSource(ElevationInput(
+        eps0=eps0, rate=track_rate, jitter_amplitude=0.0)))
+    vib = b.AddNamedSystem("no_vibration", ConstantVectorSource(np.zeros(2)))
+    b.Connect(ant.GetOutputPort("boresight"), gree.GetInputPort("elevation"))
+    b.Connect(vib.get_output_port(), gree.GetInputPort("base_vibration"))
+    b.Connect(cmd.get_output_port(), servo.GetInputPort("command"))
+    b.Connect(servo.GetOutputPort("torque"), ant.GetInputPort("torque"))
+    measured = (ant.GetOutputPort("gimbal_angle") if feedback == "gimbal"
+                else gree.GetOutputPort("encoder_angle"))
+    b.Connect(measured, servo.GetInputPort("measured"))
+    # pointing error = boresight - command (first elements of the 3-vectors)
+    err = b.AddNamedSystem("pointing", MatrixGain(np.array([[1.0, 0, 0, -1.0, 0, 0]])))
+    both = b.AddNamedSystem("boresight_and_command", Multiplexer([3, 3]))
+    b.Connect(ant.GetOutputPort("boresight"), both.get_input_port(0))
+    b.Connect(cmd.get_output_port(), both.get_input_port(1))
+    b.Connect(both.get_output_port(), err.get_input_port())
+    b.ExportOutput(err.get_output_port(), "pointing_error")
+    b.ExportOutput(ant.GetOutputPort("gimbal_angle"), "gimbal_angle")
+    b.ExportOutput(gree.GetOutputPort("encoder_angle"), "gree_reading")
+    b.ExportOutput(ant.GetOutputPort("boresight"), "boresight")
+    return b.Build()

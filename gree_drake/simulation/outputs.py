@@ -1,0 +1,64 @@
+"""What a run writes and prints: summary.json, the time series, config.yaml, the table."""
+from __future__ import annotations
+
+import csv
+import json
+import os
+
+import numpy as np
+
+from .settings import LOGGED, SimulationResult
+
+NPZ_ROWS = 200_000
+"""Runs logging more rows than this write ``timeseries.npz`` instead of CSV."""
+
+
+def write_outputs(result: SimulationResult, out_dir: str, scenario=None) -> list:
+    """``summary.json``, ``timeseries.csv`` (``.npz`` past :data:`NPZ_ROWS`
+    rows) and, with a scenario, ``config.yaml`` into ``out_dir``; returns the
+    paths. The response figure is :func:`gree_drake.plots.response`."""
+    os.makedirs(out_dir, exist_ok=True)
+    written = [os.path.join(out_dir, "summary.json")]
+    with open(written[-1], "w", encoding="utf-8") as f:
+        json.dump(result.summary, f, indent=2)
+    cols = {"time_s": result.t, "eps_rad": result.eps}
+    cols.update({col: result.signals[port] for port, col in LOGGED})
+    if len(result.t) > NPZ_ROWS:
+        written.append(os.path.join(out_dir, "timeseries.npz"))
+        np.savez_compressed(written[-1], **cols)
+    else:
+        written.append(os.path.join(out_dir, "timeseries.csv"))
+        with open(written[-1], "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f)
+            w.writerow(list(cols))
+            for k in range(len(result.t)):
+                w.writerow([repr(float(c[k])) for c in cols.values()])
+    if scenario is not None:
+        written.append(os.path.join(out_dir, "config.yaml"))
+        with open(written[-1], "w", encoding="utf-8") as f:
+            f.write(scenario.to_yaml())
+    return written
+
+
+def summary_table(summary: dict) -> str:
+    """The run's summary as an aligned text table, with its assumptions."""
+    rows = [("scenario", summary.get("scenario", "")),
+            ("model", ", ".join(f"{k}={v}" for k, v in summary["model"].items())),
+            ("controller", summary["controller"]),
+            ("simulated", f"{summary['simulated_s']:.4g} of {summary['duration_s']:g} s"
+                          f" ({summary['status']})"),
+            ("peak error", f"{summary['peak_error_mdeg']:.4g} mdeg"),
+            ("rms error", f"{summary['rms_error_mdeg']:.4g} mdeg"),
+            ("peak motor voltage", f"{summary['peak_motor_voltage_V']:.4g} V"),
+            ("peak motor current", f"{summary['peak_motor_current_A']:.4g} A"),
+            ("friction reversals", str(summary["friction_reversals"])),
+            ("integrator", f"{summary['integrator']}, accuracy {summary['accuracy']}, "
+                           f"{summary['integrator_steps']} steps"),
+            ("wall time", f"{summary['wall_time_s']:.3g} s"
+                          + (f" ({summary['real_time_factor']:.3g}x real time)"
+                             if summary["real_time_factor"] else ""))]
+    w = max(len(k) for k, _ in rows)
+    out = "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+    if summary.get("assumptions"):
+        out += "\nrests on:\n" + "\n".join(f"  - {a}" for a in summary["assumptions"])
+    return out

@@ -1,0 +1,259 @@
+"""The closed-loop simulation of the GREE under an elevation input and vibration.
+
+:func:`simulate` builds the GREE diagram (compiled to C++ primitives unless
+``settings.fast_path`` is off), feeds it the elevation trajectory and a
+vibration record, logs its outputs, and runs Drake's simulator under a
+:class:`Monitor`: every step it checks that the state is finite, and every
+:data:`MONITOR_STRIDE` steps the elevation error and motor current against
+their bounds and the wall clock against its budget. An unstable loop (for
+example the report's PID on the full Fig. 7 model) therefore stops with
+:class:`SimulationDivergedError` naming the time and the reason, and carrying
+what was simulated, instead of hanging or returning NaN.
+"""
+from __future__ import annotations
+
+import math
+import re
+import sys
+import time
+from dataclasses import asdict
+
+import numpy as np
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+from ..blocks.sources import ElevationInput, ElevationSource
+from ..controllers.factory import describe, make_controller
+from ..diagram.build import ModelOptions, build_gree_diagram
+from ..diagram.compile import elevation_source, monolithic
+from ..params import GreeParams, resolve_params, to_dict
+from ..units import RAD_TO_MDEG
+from .settings import LOGGED, SimulationDivergedError, SimulationResult, SimulationSettings
+from .vibration import vibration_source
+
+#: The monitor checks output bounds and wall time every this many steps.
+MONITOR_STRIDE = 8
+
+
+def simulate(params: GreeParams | None = None, controller=None,
+             options: ModelOptions | None = None,
+             elevation: ElevationInput | None = None,
+             settings: SimulationSettings | None = None,
+             vibration=None, progress: bool = False) -> SimulationResult:
+    """Simulate the closed loop from rest under the elevation input.
+
+    ``controller``: anything :func:`gree_drake.controllers.factory.make_controller`
+    takes; ``vibration``: a :class:`gree_drake.simulation.vibration.VibrationRecord`
+    for the ``base_vibration`` input (None: no vibration); ``progress``: draw
+    a progress bar on stderr once the run has taken 2 s. With
+    ``friction="linear"`` the spring's rest angle is set to ``eps0``: the
+    bearing is relaxed where the run starts (Eq. 9 is a linearization about
+    the friction state, not a spring to the housing's zero).
+    """
+    p = resolve_params(params)
+    opts = ModelOptions() if options is None else options
+    elev = ElevationInput() if elevation is None else elevation
+    st = SimulationSettings() if settings is None else settings
+    opts.validate(), elev.validate(), st.validate()
+    if opts.friction == "linear":
+        p.friction.spring_rest_angle = elev.eps0
+    ctrl = make_controller(p, controller)
+    run = _Assembly(p, opts, elev, st, ctrl, vibration)
+    sim = _simulator(run.diagram, st)
+    wall0 = time.monotonic()
+    monitor = Monitor(run.diagram, run.gree, st, wall0,
+                      _ProgressBar(st.duration, wall0) if progress else None)
+    sim.set_monitor(monitor)
+    failure = None
+    try:
+        sim.Initialize()         # the monitor runs here too
+        sim.AdvanceTo(st.duration)
+    except RuntimeError as e:
+        m = re.search(r'failed with message: "(.*)"', str(e), re.S)
+        failure = m.group(1) if m else str(e)
+    finally:
+        monitor.close()
+    result = run.result(sim, failure, time.monotonic() - wall0, p, opts, elev, st, ctrl)
+    if failure is not None:
+        raise SimulationDivergedError(
+            f"simulation stopped: {failure}. Model {asdict(opts)} with "
+            f"{describe(ctrl)}. Likely cause: an unstable closed loop (check "
+            "gree_drake.analysis.closed_loop_poles; the report's PID is unstable on "
+            "the full model) or, with the physical sensor, an apparent tilt the "
+            "loop follows (l0 eps'' / g).", result=result,
+            reason=result.summary["status"])
+    return result
+
+
+class _Assembly:
+    """The run's diagram: the GREE, its sources and its loggers."""
+
+    def __init__(self, p, opts, elev, st, ctrl, vibration):
+        b = DiagramBuilder()
+        gree_sys = build_gree_diagram(p, controller=ctrl, options=opts,
+                                      fast=bool(st.fast_path))
+        if st.fast_path and gree_sys.CreateDefaultContext().has_only_continuous_state():
+            # With continuous friction the whole loop is one C++ SymbolicVectorSystem.
+            gree_sys = monolithic(gree_sys, "GREE")
+        self.gree = gree = b.AddNamedSystem("gree", gree_sys)
+        eps = b.AddNamedSystem("elevation_source", elevation_source(elev) if st.fast_path
+                               else ElevationSource(elev)).get_output_port()
+        b.Connect(eps, gree.GetInputPort("elevation"))
+        self.vibration = vibration
+        vib = (ConstantVectorSource(np.zeros(2)) if vibration is None
+               else vibration_source(vibration))
+        vib = b.AddNamedSystem("vibration", vib).get_output_port()
+        b.Connect(vib, gree.GetInputPort("base_vibration"))
+        self.logs = {port: self._log(b, gree.GetOutputPort(port), st.log_period)
+                     for port, _ in LOGGED}
+        self.eps_log = self._log(b, eps, st.log_period, "elevation")
+        self.vib_log = self._log(b, vib, st.log_period, "vibration")
+        self.diagram = b.Build()
+
+    @staticmethod
+    def _log(b, port, period, name=None):
+        sink = b.AddNamedSystem(f"log_{name or port.get_name()}",
+                                VectorLogSink(port.size(), period))
+        b.Connect(port, sink.get_input_port())
+        return sink
+
+    def result(self, sim, failure, wall, p, opts, elev, st, ctrl) -> SimulationResult:
+        """What the loggers hold, and the run's summary."""
+        ctx = sim.get_context()
+        eps = self.eps_log.FindLog(ctx)
+        signals = {port: self.logs[port].FindLog(ctx).data()[0] for port, _ in LOGGED}
+        signals["vibration_ax"], signals["vibration_ay"] = self.vib_log.FindLog(ctx).data()
+        gree_ctx = self.gree.GetMyContextFromRoot(ctx)
+        reversals = (int(self.gree.GetOutputPort("friction_reversals").Eval(gree_ctx)[0])
+                     if self.gree.HasOutputPort("friction_reversals") else None)
+        integ = sim.get_integrator()
+        err = signals["elevation_error"]
+        summary = {
+            "status": "ok" if failure is None else (
+                "wall_budget" if "wall-clock" in failure else "diverged"),
+            "message": failure,
+            "simulated_s": float(ctx.get_time()),
+            "model": asdict(opts),
+            "params": _params_summary(p),
+            "controller": describe(ctrl),
+            "elevation": asdict(elev),
+            "integrator": st.integrator,
+            "accuracy": st.accuracy if st.error_controlled else None,
+            "event_accuracy": st.event_accuracy,
+            "max_step_s": st.max_step,
+            "duration_s": st.duration,
+            "peak_error_mdeg": _peak(err) * RAD_TO_MDEG,
+            "rms_error_mdeg": _rms(err) * RAD_TO_MDEG,
+            "peak_motor_voltage_V": _peak(signals["motor_voltage"]),
+            "peak_motor_current_A": _peak(signals["motor_current"]),
+            "vibration": None if self.vibration is None else {
+                "source": self.vibration.source, "rms_m_s2": list(self.vibration.rms())},
+            "friction_reversals": reversals,
+            "integrator_steps": int(integ.get_num_steps_taken()),
+            "derivative_evaluations": int(integ.get_num_derivative_evaluations()),
+            "wall_time_s": wall,
+            "real_time_factor": float(ctx.get_time()) / wall if wall > 0 else None,
+        }
+        return SimulationResult(t=eps.sample_times(), eps=eps.data()[0],
+                                signals=signals, summary=summary)
+
+
+def _simulator(diagram, st: SimulationSettings) -> Simulator:
+    """Drake's simulator with the settings' integrator and accuracies."""
+    sim = Simulator(diagram)
+    ResetIntegratorFromFlags(sim, st.integrator, st.max_step)
+    if st.error_controlled:
+        sim.get_mutable_integrator().set_target_accuracy(st.accuracy)
+    # The witness isolation of friction reversals needs the context's accuracy
+    # under an error-controlled integrator; it sets the isolation window only.
+    # The default context is the start: at rest with theta1 = 0, the rotor
+    # hanging level and the encoder reading eps0.
+    sim.get_mutable_context().SetAccuracy(st.event_accuracy)
+    return sim
+
+
+class Monitor:
+    """A Drake simulator monitor for a GREE subsystem ``gree`` of ``diagram``.
+
+    Every call: the state finite. Every :data:`MONITOR_STRIDE`-th call (a
+    port evaluation costs about as much as a step of the compiled loop; a
+    runaway grows over many steps): ``elevation_error`` within
+    ``settings.error_bound``, ``motor_current`` within
+    ``settings.current_bound`` and the wall clock since ``wall0`` within
+    ``settings.max_wall_seconds``. A failure returns ``EventStatus.Failed``
+    with the reason, which stops the simulator.
+    """
+
+    def __init__(self, diagram, gree, settings: SimulationSettings, wall0: float,
+                 progress=None):
+        self.diagram, self.gree, self.st, self.wall0 = diagram, gree, settings, wall0
+        self.err = gree.GetOutputPort("elevation_error")
+        self.cur = gree.GetOutputPort("motor_current")
+        self.progress, self.calls = progress, 0
+
+    def __call__(self, root_context):
+        t = root_context.get_time()
+        if self.progress is not None:
+            self.progress.update(t)
+        if not np.all(np.isfinite(root_context.get_continuous_state_vector().CopyToVector())):
+            return self._fail(f"non-finite state at t = {t:.6g} s")
+        self.calls += 1
+        if (self.calls - 1) % MONITOR_STRIDE:
+            return EventStatus.Succeeded()
+        ctx, st = self.gree.GetMyContextFromRoot(root_context), self.st
+        e, i = self.err.Eval(ctx)[0], self.cur.Eval(ctx)[0]
+        if abs(e) > st.error_bound:
+            return self._fail(f"elevation error {e:.4g} rad exceeds the bound "
+                              f"{st.error_bound:g} rad at t = {t:.6g} s")
+        if abs(i) > st.current_bound:
+            return self._fail(f"motor current {i:.4g} A exceeds the bound "
+                              f"{st.current_bound:g} A at t = {t:.6g} s")
+        if time.monotonic() - self.wall0 > st.max_wall_seconds:
+            return self._fail(f"wall-clock budget of {st.max_wall_seconds:g} s "
+                              f"exceeded at t = {t:.6g} s")
+        return EventStatus.Succeeded()
+
+    def _fail(self, message):
+        return EventStatus.Failed(self.diagram, message)
+
+    def close(self):
+        if self.progress is not None:
+            self.progress.close()
+
+
+def _peak(x) -> float | None:
+    return float(np.max(np.abs(x))) if len(x) else None
+
+
+def _rms(x) -> float | None:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else None
+
+
+class _ProgressBar:
+    """A one-line progress bar on stderr, shown once a run takes 2 s."""
+
+    def __init__(self, duration, wall0):
+        self.duration, self.wall0, self.last, self.shown = duration, wall0, 0.0, False
+
+    def update(self, t):
+        now = time.monotonic()
+        if now - self.wall0 < 2.0 or now - self.last < 0.2:
+            return
+        self.last, self.shown = now, True
+        frac = min(max(float(t) / self.duration, 0.0), 1.0)
+        n = int(30 * frac)
+        sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  "
+                         f"t = {float(t):.3f} s  wall {now - self.wall0:.0f} s")
+        sys.stderr.flush()
+
+    def close(self):
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+def _params_summary(p: GreeParams) -> dict:
+    d = to_dict(p)
+    d["motor"]["voltage_limit"] = (None if math.isinf(p.motor.voltage_limit)
+                                   else p.motor.voltage_limit)
+    return d

@@ -1,0 +1,285 @@
+"""Simulation scenarios: the report's Section IV case and what physics makes of it.
+
+A :class:`Scenario` is everything a run needs: parameters (Tables 1-2), model
+options, controller, elevation input, vibration input and integration
+settings. Built-in scenarios by name (:data:`SCENARIOS`), or YAML (any subset
+of the keys; unknown keys and bad values raise ``ValueError`` naming the
+field). ``python -m gree_drake.simulate`` writes the resolved scenario next
+to its results, so a run can be repeated exactly.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..blocks.sources import ElevationInput, fade_window
+from ..config import from_mapping, load_yaml_mapping, to_plain
+from ..controllers.factory import CONTROLLER_KINDS, DEFAULT_F_HZ, controller_design
+from ..diagram.build import ModelOptions
+from ..params import GreeParams
+from ..validation import POSITIVE, check_option, check_value
+from .run import simulate
+from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
+from .vibration import UNITS, SyntheticVibration, VibrationRecord, load_vibration
+
+SIDEREAL_RATE = 7.2921159e-5
+"""Earth's rotation rate, rad/s: the fastest elevation rate of a celestial track."""
+
+
+@dataclass
+class ControllerConfig:
+    """``kind``: ``"pid"`` (the report's, Eq. 12) or ``"lead_pid"`` (the
+    full-model design, :mod:`gree_drake.controllers.lead_pid`); ``f_hz``:
+    Eq. 12's break frequencies, Hz."""
+
+    kind: str = "pid"
+    f_hz: list[float] = field(default_factory=lambda: list(DEFAULT_F_HZ))
+
+    def design(self, params: GreeParams):
+        """The design this names, for ``params``."""
+        return controller_design(self.kind, params, self.f_hz)
+
+
+@dataclass
+class TrackConfig:
+    """``kind``: ``"constant"`` or ``"sidereal"`` (a celestial track rising at
+    :data:`SIDEREAL_RATE`); the rest as :class:`gree_drake.blocks.sources.ElevationInput`."""
+
+    kind: str = "constant"
+    elevation_deg: float = 45.0
+    jitter_amplitude: float = 0.01
+    jitter_hz: float = 20.0
+    step_amplitude: float = 0.0
+    step_time: float = 0.0
+    step_rise_time: float = 0.01
+    fade_in_time: float = 0.0
+
+    def elevation_input(self) -> ElevationInput:
+        return ElevationInput(
+            eps0=math.radians(self.elevation_deg),
+            rate=SIDEREAL_RATE if self.kind == "sidereal" else 0.0,
+            step_amplitude=self.step_amplitude, step_time=self.step_time,
+            step_rise_time=self.step_rise_time,
+            jitter_amplitude=self.jitter_amplitude, jitter_hz=self.jitter_hz,
+            fade_in_time=self.fade_in_time)
+
+
+@dataclass
+class VibrationConfig:
+    """``kind``: ``"synthetic"``, ``"file"`` or ``"none"``; ``file`` a CSV/NPZ
+    path with ``unit`` (``m/s^2`` or ``g``); ``synthetic`` its spectrum;
+    ``fade_in_time`` s: the record is faded in by the quintic window (0: as
+    recorded from t = 0)."""
+
+    kind: str = "synthetic"
+    file: str = ""
+    unit: str = "m/s^2"
+    fade_in_time: float = 0.0
+    synthetic: SyntheticVibration = field(default_factory=SyntheticVibration)
+
+
+@dataclass
+class Scenario:
+    """A complete simulation: see the module docstring."""
+
+    name: str = "custom"
+    description: str = ""
+    assumptions: list[str] = field(default_factory=list)
+    params: GreeParams = field(default_factory=GreeParams)
+    model: ModelOptions = field(default_factory=ModelOptions)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    track: TrackConfig = field(default_factory=TrackConfig)
+    vibration: VibrationConfig = field(default_factory=VibrationConfig)
+    settings: SimulationSettings = field(default_factory=SimulationSettings)
+
+    def validate(self) -> None:
+        self.params.validate(prefix="params.")
+        try:
+            self.model.validate()
+        except ValueError as e:
+            raise ValueError(f"model.{e}") from None
+        check_option("controller.kind", self.controller.kind, CONTROLLER_KINDS)
+        if len(self.controller.f_hz) != 3:
+            raise ValueError("controller.f_hz: must hold three frequencies")
+        for i, f in enumerate(self.controller.f_hz):
+            check_value(f"controller.f_hz[{i}]", f, POSITIVE)
+        check_option("track.kind", self.track.kind, ("constant", "sidereal"))
+        try:
+            self.track.elevation_input().validate()
+        except ValueError as e:
+            raise ValueError(f"track.{str(e).split('elevation.', 1)[-1]}") from None
+        check_option("vibration.kind", self.vibration.kind, ("synthetic", "file", "none"))
+        if self.vibration.unit not in UNITS:
+            raise ValueError(f"vibration.unit: unknown unit {self.vibration.unit!r} "
+                             f"(one of {', '.join(UNITS)})")
+        if self.vibration.kind == "file" and not self.vibration.file:
+            raise ValueError("vibration.file: needed when vibration.kind is 'file'")
+        self.vibration.synthetic.validate()
+        self.settings.validate()
+
+    def to_yaml(self) -> str:
+        from pydrake.common.yaml import yaml_dump
+        return yaml_dump(to_plain(self))
+
+    def vibration_record(self) -> VibrationRecord | None:
+        """The vibration record this runs with (None for ``kind: none``): the
+        synthetic one covers the run's duration plus two log periods; a
+        ``fade_in_time`` fades it in by the quintic window."""
+        v, st = self.vibration, self.settings
+        if v.kind == "synthetic":
+            rec = v.synthetic.record(st.duration + 2 * st.log_period)
+        elif v.kind == "file":
+            rec = load_vibration(v.file, v.unit)
+        else:
+            return None
+        if v.fade_in_time > 0:
+            w = np.array([fade_window(t - rec.t[0], v.fade_in_time)[0] for t in rec.t])
+            rec = VibrationRecord(rec.t, rec.ax * w, rec.ay * w, source=rec.source
+                                  + f", faded in over {v.fade_in_time:g} s")
+        return rec
+
+
+# ---------------------------------------------------------------- built-ins
+def _paper() -> Scenario:
+    return Scenario(
+        name="paper",
+        description="Section IV as the report models it: its PID on the reduced "
+                    "model, the ideal tilt sensor, hybrid friction, l0 = 1 m, under "
+                    "vibration plus 0.01 rad of 20 Hz elevation jitter.",
+        assumptions=[
+            "the accelerometer reads the gravity-only tilt sin(theta1): it feels no "
+            "base or rotor acceleration (docs/errata.md: a real one would read tens of "
+            "degrees of apparent tilt under this jitter)",
+            "the reduced model (Fig. 10): static motor and accelerometer; on the full "
+            "model the same PID is unstable",
+            "acceleration enters only through the rotor's imbalance k_x",
+            "vibration is the synthetic default (Fig. 12's record is not published)",
+        ],
+        model=ModelOptions(fidelity="reduced", sensor="ideal", friction="hybrid"),
+        controller=ControllerConfig("pid"),
+        track=TrackConfig(kind="constant", elevation_deg=45.0, jitter_amplitude=0.01,
+                          jitter_hz=20.0))
+
+
+def _physical() -> Scenario:
+    s = _paper()
+    s.name = "physical"
+    s.description = ("The same disturbance on the full model with the physical "
+                     "sensed tilt, hybrid friction and the lead PID, reported "
+                     "as it comes out.")
+    s.assumptions = [
+        "the accelerometer senses the specific force at l1 + k1 from the rotor axis "
+        "(one-body rotor), including the l0 eps'' of the jitter (16 g tangential)",
+        "the lead PID with lever-arm compensation",
+        "the drive amplifier saturates at +/-48 V (the report gives no limit; an "
+        "assumption: a common servo rail)",
+        "vibration is the synthetic default (Fig. 12's record is not published)",
+        "slow to simulate: the stiff loop takes very small steps; the run reports "
+        "what it reached when its wall budget ends",
+    ]
+    s.params.motor.voltage_limit = 48.0
+    s.model = ModelOptions(fidelity="full", sensor="physical", friction="hybrid",
+                           compensation="lever_arm")
+    s.controller = ControllerConfig("lead_pid")
+    s.settings.error_bound = 1.0
+    s.settings.duration = 0.5           # past the fade-in; the wall budget may end it
+    s.settings.max_wall_seconds = 60.0
+    # Fade the disturbances in: at full amplitude from t = 0 the physical sensor
+    # reads a step of apparent tilt and the PID demands tens of kilovolts.
+    s.track.fade_in_time = 0.2
+    s.vibration.fade_in_time = 0.2
+    s.assumptions.append("jitter and vibration faded in over the first 0.2 s")
+    return s
+
+
+def _realistic() -> Scenario:
+    s = _physical()
+    s.name = "realistic"
+    s.description = ("Full physics under a disturbance a 70-m antenna plausibly "
+                     "sees: the synthetic vibration plus elevation jitter of 1 mdeg "
+                     "rms at 2 Hz, on a sidereal track.")
+    s.assumptions = [
+        "elevation jitter 1.41 mdeg amplitude (1 mdeg rms) at 2 Hz: an assumed "
+        "figure of a mdeg rms at a few Hz, near the 1-3 Hz structural modes assumed "
+        "for the vibration; not a measurement",
+        "vibration is the synthetic default, 0.5-1 mg rms per mode (an assumption)",
+        "the accelerometer senses the specific force at l1 + k1 (one-body rotor); "
+        "the lead PID with lever-arm compensation; drive limit +/-48 V",
+        "slow to simulate (very small steps); the run reports what it reached when "
+        "its wall budget ends",
+    ]
+    s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,
+                          jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
+                          fade_in_time=0.2)
+    s.settings.duration = 1.0
+    s.assumptions.append("jitter and vibration faded in over the first 0.2 s")
+    s.settings.error_bound = 1.0
+    return s
+
+
+SCENARIOS = {"paper": _paper, "physical": _physical, "realistic": _realistic}
+
+
+def scenario(name: str) -> Scenario:
+    """A built-in scenario by name (a fresh copy)."""
+    if name not in SCENARIOS:
+        raise ValueError(f"scenario: unknown {name!r} (one of {', '.join(SCENARIOS)})")
+    s = SCENARIOS[name]()
+    s.validate()
+    return s
+
+
+# ---------------------------------------------------------------- YAML
+def from_yaml_string(text: str, base: str | None = None) -> Scenario:
+    """A scenario from YAML; with ``base`` (a built-in name, or the YAML's own
+    ``name`` if it is one) the YAML's keys override that scenario's."""
+    data = load_yaml_mapping(text, "config")
+    base = base or (data.get("name") if data.get("name") in SCENARIOS else None)
+    merged = _merge(to_plain(scenario(base)), data) if base else data
+    s = from_mapping(Scenario, merged, "")
+    s.validate()
+    return s
+
+
+def from_yaml(path, base: str | None = None) -> Scenario:
+    with open(path, encoding="utf-8") as f:
+        return from_yaml_string(f.read(), base)
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+# ---------------------------------------------------------------- running
+def run_scenario(sc: Scenario, progress: bool = False) -> SimulationResult:
+    """Simulate a scenario (already validated); its summary names it.
+
+    Raises :class:`gree_drake.simulation.settings.SimulationDivergedError`
+    (with the partial result, also named) if the monitor stops the run,
+    ``ValueError`` for bad inputs.
+    """
+    p = sc.params.copy()
+    try:
+        result = simulate(p, sc.controller.design(p), sc.model,
+                          sc.track.elevation_input(), sc.settings,
+                          vibration=sc.vibration_record(), progress=progress)
+    except SimulationDivergedError as e:
+        if e.result is not None:
+            e.result.summary = with_scenario(e.result.summary, sc)
+        raise
+    result.summary = with_scenario(result.summary, sc)
+    return result
+
+
+def with_scenario(summary: dict, sc: Scenario) -> dict:
+    """``summary`` headed by the scenario's name, description and assumptions."""
+    return {"scenario": sc.name, "description": sc.description,
+            "assumptions": list(sc.assumptions), **summary}

@@ -1,0 +1,86 @@
+"""What a closed-loop run is told (integration settings) and what it gives back."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..validation import POSITIVE, check_value
+
+#: Logged diagram outputs and their CSV column names (SI units).
+LOGGED = (("encoder_angle", "encoder_rad"),
+          ("elevation_error", "error_rad"),
+          ("motor_voltage", "motor_voltage_V"),
+          ("motor_current", "motor_current_A"),
+          ("accelerometer_voltage", "accelerometer_V"),
+          ("friction_torque", "friction_torque_Nm"))
+
+#: Drake schemes without error control: they run at ``max_step``.
+FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
+
+
+@dataclass
+class SimulationSettings:
+    """How to integrate.
+
+    ``duration`` simulated s; ``integrator`` a Drake scheme name
+    (``GetIntegrationSchemes()``); ``accuracy`` the target accuracy of an
+    error-controlled scheme (the default 1e-7 resolves the paper scenario's
+    error to better than 1e-3 mdeg, ``tests/test_scenarios.py``);
+    ``event_accuracy`` the Context accuracy Drake isolates witness events
+    (friction reversals) with: a window of ``0.01 x event_accuracy`` s (1 us
+    by default; with it the hybrid and continuous friction models agree
+    within 1e-6 Tc in the closed loop, ``tests/test_simulate.py``);
+    ``max_step`` s (the step of a fixed-step scheme); ``log_period`` s;
+    ``error_bound`` rad, the elevation error past which the run is stopped as
+    diverged; ``current_bound`` A, the motor current likewise (a runaway loop
+    shows there first); ``max_wall_seconds`` s; ``fast_path``: run the blocks
+    compiled to Drake C++ primitives (:mod:`gree_drake.diagram.compile`; with
+    continuous friction the whole loop is one C++ system) instead of the
+    Python blocks; the same trajectories to 1e-9 rad (``tests/test_fast.py``).
+    """
+
+    duration: float = 3.0
+    accuracy: float = 1e-7
+    integrator: str = "runge_kutta3"
+    event_accuracy: float = 1e-4
+    max_step: float = 1e-3
+    log_period: float = 1e-3
+    error_bound: float = 0.1
+    current_bound: float = 100.0
+    max_wall_seconds: float = 600.0
+    fast_path: bool = True
+
+    def validate(self) -> None:
+        from pydrake.systems.analysis import GetIntegrationSchemes
+        if self.integrator not in GetIntegrationSchemes():
+            raise ValueError(f"settings.integrator: unknown scheme {self.integrator!r} "
+                             f"(one of {', '.join(GetIntegrationSchemes())})")
+        for name in ("duration", "accuracy", "event_accuracy", "max_step",
+                     "current_bound", "log_period", "error_bound", "max_wall_seconds"):
+            check_value(f"settings.{name}", getattr(self, name), POSITIVE)
+
+    @property
+    def error_controlled(self) -> bool:
+        return self.integrator not in FIXED_STEP_SCHEMES
+
+
+@dataclass
+class SimulationResult:
+    """Logged signals (SI) and summary figures of one run."""
+
+    t: np.ndarray
+    eps: np.ndarray
+    signals: dict
+    summary: dict = field(default_factory=dict)
+
+
+class SimulationDivergedError(RuntimeError):
+    """The closed loop left its bounds, produced a non-finite state, or ran
+    past its wall-clock budget. ``result`` holds what was simulated until then;
+    ``reason`` is ``"diverged"`` or ``"wall_budget"``."""
+
+    def __init__(self, message, result=None, reason="diverged"):
+        super().__init__(message)
+        self.result = result
+        self.reason = reason

@@ -1,0 +1,264 @@
+"""Antenna vibration inputs: measured records (CSV, NPZ) and a seeded synthetic default.
+
+A record is the vibration acceleration at the GREE, ``[x0v'', y0v'']`` in
+report axes (x down along gravity, y horizontal), sampled at increasing
+times; :func:`vibration_source` feeds it to the diagram's ``base_vibration``
+input with Drake's ``TrajectorySource`` of a ``PiecewisePolynomial`` (a
+C2 cubic spline through the samples). Fig. 12's DSS-14 data are not published with the
+report, so :class:`SyntheticVibration` makes a default.
+
+File formats:
+
+- CSV: a header row naming the columns ``time`` (s), ``ax`` and ``ay``
+  (other columns are ignored), numbers below it;
+- NPZ: arrays ``time``, ``ax``, ``ay``.
+
+``unit`` is ``"m/s^2"`` or ``"g"`` (standard gravity). Missing columns, NaN
+or infinite values, time not strictly increasing, fewer than two samples or
+an unknown unit raise :class:`VibrationFileError` (a ``ValueError``) naming
+the file and the rule, before anything is simulated.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from ..units import STANDARD_GRAVITY
+from ..validation import NONNEGATIVE, POSITIVE, check_value
+
+UNITS = {"m/s^2": 1.0, "g": STANDARD_GRAVITY}
+COLUMNS = ("time", "ax", "ay")
+
+
+class VibrationFileError(ValueError):
+    """A vibration record that cannot be used, with the reason."""
+
+
+@dataclass
+class VibrationRecord:
+    """Samples ``t`` (s) of ``ax``, ``ay`` (m/s^2, report axes)."""
+
+    t: np.ndarray
+    ax: np.ndarray
+    ay: np.ndarray
+    source: str = "array"
+
+    def __post_init__(self):
+        self.t, self.ax, self.ay = (np.asarray(v, float) for v in (self.t, self.ax, self.ay))
+        validate_record(self.t, self.ax, self.ay, self.source)
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    def rms(self) -> tuple:
+        return (float(np.sqrt(np.mean(self.ax ** 2))), float(np.sqrt(np.mean(self.ay ** 2))))
+
+
+def validate_record(t, ax, ay, where="vibration record"):
+    for name, v in (("time", t), ("ax", ax), ("ay", ay)):
+        if v.ndim != 1:
+            raise VibrationFileError(f"{where}: column {name!r} must be one-dimensional")
+        bad = ~np.isfinite(v)
+        if bad.any():
+            raise VibrationFileError(
+                f"{where}: column {name!r} has a non-finite value (NaN or inf) at "
+                f"row {int(np.argmax(bad))}")
+    if not (len(t) == len(ax) == len(ay)):
+        raise VibrationFileError(f"{where}: columns differ in length "
+                                 f"({len(t)}, {len(ax)}, {len(ay)})")
+    if len(t) < 2:
+        raise VibrationFileError(f"{where}: needs at least two samples (got {len(t)})")
+    d = np.diff(t)
+    if np.any(d <= 0):
+        k = int(np.argmax(d <= 0))
+        raise VibrationFileError(
+            f"{where}: time must increase strictly (row {k + 1}: {t[k + 1]!r} after "
+            f"{t[k]!r})")
+
+
+def _scale(unit: str, where: str) -> float:
+    if unit not in UNITS:
+        raise VibrationFileError(f"{where}: unknown unit {unit!r} (one of "
+                                 f"{', '.join(UNITS)})")
+    return UNITS[unit]
+
+
+def load_vibration(path, unit: str = "m/s^2") -> VibrationRecord:
+    """Load a CSV or NPZ record (see the module docstring); ``unit`` of ax, ay."""
+    path = os.fspath(path)
+    scale = _scale(unit, path)
+    if not os.path.exists(path):
+        raise VibrationFileError(f"{path}: no such file")
+    if path.endswith(".npz"):
+        try:
+            with np.load(path) as z:
+                missing = [c for c in COLUMNS if c not in z.files]
+                if missing:
+                    raise VibrationFileError(
+                        f"{path}: missing array(s) {', '.join(missing)} (needs "
+                        f"{', '.join(COLUMNS)})")
+                cols = {c: np.asarray(z[c], float) for c in COLUMNS}
+        except VibrationFileError:
+            raise
+        except Exception as e:  # not a zip, bad dtype
+            raise VibrationFileError(f"{path}: not a readable NPZ file ({e})") from None
+    else:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+        if not rows:
+            raise VibrationFileError(f"{path}: empty file")
+        header = [h.strip() for h in rows[0]]
+        missing = [c for c in COLUMNS if c not in header]
+        if missing:
+            raise VibrationFileError(
+                f"{path}: missing column(s) {', '.join(missing)} in the header "
+                f"{header} (needs {', '.join(COLUMNS)})")
+        idx = [header.index(c) for c in COLUMNS]
+        data = []
+        for i, row in enumerate(rows[1:], start=2):
+            if not row or all(not c.strip() for c in row):
+                continue
+            try:
+                data.append([float(row[k]) for k in idx])
+            except (ValueError, IndexError):
+                raise VibrationFileError(
+                    f"{path}: line {i}: not a number in columns {', '.join(COLUMNS)} "
+                    f"({row})") from None
+        arr = np.array(data, float).reshape(-1, 3)
+        cols = dict(zip(COLUMNS, arr.T))
+    return VibrationRecord(cols["time"], cols["ax"] * scale, cols["ay"] * scale,
+                           source=path)
+
+
+def write_vibration_csv(record: VibrationRecord, path, unit: str = "m/s^2") -> None:
+    """Write ``record`` as CSV (``time,ax,ay``) in ``unit``; floats to 17 digits."""
+    scale = _scale(unit, os.fspath(path))
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(COLUMNS)
+        for row in zip(record.t, record.ax / scale, record.ay / scale):
+            w.writerow([repr(float(v)) for v in row])
+
+
+@dataclass
+class Mode:
+    """A lightly damped structural mode: ``f_hz`` Hz, ``zeta``, ``rms`` m/s^2."""
+
+    f_hz: float = 1.0
+    zeta: float = 0.02
+    rms: float = 0.01
+
+
+def _default_modes():
+    return [Mode(1.2, 0.02, 0.01), Mode(2.0, 0.02, 0.008), Mode(2.9, 0.03, 0.005)]
+
+
+@dataclass
+class SyntheticVibration:
+    """A seeded synthetic antenna vibration (the default: Fig. 12 is not published).
+
+    Spectrum of each axis: wind-driven content below ``wind_corner_hz``
+    (first-order shape, ``wind_rms`` m/s^2) plus ``modes`` (second-order
+    resonances, each with its own rms). ``x_scale``, ``y_scale`` scale the
+    two axes (x along gravity, y horizontal). Samples at ``sample_rate_hz``.
+
+    The defaults are assumptions of order of magnitude, not measurements:
+    lowest structural modes of a 70-m antenna between 1 and 3 Hz with a few
+    per cent of damping, and accelerations of 0.005-0.01 m/s^2 rms
+    (0.5-1 mg) at the reflector. Scale them to a measured record when one is
+    at hand.
+
+    Synthesis: the one-sided PSD on the grid ``k / T`` is given random phases
+    from ``numpy.random.default_rng(seed)`` and inverted with ``irfft``: the
+    same seed gives the same samples bit for bit.
+    """
+
+    seed: int = 0
+    sample_rate_hz: float = 200.0
+    wind_rms: float = 0.005
+    wind_corner_hz: float = 0.1
+    modes: list[Mode] = field(default_factory=_default_modes)
+    x_scale: float = 1.0
+    y_scale: float = 1.0
+
+    def validate(self, prefix: str = "vibration.synthetic.") -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"{prefix}seed: must be a whole number >= 0 "
+                             f"(got {self.seed!r})")
+        check_value(prefix + "sample_rate_hz", self.sample_rate_hz, POSITIVE)
+        check_value(prefix + "wind_rms", self.wind_rms, NONNEGATIVE)
+        check_value(prefix + "wind_corner_hz", self.wind_corner_hz, POSITIVE)
+        check_value(prefix + "x_scale", self.x_scale, NONNEGATIVE)
+        check_value(prefix + "y_scale", self.y_scale, NONNEGATIVE)
+        for i, m in enumerate(self.modes):
+            check_value(f"{prefix}modes[{i}].f_hz", m.f_hz, POSITIVE)
+            check_value(f"{prefix}modes[{i}].zeta", m.zeta, POSITIVE)
+            check_value(f"{prefix}modes[{i}].rms", m.rms, NONNEGATIVE)
+            if m.f_hz >= self.sample_rate_hz / 2:
+                raise ValueError(f"{prefix}modes[{i}].f_hz: must be below the Nyquist "
+                                 f"frequency {self.sample_rate_hz / 2:g} Hz")
+
+    def psd(self, f_hz) -> np.ndarray:
+        """One-sided PSD of one axis before scaling, (m/s^2)^2/Hz."""
+        f = np.asarray(f_hz, float)
+        out = self.wind_rms ** 2 * (2 / (math.pi * self.wind_corner_hz)) / (
+            1 + (f / self.wind_corner_hz) ** 2)
+        for m in self.modes:
+            r = f / m.f_hz
+            shape = 1.0 / ((1 - r * r) ** 2 + (2 * m.zeta * r) ** 2)
+            # normalise: the integral of |H|^2 over f is pi f_n / (4 zeta).
+            out = out + m.rms ** 2 * shape / (math.pi * m.f_hz / (4 * m.zeta))
+        return out
+
+    def record(self, duration: float) -> VibrationRecord:
+        """Samples from t = 0 to at least ``duration`` s (one extra sample)."""
+        self.validate()
+        check_value("duration", duration, POSITIVE)
+        fs = float(self.sample_rate_hz)
+        n = int(math.ceil(duration * fs)) + 2
+        n += n % 2
+        T = n / fs
+        f = np.arange(n // 2 + 1) / T
+        rng = np.random.default_rng(self.seed)
+        axes = []
+        for scale in (self.x_scale, self.y_scale):
+            amp = np.sqrt(2 * self.psd(f) / T)          # cosine amplitude per bin
+            amp[0] = 0.0
+            phase = rng.uniform(0.0, 2 * math.pi, len(f))
+            spectrum = 0.5 * n * amp * np.exp(1j * phase)
+            axes.append(scale * np.fft.irfft(spectrum, n))
+        t = np.arange(n) / fs
+        return VibrationRecord(t, axes[0], axes[1], source=f"synthetic(seed={self.seed})")
+
+
+def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
+    """A Drake ``TrajectorySource`` of ``[ax, ay]``.
+
+    ``interpolation``: ``"cubic"`` (default; a cubic spline with continuous
+    second derivative through the samples) or ``"linear"`` (first-order
+    hold). The spline matters to a high-gain loop: a first-order hold's slope
+    jumps at every sample, and the physical sensor passes those jumps to the
+    controller's derivative.
+    """
+    return TrajectorySource(vibration_trajectory(record, interpolation))
+
+
+def vibration_trajectory(record: VibrationRecord, interpolation: str = "cubic"):
+    """The ``PiecewisePolynomial`` of ``[ax, ay]`` :func:`vibration_source` plays."""
+    values = np.vstack([record.ax, record.ay])
+    if interpolation == "cubic" and len(record.t) >= 3:
+        traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+            record.t, values, np.zeros(2), np.zeros(2))
+    elif interpolation in ("cubic", "linear"):
+        traj = PiecewisePolynomial.FirstOrderHold(record.t, values)
+    else:
+        raise ValueError(f"interpolation: unknown option {interpolation!r} "
+                         "(one of cubic, linear)")
+    return traj

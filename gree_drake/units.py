@@ -1,0 +1,8 @@
+"""Unit conversions used where results are reported (SI everywhere else)."""
+import math
+
+STANDARD_GRAVITY = 9.80665
+"""Standard gravity, m/s^2 (the report's "gravitational constant" g)."""
+
+RAD_TO_MDEG = 180.0 / math.pi * 1e3
+"""Millidegrees per radian: results are reported in mdeg."""

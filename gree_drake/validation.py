@@ -1,0 +1,52 @@
+"""The package's validation API: one rule checker for numbers, one for options.
+
+Every field check in the package goes through :func:`check_value` or
+:func:`check_option`, so a bad value is refused with one shape of message:
+``"<field>: <rule> (got <value>)"``.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any
+
+#: Rules of :func:`check_value`.
+POSITIVE = "positive"                 # > 0
+NONNEGATIVE = "nonnegative"           # >= 0
+REAL = "real"                         # any finite number
+POSITIVE_OR_INF = "positive_or_inf"   # > 0, may be +inf (an absent limit)
+AT_LEAST_ONE = "at_least_one"         # >= 1
+RULES = (POSITIVE, NONNEGATIVE, REAL, POSITIVE_OR_INF, AT_LEAST_ONE)
+
+
+def check_value(field: str, value: Any, rule: str) -> float:
+    """``value`` as a float if it is a number obeying ``rule``, else a
+    ``ValueError`` naming ``field`` and the rule."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{field}: must be a number (got {value!r})")
+    v = float(value)
+    if math.isnan(v):
+        raise ValueError(f"{field}: must be a number (got NaN)")
+    if rule == POSITIVE_OR_INF:
+        if not v > 0.0:
+            raise ValueError(f"{field}: must be > 0 or .inf (got {v!r})")
+        return v
+    if math.isinf(v):
+        raise ValueError(f"{field}: must be finite (got {v!r})")
+    if rule == POSITIVE and not v > 0.0:
+        raise ValueError(f"{field}: must be > 0 (got {v!r})")
+    if rule == NONNEGATIVE and not v >= 0.0:
+        raise ValueError(f"{field}: must be >= 0 (got {v!r})")
+    if rule == AT_LEAST_ONE and not v >= 1.0:
+        raise ValueError(f"{field}: must be >= 1 (got {v!r})")
+    if rule not in RULES:
+        raise ValueError(f"{field}: unknown rule {rule!r}")
+    return v
+
+
+def check_option(field: str, value, allowed) -> str:
+    """``value`` if it is one of ``allowed``, else a ValueError naming ``field``."""
+    if value not in allowed:
+        raise ValueError(f"{field}: unknown option {value!r} "
+                         f"(one of {', '.join(allowed)})")
+    return value

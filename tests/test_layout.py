@@ -1,0 +1,149 @@
+"""The package's house rules, read from its source with ``ast`` (issue 11).
+
+- Layers: each module imports only modules of its own layer or below
+  (README, "Layout"); imports inside functions count too.
+- No import cycles between the package's modules.
+- No function over 80 lines of code, docstrings, comments and nested
+  definitions aside.
+"""
+import ast
+import os
+
+import pytest
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "gree_drake")
+
+#: Layer of each top-level module or subpackage (a module may import its own
+#: layer and those below). The base is ordered within itself.
+LAYERS = {
+    "units": 0.0, "validation": 0.0, "scalar": 0.0, "ports": 0.0, "config": 0.1,
+    "params": 0.2,
+    "blocks": 1, "controllers": 2, "diagram": 3, "analysis": 4, "simulation": 5,
+    "errors": 6, "plots": 7, "examples": 8,
+    "simulate": 9, "budget": 9, "design_report": 9, "__init__": 9,
+}
+MAX_FUNCTION_LINES = 80
+
+
+def _modules():
+    """``{dotted name: path}`` of every module in the package."""
+    out = {}
+    for folder, _, files in os.walk(ROOT):
+        for f in files:
+            if f.endswith(".py"):
+                rel = os.path.relpath(os.path.join(folder, f), ROOT)[:-3].split(os.sep)
+                if rel[-1] == "__init__":
+                    rel = rel[:-1]
+                out[".".join(["gree_drake"] + rel)] = os.path.join(folder, f)
+    return out
+
+
+MODULES = _modules()
+
+
+def _layer(module: str) -> float:
+    parts = module.split(".")
+    return LAYERS["__init__" if len(parts) == 1 else parts[1]]
+
+
+def _imports(module: str, path: str):
+    """``[(imported module, line)]``: every import of the package's own
+    modules in ``path``, at any depth (functions included)."""
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    package = module if path.endswith("__init__.py") else module.rsplit(".", 1)[0]
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [(a.name, node.lineno) for a in node.names
+                      if a.name.split(".")[0] == "gree_drake"]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.split(".")[0] != "gree_drake":
+                continue
+            for a in node.names:
+                sub = f"{target}.{a.name}"
+                found.append((sub if sub in MODULES else target, node.lineno))
+    return [(m, line) for m, line in found if m != module]
+
+
+GRAPH = {m: _imports(m, p) for m, p in MODULES.items()}
+
+
+def test_every_module_has_a_layer():
+    for m in MODULES:
+        _layer(m)
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_imports_run_down_the_layers(module):
+    up = [(target, line) for target, line in GRAPH[module]
+          if _layer(target) > _layer(module)]
+    assert not up, f"{module} imports up the layers: {up}"
+
+
+def test_no_import_cycles():
+    state, stack = {}, []
+
+    def visit(m):
+        state[m] = "open"
+        stack.append(m)
+        for target, _ in GRAPH.get(m, []):
+            if state.get(target) == "open":
+                cycle = stack[stack.index(target):] + [target]
+                raise AssertionError("import cycle: " + " -> ".join(cycle))
+            if target not in state:
+                visit(target)
+        stack.pop()
+        state[m] = "done"
+
+    for m in sorted(GRAPH):
+        if m not in state:
+            visit(m)
+
+
+def test_the_layer_rule_can_fail():
+    """The checker sees an upward import inside a function and a cycle."""
+    assert _layer("gree_drake.blocks.rotor") < _layer("gree_drake.simulation.run")
+    src = "def f():\n    from ..simulation.run import simulate\n"
+    path = os.path.join(ROOT, "blocks", "_probe_for_test.py")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(src)
+    try:
+        assert _imports("gree_drake.blocks._probe_for_test", path) == [
+            ("gree_drake.simulation.run", 2)]
+    finally:
+        os.remove(path)
+
+
+def _code_lines(fn: ast.AST, source_lines) -> int:
+    """Lines of code of ``fn`` itself: no docstring, blank or comment lines,
+    nor the lines of functions and classes defined inside it."""
+    lines = set(range(fn.body[0].lineno, fn.end_lineno + 1))
+    first = fn.body[0]
+    if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+            and isinstance(first.value.value, str)):
+        lines -= set(range(first.lineno, first.end_lineno + 1))
+    for node in ast.walk(fn):
+        if node is not fn and isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef,
+                                                ast.ClassDef)):
+            lines -= set(range(node.lineno, node.end_lineno + 1))
+    return sum(1 for n in lines
+               if source_lines[n - 1].strip() and not source_lines[n - 1].strip().startswith("#"))
+
+
+def test_no_long_functions():
+    long = []
+    for m, path in MODULES.items():
+        text = open(path, encoding="utf-8").read()
+        lines = text.splitlines()
+        for node in ast.walk(ast.parse(text, path)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = _code_lines(node, lines)
+                if n > MAX_FUNCTION_LINES:
+                    long.append(f"{m}.{node.name}: {n} lines")
+    assert not long, long
