@@ -46,10 +46,12 @@ def _layer(module: str) -> float:
     return LAYERS["__init__" if len(parts) == 1 else parts[1]]
 
 
-def _imports(module: str, path: str):
+def _imports(module: str, path: str, source: str | None = None):
     """``[(imported module, line)]``: every import of the package's own
-    modules in ``path``, at any depth (functions included)."""
-    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    modules in ``path`` (or ``source``), at any depth (functions included)."""
+    if source is None:
+        source = open(path, encoding="utf-8").read()
+    tree = ast.parse(source, path)
     package = module if path.endswith("__init__.py") else module.rsplit(".", 1)[0]
     found = []
     for node in ast.walk(tree):
@@ -86,38 +88,48 @@ def test_imports_run_down_the_layers(module):
     assert not up, f"{module} imports up the layers: {up}"
 
 
-def test_no_import_cycles():
+def _find_cycle(graph):
+    """An import cycle of ``graph`` (``{module: [(target, line)]}``) as a list
+    of modules, or None."""
     state, stack = {}, []
 
     def visit(m):
         state[m] = "open"
         stack.append(m)
-        for target, _ in GRAPH.get(m, []):
+        for target, _ in graph.get(m, []):
             if state.get(target) == "open":
-                cycle = stack[stack.index(target):] + [target]
-                raise AssertionError("import cycle: " + " -> ".join(cycle))
+                return stack[stack.index(target):] + [target]
             if target not in state:
-                visit(target)
+                found = visit(target)
+                if found:
+                    return found
         stack.pop()
         state[m] = "done"
+        return None
 
-    for m in sorted(GRAPH):
+    for m in sorted(graph):
         if m not in state:
-            visit(m)
+            found = visit(m)
+            if found:
+                return found
+    return None
+
+
+def test_no_import_cycles():
+    cycle = _find_cycle(GRAPH)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
 
 
 def test_the_layer_rule_can_fail():
-    """The checker sees an upward import inside a function and a cycle."""
+    """The checker sees an upward import inside a function, and a cycle."""
     assert _layer("gree_drake.blocks.rotor") < _layer("gree_drake.simulation.run")
     src = "def f():\n    from ..simulation.run import simulate\n"
-    path = os.path.join(ROOT, "blocks", "_probe_for_test.py")
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(src)
-    try:
-        assert _imports("gree_drake.blocks._probe_for_test", path) == [
-            ("gree_drake.simulation.run", 2)]
-    finally:
-        os.remove(path)
+    probe = os.path.join(ROOT, "blocks", "probe.py")          # never written
+    assert _imports("gree_drake.blocks.probe", probe, src) == [
+        ("gree_drake.simulation.run", 2)]
+    assert _find_cycle({"a": [("b", 1)], "b": [("c", 1)], "c": [("a", 1)]}) == [
+        "a", "b", "c", "a"]
+    assert _find_cycle({"a": [("b", 1)], "b": [], "c": [("a", 1)]}) is None
 
 
 def _code_lines(fn: ast.AST, source_lines) -> int:

@@ -109,9 +109,6 @@ def Accelerometer_(T):
         def dynamics(self) -> str:
             return self._dynamics
 
-        def _state(self, context):
-            return AccelerometerState(context.get_continuous_state_vector().CopyToVector())
-
         def _state_voltage(self, context, output):
             output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
 
@@ -137,9 +134,10 @@ def Accelerometer_(T):
         def DoCalcTimeDerivatives(self, context, derivatives):
             if not self._has_state:
                 return                              # no state
-            x, u, p = self._state(context), self._u_in.Eval(context)[0], self._p
+            v, vdot = context.get_continuous_state_vector().CopyToVector()  # AccelerometerState
+            u, p = self._u_in.Eval(context)[0], self._p
             derivatives.get_mutable_vector().SetFromVector(np.array(
-                [x.vdot, p * p * (self._SF * u - x.v) - 2.0 * p * x.vdot]))
+                [vdot, p * p * (self._SF * u - v) - 2.0 * p * vdot]))
 
     return Impl
 

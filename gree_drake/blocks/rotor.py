@@ -332,8 +332,10 @@ def Rotor_(T):
 
         def _motion(self, context, x=None):
             """(beta, beta') of the bearing."""
-            x = self._x(context) if x is None else x
             eps = self._eps_in.Eval(context)
+            if x is None:
+                xc = context.get_continuous_state_vector()
+                return eps[0] - xc.GetAtIndex(0), eps[1] - xc.GetAtIndex(self._nq)
             return eps[0] - x[0], eps[1] - x[self._nq]
 
         def _memory(self, context):

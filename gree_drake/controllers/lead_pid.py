@@ -124,12 +124,19 @@ def LeadPid_(T):
         def design(self) -> LeadPidDesign:
             return self._design
 
+        @property
+        def state_view(self):
+            """The ``namedview`` class of the state: ``z``, then ``lead0``, ``lead1``..."""
+            return self._State
+
         def _chain(self, context):
             """Each section's input ``u_{k-1}`` and the final output ``u_n``."""
-            x = self._State(context.get_continuous_state_vector().CopyToVector())
+            # the layout of self.state_view: [z, lead0, lead1, ...] (indexed, not
+            # viewed: this runs twice per evaluation and a view costs more than it)
+            x = context.get_continuous_state_vector().CopyToVector()
             b1, b0, bm1 = self._design.gains
             u = (b1 * self._ydot_in.Eval(context)[0]
-                 + b0 * self._y_in.Eval(context)[0] + bm1 * x.z)
+                 + b0 * self._y_in.Eval(context)[0] + bm1 * x[0])
             inputs = []
             for k, (z, p) in enumerate(self._design.leads):
                 inputs.append(u)
