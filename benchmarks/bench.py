@@ -85,6 +85,80 @@ def flat_model(sc):
     return rhs, traj
 
 
+def flat_hybrid_model(sc):
+    """The ``paper`` scenario's reduced model with Eq. 8's hybrid friction,
+    flat: ``f(t, x, mem)``, ``x = [theta1, theta1', int v]``, the memory
+    ``mem = [beta_rev, T0, s]`` held outside and reset at each reversal (the
+    rate's sign change, found by a terminal ``solve_ivp`` event); the same
+    deadband as the Drake model's witness."""
+    p = sc.params
+    b1, b0, bm1 = design_pid(p, sc.controller.f_hz)
+    elev = sc.track.elevation_input()
+    traj = vibration_trajectory(sc.vibration_record())
+    J, kx, g, l0 = p.rotor_inertia, p.k_x, p.g, p.mass.l0
+    SF, R, kt, kv = p.accelerometer.SF, p.motor.R, p.motor.k_tau, p.motor.k_v
+    Tc, tc, dead = p.friction.Tc, p.friction.tau_c, p.friction.reversal_rate_deadband
+
+    def torque(beta, mem):
+        beta_rev, T0, s = mem
+        return s * Tc + (T0 - s * Tc) * math.exp(-abs(s) * abs(beta - beta_rev) / tc)
+
+    def rhs(t, x, mem):
+        th, thd, zi = x
+        e, ed, edd = elev.at(t)
+        vx, vy = np.asarray(traj.value(t)).reshape(-1)[:2]
+        s, c = math.sin(e), math.cos(e)
+        ax = vx - l0 * (s * edd + c * ed * ed)
+        ay = vy - l0 * (c * edd - s * ed * ed)
+        G = -kx * (g - ax) * math.sin(th) - kx * ay * math.cos(th)
+        v, vdot = SF * math.sin(th), SF * math.cos(th) * thd
+        u = -(b1 * vdot + b0 * v + bm1 * zi)
+        tau = kt * (u - kv * (thd - ed)) / R
+        return np.array([thd, (G + tau + torque(e - th, mem)) / J, v])
+
+    def witness(t, x, mem):
+        beta_dot = elev.at(t)[1] - x[1]
+        return dead - abs(beta_dot) if mem[2] == 0 else mem[2] * beta_dot + dead
+
+    return rhs, witness, torque, elev
+
+
+def run_scipy_hybrid(sc, method, rtol, atol, t_eval):
+    """The flat hybrid model under ``solve_ivp``, restarted at each reversal."""
+    from scipy.integrate import solve_ivp
+    rhs, witness, torque, elev = flat_hybrid_model(sc)
+    T = sc.settings.duration
+    t, x = 0.0, np.zeros(3)
+    bd0 = elev.at(0.0)[1]                 # as the memory's initialization event
+    s0 = 0.0 if abs(bd0) <= sc.params.friction.reversal_rate_deadband else math.copysign(1.0, bd0)
+    mem = [elev.at(0.0)[0], sc.params.friction.initial_torque, s0]
+    ts, ys, reversals, nfev = [], [], 0, 0
+    t0 = time.perf_counter()
+    while t < T:
+        event = lambda tt, xx: witness(tt, xx, mem)   # noqa: E731
+        event.terminal, event.direction = True, -1
+        te = t_eval[(t_eval >= t) & (t_eval <= T)]
+        sol = solve_ivp(lambda tt, xx: rhs(tt, xx, mem), (t, T), x, method=method,
+                        rtol=rtol, atol=atol, t_eval=te, events=event,
+                        max_step=sc.settings.max_step)
+        nfev += sol.nfev
+        keep = sol.t < sol.t_events[0][0] if sol.status == 1 else np.ones(len(sol.t), bool)
+        ts.append(sol.t[keep])
+        ys.append(sol.y[0][keep])
+        if sol.status != 1:
+            break
+        t, x = float(sol.t_events[0][0]), sol.y_events[0][0]
+        beta, beta_dot = elev.at(t)[0] - x[0], elev.at(t)[1] - x[1]
+        s_new = (1.0 if beta_dot > 0 else -1.0) if mem[2] == 0 else -mem[2]
+        reversals += mem[2] != 0
+        mem = [beta, torque(beta, mem), s_new]
+        t = np.nextafter(t, np.inf)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "simulated_s": T, "derivative_evaluations": int(nfev),
+            "steps": None, "status": "ok", "friction_reversals": int(reversals),
+            "t": np.concatenate(ts), "error": np.concatenate(ys)}
+
+
 def run_ours(sc, fast=True):
     sc.settings.fast_path = fast
     t0 = time.perf_counter()
@@ -222,6 +296,47 @@ def matched_rows(cands, ref) -> dict:
     return rows
 
 
+def paper_hybrid(duration):
+    """The ``paper`` scenario as built (hybrid friction)."""
+    sc = scenario("paper")
+    sc.settings.duration = duration
+    sc.settings.max_wall_seconds = 3600.0
+    return sc
+
+
+def hybrid_rows(T, t_eval) -> dict:
+    """The hybrid case (the paper scenario as built: Eq. 8's memory reset at
+    each reversal) at matched accuracy: ours on the fast path (the compiled
+    loop beside the Python reversal memory) against the flat model under
+    ``solve_ivp`` with a terminal event at each reversal and a restart,
+    against a tight plain-path reference (runge_kutta3 at 1e-10)."""
+    def ours_at(integrator, accuracy):
+        sc = paper_hybrid(T)
+        sc.settings.integrator, sc.settings.accuracy = integrator, accuracy
+        return run_ours(sc, True)
+
+    ref_sc = paper_hybrid(T)
+    ref_sc.settings.accuracy = 1e-10
+    ref = run_ours(ref_sc, False)
+    cands = {"hybrid: ours, fast path (paper as built)": [
+        (f"{i} {a:g}", lambda i=i, a=a: ours_at(i, a))
+        for i, a in (("runge_kutta3", 1e-7), ("runge_kutta3", 1e-6), ("runge_kutta3", 1e-5),
+                     ("bogacki_shampine3", 3e-5), ("radau3", 1e-5))]}
+    try:
+        import scipy  # noqa: F401
+    except ImportError:
+        return matched_rows(cands, ref)
+    for method in ("RK45", "LSODA"):
+        cands[f"hybrid: scipy solve_ivp {method} + events"] = [
+            (f"rtol {r:g}", lambda m=method, r=r: run_scipy_hybrid(paper_hybrid(T), m, r,
+                                                                  r * 1e-4, t_eval))
+            for r in (1e-3, 1e-4, 1e-5, 1e-6)]
+    rows = matched_rows(cands, ref)
+    for row in rows.values():
+        row["reference_reversals"] = ref["friction_reversals"]
+    return rows
+
+
 def scaling(quick) -> dict:
     """Wall time against the simulated duration and the vibration record's rate."""
     out = {"duration": {}, "vibration_rate_hz": {}}
@@ -275,6 +390,7 @@ def main(argv=None) -> int:
     else:
         print("scipy not installed: the flat-model rows and the accuracy check are skipped")
     rows.update(matched_rows(cands, ref))
+    rows.update(hybrid_rows(T, t_eval))
     scale = scaling(a.quick)
     table = report(rows)
     print("scaling, wall s:", json.dumps(scale))

@@ -5,8 +5,8 @@ controller, integrator, peak and rms elevation error in mdeg, peak motor
 voltage and current, wall time), ``timeseries.csv`` (SI columns; ``.npz``
 for long runs), ``response.png`` (Fig. 13 style) and ``config.yaml`` (the
 resolved scenario: ``--config`` it to repeat the run). Exit codes: 0 done,
-2 bad input, 3 diverged, 4 wall-clock budget exceeded (3 and 4 still write
-what was simulated).
+2 bad input, 3 diverged or saturated (the drive chattering at its limit), 4
+wall-clock budget exceeded (3 and 4 still write what was simulated).
 
 The simulation is :mod:`gree_drake.simulation`; this module only reads the
 command line and writes what the run returns.
@@ -31,8 +31,9 @@ def _parser() -> argparse.ArgumentParser:
         prog="python -m gree_drake.simulate",
         description="Simulate the GREE on an antenna (the report's Section IV) and "
                     "report how well it reads elevation. Exit codes: 0 done, 2 bad "
-                    "input, 3 diverged, 4 wall-clock budget exceeded (3 and 4 still "
-                    "write what was simulated).")
+                    "input, 3 diverged or saturated (the drive chattering at its "
+                    "limit), 4 wall-clock budget exceeded (3 and 4 still write what "
+                    "was simulated).")
     ap.add_argument("--scenario", choices=tuple(SCENARIOS), default=None,
                     help="built-in scenario (default: paper, or the config's name)")
     ap.add_argument("--config", metavar="FILE.yaml",
@@ -85,7 +86,7 @@ def main(argv=None) -> int:
     except SimulationDivergedError as e:
         result = e.result
         print(f"error: {e}", file=sys.stderr)
-        code = EXIT_WALL_BUDGET if e.reason == "wall_budget" else EXIT_DIVERGED
+        code = EXIT_WALL_BUDGET if e.reason == "wall_budget" else EXIT_DIVERGED  # or saturated
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

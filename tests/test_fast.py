@@ -78,7 +78,8 @@ def test_fast_and_plain_paths_give_the_same_trajectories(opts, controller, limit
     runs = []
     for fast in (False, True):
         st = SimulationSettings(duration=0.004 if "sensor" in opts else 0.05,
-                                fast_path=fast, max_wall_seconds=120.0)
+                                fast_path=fast, max_wall_seconds=120.0,
+                                saturation_step_rate=math.inf)   # run through the chatter
         runs.append(simulate(p, controller, ModelOptions(**opts), elev, st))
     e0, e1 = (r.signals["elevation_error"] for r in runs)
     assert np.max(np.abs(e0)) > 1e-7

@@ -71,15 +71,20 @@ def test_paper_scenario_reproduces_the_1_mdeg_claim_resolved_to_1e_3_mdeg():
     assert diff * RAD_TO_MDEG < 1e-3
 
 
-def test_physical_scenario_is_reported_as_it_comes_out(tmp_path):
-    """The physical GREE under the same disturbance: whatever it reaches within a
-    short wall budget is written, with its status and exit code."""
+def test_physical_scenario_is_reported_as_it_comes_out(tmp_path, capsys):
+    """The physical GREE under the same disturbance: its 48 V drive sits at the
+    limit and chatters, so the run stops after one saturation window (2 ms of
+    simulated time; well inside a wall budget it would otherwise crawl to),
+    says why, and writes what it reached (issue 12)."""
     out = tmp_path / "phys"
     cfg = tmp_path / "phys.yaml"
-    cfg.write_text("name: physical\nsettings: {max_wall_seconds: 5}\n")
+    cfg.write_text("name: physical\nsettings: {max_wall_seconds: 120}\n")
     code = main(["--config", str(cfg), "--out", str(out), "--quiet"])
     s = json.loads((out / "summary.json").read_text())
-    assert (code, s["status"]) in ((0, "ok"), (3, "diverged"), (4, "wall_budget"))
+    assert (code, s["status"]) == (3, "saturated")
+    assert "drive chatters at its voltage limit of +/-48 V" in capsys.readouterr().err
+    assert 2e-3 <= s["simulated_s"] < 3e-3
+    assert s["peak_motor_voltage_V"] == pytest.approx(48.0)
     assert s["scenario"] == "physical" and s["model"]["sensor"] == "physical"
     assert s["simulated_s"] > 0 and (out / "response.png").exists()
     assert s["peak_error_mdeg"] is not None and math.isfinite(s["peak_error_mdeg"])

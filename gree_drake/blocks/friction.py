@@ -232,6 +232,20 @@ def make_friction(kind: str, params):
                               deadband=f.reversal_rate_deadband)
 
 
+def witnesses_with_accuracy(context, witnesses, name: str):
+    """``witnesses``, once ``context`` has the accuracy Drake's witness
+    isolation needs; else a ``RuntimeError`` saying how to set it (raised at
+    the simulator's first step, before any time is spent)."""
+    if witnesses and context.get_accuracy() is None:
+        raise RuntimeError(
+            f"{name}: the hybrid friction's reversals are found by witness functions, "
+            "and Drake isolates them only in a context whose accuracy is set: call "
+            "simulator.get_mutable_context().SetAccuracy(1e-4) before AdvanceTo "
+            "(gree_drake.simulation.run.simulate uses settings.event_accuracy, 1e-4; "
+            "it sets the isolation window, 0.01 x accuracy s)")
+    return witnesses
+
+
 def declare_friction_events(system, T, model, motion, z_slice):
     """Declare a friction model's memory and events on a LeafSystem host.
 
@@ -356,12 +370,70 @@ def BearingFriction_(T):
                 self._model.derivatives(beta, beta_dot, z, self._memory(context))))
 
         def DoGetWitnessFunctions(self, context):
-            return self._witnesses
+            return witnesses_with_accuracy(context, self._witnesses, self.get_name())
 
     return Impl
 
 
 BearingFriction = BearingFriction_[None]
+
+
+@TemplateSystem.define("ReversalMemory_")
+def ReversalMemory_(T):
+
+    class Impl(LeafSystem_[T]):
+        """The hybrid friction's reversal memory (Eq. 8), alone: bearing motion in, memory out.
+
+        Discrete state the :data:`FrictionMemory` ``[beta_rev, T0, s, count]``,
+        reset by a witness on the relative rate (:class:`HybridDahlFriction`)
+        and output as it is, so nothing flows through it. Beside a rotor built
+        with ``friction_memory="input"`` it lets the rotor's continuous part
+        compile to C++ while Python runs only for the witness and at
+        reversals (:func:`gree_drake.diagram.build.build_gree_diagram`,
+        ``fast=True``).
+
+        .. pydrake_system::
+
+            name: ReversalMemory
+            input_ports:
+            - motion
+            output_ports:
+            - memory
+
+        Ports (SI): ``motion`` ``[beta, beta']`` (rad, rad/s); ``memory``
+        ``[beta_rev, T0, s, count]`` (rad, N m, 1, 1).
+
+        Parameters: ``params.friction`` ``Tc`` N m, ``tau_c`` rad,
+        ``initial_torque`` N m, ``reversal_rate_deadband`` rad/s.
+        """
+
+        def _construct(self, params=None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._params = resolve_params(params)
+            self._model = make_friction("hybrid", self._params)
+            self._in = self.DeclareVectorInputPort("motion", 2)
+            self._mem, self._witnesses = declare_friction_events(
+                self, T, self._model, self._motion, slice(0, 0))
+            self.DeclareStateOutputPort("memory", self._mem)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._params, converter=converter)
+
+        @property
+        def model(self):
+            return self._model
+
+        def _motion(self, context):
+            m = self._in.Eval(context)
+            return m[0], m[1]
+
+        def DoGetWitnessFunctions(self, context):
+            return witnesses_with_accuracy(context, self._witnesses, self.get_name())
+
+    return Impl
+
+
+ReversalMemory = ReversalMemory_[None]
 
 
 def hysteresis_loop(params=None, amplitude: float = 4e-3, friction: str = "hybrid",

@@ -27,10 +27,14 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from ..params import GreeParams, resolve_params
 from ..validation import check_option
-from .friction import FrictionMemory, declare_friction_events, make_friction
+from .friction import (FrictionMemory, declare_friction_events, make_friction,
+                       witnesses_with_accuracy)
 
 SENSOR_MODELS = ("ideal", "physical")
 ROTOR_MODELS = ("one_body", "two_body")
+#: Where the hybrid friction's reversal memory lives: the rotor's own
+#: discrete state, or an input (fed by a ``ReversalMemory`` block).
+MEMORY_HOMES = ("state", "input")
 
 
 @dataclass(frozen=True)
@@ -199,6 +203,7 @@ def Rotor_(T):
             - elevation
             - base_acceleration
             - rebalance_torque (two_body only)
+            - friction_memory (friction_memory="input" only)
             output_ports:
             - state
             - encoder_angle
@@ -212,7 +217,11 @@ def Rotor_(T):
 
         Ports (SI): ``motor_torque`` tau (N m); ``elevation`` ``[eps, eps']``
         (rad, rad/s); ``base_acceleration`` ``[x0'', y0'']`` of the rotor
-        axis (m/s^2, report axes); ``rebalance_torque`` tau2 (N m); ``state``
+        axis (m/s^2, report axes); ``rebalance_torque`` tau2 (N m);
+        ``friction_memory`` the hybrid friction's memory
+        (:data:`gree_drake.blocks.friction.FrictionMemory`), when
+        ``friction_memory="input"`` moves it out of the rotor's discrete state
+        (to a :class:`gree_drake.blocks.friction.ReversalMemory`); ``state``
         :func:`rotor_state_view`; ``encoder_angle`` beta (rad);
         ``elevation_error`` theta1 (rad); ``sensed_tilt`` u (rad) and its rate
         (rad/s); ``friction_torque`` T_f (N m); ``relative_speed`` ``theta1' -
@@ -225,7 +234,8 @@ def Rotor_(T):
 
         def _construct(self, params: GreeParams | None = None,
                        friction: str = "linear", sensor: str = "ideal",
-                       bodies: str = "one_body", converter=None):
+                       bodies: str = "one_body", friction_memory: str = "state",
+                       converter=None):
             LeafSystem_[T].__init__(self, converter)
             self._params = p = resolve_params(params)
             self._sensor = check_option("sensor", sensor, SENSOR_MODELS)
@@ -236,6 +246,11 @@ def Rotor_(T):
                     "use sensor='physical' (the ideal tilt is a one-body option)")
             self._friction_kind = friction
             self._friction = make_friction(friction, p)
+            self._memory_home = check_option("friction_memory", friction_memory,
+                                             MEMORY_HOMES)
+            if friction_memory == "input" and not self._friction.num_memory:
+                raise ValueError("friction_memory: 'input' is for friction='hybrid' "
+                                 f"(the {friction!r} model has no memory)")
             self._k = RotorConstants.of(p)
             self._nq = 1 if bodies == "one_body" else 2
             self._State = rotor_state_view(bodies, self._friction)
@@ -244,8 +259,8 @@ def Rotor_(T):
             self._declare_outputs()
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._params, other._friction_kind,
-                            other._sensor, other._bodies, converter=converter)
+            Impl._construct(self, other._params, other._friction_kind, other._sensor,
+                            other._bodies, other._memory_home, converter=converter)
 
         def _declare_inputs(self):
             self._tau_in = self.DeclareVectorInputPort("motor_torque", 1)
@@ -253,14 +268,23 @@ def Rotor_(T):
             self._acc_in = self.DeclareVectorInputPort("base_acceleration", 2)
             self._tau2_in = (self.DeclareVectorInputPort("rebalance_torque", 1)
                              if self._nq == 2 else None)
+            self._mem_in = (self.DeclareVectorInputPort(
+                "friction_memory", self._friction.num_memory)
+                if self._memory_home == "input" else None)
 
         def _declare_state(self):
             nq, nz = self._nq, self._friction.num_states
             self._z = slice(2 * nq, 2 * nq + nz)
             init = np.concatenate([np.zeros(2 * nq), self._friction.initial_state()])
             self.DeclareContinuousState(BasicVector_[T](init), nq, nq, nz)
-            self._mem, self._witnesses = declare_friction_events(
-                self, T, self._friction, self._motion, self._z)
+            if self._mem_in is None:
+                self._mem, self._witnesses = declare_friction_events(
+                    self, T, self._friction, self._motion, self._z)
+                self._memory = self._state_memory if self._mem is not None else self._no_memory
+                self._mem_ticket = self.xd_ticket()
+            else:
+                self._mem, self._witnesses = None, []
+                self._memory, self._mem_ticket = self._input_memory, self._mem_in.ticket()
             everything = {self.all_state_ticket(), self.all_input_ports_ticket()}
             # q'' is needed by the derivatives and, for the physical sensor, by
             # the sensed tilt: computed once per context change.
@@ -288,15 +312,16 @@ def Rotor_(T):
                      prerequisites_of_calc={self.all_state_ticket(),
                                             self.all_input_ports_ticket()})
             port("friction_torque", 1, self._calc_friction,
-                 prerequisites_of_calc={self.all_state_ticket(), self._eps_in.ticket()})
+                 prerequisites_of_calc={self.all_state_ticket(), self._eps_in.ticket(),
+                                        self._mem_ticket})
             port("relative_speed", 1, self._calc_relative_speed,
                  prerequisites_of_calc=x_eps)
             if self._nq == 2:
                 port("pendulum_deflection", 2, self._calc_deflection,
                      prerequisites_of_calc=x)
-            if self._mem is not None:
+            if self._friction.num_memory:
                 port("friction_reversals", 1, self._calc_reversals,
-                     prerequisites_of_calc={self.xd_ticket()})
+                     prerequisites_of_calc={self._mem_ticket})
 
         @property
         def params(self) -> GreeParams:
@@ -326,6 +351,11 @@ def Rotor_(T):
             """The discrete-state group of the friction memory (or None)."""
             return self._mem
 
+        @property
+        def friction_memory(self) -> str:
+            """Where the hybrid friction's memory lives: ``"state"`` or ``"input"``."""
+            return self._memory_home
+
         # ----- the equations -----
         def _x(self, context):
             return context.get_continuous_state_vector().CopyToVector()
@@ -338,10 +368,14 @@ def Rotor_(T):
                 return eps[0] - xc.GetAtIndex(0), eps[1] - xc.GetAtIndex(self._nq)
             return eps[0] - x[0], eps[1] - x[self._nq]
 
-        def _memory(self, context):
-            if self._mem is None:
-                return ()
+        def _no_memory(self, context):
+            return ()
+
+        def _state_memory(self, context):
             return context.get_discrete_state(self._mem).CopyToVector()
+
+        def _input_memory(self, context):
+            return self._mem_in.Eval(context)
 
         def _friction_torque(self, context, x, beta, beta_dot):
             return self._friction.torque(beta, beta_dot, x[self._z], self._memory(context))
@@ -378,7 +412,7 @@ def Rotor_(T):
                 list(x[nq:2 * nq]) + list(qdd) + list(zdot)))
 
         def DoGetWitnessFunctions(self, context):
-            return self._witnesses
+            return witnesses_with_accuracy(context, self._witnesses, self.get_name())
 
         # ----- outputs -----
         def _calc_state(self, context, output):

@@ -48,6 +48,7 @@ options are documented).
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,7 +56,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
 
 from ..blocks.accelerometer import Accelerometer
-from ..blocks.friction import FRICTION_MODELS
+from ..blocks.friction import FRICTION_MODELS, ReversalMemory
 from ..blocks.motor import Motor
 from ..blocks.mount import MountKinematics
 from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
@@ -63,11 +64,14 @@ from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_option, check_value
-from .compile import compiled
+from .compile import PythonFallbackWarning, compiled, monolithic
 
 FIDELITIES = ("reduced", "full")
 BACK_EMF_MODELS = ("relative", "absolute")
 COMPENSATIONS = ("none", "lever_arm")
+
+#: How ``build_gree_diagram(fast=...)`` runs the blocks.
+FAST_MODES = (False, True, "monolithic")
 
 #: Every model option with a fixed set of values, and those values.
 OPTION_VALUES = {"fidelity": FIDELITIES, "sensor": SENSOR_MODELS,
@@ -155,7 +159,7 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
                        options: ModelOptions | None = None, *, controller=None,
                        break_loop: bool = False,
                        estimator_params: GreeParams | None = None,
-                       noise_input: bool = False, fast: bool = False,
+                       noise_input: bool = False, fast: bool | str = False,
                        name: str = "GREE", **model_options):
     """Wire the GREE blocks into a Drake ``Diagram`` (ports: the module docstring).
 
@@ -175,9 +179,18 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     ``sensor_noise`` (rad) added to the sensed tilt: one element ``n`` at
     full fidelity, ``[n, n']`` at reduced (the static sensor's rate); not
     offered for the two-body rotor, whose pendulum senses the tilt itself.
-    ``fast=True``: every block compiled to Drake C++ primitives from the
-    Python block itself (:func:`gree_drake.diagram.compile.compiled`); the
-    hybrid friction's rotor stays Python.
+    ``fast``: ``False`` (default) runs the Python blocks; ``True`` compiles
+    every block to Drake C++ primitives from the Python block itself
+    (:func:`gree_drake.diagram.compile.compiled`), the hybrid friction's
+    rotor with its reversal memory moved to a
+    :class:`gree_drake.blocks.friction.ReversalMemory` (Python, run only for
+    its witness and at reversals); ``"monolithic"`` makes the whole
+    continuous loop one C++ ``SymbolicVectorSystem``
+    (:func:`gree_drake.diagram.compile.monolithic`) beside that memory. The
+    monolithic GREE declares every output to depend on every input: close no
+    loop around it from an output to an input without a state between (the
+    antenna servo's filter is one). Simulation only: linearize the plain
+    blocks.
 
     Subsystems are named ``rotor``, ``motor``, ``accelerometer``,
     ``controller``, ``mount`` (and ``compensator``).
@@ -188,23 +201,91 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     if noise_input and opts.rotor == "two_body":
         raise ValueError("noise_input: not offered for rotor='two_body' (its "
                          "pendulum senses the tilt itself); use rotor='one_body'")
-    b = DiagramBuilder()
-    blocks = _add_blocks(b, p, opts, make_controller(p, gains if controller is None
-                                                     else controller),
-                         estimator_params, fast)
-    _wire_elevation(b, blocks)
-    _wire_drive(b, blocks, opts, break_loop)
-    _wire_sensor(b, blocks, opts, noise_input)
-    _export_outputs(b, blocks)
-    diagram = b.Build()
+    if fast not in FAST_MODES:
+        raise ValueError(f"fast: unknown option {fast!r} (one of False, True, 'monolithic')")
+    hybrid = opts.friction == "hybrid"
+    ctrl = make_controller(p, gains if controller is None else controller)
+    wiring = dict(opts=opts, controller=ctrl, estimator_params=estimator_params,
+                  break_loop=break_loop, noise_input=noise_input)
+    if fast == "monolithic":
+        inner = _build(p, compile_blocks=False, memory="external" if hybrid else "state",
+                       **wiring)
+        core = monolithic(inner, name)
+        if core is inner:
+            warnings.warn(f"{name}: no monolithic form; the blocks run compiled one by one",
+                          PythonFallbackWarning, stacklevel=2)
+            return build_gree_diagram(p, gains, opts, controller=controller,
+                                      break_loop=break_loop,
+                                      estimator_params=estimator_params,
+                                      noise_input=noise_input, fast=True, name=name)
+        diagram = _with_reversal_memory(core, p) if hybrid else core
+    else:
+        diagram = _build(p, compile_blocks=bool(fast),
+                         memory="block" if fast and hybrid else "state", **wiring)
     diagram.set_name(name)
     return diagram
 
 
-def _add_blocks(b, p, opts, controller, estimator_params, fast) -> dict:
+def _build(p, opts, controller, estimator_params, break_loop, noise_input,
+           compile_blocks, memory):
+    """The GREE diagram; ``memory``: where the hybrid friction's memory lives:
+    ``"state"`` (the rotor's), ``"block"`` (a ReversalMemory beside it) or
+    ``"external"`` (exported: input ``friction_memory``, output
+    ``bearing_motion`` ``[beta, beta']``, for :func:`_with_reversal_memory`)."""
+    b = DiagramBuilder()
+    blocks = _add_blocks(b, p, opts, controller, estimator_params, compile_blocks,
+                         memory)
+    _wire_elevation(b, blocks)
+    _wire_drive(b, blocks, opts, break_loop)
+    _wire_sensor(b, blocks, opts, noise_input)
+    if memory != "state":
+        _wire_memory(b, blocks, external=memory == "external")
+    _export_outputs(b, blocks)
+    return b.Build()
+
+
+def _with_reversal_memory(core, p):
+    """``core`` (a GREE with its memory exported) closed around a ReversalMemory:
+    the same ports as the GREE diagram."""
+    b = DiagramBuilder()
+    gree = b.AddNamedSystem("gree_continuous", core)
+    memory = b.AddNamedSystem("reversal_memory", ReversalMemory(p))
+    b.Connect(gree.GetOutputPort("bearing_motion"), memory.get_input_port())
+    b.Connect(memory.get_output_port(), gree.GetInputPort("friction_memory"))
+    for i in range(gree.num_input_ports()):
+        port = gree.get_input_port(i)
+        if port.get_name() != "friction_memory":
+            b.ExportInput(port, port.get_name())
+    for i in range(gree.num_output_ports()):
+        port = gree.get_output_port(i)
+        if port.get_name() != "bearing_motion":
+            b.ExportOutput(port, port.get_name())
+    return b.Build()
+
+
+def _wire_memory(b, blk, external):
+    """The rotor's bearing motion ``[beta, beta'] = [encoder_angle,
+    -relative_speed]`` to the reversal memory, and its memory to the rotor."""
+    rotor = blk["rotor"]
+    both = b.AddNamedSystem("bearing_motion_inputs", Multiplexer([1, 1]))
+    motion = b.AddNamedSystem("bearing_motion", MatrixGain(np.diag([1.0, -1.0])))
+    b.Connect(rotor.GetOutputPort("encoder_angle"), both.get_input_port(0))
+    b.Connect(rotor.GetOutputPort("relative_speed"), both.get_input_port(1))
+    b.Connect(both.get_output_port(), motion.get_input_port())
+    if external:
+        b.ExportInput(rotor.GetInputPort("friction_memory"), "friction_memory")
+        b.ExportOutput(motion.get_output_port(), "bearing_motion")
+        return
+    b.Connect(motion.get_output_port(), blk["reversal_memory"].get_input_port())
+    b.Connect(blk["reversal_memory"].get_output_port(),
+              rotor.GetInputPort("friction_memory"))
+
+
+def _add_blocks(b, p, opts, controller, estimator_params, fast, memory) -> dict:
     """The blocks of Fig. 7 under their names, compiled when ``fast``."""
     full, two_body = opts.fidelity == "full", opts.rotor == "two_body"
-    rotor = Rotor(p, friction=opts.friction, sensor=opts.sensor, bodies=opts.rotor)
+    rotor = Rotor(p, friction=opts.friction, sensor=opts.sensor, bodies=opts.rotor,
+                  friction_memory="state" if memory == "state" else "input")
     blocks = {
         "rotor": rotor,
         "motor": Motor(p, dynamics="inductive" if full else "static"),
@@ -221,11 +302,13 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast) -> dict:
             gain=opts.compensation_gain, form="output" if two_body else "input")
     added = {}
     for key, system in blocks.items():
-        # the hybrid friction's rotor has discrete memory: it stays Python
-        python_only = key == "rotor" and opts.friction == "hybrid"
+        # the hybrid friction's memory (discrete, witness events) stays Python
+        python_only = key == "rotor" and opts.friction == "hybrid" and memory == "state"
         if fast and not python_only:
             system = compiled(system)
         added[key] = b.AddNamedSystem(key, system)
+    if memory == "block":
+        added["reversal_memory"] = b.AddNamedSystem("reversal_memory", ReversalMemory(p))
     return added
 
 

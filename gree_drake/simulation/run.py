@@ -26,7 +26,7 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.factory import describe, make_controller
 from ..diagram.build import ModelOptions, build_gree_diagram
-from ..diagram.compile import elevation_source, monolithic
+from ..diagram.compile import elevation_source
 from ..params import GreeParams, resolve_params, to_dict
 from ..units import RAD_TO_MDEG
 from .settings import LOGGED, SimulationDivergedError, SimulationResult, SimulationSettings
@@ -63,7 +63,8 @@ def simulate(params: GreeParams | None = None, controller=None,
     sim = _simulator(run.diagram, st)
     wall0 = time.monotonic()
     monitor = Monitor(run.diagram, run.gree, st, wall0,
-                      _ProgressBar(st.duration, wall0) if progress else None)
+                      _ProgressBar(st.duration, wall0) if progress else None,
+                      voltage_limit=p.motor.voltage_limit)
     sim.set_monitor(monitor)
     failure = None
     try:
@@ -76,13 +77,14 @@ def simulate(params: GreeParams | None = None, controller=None,
         monitor.close()
     result = run.result(sim, failure, time.monotonic() - wall0, p, opts, elev, st, ctrl)
     if failure is not None:
-        raise SimulationDivergedError(
-            f"simulation stopped: {failure}. Model {asdict(opts)} with "
-            f"{describe(ctrl)}. Likely cause: an unstable closed loop (check "
+        cause = "" if result.summary["status"] != "diverged" else (
+            " Likely cause: an unstable closed loop (check "
             "gree_drake.analysis.closed_loop_poles; the report's PID is unstable on "
             "the full model) or, with the physical sensor, an apparent tilt the "
-            "loop follows (l0 eps'' / g).", result=result,
-            reason=result.summary["status"])
+            "loop follows (l0 eps'' / g).")
+        raise SimulationDivergedError(
+            f"simulation stopped: {failure}. Model {asdict(opts)} with "
+            f"{describe(ctrl)}.{cause}", result=result, reason=result.summary["status"])
     return result
 
 
@@ -91,11 +93,10 @@ class _Assembly:
 
     def __init__(self, p, opts, elev, st, ctrl, vibration):
         b = DiagramBuilder()
+        # The fast path: the whole continuous loop one C++ SymbolicVectorSystem
+        # (with hybrid friction, beside its Python reversal memory).
         gree_sys = build_gree_diagram(p, controller=ctrl, options=opts,
-                                      fast=bool(st.fast_path))
-        if st.fast_path and gree_sys.CreateDefaultContext().has_only_continuous_state():
-            # With continuous friction the whole loop is one C++ SymbolicVectorSystem.
-            gree_sys = monolithic(gree_sys, "GREE")
+                                      fast="monolithic" if st.fast_path else False)
         self.gree = gree = b.AddNamedSystem("gree", gree_sys)
         eps = b.AddNamedSystem("elevation_source", elevation_source(elev) if st.fast_path
                                else ElevationSource(elev)).get_output_port()
@@ -130,8 +131,7 @@ class _Assembly:
         integ = sim.get_integrator()
         err = signals["elevation_error"]
         summary = {
-            "status": "ok" if failure is None else (
-                "wall_budget" if "wall-clock" in failure else "diverged"),
+            "status": _status(failure),
             "message": failure,
             "simulated_s": float(ctx.get_time()),
             "model": asdict(opts),
@@ -159,6 +159,14 @@ class _Assembly:
                                 signals=signals, summary=summary)
 
 
+def _status(failure) -> str:
+    if failure is None:
+        return "ok"
+    if "wall-clock" in failure:
+        return "wall_budget"
+    return "saturated" if Monitor.SATURATED in failure else "diverged"
+
+
 def _simulator(diagram, st: SimulationSettings) -> Simulator:
     """Drake's simulator with the settings' integrator and accuracies."""
     sim = Simulator(diagram)
@@ -181,22 +189,32 @@ class Monitor:
     runaway grows over many steps): ``elevation_error`` within
     ``settings.error_bound``, ``motor_current`` within
     ``settings.current_bound`` and the wall clock since ``wall0`` within
-    ``settings.max_wall_seconds``. A failure returns ``EventStatus.Failed``
+    ``settings.max_wall_seconds``; and, with a finite ``voltage_limit`` (V),
+    whether the drive sat at the limit for over 90 % of the last
+    ``settings.saturation_window`` s while the steps (one call a step) came
+    faster than ``settings.saturation_step_rate`` per simulated second: a
+    loop chattering at its limit. A failure returns ``EventStatus.Failed``
     with the reason, which stops the simulator.
     """
 
+    SATURATED = "drive chatters at its voltage limit"
+
     def __init__(self, diagram, gree, settings: SimulationSettings, wall0: float,
-                 progress=None):
+                 progress=None, voltage_limit: float = math.inf):
         self.diagram, self.gree, self.st, self.wall0 = diagram, gree, settings, wall0
         self.err = gree.GetOutputPort("elevation_error")
         self.cur = gree.GetOutputPort("motor_current")
+        self.volt = gree.GetOutputPort("motor_voltage")
+        self.limit = voltage_limit
         self.progress, self.calls = progress, 0
+        self.window = None                    # (t0, calls0, samples, saturated)
 
     def __call__(self, root_context):
         t = root_context.get_time()
         if self.progress is not None:
             self.progress.update(t)
-        if not np.all(np.isfinite(root_context.get_continuous_state_vector().CopyToVector())):
+        x = root_context.get_continuous_state_vector().CopyToVector()
+        if not math.isfinite(x @ x):           # NaN, inf, or past 1e154: diverged
             return self._fail(f"non-finite state at t = {t:.6g} s")
         self.calls += 1
         if (self.calls - 1) % MONITOR_STRIDE:
@@ -212,6 +230,29 @@ class Monitor:
         if time.monotonic() - self.wall0 > st.max_wall_seconds:
             return self._fail(f"wall-clock budget of {st.max_wall_seconds:g} s "
                               f"exceeded at t = {t:.6g} s")
+        if math.isfinite(self.limit):
+            return self._check_saturation(t, abs(self.volt.Eval(ctx)[0]))
+        return EventStatus.Succeeded()
+
+    def _check_saturation(self, t, v):
+        if self.window is None:
+            self.window = (t, self.calls, 0, 0)
+        t0, calls0, samples, saturated = self.window
+        samples, saturated = samples + 1, saturated + (v >= self.limit * (1 - 1e-9))
+        self.window = (t0, calls0, samples, saturated)
+        span = t - t0
+        if span < self.st.saturation_window:
+            return EventStatus.Succeeded()
+        self.window = None
+        rate = (self.calls - calls0) / span
+        if saturated > 0.9 * samples and rate > self.st.saturation_step_rate:
+            return self._fail(
+                f"the {self.SATURATED} of +/-{self.limit:g} V: at the limit in "
+                f"{100 * saturated / samples:.1f} % of the {span * 1e3:.3g} ms to "
+                f"t = {t:.6g} s, with {rate:.3g} integrator steps per simulated "
+                "second there (the loop demands more than the drive gives, and the "
+                "integrator crawls through the chattering corner); what was "
+                "simulated up to here is kept")
         return EventStatus.Succeeded()
 
     def _fail(self, message):

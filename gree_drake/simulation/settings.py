@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..validation import POSITIVE, check_value
+from ..validation import POSITIVE, POSITIVE_OR_INF, check_value
 
 #: Logged diagram outputs and their CSV column names (SI units).
 LOGGED = (("encoder_angle", "encoder_rad"),
@@ -34,7 +34,12 @@ class SimulationSettings:
     ``max_step`` s (the step of a fixed-step scheme); ``log_period`` s;
     ``error_bound`` rad, the elevation error past which the run is stopped as
     diverged; ``current_bound`` A, the motor current likewise (a runaway loop
-    shows there first); ``max_wall_seconds`` s; ``fast_path``: run the blocks
+    shows there first); ``max_wall_seconds`` s; ``saturation_window`` s and
+    ``saturation_step_rate`` steps per simulated s: a run whose drive sits at
+    its voltage limit for over 90 % of a window while the integrator needs
+    more steps per simulated second than that (a saturated loop chattering at
+    the limit: it would crawl to the wall budget) is stopped there, status
+    ``"saturated"`` (``saturation_step_rate: .inf`` never stops); ``fast_path``: run the blocks
     compiled to Drake C++ primitives (:mod:`gree_drake.diagram.compile`; with
     continuous friction the whole loop is one C++ system) instead of the
     Python blocks; the same trajectories to 1e-9 rad (``tests/test_fast.py``).
@@ -49,6 +54,8 @@ class SimulationSettings:
     error_bound: float = 0.1
     current_bound: float = 100.0
     max_wall_seconds: float = 600.0
+    saturation_window: float = 2e-3
+    saturation_step_rate: float = 1e6
     fast_path: bool = True
 
     def validate(self) -> None:
@@ -57,8 +64,11 @@ class SimulationSettings:
             raise ValueError(f"settings.integrator: unknown scheme {self.integrator!r} "
                              f"(one of {', '.join(GetIntegrationSchemes())})")
         for name in ("duration", "accuracy", "event_accuracy", "max_step",
-                     "current_bound", "log_period", "error_bound", "max_wall_seconds"):
+                     "current_bound", "log_period", "error_bound", "max_wall_seconds",
+                     "saturation_window"):
             check_value(f"settings.{name}", getattr(self, name), POSITIVE)
+        check_value("settings.saturation_step_rate", self.saturation_step_rate,
+                    POSITIVE_OR_INF)
 
     @property
     def error_controlled(self) -> bool:
@@ -77,8 +87,9 @@ class SimulationResult:
 
 class SimulationDivergedError(RuntimeError):
     """The closed loop left its bounds, produced a non-finite state, or ran
-    past its wall-clock budget. ``result`` holds what was simulated until then;
-    ``reason`` is ``"diverged"`` or ``"wall_budget"``."""
+    past its wall-clock budget, or chattered at its drive limit. ``result``
+    holds what was simulated until then; ``reason`` is ``"diverged"``,
+    ``"wall_budget"`` or ``"saturated"``."""
 
     def __init__(self, message, result=None, reason="diverged"):
         super().__init__(message)

@@ -1,0 +1,108 @@
+"""The compiled hybrid friction (issue 12): the rotor's continuous part in C++,
+its reversal memory a small Python block beside it, checked against the plain
+Python rotor that holds the memory itself; and a hybrid GREE embedded in a
+user's own diagram and simulator."""
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+from gree_drake import GreeParams, ModelOptions, build_gree_diagram
+from gree_drake.blocks.sources import ElevationInput, ElevationSource
+from gree_drake.simulation.run import simulate
+from gree_drake.simulation.settings import SimulationSettings
+
+#: (model options, controller, duration s): every rotor and sensor option.
+CASES = [
+    (dict(fidelity="reduced"), "pid", 0.3),
+    (dict(fidelity="full"), "lead_pid", 0.1),
+    (dict(fidelity="full", back_emf="absolute"), "lead_pid", 0.1),
+    (dict(fidelity="full", sensor="physical", compensation="lever_arm"), "lead_pid", 0.04),
+    (dict(fidelity="full", sensor="physical", rotor="two_body"), "pid", 0.04),
+]
+
+
+def _params(opts):
+    p = GreeParams()
+    p.mass.l0 = 0.0                   # on the axis: the physical sensor reads no l0 eps''
+    if opts.get("rotor") == "two_body":
+        p.mass.I2 = 1e-9              # a plausible pendulum (docs/errata.md)
+    return p
+
+
+@pytest.mark.parametrize("opts, controller, duration", CASES,
+                         ids=[f"{c[1]}-" + "-".join(c[0].values()) for c in CASES])
+def test_compiled_hybrid_matches_the_python_rotor(opts, controller, duration):
+    elev = ElevationInput(eps0=0.7, jitter_amplitude=2e-5, jitter_hz=40.0)
+    runs = {}
+    for fast in (False, True):
+        st = SimulationSettings(duration=duration, accuracy=1e-8, fast_path=fast)
+        runs[fast] = simulate(_params(opts), controller,
+                              ModelOptions(friction="hybrid", **opts), elev, st)
+    plain, fast = runs[False], runs[True]
+    assert plain.summary["friction_reversals"] >= 3       # the memory is exercised
+    assert fast.summary["friction_reversals"] == plain.summary["friction_reversals"]
+    assert np.array_equal(fast.t, plain.t)
+    for port in ("elevation_error", "encoder_angle"):
+        gap = np.max(np.abs(fast.signals[port] - plain.signals[port]))
+        assert gap < 1e-9, (port, gap)
+
+
+@pytest.mark.parametrize("fast", [True, "monolithic"])
+def test_every_fast_mode_runs_the_memory_in_python_only(fast):
+    d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid", fast=fast)
+    ctx = d.CreateDefaultContext()
+    assert ctx.num_discrete_state_groups() == 1          # the reversal memory
+    names = [d.GetSubsystemByName(n).__class__.__name__ for n in
+             ("reversal_memory",)]
+    assert names[0].startswith("ReversalMemory")
+
+
+def _embedded(accuracy=None, duration=0.2):
+    """A user's diagram: a GREE (compiled, hybrid) fed by their own sources."""
+    b = DiagramBuilder()
+    gree = b.AddNamedSystem("gree", build_gree_diagram(
+        GreeParams(), fidelity="reduced", friction="hybrid", fast=True))
+    elev = b.AddSystem(ElevationSource(ElevationInput(eps0=0.7, jitter_amplitude=1e-4)))
+    vib = b.AddSystem(ConstantVectorSource([0.0, 0.0]))
+    b.Connect(elev.get_output_port(), gree.GetInputPort("elevation"))
+    b.Connect(vib.get_output_port(), gree.GetInputPort("base_vibration"))
+    log = b.AddSystem(VectorLogSink(1, 1e-3))
+    b.Connect(gree.GetOutputPort("elevation_error"), log.get_input_port())
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    if accuracy is not None:
+        sim.get_mutable_context().SetAccuracy(accuracy)
+    sim.AdvanceTo(duration)
+    ctx = gree.GetMyContextFromRoot(sim.get_context())
+    return int(gree.GetOutputPort("friction_reversals").Eval(ctx)[0]), log.FindLog(
+        sim.get_context()).data()[0]
+
+
+def test_embedded_hybrid_gree_says_how_to_set_the_accuracy():
+    with pytest.raises(RuntimeError, match=r"SetAccuracy\(1e-4\)"):
+        _embedded(accuracy=None)
+
+
+def test_embedded_hybrid_gree_runs_once_the_accuracy_is_set():
+    reversals, err = _embedded(accuracy=1e-4)
+    assert reversals >= 4 and np.all(np.isfinite(err))
+    assert np.max(np.abs(err)) < math.radians(1e-3)      # under 1 mdeg
+
+
+def test_the_readme_embedding_example_runs():
+    import os
+    import re
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    text = open(os.path.join(root, "README.md"), encoding="utf-8").read()
+    section = text[text.index("### A GREE in your own diagram"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    env = {}
+    exec(compile(code, "README.md", "exec"), env)
+    sim, gree = env["sim"], env["gree"]
+    assert sim.get_context().get_time() == pytest.approx(0.2)
+    ctx = gree.GetMyContextFromRoot(sim.get_context())
+    assert gree.GetOutputPort("friction_reversals").Eval(ctx)[0] >= 4
