@@ -14,6 +14,11 @@ Issue 12's figures, measured in this one process and written to
   on its saturated, chattering drive).
 
 python-control has no events, so it has no hybrid row.
+
+The physical limit (``--limit-only`` measures just this and adds it to the
+JSON): one evaluation of the compiled loop's right-hand side (the monolithic
+``SymbolicVectorSystem``'s derivatives at random states), times the
+derivative evaluations the paper run needed, against that run's wall time.
 """
 from __future__ import annotations
 
@@ -40,12 +45,48 @@ def _row(name, v):
     return {"case": name, **keep}
 
 
+def rhs_limit(run_row: dict, n: int = 3000) -> dict:
+    """The compiled right-hand side's cost and what the run's evaluations
+    would take at that cost alone."""
+    import time
+    from gree_drake.diagram.build import build_gree_diagram
+    sc = bench.paper_hybrid(1.0)
+    p = sc.params.copy()
+    d = build_gree_diagram(p, sc.controller.design(p), sc.model, fast="monolithic")
+    core = d.GetSubsystemByName("gree_continuous")
+    ctx = core.CreateDefaultContext()
+    for i in range(core.num_input_ports()):
+        port = core.get_input_port(i)
+        port.FixValue(ctx, np.full(port.size(), 0.1))
+    xs = 1e-3 * np.random.default_rng(0).standard_normal((n, ctx.num_continuous_states()))
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for x in xs:
+            ctx.SetContinuousState(x)
+            core.EvalTimeDerivatives(ctx)
+        best = min(best, (time.perf_counter() - t0) / n)
+    evals = run_row["derivative_evaluations"]
+    return {"rhs_us": 1e6 * best, "run": run_row["case"], "derivative_evaluations": evals,
+            "rhs_only_wall_s": best * evals, "run_wall_s": run_row["wall_s"],
+            "ours_over_limit": run_row["wall_s"] / (best * evals)}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--matched-duration", type=float, default=2.0)
     ap.add_argument("--out", default=os.path.join(HERE, "hybrid.json"))
+    ap.add_argument("--limit-only", action="store_true")
     a = ap.parse_args(argv)
+    if a.limit_only:
+        with open(a.out, encoding="utf-8") as f:
+            data = json.load(f)
+        data["limit"] = [rhs_limit(r) for r in data["rows"][:2]]
+        with open(a.out, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=2)
+        print(json.dumps(data["limit"], indent=2))
+        return 0
     rows = []
     for label, fast, acc in (("paper as built, fast path (default settings)", True, None),
                              ("paper as built, fast path, accuracy 1e-5", True, 1e-5),
@@ -63,7 +104,7 @@ def main(argv=None) -> int:
         sc.settings.duration, sc.settings.max_wall_seconds = duration, wall
         rows.append(_row(f"{name} as built", bench.run_ours(sc, True)))
     with open(a.out, "w", encoding="utf-8") as f:
-        json.dump({"rows": rows}, f, indent=2)
+        json.dump({"rows": rows, "limit": [rhs_limit(r) for r in rows[:2]]}, f, indent=2)
     print(f"wrote {a.out}")
     return 0
 

@@ -1,4 +1,4 @@
-"""Every combination of the model options, plain and compiled (issue 11).
+"""Every combination of the model options, plain, compiled and monolithic (issues 11, 12).
 
 Each builds, or is refused with a ``ValueError`` naming the option and the
 rule; ``ModelOptions.validate`` refuses exactly what the builder refuses; the
@@ -43,7 +43,7 @@ def _refusal(options):
 def test_builds_or_is_refused_by_name(combo):
     opts = ModelOptions(**combo)
     refused = _refusal(opts)
-    for fast in (False, True):
+    for fast in (False, True, "monolithic"):
         if refused is not None:
             with pytest.raises(ValueError) as e:
                 build_gree_diagram(P, options=opts, fast=fast)
