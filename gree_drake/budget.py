@@ -12,6 +12,7 @@ import sys
 from . import plots
 from .errors.budget import error_budget
 from .simulation.scenarios import SCENARIOS, from_yaml, scenario
+from .simulation.settings import SimulationDivergedError
 from .validation import POSITIVE, check_value
 
 
@@ -41,6 +42,9 @@ def main(argv=None) -> int:
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except SimulationDivergedError as e:      # the dynamic run: no budget without it
+        print(f"error: the budget's dynamic run stopped: {e}", file=sys.stderr)
+        return 4 if e.reason == "wall_budget" else 3
     print(b.table())
     if a.json:
         with open(a.json, "w", encoding="utf-8") as f:

@@ -28,7 +28,7 @@ from pydrake.systems.primitives import Linearize
 
 from ..controllers.pid import PidGains, design_pid
 from ..params import GreeParams, resolve_params
-from ..validation import check_option
+from ..validation import POSITIVE, check_option, check_value
 
 #: Inputs whose vector stacks a signal and its time derivatives.
 DERIVATIVE_STACKED_INPUTS = {"elevation": 3}
@@ -65,6 +65,21 @@ def balance(A: np.ndarray, max_sweeps: int = 100):
         if done:
             break
     return d, Ab
+
+
+def frequencies(f_hz) -> np.ndarray:
+    """``f_hz`` as a 1-D float array of frequencies (Hz), each finite and
+    >= 0, else a ``ValueError`` naming ``f_hz`` and the first bad one."""
+    try:
+        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"f_hz: must be numbers (got {f_hz!r})") from None
+    bad = ~np.isfinite(f) | (f < 0)
+    if f.ndim != 1 or bad.any():
+        k = int(np.argmax(bad)) if f.ndim == 1 else 0
+        raise ValueError(f"f_hz: must be finite frequencies >= 0 Hz in one dimension "
+                         f"(got {float(f.reshape(-1)[k])!r} at index {k})")
+    return f
 
 
 @dataclass
@@ -107,7 +122,7 @@ class LinearModel:
         the combined ``sum_k s^k G_k``; for a one-element input its only
         column; otherwise an index is required.
         """
-        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+        f = frequencies(f_hz)
         m = self.B.shape[1]
         stacked = DERIVATIVE_STACKED_INPUTS.get(self.input_port)
         if input_index is None and stacked != m and m != 1:
@@ -215,9 +230,9 @@ def frequency_response(diagram, f_hz, input_port: str = "elevation",
                        input_index=None, output_index: int = 0,
                        context=None, elevation: float = 0.0) -> FrequencyResponse:
     """Frequency response of a diagram from Drake's linearization."""
+    f = frequencies(f_hz)
     lin = linearize(diagram, input_port, output_port, context=context,
                     elevation=elevation)
-    f = np.atleast_1d(np.asarray(f_hz, dtype=float))
     return FrequencyResponse(f, lin.frequency_response(f, input_index,
                                                        output_index))
 
@@ -294,5 +309,11 @@ def analytic_error_response(params: GreeParams | None = None,
 
 
 def log_grid(f_min: float = 1e-3, f_max: float = 5e3, n: int = 400) -> np.ndarray:
-    """A logarithmic grid of frequencies in Hz."""
-    return np.logspace(math.log10(f_min), math.log10(f_max), n)
+    """A logarithmic grid of ``n`` frequencies from ``f_min`` to ``f_max`` Hz."""
+    lo = check_value("f_min", f_min, POSITIVE)
+    hi = check_value("f_max", f_max, POSITIVE)
+    if hi <= lo:
+        raise ValueError(f"f_max: must be > f_min (got {hi!r} <= {lo!r})")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise ValueError(f"n: must be a whole number >= 2 (got {n!r})")
+    return np.logspace(math.log10(lo), math.log10(hi), int(n))

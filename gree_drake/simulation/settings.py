@@ -15,6 +15,15 @@ LOGGED = (("encoder_angle", "encoder_rad"),
           ("accelerometer_voltage", "accelerometer_V"),
           ("friction_torque", "friction_torque_Nm"))
 
+#: The loosest accuracy accepted: past it an error-controlled scheme's
+#: results stop meaning anything for a mdeg-level instrument (the paper
+#: scenario's error is already 4e-3 mdeg off a tight reference at 1e-4).
+MAX_ACCURACY = 1e-3
+
+#: Bytes the loggers hold per logged row (11 values and 8 sample times, at
+#: 8 bytes, twice over while a log grows); ``settings.max_log_bytes`` bounds it.
+LOG_BYTES_PER_ROW = 2 * 8 * 19
+
 #: Drake schemes without error control: they run at ``max_step``.
 FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
 
@@ -39,7 +48,9 @@ class SimulationSettings:
     its voltage limit for over 90 % of a window while the integrator needs
     more steps per simulated second than that (a saturated loop chattering at
     the limit: it would crawl to the wall budget) is stopped there, status
-    ``"saturated"`` (``saturation_step_rate: .inf`` never stops); ``fast_path``: run the blocks
+    ``"saturated"`` (``saturation_step_rate: .inf`` never stops);
+    ``max_log_bytes``: a run whose logs would need more memory than this
+    (``duration / log_period`` rows) is refused before it starts; ``fast_path``: run the blocks
     compiled to Drake C++ primitives (:mod:`gree_drake.diagram.compile`; with
     continuous friction the whole loop is one C++ system) instead of the
     Python blocks; the same trajectories to 1e-9 rad (``tests/test_fast.py``).
@@ -56,6 +67,7 @@ class SimulationSettings:
     max_wall_seconds: float = 600.0
     saturation_window: float = 2e-3
     saturation_step_rate: float = 1e6
+    max_log_bytes: float = 8e9
     fast_path: bool = True
 
     def validate(self) -> None:
@@ -69,6 +81,21 @@ class SimulationSettings:
             check_value(f"settings.{name}", getattr(self, name), POSITIVE)
         check_value("settings.saturation_step_rate", self.saturation_step_rate,
                     POSITIVE_OR_INF)
+        check_value("settings.max_log_bytes", self.max_log_bytes, POSITIVE)
+        if self.accuracy > MAX_ACCURACY:
+            raise ValueError(f"settings.accuracy: must be <= {MAX_ACCURACY:g} (got "
+                             f"{self.accuracy:g}); looser results mean nothing at mdeg")
+        if self.log_period > self.duration:
+            raise ValueError(f"settings.log_period: must be <= settings.duration "
+                             f"({self.duration:g} s) (got {self.log_period:g} s): the "
+                             "run would log a single row")
+        rows = self.duration / self.log_period
+        if rows * LOG_BYTES_PER_ROW > self.max_log_bytes:
+            raise ValueError(
+                f"settings.duration: {self.duration:g} s logged every {self.log_period:g} s "
+                f"is {rows:.3g} rows, about {rows * LOG_BYTES_PER_ROW:.3g} bytes of logs, "
+                f"past settings.max_log_bytes ({self.max_log_bytes:.3g}): lengthen "
+                "settings.log_period or shorten the run")
 
     @property
     def error_controlled(self) -> bool:

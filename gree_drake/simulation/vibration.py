@@ -23,6 +23,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import zipfile
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -61,7 +62,12 @@ class VibrationRecord:
         return (float(np.sqrt(np.mean(self.ax ** 2))), float(np.sqrt(np.mean(self.ay ** 2))))
 
 
-def validate_record(t, ax, ay, where="vibration record"):
+def validate_record(t, ax, ay, where="vibration record", lines=None):
+    """Refuse a record that cannot be used, naming ``where`` and the sample:
+    its file line when ``lines`` (one per sample) is given, else its row."""
+    def at(k):
+        return f"line {int(lines[k])}" if lines is not None else f"row {k}"
+
     for name, v in (("time", t), ("ax", ax), ("ay", ay)):
         if v.ndim != 1:
             raise VibrationFileError(f"{where}: column {name!r} must be one-dimensional")
@@ -69,7 +75,7 @@ def validate_record(t, ax, ay, where="vibration record"):
         if bad.any():
             raise VibrationFileError(
                 f"{where}: column {name!r} has a non-finite value (NaN or inf) at "
-                f"row {int(np.argmax(bad))}")
+                f"{at(int(np.argmax(bad)))}")
     if not (len(t) == len(ax) == len(ay)):
         raise VibrationFileError(f"{where}: columns differ in length "
                                  f"({len(t)}, {len(ax)}, {len(ay)})")
@@ -79,8 +85,8 @@ def validate_record(t, ax, ay, where="vibration record"):
     if np.any(d <= 0):
         k = int(np.argmax(d <= 0))
         raise VibrationFileError(
-            f"{where}: time must increase strictly (row {k + 1}: {t[k + 1]!r} after "
-            f"{t[k]!r})")
+            f"{where}: time must increase strictly ({at(k + 1)}: {float(t[k + 1])!r} "
+            f"after {float(t[k])!r})")
 
 
 def _scale(unit: str, where: str) -> float:
@@ -97,44 +103,59 @@ def load_vibration(path, unit: str = "m/s^2") -> VibrationRecord:
     if not os.path.exists(path):
         raise VibrationFileError(f"{path}: no such file")
     if path.endswith(".npz"):
-        try:
-            with np.load(path) as z:
-                missing = [c for c in COLUMNS if c not in z.files]
-                if missing:
-                    raise VibrationFileError(
-                        f"{path}: missing array(s) {', '.join(missing)} (needs "
-                        f"{', '.join(COLUMNS)})")
-                cols = {c: np.asarray(z[c], float) for c in COLUMNS}
-        except VibrationFileError:
-            raise
-        except Exception as e:  # not a zip, bad dtype
-            raise VibrationFileError(f"{path}: not a readable NPZ file ({e})") from None
+        cols, lines = _read_npz(path), None
     else:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
-        if not rows:
+        cols, lines = _read_csv(path)
+    validate_record(cols["time"], cols["ax"], cols["ay"], path, lines)
+    return VibrationRecord(cols["time"], cols["ax"] * scale, cols["ay"] * scale,
+                           source=path)
+
+
+def _read_npz(path):
+    if not zipfile.is_zipfile(path):
+        raise VibrationFileError(f"{path}: not an NPZ archive (numpy.savez writes one: "
+                                 f"a zip of arrays {', '.join(COLUMNS)})")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [c for c in COLUMNS if c not in z.files]
+            if missing:
+                raise VibrationFileError(
+                    f"{path}: missing array(s) {', '.join(missing)} (needs "
+                    f"{', '.join(COLUMNS)})")
+            return {c: np.asarray(z[c], float) for c in COLUMNS}
+    except VibrationFileError:
+        raise
+    except Exception as e:  # a bad member, an object or text dtype
+        raise VibrationFileError(f"{path}: not a readable NPZ archive ({e})") from None
+
+
+def _read_csv(path):
+    """The columns, parsed in one pass (a BOM accepted), and each sample's file line."""
+    values, lines = [], []
+    with open(path, newline="", encoding="utf-8-sig") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header is None:
             raise VibrationFileError(f"{path}: empty file")
-        header = [h.strip() for h in rows[0]]
+        header = [h.strip() for h in header]
         missing = [c for c in COLUMNS if c not in header]
         if missing:
             raise VibrationFileError(
                 f"{path}: missing column(s) {', '.join(missing)} in the header "
                 f"{header} (needs {', '.join(COLUMNS)})")
         idx = [header.index(c) for c in COLUMNS]
-        data = []
-        for i, row in enumerate(rows[1:], start=2):
+        for row in reader:
             if not row or all(not c.strip() for c in row):
                 continue
             try:
-                data.append([float(row[k]) for k in idx])
+                values.extend(float(row[k]) for k in idx)
             except (ValueError, IndexError):
                 raise VibrationFileError(
-                    f"{path}: line {i}: not a number in columns {', '.join(COLUMNS)} "
-                    f"({row})") from None
-        arr = np.array(data, float).reshape(-1, 3)
-        cols = dict(zip(COLUMNS, arr.T))
-    return VibrationRecord(cols["time"], cols["ax"] * scale, cols["ay"] * scale,
-                           source=path)
+                    f"{path}: line {reader.line_num}: not a number in columns "
+                    f"{', '.join(COLUMNS)} ({','.join(row)})") from None
+            lines.append(reader.line_num)
+    arr = np.array(values, float).reshape(-1, 3)
+    return dict(zip(COLUMNS, arr.T)), lines
 
 
 def write_vibration_csv(record: VibrationRecord, path, unit: str = "m/s^2") -> None:

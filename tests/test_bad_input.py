@@ -1,0 +1,72 @@
+"""Bad input refused before any simulation time is spent (part of issue 13)."""
+import numpy as np
+import pytest
+
+from gree_drake import build_gree_diagram
+from gree_drake.analysis import frequency_response, log_grid
+from gree_drake.simulation.settings import SimulationSettings
+from gree_drake.simulation.vibration import VibrationFileError, load_vibration
+
+
+@pytest.mark.parametrize("changes, message", [
+    (dict(duration=0.5, log_period=1.0), "settings.log_period: must be <= settings.duration"),
+    (dict(accuracy=10.0), "settings.accuracy: must be <= 0.001"),
+    (dict(duration=1e12), "settings.duration: 1e+12 s logged every 0.001 s is 1e+15 rows"),
+    (dict(saturation_step_rate=-1.0), "settings.saturation_step_rate: must be > 0"),
+])
+def test_settings_that_would_mean_nothing_are_refused(changes, message):
+    with pytest.raises(ValueError, match=message.replace("+", r"\+")):
+        SimulationSettings(**changes).validate()
+
+
+def test_frequencies_are_checked_before_linearizing():
+    d = build_gree_diagram(fidelity="reduced")
+    for bad in ([1.0, -1.0], [np.nan], [[1.0, 2.0]], "x"):
+        with pytest.raises(ValueError, match="f_hz: must be"):
+            frequency_response(d, bad)
+    for args, name in (((0, 1), "f_min"), ((1, 1), "f_max"), ((1, 10, 1), "n")):
+        with pytest.raises(ValueError, match=f"{name}: must be"):
+            log_grid(*args)
+
+
+def test_a_text_file_named_npz_is_not_an_npz_archive(tmp_path):
+    path = tmp_path / "vib.npz"
+    path.write_text("time,ax,ay\n0,0,0\n")
+    with pytest.raises(VibrationFileError, match="not an NPZ archive"):
+        load_vibration(path)
+
+
+def test_csv_errors_name_the_file_line_in_plain_numbers(tmp_path):
+    path = tmp_path / "vib.csv"
+    path.write_text("\ufefftime,ax,ay\n0.0,0,0\n\n0.05,0,0\n0.05,1,1\n",
+                    encoding="utf-8")                   # line 5 repeats line 4's time
+    with pytest.raises(VibrationFileError) as e:
+        load_vibration(path)
+    text = str(e.value)
+    assert "line 5: 0.05 after 0.05" in text and "np.float64" not in text
+    path.write_text("\ufefftime,ax,ay\n0,0,0\n1,0,0\n", encoding="utf-8")
+    assert load_vibration(path).duration == 1.0          # the BOM is accepted
+    path.write_text("time,ax,ay\n0,0,0\n1,nan,0\n")
+    with pytest.raises(VibrationFileError, match="at line 3"):
+        load_vibration(path)
+
+
+def test_budget_of_the_saturated_physical_scenario_says_so_at_once(capsys):
+    from gree_drake.budget import main
+    assert main(["--scenario", "physical"]) == 3
+    err = capsys.readouterr().err
+    assert "dynamic run stopped" in err and "drive chatters at its voltage limit" in err
+
+
+def test_a_wall_budget_stop_says_so_and_how_far_it_got():
+    from gree_drake.simulation.scenarios import run_scenario, scenario
+    from gree_drake.simulation.settings import SimulationDivergedError
+    sc = scenario("realistic")
+    sc.settings.max_wall_seconds = 0.5
+    with pytest.raises(SimulationDivergedError) as e:
+        run_scenario(sc)
+    assert e.value.reason == "wall_budget"
+    text = str(e.value)
+    assert "wall-clock budget of 0.5 s exceeded at t = " in text
+    assert "unstable" not in text
+    assert e.value.result.summary["simulated_s"] > 0
