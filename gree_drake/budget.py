@@ -13,6 +13,7 @@ from . import plots
 from .errors.budget import error_budget
 from .simulation.scenarios import SCENARIOS, from_yaml, scenario
 from .simulation.settings import SimulationDivergedError
+from .cli import writable_dir
 from .validation import POSITIVE, check_value
 
 
@@ -22,7 +23,8 @@ def main(argv=None) -> int:
         description="Error budget of a GREE scenario: noise, drift, dynamic error and "
                     "calibration residual (1 sigma each, mdeg), their RSS, against the "
                     "DSN requirements (28/8/2 mdeg S/X/Ka).")
-    ap.add_argument("--scenario", default="paper", help=f"one of {', '.join(SCENARIOS)}")
+    ap.add_argument("--scenario", default=None,
+                    help=f"one of {', '.join(SCENARIOS)} (default paper, or the config's name)")
     ap.add_argument("--config", help="a scenario YAML (as for gree_drake.simulate)")
     ap.add_argument("--duration", type=float, help="simulated s of the dynamic run")
     ap.add_argument("--horizon-days", type=float, default=27.0,
@@ -34,7 +36,18 @@ def main(argv=None) -> int:
     ap.add_argument("--plots", help="write noise_spectrum.png and allan.png here")
     a = ap.parse_args(argv)
     try:
-        sc = from_yaml(a.config) if a.config else scenario(a.scenario)
+        if a.config:
+            if not os.path.isfile(a.config):
+                raise ValueError(f"--config: {a.config!r} is not a file")
+            sc = from_yaml(a.config, base=a.scenario)
+        else:
+            sc = scenario(a.scenario or "paper")
+        if a.json and not os.path.isdir(os.path.dirname(os.path.abspath(a.json))):
+            raise ValueError(f"--json: the folder of {a.json!r} does not exist")
+        if a.json and os.path.isdir(a.json):
+            raise ValueError(f"--json: {a.json!r} is a folder, not a file name")
+        if a.plots:
+            writable_dir("--plots", a.plots)
         if a.duration is not None:
             sc.settings.duration = check_value("duration", a.duration, POSITIVE)
         sc.validate()

@@ -19,6 +19,7 @@ from .controllers.lead_pid import design_lead_pid
 from .diagram.build import build_gree_diagram
 from .diagram.render import render_png
 from .params import GreeParams
+from .cli import writable_dir
 from .simulation.scenarios import run_scenario, scenario
 
 BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
@@ -173,6 +174,12 @@ def main(argv=None) -> int:
                     help="also write fig11.png, lever_arm.png, mounting_offset.png, "
                          "fig13_paper.png and (with Graphviz) diagram.png")
     a = ap.parse_args(argv)
+    if a.plots:
+        try:
+            writable_dir("--plots", a.plots)
+        except ValueError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     print(summary_markdown())
     if a.plots:
         for path in write_figures(a.plots):

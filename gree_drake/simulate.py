@@ -18,6 +18,7 @@ import os
 import sys
 
 from . import plots
+from .cli import writable_dir
 from .simulation.outputs import summary_table, write_outputs
 from .simulation.scenarios import SCENARIOS, from_yaml_string, run_scenario, scenario
 from .simulation.settings import SimulationDivergedError
@@ -66,10 +67,14 @@ def scenario_from_args(a):
     if a.vibration:
         sc.vibration.kind, sc.vibration.file = "file", a.vibration
     if a.vibration_unit:
+        if sc.vibration.kind != "file":
+            raise ValueError("--vibration-unit: only with a vibration record (--vibration "
+                             "FILE, or vibration.kind: file in the config)")
         sc.vibration.unit = a.vibration_unit
     sc.validate()
     if sc.vibration.kind == "file":
         load_vibration(sc.vibration.file, sc.vibration.unit)
+    writable_dir("--out", a.out)
     return sc
 
 

@@ -70,3 +70,45 @@ def test_a_wall_budget_stop_says_so_and_how_far_it_got():
     assert "wall-clock budget of 0.5 s exceeded at t = " in text
     assert "unstable" not in text
     assert e.value.result.summary["simulated_s"] > 0
+
+
+def _cli(*args, cwd=None):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=600)
+
+
+@pytest.mark.parametrize("out", ["", "a_file", "a_file/below"])
+def test_simulate_checks_out_before_the_run(tmp_path, out):
+    (tmp_path / "a_file").write_text("x")
+    r = _cli("gree_drake.simulate", "--duration", "0.01", "--out", out, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.startswith("error: --out:") and "Traceback" not in r.stderr
+
+
+def test_config_names_are_checked_and_the_default_base_is_paper(tmp_path):
+    from gree_drake.simulation import scenarios
+    with pytest.raises(ValueError, match="name: unknown scenario 'papr' .one of paper"):
+        scenarios.from_yaml_string("name: papr\n")
+    for text in ("", "settings: {duration: 0.5}\n"):
+        sc = scenarios.from_yaml_string(text)
+        assert sc.name == "paper" and sc.model.fidelity == "reduced"
+    sc = scenarios.from_yaml_string("name: mine\n", base="physical")
+    assert sc.name == "mine" and sc.model.sensor == "physical"
+    with pytest.raises(ValueError, match="vibration.file: given"):
+        scenarios.from_yaml_string("vibration: {kind: none, file: x.csv}\n")
+
+
+def test_vibration_unit_needs_a_record():
+    from gree_drake.simulate import main
+    assert main(["--vibration-unit", "g", "--duration", "0.01"]) == 2
+
+
+def test_budget_and_design_report_check_their_paths(tmp_path):
+    from gree_drake import budget, design_report
+    (tmp_path / "f").write_text("x")
+    assert budget.main(["--config", str(tmp_path / "missing.yaml")]) == 2
+    assert budget.main(["--config", str(tmp_path)]) == 2
+    assert budget.main(["--json", str(tmp_path / "no" / "b.json")]) == 2
+    assert design_report.main(["--plots", str(tmp_path / "f")]) == 2

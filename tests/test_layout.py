@@ -20,7 +20,7 @@ LAYERS = {
     "params": 0.2,
     "blocks": 1, "controllers": 2, "diagram": 3, "analysis": 4, "simulation": 5,
     "errors": 6, "plots": 7, "examples": 8,
-    "simulate": 9, "budget": 9, "design_report": 9, "__init__": 9,
+    "cli": 9, "simulate": 9.1, "budget": 9.1, "design_report": 9.1, "__init__": 9.1,
 }
 MAX_FUNCTION_LINES = 80
 

@@ -111,6 +111,9 @@ class Scenario:
         except ValueError as e:
             raise ValueError(f"track.{str(e).split('elevation.', 1)[-1]}") from None
         check_option("vibration.kind", self.vibration.kind, ("synthetic", "file", "none"))
+        if self.vibration.file and self.vibration.kind != "file":
+            raise ValueError(f"vibration.file: given ({self.vibration.file!r}) but "
+                             f"vibration.kind is {self.vibration.kind!r}; set kind: file")
         if self.vibration.unit not in UNITS:
             raise ValueError(f"vibration.unit: unknown unit {self.vibration.unit!r} "
                              f"(one of {', '.join(UNITS)})")
@@ -233,11 +236,16 @@ def scenario(name: str) -> Scenario:
 
 # ---------------------------------------------------------------- YAML
 def from_yaml_string(text: str, base: str | None = None) -> Scenario:
-    """A scenario from YAML; with ``base`` (a built-in name, or the YAML's own
-    ``name`` if it is one) the YAML's keys override that scenario's."""
+    """A scenario from YAML: its keys override those of the built-in scenario
+    ``base``, else of the one its ``name`` names, else of ``paper``. A
+    ``name`` that is no built-in is refused with the names (a misspelt one
+    would otherwise run the bare defaults)."""
     data = load_yaml_mapping(text, "config")
-    base = base or (data.get("name") if data.get("name") in SCENARIOS else None)
-    merged = _merge(to_plain(scenario(base)), data) if base else data
+    name = data.get("name")
+    if name is not None and name not in SCENARIOS and base is None:
+        raise ValueError(f"name: unknown scenario {name!r} (one of {', '.join(SCENARIOS)}; "
+                         "or give the base with --scenario and any name)")
+    merged = _merge(to_plain(scenario(base or name or "paper")), data)
     s = from_mapping(Scenario, merged, "")
     s.validate()
     return s
