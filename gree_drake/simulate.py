@@ -6,7 +6,8 @@ voltage and current, wall time), ``timeseries.csv`` (SI columns; ``.npz``
 for long runs), ``response.png`` (Fig. 13 style) and ``config.yaml`` (the
 resolved scenario: ``--config`` it to repeat the run). Exit codes: 0 done,
 2 bad input, 3 diverged or saturated (the drive chattering at its limit), 4
-wall-clock budget exceeded (3 and 4 still write what was simulated).
+wall-clock budget exceeded, 130 interrupted (Ctrl-C); 3, 4 and 130 still write
+what was simulated.
 
 The simulation is :mod:`gree_drake.simulation`; this module only reads the
 command line and writes what the run returns.
@@ -25,6 +26,8 @@ from .simulation.settings import SimulationDivergedError
 from .simulation.vibration import UNITS, load_vibration
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_WALL_BUDGET = 0, 2, 3, 4
+EXIT_INTERRUPTED = 130
+EXIT_CODES = {"wall_budget": EXIT_WALL_BUDGET, "interrupted": EXIT_INTERRUPTED}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -33,8 +36,8 @@ def _parser() -> argparse.ArgumentParser:
         description="Simulate the GREE on an antenna (the report's Section IV) and "
                     "report how well it reads elevation. Exit codes: 0 done, 2 bad "
                     "input, 3 diverged or saturated (the drive chattering at its "
-                    "limit), 4 wall-clock budget exceeded (3 and 4 still write what "
-                    "was simulated).")
+                    "limit), 4 wall-clock budget exceeded, 130 interrupted (3, 4 and "
+                    "130 still write what was simulated).")
     ap.add_argument("--scenario", choices=tuple(SCENARIOS), default=None,
                     help="built-in scenario (default: paper, or the config's name)")
     ap.add_argument("--config", metavar="FILE.yaml",
@@ -91,7 +94,7 @@ def main(argv=None) -> int:
     except SimulationDivergedError as e:
         result = e.result
         print(f"error: {e}", file=sys.stderr)
-        code = EXIT_WALL_BUDGET if e.reason == "wall_budget" else EXIT_DIVERGED  # or saturated
+        code = EXIT_CODES.get(e.reason, EXIT_DIVERGED)     # diverged or saturated: 3
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

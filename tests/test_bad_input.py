@@ -112,3 +112,26 @@ def test_budget_and_design_report_check_their_paths(tmp_path):
     assert budget.main(["--config", str(tmp_path)]) == 2
     assert budget.main(["--json", str(tmp_path / "no" / "b.json")]) == 2
     assert design_report.main(["--plots", str(tmp_path / "f")]) == 2
+
+
+def test_ctrl_c_writes_what_was_simulated_and_exits_130(tmp_path):
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "run"
+    p = subprocess.Popen([sys.executable, "-m", "gree_drake.simulate", "--duration", "300",
+                          "--out", str(out), "--quiet"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    deadline = time.monotonic() + 120
+    while not out.exists() and time.monotonic() < deadline:     # --out is made first
+        time.sleep(0.2)
+    time.sleep(4.0)                                              # into the run
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted (SIGINT) at t = " in stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and 0 < s["simulated_s"] < 300
+    assert (out / "timeseries.csv").exists() and (out / "response.png").exists()

@@ -73,6 +73,8 @@ def simulate(params: GreeParams | None = None, controller=None,
     except RuntimeError as e:
         m = re.search(r'failed with message: "(.*)"', str(e), re.S)
         failure = m.group(1) if m else str(e)
+    except KeyboardInterrupt:        # Ctrl-C: keep what was simulated
+        failure = f"{Monitor.INTERRUPTED} at t = {sim.get_context().get_time():.6g} s"
     finally:
         monitor.close()
     result = run.result(sim, failure, time.monotonic() - wall0, p, opts, elev, st, ctrl)
@@ -164,6 +166,8 @@ def _status(failure) -> str:
         return "ok"
     if "wall-clock" in failure:
         return "wall_budget"
+    if Monitor.INTERRUPTED in failure:
+        return "interrupted"
     return "saturated" if Monitor.SATURATED in failure else "diverged"
 
 
@@ -198,6 +202,7 @@ class Monitor:
     """
 
     SATURATED = "drive chatters at its voltage limit"
+    INTERRUPTED = "interrupted (SIGINT)"
 
     def __init__(self, diagram, gree, settings: SimulationSettings, wall0: float,
                  progress=None, voltage_limit: float = math.inf):

@@ -116,7 +116,7 @@ class SimulationDivergedError(RuntimeError):
     """The closed loop left its bounds, produced a non-finite state, or ran
     past its wall-clock budget, or chattered at its drive limit. ``result``
     holds what was simulated until then; ``reason`` is ``"diverged"``,
-    ``"wall_budget"`` or ``"saturated"``."""
+    ``"wall_budget"``, ``"saturated"`` or ``"interrupted"`` (Ctrl-C)."""
 
     def __init__(self, message, result=None, reason="diverged"):
         super().__init__(message)
