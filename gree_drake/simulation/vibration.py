@@ -131,6 +131,14 @@ def _read_npz(path):
 
 def _read_csv(path):
     """The columns, parsed in one pass (a BOM accepted), and each sample's file line."""
+    try:
+        return _parse_csv(path)
+    except UnicodeDecodeError as e:
+        raise VibrationFileError(f"{path}: not UTF-8 text (byte {e.start}): a CSV record "
+                                 "is text with a header time,ax,ay") from None
+
+
+def _parse_csv(path):
     values, lines = [], []
     with open(path, newline="", encoding="utf-8-sig") as f:
         reader = csv.reader(f)
