@@ -23,7 +23,7 @@ from .cli import writable_dir
 from .simulation.outputs import summary_table, write_outputs
 from .simulation.scenarios import SCENARIOS, from_yaml_string, run_scenario, scenario
 from .simulation.settings import SimulationDivergedError
-from .simulation.vibration import UNITS, load_vibration
+from .simulation.vibration import UNITS
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_WALL_BUDGET = 0, 2, 3, 4
 EXIT_INTERRUPTED = 130
@@ -76,7 +76,7 @@ def scenario_from_args(a):
         sc.vibration.unit = a.vibration_unit
     sc.validate()
     if sc.vibration.kind == "file":
-        load_vibration(sc.vibration.file, sc.vibration.unit)
+        sc.vibration_record()            # readable, and covering the run
     writable_dir("--out", a.out)
     return sc
 

@@ -135,3 +135,37 @@ def test_ctrl_c_writes_what_was_simulated_and_exits_130(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted" and 0 < s["simulated_s"] < 300
     assert (out / "timeseries.csv").exists() and (out / "response.png").exists()
+
+
+def test_a_record_that_does_not_cover_the_run_is_refused(tmp_path):
+    from gree_drake.simulate import main
+    for name, rows in (("late.csv", "100,0,0\n100.01,0,0\n"),     # starts at 100 s
+                       ("short.csv", "0,0,0\n0.01,0,0\n"),        # lasts 10 ms
+                       ("ms.csv", "0,0,0\n2,0,0\n")):             # 2 "s": ms?
+        path = tmp_path / name
+        path.write_text("time,ax,ay\n" + rows)
+        code = main(["--vibration", str(path), "--duration", "3", "--out",
+                     str(tmp_path / "o")])
+        assert code == 2, name
+
+
+def test_an_embedded_diverging_gree_is_stopped_by_the_attached_monitor():
+    """The report's PID on the full model, in a user's plain Simulator: the
+    monitor stops it at its error bound instead of running on to hundreds of rad."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+    from gree_drake.simulation.run import attach_monitor
+
+    b = DiagramBuilder()
+    gree = b.AddNamedSystem("gree", build_gree_diagram(fidelity="full"))
+    b.Connect(b.AddSystem(ConstantVectorSource([0.7, 0.0, 0.0])).get_output_port(),
+              gree.GetInputPort("elevation"))
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0.0])).get_output_port(),
+              gree.GetInputPort("base_vibration"))
+    sim = Simulator(b.Build())
+    attach_monitor(sim, gree, SimulationSettings(error_bound=0.01))
+    with pytest.raises(RuntimeError, match="exceeds the bound"):     # current or error
+        sim.AdvanceTo(0.1)
+    t = sim.get_context().get_time()
+    assert 0 < t < 0.1

@@ -150,7 +150,9 @@ class _Assembly:
             "peak_motor_voltage_V": _peak(signals["motor_voltage"]),
             "peak_motor_current_A": _peak(signals["motor_current"]),
             "vibration": None if self.vibration is None else {
-                "source": self.vibration.source, "rms_m_s2": list(self.vibration.rms())},
+                "source": self.vibration.source,
+                "rms_m_s2": [_rms(signals["vibration_ax"]), _rms(signals["vibration_ay"])],
+                "rms_of": "the applied vibration, over the logged run"},
             "friction_reversals": reversals,
             "integrator_steps": int(integ.get_num_steps_taken()),
             "derivative_evaluations": int(integ.get_num_derivative_evaluations()),
@@ -266,6 +268,21 @@ class Monitor:
     def close(self):
         if self.progress is not None:
             self.progress.close()
+
+
+def attach_monitor(simulator, gree, settings: SimulationSettings | None = None,
+                   voltage_limit: float = float("inf")) -> "Monitor":
+    """Put :class:`Monitor` on a user's ``simulator``, watching the GREE
+    subsystem ``gree`` of its diagram with ``settings``' bounds and wall
+    budget (the wall clock starts now). A run it stops raises ``RuntimeError``
+    from ``AdvanceTo`` with the reason; the logs up to there stay in the
+    context. Returns the monitor."""
+    st = SimulationSettings() if settings is None else settings
+    st.validate()
+    monitor = Monitor(simulator.get_system(), gree, st, time.monotonic(),
+                      voltage_limit=voltage_limit)
+    simulator.set_monitor(monitor)
+    return monitor
 
 
 def _peak(x) -> float | None:

@@ -135,6 +135,12 @@ class Scenario:
             rec = v.synthetic.record(st.duration + 2 * st.log_period)
         elif v.kind == "file":
             rec = load_vibration(v.file, v.unit)
+            if rec.t[0] > 0.0 or rec.t[-1] < st.duration:
+                raise ValueError(
+                    f"vibration.file: {v.file} covers t = {float(rec.t[0]):g} to "
+                    f"{float(rec.t[-1]):g} s, but the run needs 0 to {st.duration:g} s "
+                    "(times are in seconds from the run's start; a record that does "
+                    "not cover the run would be held at its end samples)")
         else:
             return None
         if v.fade_in_time > 0:
