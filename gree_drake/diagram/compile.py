@@ -10,8 +10,11 @@ and the same per-port direct feedthrough:
 - a smooth nonlinear block (the rotor with continuous friction, the mount
   kinematics of Eq. 5, the compensator) becomes ``SymbolicVectorSystem`` blocks
   from its own conversion to ``symbolic.Expression`` (:func:`symbolic_form`);
-- a block with discrete state (the hybrid friction's rotor: reversal memory
-  and witness events) stays Python.
+- a block with discrete state stays Python: the hybrid friction's rotor is
+  therefore built with its reversal memory as an input, which a small Python
+  :class:`gree_drake.blocks.friction.ReversalMemory` feeds
+  (:func:`gree_drake.diagram.build.build_gree_diagram`), so only the memory's
+  witness and resets run in Python.
 
 Nothing is assumed: each compiled block is compared with its Python block
 at random states and inputs (:func:`is_linear`, :func:`agrees`, 1e-9
@@ -391,7 +394,7 @@ def monolithic(diagram, name: str | None = None):
     :func:`gree_drake.simulation.run.simulate`): every output is then declared to
     depend on every input, so do not close a loop around it from an output
     to an input without a state in between. Returns ``diagram`` itself if
-    any block has no symbolic form (the hybrid friction's rotor) or the two
+    any block has no symbolic form (discrete state: the hybrid friction's memory) or the two
     disagree at random points."""
     try:
         x, us, f, gs = symbolic_form(diagram)
