@@ -13,7 +13,7 @@ from . import plots
 from .errors.budget import error_budget
 from .simulation.scenarios import SCENARIOS, from_yaml, scenario
 from .simulation.settings import SimulationDivergedError
-from .cli import writable_dir
+from .cli import exit_code, writable_dir
 from .validation import POSITIVE, check_value
 
 
@@ -54,10 +54,10 @@ def main(argv=None) -> int:
         b = error_budget(sc, a.horizon_days, a.readout_hz or None, k_sigma=a.k_sigma)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
-        return 2
+        return exit_code("bad_input")
     except SimulationDivergedError as e:      # the dynamic run: no budget without it
         print(f"error: the budget's dynamic run stopped: {e}", file=sys.stderr)
-        return 4 if e.reason == "wall_budget" else 3
+        return exit_code(e.reason)
     print(b.table())
     if a.json:
         with open(a.json, "w", encoding="utf-8") as f:

@@ -1,7 +1,16 @@
-"""What the command modules share: checks of their paths before anything runs."""
+"""What the command modules share: their exit codes and their path checks."""
 from __future__ import annotations
 
 import os
+
+#: Exit codes of the commands, by a run's status (README, "Exit codes").
+EXIT_CODES = {"ok": 0, "bad_input": 2, "diverged": 3, "saturated": 3,
+              "wall_budget": 4, "interrupted": 130}
+
+
+def exit_code(status: str) -> int:
+    """The exit code of a run that ended with ``status``."""
+    return EXIT_CODES[status]
 
 
 def writable_dir(option: str, path: str) -> str:

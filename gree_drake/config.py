@@ -13,6 +13,8 @@ from __future__ import annotations
 import dataclasses
 import typing
 
+import yaml
+
 from .validation import REAL, check_value
 
 
@@ -32,11 +34,33 @@ def yaml_number(value):
     return value
 
 
+class _DuplicateKeyCheck(yaml.SafeLoader):
+    """A YAML loader that refuses a key given twice in one mapping (YAML
+    parsers keep the last one silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        first = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            line = key_node.start_mark.line + 1
+            if key in first:
+                raise ValueError(f"{key}: given twice (lines {first[key]} and {line})")
+            first[key] = line
+        return super().construct_mapping(node, deep)
+
+
 def load_yaml_mapping(text: str, where: str) -> dict:
     """The YAML document ``text`` as a dict ({} when empty); ``where`` names
-    it in the error for malformed YAML or a document that is not a mapping."""
+    it in the error for malformed YAML, a key given twice, or a document that
+    is not a mapping."""
     from pydrake.common.yaml import yaml_load
 
+    try:
+        yaml.load(text, Loader=_DuplicateKeyCheck)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
+    except yaml.YAMLError:
+        pass                             # malformed: reported below, by Drake's loader
     try:
         data = yaml_load(data=text) if text.strip() else {}
     except Exception as e:  # malformed YAML

@@ -19,7 +19,7 @@ from .controllers.lead_pid import design_lead_pid
 from .diagram.build import build_gree_diagram
 from .diagram.render import render_png
 from .params import GreeParams
-from .cli import writable_dir
+from .cli import exit_code, writable_dir
 from .simulation.scenarios import run_scenario, scenario
 
 BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
@@ -179,7 +179,7 @@ def main(argv=None) -> int:
             writable_dir("--plots", a.plots)
         except ValueError as e:
             print(f"error: {e}", file=sys.stderr)
-            return 2
+            return exit_code("bad_input")
     print(summary_markdown())
     if a.plots:
         for path in write_figures(a.plots):

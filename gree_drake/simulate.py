@@ -19,15 +19,14 @@ import os
 import sys
 
 from . import plots
-from .cli import writable_dir
+from .cli import exit_code, writable_dir
 from .simulation.outputs import summary_table, write_outputs
 from .simulation.scenarios import SCENARIOS, from_yaml_string, run_scenario, scenario
 from .simulation.settings import SimulationDivergedError
 from .simulation.vibration import UNITS
 
-EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_WALL_BUDGET = 0, 2, 3, 4
-EXIT_INTERRUPTED = 130
-EXIT_CODES = {"wall_budget": EXIT_WALL_BUDGET, "interrupted": EXIT_INTERRUPTED}
+EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_WALL_BUDGET, EXIT_INTERRUPTED = (
+    exit_code(s) for s in ("ok", "bad_input", "diverged", "wall_budget", "interrupted"))
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -94,7 +93,7 @@ def main(argv=None) -> int:
     except SimulationDivergedError as e:
         result = e.result
         print(f"error: {e}", file=sys.stderr)
-        code = EXIT_CODES.get(e.reason, EXIT_DIVERGED)     # diverged or saturated: 3
+        code = exit_code(e.reason)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -169,3 +169,12 @@ def test_an_embedded_diverging_gree_is_stopped_by_the_attached_monitor():
         sim.AdvanceTo(0.1)
     t = sim.get_context().get_time()
     assert 0 < t < 0.1
+
+
+def test_a_key_given_twice_is_refused():
+    from gree_drake import GreeParams
+    from gree_drake.simulation import scenarios
+    with pytest.raises(ValueError, match=r"config: duration: given twice \(lines 2 and 3\)"):
+        scenarios.from_yaml_string("settings:\n  duration: 1\n  duration: 2\n")
+    with pytest.raises(ValueError, match="GREE parameters: motor: given twice"):
+        GreeParams.from_yaml_string("motor: {R: 1}\nmotor: {R: 2}\n")
