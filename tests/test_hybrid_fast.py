@@ -56,9 +56,10 @@ def test_every_fast_mode_runs_the_memory_in_python_only(fast):
     d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid", fast=fast)
     ctx = d.CreateDefaultContext()
     assert ctx.num_discrete_state_groups() == 1          # the reversal memory
-    names = [d.GetSubsystemByName(n).__class__.__name__ for n in
-             ("reversal_memory",)]
-    assert names[0].startswith("ReversalMemory")
+    memory = d.GetSubsystemByName("reversal_memory")          # the one Python block
+    assert type(memory).__name__.startswith("BearingFriction")
+    out = memory.GetOutputPort("memory").get_index()
+    assert not memory.HasDirectFeedthrough(0, out)        # its output is its state
 
 
 def _embedded(accuracy=None, duration=0.2):
@@ -106,3 +107,35 @@ def test_the_readme_embedding_example_runs():
     assert sim.get_context().get_time() == pytest.approx(0.2)
     ctx = gree.GetMyContextFromRoot(sim.get_context())
     assert gree.GetOutputPort("friction_reversals").Eval(ctx)[0] >= 4
+
+
+def test_memory_homes_and_fast_modes_are_checked():
+    from gree_drake.blocks.rotor import Rotor
+    with pytest.raises(ValueError, match="friction_memory: 'input' is for friction='hybrid'"):
+        Rotor(GreeParams(), friction="dahl", friction_memory="input")
+    with pytest.raises(ValueError, match="friction_memory: unknown option"):
+        Rotor(GreeParams(), friction="hybrid", friction_memory="disk")
+    with pytest.raises(ValueError, match="fast: unknown option 'fastest'"):
+        build_gree_diagram(GreeParams(), fast="fastest")
+
+
+def test_monolithic_falls_back_with_a_warning_for_a_controller_without_symbolic_form():
+    from pydrake.systems.framework import LeafSystem
+    from gree_drake.controllers.pid import declare_controller_ports
+    from gree_drake.diagram.compile import PythonFallbackWarning
+
+    class Proportional(LeafSystem):             # no scalar conversion: no symbolic form
+        def __init__(self):
+            LeafSystem.__init__(self)
+            self.DeclareContinuousState(1)
+            self.y, _ = declare_controller_ports(self, self._calc)
+
+        def _calc(self, context, output):
+            output.SetAtIndex(0, -200.0 * self.y.Eval(context)[0])
+
+    with pytest.warns(PythonFallbackWarning, match="no monolithic form"):
+        d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid",
+                               controller=Proportional(), fast="monolithic")
+    assert d.HasOutputPort("friction_reversals")
+    assert d.HasSubsystemNamed("reversal_memory")              # still beside its memory
+    assert d.GetSubsystemByName("gree_continuous").HasSubsystemNamed("controller")

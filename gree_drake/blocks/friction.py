@@ -310,9 +310,16 @@ def BearingFriction_(T):
             output_ports:
             - torque
             - reversals (hybrid only)
+            - memory (hybrid only)
 
         Ports (SI): ``motion`` ``[beta, beta']`` (rad, rad/s); ``torque`` T
-        (N m); ``reversals`` the count of reversals so far.
+        (N m); ``reversals`` the count of reversals so far; ``memory`` the
+        hybrid model's :data:`FrictionMemory`, its discrete state as it is
+        (nothing flows through it). Beside a rotor built with
+        ``friction_memory="input"`` it is the reversal memory that lets the
+        rotor's continuous part compile to C++ while Python runs only for the
+        witness and at reversals
+        (:func:`gree_drake.diagram.build.build_gree_diagram`, ``fast=True``).
         """
 
         def _construct(self, params=None, friction: str = "hybrid",
@@ -335,6 +342,7 @@ def BearingFriction_(T):
                 self.DeclareVectorOutputPort(
                     "reversals", 1, self._calc_reversals,
                     prerequisites_of_calc={self.xd_ticket()})
+                self.DeclareStateOutputPort("memory", self._mem)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._params, other._kind, converter=converter)
@@ -377,63 +385,6 @@ def BearingFriction_(T):
 
 BearingFriction = BearingFriction_[None]
 
-
-@TemplateSystem.define("ReversalMemory_")
-def ReversalMemory_(T):
-
-    class Impl(LeafSystem_[T]):
-        """The hybrid friction's reversal memory (Eq. 8), alone: bearing motion in, memory out.
-
-        Discrete state the :data:`FrictionMemory` ``[beta_rev, T0, s, count]``,
-        reset by a witness on the relative rate (:class:`HybridDahlFriction`)
-        and output as it is, so nothing flows through it. Beside a rotor built
-        with ``friction_memory="input"`` it lets the rotor's continuous part
-        compile to C++ while Python runs only for the witness and at
-        reversals (:func:`gree_drake.diagram.build.build_gree_diagram`,
-        ``fast=True``).
-
-        .. pydrake_system::
-
-            name: ReversalMemory
-            input_ports:
-            - motion
-            output_ports:
-            - memory
-
-        Ports (SI): ``motion`` ``[beta, beta']`` (rad, rad/s); ``memory``
-        ``[beta_rev, T0, s, count]`` (rad, N m, 1, 1).
-
-        Parameters: ``params.friction`` ``Tc`` N m, ``tau_c`` rad,
-        ``initial_torque`` N m, ``reversal_rate_deadband`` rad/s.
-        """
-
-        def _construct(self, params=None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self._params = resolve_params(params)
-            self._model = make_friction("hybrid", self._params)
-            self._in = self.DeclareVectorInputPort("motion", 2)
-            self._mem, self._witnesses = declare_friction_events(
-                self, T, self._model, self._motion, slice(0, 0))
-            self.DeclareStateOutputPort("memory", self._mem)
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._params, converter=converter)
-
-        @property
-        def model(self):
-            return self._model
-
-        def _motion(self, context):
-            m = self._in.Eval(context)
-            return m[0], m[1]
-
-        def DoGetWitnessFunctions(self, context):
-            return witnesses_with_accuracy(context, self._witnesses, self.get_name())
-
-    return Impl
-
-
-ReversalMemory = ReversalMemory_[None]
 
 
 def hysteresis_loop(params=None, amplitude: float = 4e-3, friction: str = "hybrid",

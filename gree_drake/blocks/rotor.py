@@ -33,7 +33,7 @@ from .friction import (FrictionMemory, declare_friction_events, make_friction,
 SENSOR_MODELS = ("ideal", "physical")
 ROTOR_MODELS = ("one_body", "two_body")
 #: Where the hybrid friction's reversal memory lives: the rotor's own
-#: discrete state, or an input (fed by a ``ReversalMemory`` block).
+#: discrete state, or an input (fed by a hybrid ``BearingFriction``'s ``memory``).
 MEMORY_HOMES = ("state", "input")
 
 
@@ -221,7 +221,7 @@ def Rotor_(T):
         ``friction_memory`` the hybrid friction's memory
         (:data:`gree_drake.blocks.friction.FrictionMemory`), when
         ``friction_memory="input"`` moves it out of the rotor's discrete state
-        (to a :class:`gree_drake.blocks.friction.ReversalMemory`); ``state``
+        (to a hybrid :class:`gree_drake.blocks.friction.BearingFriction`); ``state``
         :func:`rotor_state_view`; ``encoder_angle`` beta (rad);
         ``elevation_error`` theta1 (rad); ``sensed_tilt`` u (rad) and its rate
         (rad/s); ``friction_torque`` T_f (N m); ``relative_speed`` ``theta1' -

@@ -56,7 +56,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
 
 from ..blocks.accelerometer import Accelerometer
-from ..blocks.friction import FRICTION_MODELS, ReversalMemory
+from ..blocks.friction import FRICTION_MODELS, BearingFriction
 from ..blocks.motor import Motor
 from ..blocks.mount import MountKinematics
 from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
@@ -183,14 +183,15 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     every block to Drake C++ primitives from the Python block itself
     (:func:`gree_drake.diagram.compile.compiled`), the hybrid friction's
     rotor with its reversal memory moved to a
-    :class:`gree_drake.blocks.friction.ReversalMemory` (Python, run only for
+    :class:`gree_drake.blocks.friction.BearingFriction` (Python, run only for
     its witness and at reversals); ``"monolithic"`` makes the whole
     continuous loop one C++ ``SymbolicVectorSystem``
     (:func:`gree_drake.diagram.compile.monolithic`) beside that memory. The
     monolithic GREE declares every output to depend on every input: close no
     loop around it from an output to an input without a state between (the
-    antenna servo's filter is one). Simulation only: linearize the plain
-    blocks.
+    antenna servo's filter is one); if a block has no symbolic form (a
+    user's controller), it warns and runs the blocks as they are, still
+    beside the memory. Simulation only: linearize the plain blocks.
 
     Subsystems are named ``rotor``, ``motor``, ``accelerometer``,
     ``controller``, ``mount`` (and ``compensator``).
@@ -211,13 +212,9 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
         inner = _build(p, compile_blocks=False, memory="external" if hybrid else "state",
                        **wiring)
         core = monolithic(inner, name)
-        if core is inner:
-            warnings.warn(f"{name}: no monolithic form; the blocks run compiled one by one",
+        if core is inner:     # a block without symbolic form (the user's controller)
+            warnings.warn(f"{name}: no monolithic form; its blocks run as they are",
                           PythonFallbackWarning, stacklevel=2)
-            return build_gree_diagram(p, gains, opts, controller=controller,
-                                      break_loop=break_loop,
-                                      estimator_params=estimator_params,
-                                      noise_input=noise_input, fast=True, name=name)
         diagram = _with_reversal_memory(core, p) if hybrid else core
     else:
         diagram = _build(p, compile_blocks=bool(fast),
@@ -229,7 +226,7 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
 def _build(p, opts, controller, estimator_params, break_loop, noise_input,
            compile_blocks, memory):
     """The GREE diagram; ``memory``: where the hybrid friction's memory lives:
-    ``"state"`` (the rotor's), ``"block"`` (a ReversalMemory beside it) or
+    ``"state"`` (the rotor's), ``"block"`` (a hybrid BearingFriction beside it) or
     ``"external"`` (exported: input ``friction_memory``, output
     ``bearing_motion`` ``[beta, beta']``, for :func:`_with_reversal_memory`)."""
     b = DiagramBuilder()
@@ -245,13 +242,14 @@ def _build(p, opts, controller, estimator_params, break_loop, noise_input,
 
 
 def _with_reversal_memory(core, p):
-    """``core`` (a GREE with its memory exported) closed around a ReversalMemory:
+    """``core`` (a GREE with its memory exported) closed around its reversal memory
+    (a hybrid BearingFriction):
     the same ports as the GREE diagram."""
     b = DiagramBuilder()
     gree = b.AddNamedSystem("gree_continuous", core)
-    memory = b.AddNamedSystem("reversal_memory", ReversalMemory(p))
-    b.Connect(gree.GetOutputPort("bearing_motion"), memory.get_input_port())
-    b.Connect(memory.get_output_port(), gree.GetInputPort("friction_memory"))
+    memory = b.AddNamedSystem("reversal_memory", BearingFriction(p, "hybrid"))
+    b.Connect(gree.GetOutputPort("bearing_motion"), memory.GetInputPort("motion"))
+    b.Connect(memory.GetOutputPort("memory"), gree.GetInputPort("friction_memory"))
     for i in range(gree.num_input_ports()):
         port = gree.get_input_port(i)
         if port.get_name() != "friction_memory":
@@ -276,8 +274,8 @@ def _wire_memory(b, blk, external):
         b.ExportInput(rotor.GetInputPort("friction_memory"), "friction_memory")
         b.ExportOutput(motion.get_output_port(), "bearing_motion")
         return
-    b.Connect(motion.get_output_port(), blk["reversal_memory"].get_input_port())
-    b.Connect(blk["reversal_memory"].get_output_port(),
+    b.Connect(motion.get_output_port(), blk["reversal_memory"].GetInputPort("motion"))
+    b.Connect(blk["reversal_memory"].GetOutputPort("memory"),
               rotor.GetInputPort("friction_memory"))
 
 
@@ -308,7 +306,8 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, memory) -> dict:
             system = compiled(system)
         added[key] = b.AddNamedSystem(key, system)
     if memory == "block":
-        added["reversal_memory"] = b.AddNamedSystem("reversal_memory", ReversalMemory(p))
+        added["reversal_memory"] = b.AddNamedSystem("reversal_memory",
+                                                    BearingFriction(p, "hybrid"))
     return added
 
 

@@ -185,8 +185,8 @@ def _physical() -> Scenario:
         "the drive amplifier saturates at +/-48 V (the report gives no limit; an "
         "assumption: a common servo rail)",
         "vibration is the synthetic default (Fig. 12's record is not published)",
-        "slow to simulate: the stiff loop takes very small steps; the run reports "
-        "what it reached when its wall budget ends",
+        "the 48 V drive cannot follow this jitter: it sits at its limit and "
+        "chatters, and the run stops after one saturation window, saying so",
     ]
     s.params.motor.voltage_limit = 48.0
     s.model = ModelOptions(fidelity="full", sensor="physical", friction="hybrid",
