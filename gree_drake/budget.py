@@ -12,19 +12,19 @@ import sys
 from . import plots
 from .errors.budget import error_budget
 from .simulation.scenarios import SCENARIOS, from_yaml, scenario
-from .simulation.settings import SimulationDivergedError
-from .cli import exit_code, writable_dir
-from .validation import POSITIVE, check_value
+from .cli import readable_file, run_command, writable_dir, writable_file
+from .validation import NONNEGATIVE, POSITIVE, check_value
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m gree_drake.budget",
         description="Error budget of a GREE scenario: noise, drift, dynamic error and "
                     "calibration residual (1 sigma each, mdeg), their RSS, against the "
-                    "DSN requirements (28/8/2 mdeg S/X/Ka).")
-    ap.add_argument("--scenario", default=None,
-                    help=f"one of {', '.join(SCENARIOS)} (default paper, or the config's name)")
+                    "DSN requirements (28/8/2 mdeg S/X/Ka). Exit codes as for "
+                    "gree_drake.simulate.")
+    ap.add_argument("--scenario", choices=tuple(SCENARIOS), default=None,
+                    help="built-in scenario (default paper, or the config's name)")
     ap.add_argument("--config", help="a scenario YAML (as for gree_drake.simulate)")
     ap.add_argument("--duration", type=float, help="simulated s of the dynamic run")
     ap.add_argument("--horizon-days", type=float, default=27.0,
@@ -34,30 +34,31 @@ def main(argv=None) -> int:
     ap.add_argument("--k-sigma", type=float, default=3.0)
     ap.add_argument("--json", help="write the budget as JSON here")
     ap.add_argument("--plots", help="write noise_spectrum.png and allan.png here")
-    a = ap.parse_args(argv)
-    try:
-        if a.config:
-            if not os.path.isfile(a.config):
-                raise ValueError(f"--config: {a.config!r} is not a file")
-            sc = from_yaml(a.config, base=a.scenario)
-        else:
-            sc = scenario(a.scenario or "paper")
-        if a.json and not os.path.isdir(os.path.dirname(os.path.abspath(a.json))):
-            raise ValueError(f"--json: the folder of {a.json!r} does not exist")
-        if a.json and os.path.isdir(a.json):
-            raise ValueError(f"--json: {a.json!r} is a folder, not a file name")
-        if a.plots:
-            writable_dir("--plots", a.plots)
-        if a.duration is not None:
-            sc.settings.duration = check_value("duration", a.duration, POSITIVE)
-        sc.validate()
-        b = error_budget(sc, a.horizon_days, a.readout_hz or None, k_sigma=a.k_sigma)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return exit_code("bad_input")
-    except SimulationDivergedError as e:      # the dynamic run: no budget without it
-        print(f"error: the budget's dynamic run stopped: {e}", file=sys.stderr)
-        return exit_code(e.reason)
+    return ap
+
+
+def _checked(a):
+    """The scenario, every argument and path checked before anything runs."""
+    if a.config:
+        sc = from_yaml(readable_file("--config", a.config), base=a.scenario)
+    else:
+        sc = scenario(a.scenario or "paper")
+    if a.json:
+        writable_file("--json", a.json)
+    if a.plots:
+        writable_dir("--plots", a.plots)
+    if a.duration is not None:
+        sc.settings.duration = check_value("duration", a.duration, POSITIVE)
+    check_value("--readout-hz", a.readout_hz, NONNEGATIVE)   # 0: raw
+    check_value("--horizon-days", a.horizon_days, POSITIVE)
+    check_value("--k-sigma", a.k_sigma, POSITIVE)
+    sc.validate()
+    return sc
+
+
+def _run(a) -> int:
+    sc = _checked(a)
+    b = error_budget(sc, a.horizon_days, a.readout_hz or None, k_sigma=a.k_sigma)
     print(b.table())
     if a.json:
         with open(a.json, "w", encoding="utf-8") as f:
@@ -68,6 +69,12 @@ def main(argv=None) -> int:
                   plots.allan(os.path.join(a.plots, "allan.png"))):
             print(f"wrote {p}")
     return 0
+
+
+def main(argv=None) -> int:
+    # the dynamic run stopping leaves no budget: nothing is written then
+    return run_command(_run, _parser().parse_args(argv),
+                       stopped="the budget's dynamic run stopped: ")
 
 
 if __name__ == "__main__":

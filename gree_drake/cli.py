@@ -1,16 +1,63 @@
-"""What the command modules share: their exit codes and their path checks."""
+"""What the command modules share: their exit codes, their path checks, and
+the one place that turns what a command raises into its exit code."""
 from __future__ import annotations
 
 import os
+import sys
+import traceback
 
-#: Exit codes of the commands, by a run's status (README, "Exit codes").
-EXIT_CODES = {"ok": 0, "bad_input": 2, "diverged": 3, "saturated": 3,
-              "wall_budget": 4, "interrupted": 130}
+from .simulation.settings import SimulationDivergedError
+
+#: Exit codes of the commands, by a run's status (README, "Exit codes"). 1 is
+#: an internal error (a bug: please report it with ``GREE_DRAKE_TRACEBACK=1``).
+EXIT_CODES = {"ok": 0, "internal_error": 1, "bad_input": 2, "diverged": 3,
+              "saturated": 3, "wall_budget": 4, "interrupted": 130}
+
+#: Set to 1 in the environment for the traceback of an internal error.
+TRACEBACK_ENV = "GREE_DRAKE_TRACEBACK"
 
 
 def exit_code(status: str) -> int:
     """The exit code of a run that ended with ``status``."""
     return EXIT_CODES[status]
+
+
+def run_command(body, args, *, stopped="") -> int:
+    """``body(args)``'s exit code: its return value (0 if ``None``), else what
+    it raised, as one line on stderr and no traceback.
+
+    ``ValueError`` / ``OSError`` (bad input: a value, a file, a path) -> 2;
+    ``SimulationDivergedError`` -> its reason's code (3 diverged or saturated,
+    4 wall budget, 130 interrupted); Ctrl-C -> 130; anything else is a bug ->
+    1, with the traceback when ``GREE_DRAKE_TRACEBACK=1``. ``stopped`` prefixes
+    the message of a stopped run (for a command whose run is only a part).
+    Outputs of a stopped run are the body's to write before it re-raises."""
+    try:
+        code = body(args)
+        return exit_code("ok") if code is None else code
+    except SimulationDivergedError as e:
+        print(f"error: {stopped}{e}", file=sys.stderr)
+        return exit_code(e.reason)
+    except (ValueError, OSError) as e:
+        print(f"error: {_plain(e)}", file=sys.stderr)
+        return exit_code("bad_input")
+    except KeyboardInterrupt:
+        print("interrupted (Ctrl-C)", file=sys.stderr)
+        return exit_code("interrupted")
+    except Exception as e:                       # noqa: BLE001 -- the last resort
+        if os.environ.get(TRACEBACK_ENV) == "1":
+            traceback.print_exc()
+        print(f"internal error: {type(e).__name__}: {e} (a bug in gree_drake: set "
+              f"{TRACEBACK_ENV}=1 for the traceback and please report it)",
+              file=sys.stderr)
+        return exit_code("internal_error")
+
+
+def _plain(e: Exception) -> str:
+    """An error's message; an ``OSError`` as 'file: reason' rather than its repr."""
+    if isinstance(e, OSError) and e.strerror:
+        return f"{e.filename}: {e.strerror}" if e.filename else e.strerror
+    return str(e)
 
 
 def writable_dir(option: str, path: str) -> str:
@@ -26,4 +73,27 @@ def writable_dir(option: str, path: str) -> str:
         raise ValueError(f"{option}: cannot make the folder {path!r} ({e.strerror})") from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise ValueError(f"{option}: the folder {path!r} is not writable")
+    return path
+
+
+def writable_file(option: str, path: str) -> str:
+    """``path`` as a file name whose folder exists and which is not a folder,
+    else a ``ValueError`` naming ``option``."""
+    if not path:
+        raise ValueError(f"{option}: needs a file name (got an empty one)")
+    if os.path.isdir(path):
+        raise ValueError(f"{option}: {path!r} is a folder, not a file name")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise ValueError(f"{option}: the folder of {path!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"{option}: the folder of {path!r} is not writable")
+    return path
+
+
+def readable_file(option: str, path: str) -> str:
+    """``path`` as a file that exists, else a ``ValueError`` naming ``option``."""
+    if not os.path.isfile(path):
+        what = "a folder" if os.path.isdir(path) else "not found"
+        raise ValueError(f"{option}: {path!r} is {what}, not a readable file")
     return path

@@ -19,7 +19,7 @@ from .controllers.lead_pid import design_lead_pid
 from .diagram.build import build_gree_diagram
 from .diagram.render import render_png
 from .params import GreeParams
-from .cli import exit_code, writable_dir
+from .cli import run_command, writable_dir
 from .simulation.scenarios import run_scenario, scenario
 
 BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
@@ -167,24 +167,23 @@ def write_figures(out_dir: str) -> list:
     return written
 
 
+def _run(a) -> int:
+    if a.plots:
+        writable_dir("--plots", a.plots)
+    print(summary_markdown())
+    if a.plots:
+        for path in write_figures(a.plots):
+            print("wrote", path, file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.design_report",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--plots", metavar="DIR",
                     help="also write fig11.png, lever_arm.png, mounting_offset.png, "
                          "fig13_paper.png and (with Graphviz) diagram.png")
-    a = ap.parse_args(argv)
-    if a.plots:
-        try:
-            writable_dir("--plots", a.plots)
-        except ValueError as e:
-            print(f"error: {e}", file=sys.stderr)
-            return exit_code("bad_input")
-    print(summary_markdown())
-    if a.plots:
-        for path in write_figures(a.plots):
-            print("wrote", path, file=sys.stderr)
-    return 0
+    return run_command(_run, ap.parse_args(argv))
 
 
 if __name__ == "__main__":

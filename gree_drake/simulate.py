@@ -19,15 +19,11 @@ import os
 import sys
 
 from . import plots
-from .cli import exit_code, writable_dir
+from .cli import exit_code, readable_file, run_command, writable_dir
 from .simulation.outputs import summary_table, write_outputs
 from .simulation.scenarios import SCENARIOS, from_yaml_string, run_scenario, scenario
 from .simulation.settings import SimulationDivergedError
-from .simulation.vibration import UNITS
-
-EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_WALL_BUDGET, EXIT_INTERRUPTED = (
-    exit_code(s) for s in ("ok", "bad_input", "diverged", "wall_budget", "interrupted"))
-
+from .simulation.vibration import EXTEND_MODES, UNITS
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
@@ -47,6 +43,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="vibration record (CSV or NPZ: time, ax, ay)")
     ap.add_argument("--vibration-unit", choices=tuple(UNITS), default=None,
                     help="unit of the record's ax, ay (default m/s^2)")
+    ap.add_argument("--vibration-extend", choices=EXTEND_MODES, default=None,
+                    help="a record shorter than the run: 'refuse' (default), 'zero' "
+                         "(no vibration past its end) or 'hold' (its last sample); "
+                         "the summary reports the rms actually applied")
     ap.add_argument("--seed", type=int, metavar="N", help="synthetic vibration seed")
     ap.add_argument("--out", default="gree_out", metavar="DIR",
                     help="output folder (default ./gree_out)")
@@ -55,9 +55,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def scenario_from_args(a):
-    """The scenario the command line names, validated (``ValueError``,
-    ``OSError`` otherwise), its vibration record checked before anything runs."""
+    """The scenario the command line names, validated (``ValueError``
+    otherwise), its vibration record checked before anything runs."""
     if a.config:
+        readable_file("--config", a.config)
         with open(a.config, encoding="utf-8") as f:
             sc = from_yaml_string(f.read(), base=a.scenario)
     else:
@@ -68,11 +69,13 @@ def scenario_from_args(a):
         sc.vibration.synthetic.seed = a.seed
     if a.vibration:
         sc.vibration.kind, sc.vibration.file = "file", a.vibration
-    if a.vibration_unit:
+    if a.vibration_unit or a.vibration_extend:
         if sc.vibration.kind != "file":
-            raise ValueError("--vibration-unit: only with a vibration record (--vibration "
+            flag = "--vibration-unit" if a.vibration_unit else "--vibration-extend"
+            raise ValueError(f"{flag}: only with a vibration record (--vibration "
                              "FILE, or vibration.kind: file in the config)")
-        sc.vibration.unit = a.vibration_unit
+        sc.vibration.unit = a.vibration_unit or sc.vibration.unit
+        sc.vibration.extend = a.vibration_extend or sc.vibration.extend
     sc.validate()
     if sc.vibration.kind == "file":
         sc.vibration_record()            # readable, and covering the run
@@ -80,28 +83,27 @@ def scenario_from_args(a):
     return sc
 
 
-def main(argv=None) -> int:
-    a = _parser().parse_args(argv)
-    try:
-        sc = scenario_from_args(a)
-    except (ValueError, OSError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    code = EXIT_OK
+def _run(a) -> int:
+    """Check everything, run, write the outputs (a stopped run's too)."""
+    sc = scenario_from_args(a)
     try:
         result = run_scenario(sc, progress=not a.quiet and sys.stderr.isatty())
     except SimulationDivergedError as e:
-        result = e.result
-        print(f"error: {e}", file=sys.stderr)
-        code = exit_code(e.reason)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    written = write_outputs(result, a.out, sc)
-    written.append(plots.response(result, os.path.join(a.out, "response.png")))
+        _write(e.result, a.out, sc)
+        raise
+    _write(result, a.out, sc)
+    return exit_code("ok")
+
+
+def _write(result, out, sc):
+    written = write_outputs(result, out, sc)
+    written.append(plots.response(result, os.path.join(out, "response.png")))
     print(summary_table(result.summary))
     print("wrote " + ", ".join(written))
-    return code
+
+
+def main(argv=None) -> int:
+    return run_command(_run, _parser().parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -51,13 +51,6 @@ def test_csv_errors_name_the_file_line_in_plain_numbers(tmp_path):
         load_vibration(path)
 
 
-def test_budget_of_the_saturated_physical_scenario_says_so_at_once(capsys):
-    from gree_drake.budget import main
-    assert main(["--scenario", "physical"]) == 3
-    err = capsys.readouterr().err
-    assert "dynamic run stopped" in err and "drive chatters at its voltage limit" in err
-
-
 def test_a_wall_budget_stop_says_so_and_how_far_it_got():
     from gree_drake.simulation.scenarios import run_scenario, scenario
     from gree_drake.simulation.settings import SimulationDivergedError
@@ -72,21 +65,6 @@ def test_a_wall_budget_stop_says_so_and_how_far_it_got():
     assert e.value.result.summary["simulated_s"] > 0
 
 
-def _cli(*args, cwd=None):
-    import subprocess
-    import sys
-    return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=600)
-
-
-@pytest.mark.parametrize("out", ["", "a_file", "a_file/below"])
-def test_simulate_checks_out_before_the_run(tmp_path, out):
-    (tmp_path / "a_file").write_text("x")
-    r = _cli("gree_drake.simulate", "--duration", "0.01", "--out", out, cwd=tmp_path)
-    assert r.returncode == 2, r.stderr
-    assert r.stderr.startswith("error: --out:") and "Traceback" not in r.stderr
-
-
 def test_config_names_are_checked_and_the_default_base_is_paper(tmp_path):
     from gree_drake.simulation import scenarios
     with pytest.raises(ValueError, match="name: unknown scenario 'papr' .one of paper"):
@@ -98,20 +76,6 @@ def test_config_names_are_checked_and_the_default_base_is_paper(tmp_path):
     assert sc.name == "mine" and sc.model.sensor == "physical"
     with pytest.raises(ValueError, match="vibration.file: given"):
         scenarios.from_yaml_string("vibration: {kind: none, file: x.csv}\n")
-
-
-def test_vibration_unit_needs_a_record():
-    from gree_drake.simulate import main
-    assert main(["--vibration-unit", "g", "--duration", "0.01"]) == 2
-
-
-def test_budget_and_design_report_check_their_paths(tmp_path):
-    from gree_drake import budget, design_report
-    (tmp_path / "f").write_text("x")
-    assert budget.main(["--config", str(tmp_path / "missing.yaml")]) == 2
-    assert budget.main(["--config", str(tmp_path)]) == 2
-    assert budget.main(["--json", str(tmp_path / "no" / "b.json")]) == 2
-    assert design_report.main(["--plots", str(tmp_path / "f")]) == 2
 
 
 def test_ctrl_c_writes_what_was_simulated_and_exits_130(tmp_path):
@@ -135,18 +99,6 @@ def test_ctrl_c_writes_what_was_simulated_and_exits_130(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted" and 0 < s["simulated_s"] < 300
     assert (out / "timeseries.csv").exists() and (out / "response.png").exists()
-
-
-def test_a_record_that_does_not_cover_the_run_is_refused(tmp_path):
-    from gree_drake.simulate import main
-    for name, rows in (("late.csv", "100,0,0\n100.01,0,0\n"),     # starts at 100 s
-                       ("short.csv", "0,0,0\n0.01,0,0\n"),        # lasts 10 ms
-                       ("ms.csv", "0,0,0\n2,0,0\n")):             # 2 "s": ms?
-        path = tmp_path / name
-        path.write_text("time,ax,ay\n" + rows)
-        code = main(["--vibration", str(path), "--duration", "3", "--out",
-                     str(tmp_path / "o")])
-        assert code == 2, name
 
 
 def test_an_embedded_diverging_gree_is_stopped_by_the_attached_monitor():

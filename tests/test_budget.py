@@ -125,8 +125,10 @@ def test_budget_cli(tmp_path, capsys):
     assert [t["name"] for t in data["terms"]][0] == "noise"
     assert "Ka-band" in capsys.readouterr().out
     assert main(["--horizon-days", "-1"]) == 2
-    assert "horizon_days: must be > 0" in capsys.readouterr().err
-    assert main(["--scenario", "nope"]) == 2
+    assert "--horizon-days: must be > 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:              # argparse: not a scenario
+        main(["--scenario", "nope"])
+    assert e.value.code == 2
 
 
 def test_noise_and_allan_plots(tmp_path):

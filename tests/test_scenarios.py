@@ -9,7 +9,10 @@ import numpy as np
 import pytest
 
 from gree_drake.simulation import scenarios
-from gree_drake.simulate import EXIT_BAD_INPUT, EXIT_DIVERGED, main
+from gree_drake.cli import EXIT_CODES
+from gree_drake.simulate import main
+
+EXIT_BAD_INPUT, EXIT_DIVERGED = EXIT_CODES["bad_input"], EXIT_CODES["diverged"]
 from gree_drake.simulation.scenarios import run_scenario
 from gree_drake.units import RAD_TO_MDEG
 from gree_drake.simulation.vibration import (SyntheticVibration, VibrationFileError, load_vibration,

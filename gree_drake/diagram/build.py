@@ -313,7 +313,9 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, memory) -> dict:
 
 def _wire_elevation(b, blk):
     """``elevation`` to the rotor (``[eps, eps']``) and the mount (all three)."""
-    elevation = b.AddNamedSystem("elevation", PassThrough(3))
+    # an identity gain, not a PassThrough (which reads an unconnected input as
+    # zero): left unconnected, the first evaluation names the `elevation` port
+    elevation = b.AddNamedSystem("elevation", MatrixGain(np.eye(3)))
     select = b.AddNamedSystem("elevation_to_rotor", MatrixGain(
         np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])))
     b.Connect(elevation.get_output_port(), select.get_input_port())

@@ -63,12 +63,21 @@ def _expr(e):
     return e if isinstance(e, Expression) else Expression(e)
 
 
+#: Inputs that read as zero when left unconnected, as in the plain diagram
+#: (``noise_input=True``'s sensor noise); every other input must be wired.
+OPTIONAL_INPUTS = ("sensor_noise",)
+
+
 def _input_feeds(b, ins):
-    """Export a ``PassThrough`` per input port of ``ins`` under its name;
-    returns their outputs, to fan each input out inside the wrapper."""
+    """Export an identity gain per input port of ``ins`` under its name;
+    returns their outputs, to fan each input out inside the wrapper. (Not a
+    ``PassThrough``, which reads an unconnected input as zero: an identity
+    gain left unconnected raises on first use, naming ``in_<port>``.)"""
     feeds = []
     for p in ins:
-        pt = b.AddNamedSystem(f"in_{p.get_name()}", PassThrough(p.size()))
+        feed = (PassThrough(p.size()) if p.get_name() in OPTIONAL_INPUTS
+                else MatrixGain(np.eye(p.size())))
+        pt = b.AddNamedSystem(f"in_{p.get_name()}", feed)
         b.ExportInput(pt.get_input_port(), p.get_name())
         feeds.append(pt.get_output_port())
     return feeds
@@ -410,10 +419,7 @@ def monolithic(diagram, name: str | None = None):
     core = b.AddNamedSystem("closed_loop", SymbolicVectorSystem(
         state=x, input=u_all, dynamics=[_expr(e) for e in f], output=y))
     if ins:
-        mux = b.AddNamedSystem("inputs", Multiplexer([p.size() for p in ins]))
-        b.Connect(mux.get_output_port(), core.get_input_port())
-        for i, p in enumerate(ins):
-            b.ExportInput(mux.get_input_port(i), p.get_name())
+        _mux_into(b, "inputs", _input_feeds(b, ins), core.get_input_port())
     demux = b.AddNamedSystem("outputs", Demultiplexer([p.size() for p in outs]))
     b.Connect(core.get_output_port(), demux.get_input_port())
     for j, p in enumerate(outs):

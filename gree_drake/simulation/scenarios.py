@@ -22,7 +22,8 @@ from ..params import GreeParams
 from ..validation import POSITIVE, check_option, check_value
 from .run import simulate
 from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
-from .vibration import UNITS, SyntheticVibration, VibrationRecord, load_vibration
+from .vibration import (EXTEND_MODES, UNITS, SyntheticVibration, VibrationRecord, extended,
+                        load_vibration)
 
 SIDEREAL_RATE = 7.2921159e-5
 """Earth's rotation rate, rad/s: the fastest elevation rate of a celestial track."""
@@ -71,11 +72,14 @@ class VibrationConfig:
     """``kind``: ``"synthetic"``, ``"file"`` or ``"none"``; ``file`` a CSV/NPZ
     path with ``unit`` (``m/s^2`` or ``g``); ``synthetic`` its spectrum;
     ``fade_in_time`` s: the record is faded in by the quintic window (0: as
-    recorded from t = 0)."""
+    recorded from t = 0); ``extend``: a record that does not cover the run is
+    refused (``refuse``), or played past its ends as ``zero`` or ``hold``
+    (:data:`~gree_drake.simulation.vibration.EXTEND_MODES`)."""
 
     kind: str = "synthetic"
     file: str = ""
     unit: str = "m/s^2"
+    extend: str = "refuse"
     fade_in_time: float = 0.0
     synthetic: SyntheticVibration = field(default_factory=SyntheticVibration)
 
@@ -114,6 +118,10 @@ class Scenario:
         if self.vibration.file and self.vibration.kind != "file":
             raise ValueError(f"vibration.file: given ({self.vibration.file!r}) but "
                              f"vibration.kind is {self.vibration.kind!r}; set kind: file")
+        check_option("vibration.extend", self.vibration.extend, EXTEND_MODES)
+        if self.vibration.extend != "refuse" and self.vibration.kind != "file":
+            raise ValueError(f"vibration.extend: {self.vibration.extend!r} is for a "
+                             "record (vibration.kind: file)")
         if self.vibration.unit not in UNITS:
             raise ValueError(f"vibration.unit: unknown unit {self.vibration.unit!r} "
                              f"(one of {', '.join(UNITS)})")
@@ -134,19 +142,14 @@ class Scenario:
         if v.kind == "synthetic":
             rec = v.synthetic.record(st.duration + 2 * st.log_period)
         elif v.kind == "file":
-            rec = load_vibration(v.file, v.unit)
-            if rec.t[0] > 0.0 or rec.t[-1] < st.duration:
-                raise ValueError(
-                    f"vibration.file: {v.file} covers t = {float(rec.t[0]):g} to "
-                    f"{float(rec.t[-1]):g} s, but the run needs 0 to {st.duration:g} s "
-                    "(times are in seconds from the run's start; a record that does "
-                    "not cover the run would be held at its end samples)")
+            rec = extended(load_vibration(v.file, v.unit), 0.0, st.duration, v.extend)
         else:
             return None
         if v.fade_in_time > 0:
             w = np.array([fade_window(t - rec.t[0], v.fade_in_time)[0] for t in rec.t])
             rec = VibrationRecord(rec.t, rec.ax * w, rec.ay * w, source=rec.source
-                                  + f", faded in over {v.fade_in_time:g} s")
+                                  + f", faded in over {v.fade_in_time:g} s",
+                                  extended=rec.extended)
         return rec
 
 

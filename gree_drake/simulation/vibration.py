@@ -37,6 +37,12 @@ UNITS = {"m/s^2": 1.0, "g": STANDARD_GRAVITY}
 COLUMNS = ("time", "ax", "ay")
 
 
+#: How a record shorter than the run is played past its ends: ``refuse`` (an
+#: error before the run), ``zero`` (no vibration outside the record: a step if
+#: it does not start and end at zero) or ``hold`` (its first and last samples).
+EXTEND_MODES = ("refuse", "zero", "hold")
+
+
 class VibrationFileError(ValueError):
     """A vibration record that cannot be used, with the reason."""
 
@@ -49,6 +55,9 @@ class VibrationRecord:
     ax: np.ndarray
     ay: np.ndarray
     source: str = "array"
+    #: ``(t0, t1, mode)``: played over ``[t0, t1]``, outside the samples as
+    #: ``mode`` (``zero`` or ``hold``, :data:`EXTEND_MODES`); None: the samples' span.
+    extended: tuple | None = None
 
     def __post_init__(self):
         self.t, self.ax, self.ay = (np.asarray(v, float) for v in (self.t, self.ax, self.ay))
@@ -267,6 +276,26 @@ class SyntheticVibration:
         return VibrationRecord(t, axes[0], axes[1], source=f"synthetic(seed={self.seed})")
 
 
+def extended(record: VibrationRecord, t0: float, t1: float, mode: str) -> VibrationRecord:
+    """``record`` played over ``[t0, t1]``, outside its samples as ``mode``
+    (:data:`EXTEND_MODES`; ``refuse`` raises if the samples do not cover it)."""
+    if mode not in EXTEND_MODES:
+        raise ValueError(f"vibration.extend: unknown option {mode!r} (one of "
+                         f"{', '.join(EXTEND_MODES)})")
+    if record.t[0] <= t0 and record.t[-1] >= t1:
+        return record
+    if mode == "refuse":
+        raise ValueError(
+            f"vibration.file: {record.source} covers t = {float(record.t[0]):g} to "
+            f"{float(record.t[-1]):g} s, but the run needs {t0:g} to {t1:g} s (times "
+            "are in seconds from the run's start). Give a longer record, or "
+            "vibration.extend (--vibration-extend) 'zero' or 'hold' to play it past "
+            "its ends")
+    return VibrationRecord(record.t, record.ax, record.ay,
+                           source=f"{record.source}, extended by {mode} to "
+                                  f"{t0:g}-{t1:g} s", extended=(t0, t1, mode))
+
+
 def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
     """A Drake ``TrajectorySource`` of ``[ax, ay]``.
 
@@ -290,4 +319,17 @@ def vibration_trajectory(record: VibrationRecord, interpolation: str = "cubic"):
     else:
         raise ValueError(f"interpolation: unknown option {interpolation!r} "
                          "(one of cubic, linear)")
+    if record.extended is None:
+        return traj
+    t0, t1, mode = record.extended
+    first, last = ((np.zeros(2), np.zeros(2)) if mode == "zero"
+                   else (values[:, 0], values[:, -1]))
+    if t0 < record.t[0]:        # a constant piece before the samples
+        head = PiecewisePolynomial.ZeroOrderHold(
+            [t0, record.t[0]], np.column_stack([first, first]))
+        head.ConcatenateInTime(traj)
+        traj = head
+    if t1 > record.t[-1]:       # and after them
+        traj.ConcatenateInTime(PiecewisePolynomial.ZeroOrderHold(
+            [record.t[-1], t1], np.column_stack([last, last])))
     return traj
