@@ -130,3 +130,24 @@ def test_a_key_given_twice_is_refused():
         scenarios.from_yaml_string("settings:\n  duration: 1\n  duration: 2\n")
     with pytest.raises(ValueError, match="GREE parameters: motor: given twice"):
         GreeParams.from_yaml_string("motor: {R: 1}\nmotor: {R: 2}\n")
+
+
+def test_linearizing_an_output_that_does_not_depend_on_the_input_does_not_crash():
+    """Drake's Linearize crashes the process on an output with no dependence on
+    the state or the chosen input (the open loop's motor voltage from the
+    elevation); ``linearize`` answers C = 0, D = 0. In a subprocess, so that a
+    crash fails this test instead of the suite."""
+    import subprocess
+    import sys
+    code = ("from gree_drake import build_gree_diagram\n"
+            "from gree_drake.analysis import linearize\n"
+            "lin = linearize(build_gree_diagram(break_loop=True), 'elevation', "
+            "'motor_voltage')\n"
+            "assert not lin.C.any() and not lin.D.any() and lin.D.shape == (1, 3)\n"
+            "lin = linearize(build_gree_diagram(break_loop=True), "
+            "'motor_voltage_command', 'motor_voltage')\n"
+            "assert lin.D[0, 0] == 1.0\n"
+            "print('ok')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", (r.returncode, r.stderr)

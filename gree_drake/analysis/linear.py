@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.autodiffutils import InitializeAutoDiff
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
@@ -216,13 +217,43 @@ def linearize(diagram, input_port: str = "elevation",
             "(noise sources, hybrid friction memory); Drake's Linearize would "
             "abort the process. Linearize the noise-free, continuous-state "
             "variant (friction='dahl' or 'linear').")
-    lin = _linearize(diagram, context,
-                    input_port_index=diagram.GetInputPort(input_port).get_index(),
-                    output_port_index=diagram.GetOutputPort(output_port).get_index(),
-                    equilibrium_check_tolerance=equilibrium_check_tolerance)
-    return LinearModel(A=np.array(lin.A()), B=np.array(lin.B()),
-                       C=np.array(lin.C()), D=np.array(lin.D()),
+    u_index = diagram.GetInputPort(input_port).get_index()
+    y_port = diagram.GetOutputPort(output_port)
+    if _depends(diagram, context, u_index, y_port):
+        lin = _linearize(diagram, context, input_port_index=u_index,
+                         output_port_index=y_port.get_index(),
+                         equilibrium_check_tolerance=equilibrium_check_tolerance)
+        C, D = np.array(lin.C()), np.array(lin.D())
+    else:
+        # Drake's Linearize crashes the process (drake 1.51.1) on an output
+        # that depends on neither the state nor the input chosen (a Python
+        # block's AutoDiff output then has no derivatives): C = 0, D = 0.
+        lin = _linearize(diagram, context, input_port_index=u_index,
+                         output_port_index=OutputPortSelection.kNoOutput,
+                         equilibrium_check_tolerance=equilibrium_check_tolerance)
+        C = np.zeros((y_port.size(), lin.A().shape[0]))
+        D = np.zeros((y_port.size(), lin.B().shape[1]))
+    return LinearModel(A=np.array(lin.A()), B=np.array(lin.B()), C=C, D=D,
                        input_port=input_port, output_port=output_port)
+
+
+def _depends(diagram, context, u_index, y_port) -> bool:
+    """Whether ``y_port`` may depend on the continuous state or on input
+    ``u_index`` at ``context``: its AutoDiff value carries derivatives."""
+    ad = diagram.ToAutoDiffXd()
+    ctx = ad.CreateDefaultContext()
+    x = context.get_continuous_state_vector().CopyToVector()
+    u = diagram.get_input_port(u_index).Eval(context)
+    seeded = InitializeAutoDiff(np.concatenate([x, u]))[:, 0]
+    ctx.SetTime(context.get_time())
+    ctx.get_mutable_continuous_state_vector().SetFromVector(seeded[:len(x)])
+    for i in range(diagram.num_input_ports()):
+        value = (seeded[len(x):] if i == u_index
+                 else diagram.get_input_port(i).Eval(context).astype(float))
+        ad.get_input_port(i).FixValue(ctx, np.asarray(value, dtype=object)
+                                      if i == u_index else value)
+    y = ad.GetOutputPort(y_port.get_name()).Eval(ctx)
+    return any(yi.derivatives().size > 0 for yi in y)
 
 
 def frequency_response(diagram, f_hz, input_port: str = "elevation",
