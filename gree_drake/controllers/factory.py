@@ -4,6 +4,7 @@ from __future__ import annotations
 from ..params import GreeParams
 from ..validation import check_option
 from .lead_pid import LeadPid, LeadPidDesign, design_lead_pid
+from .lqg import SampledLqg, sampled_lqg_system
 from .pid import Pid, PidGains, design_pid
 
 #: The controller kinds a scenario or a study names.
@@ -26,13 +27,16 @@ def controller_design(kind: str = "pid", params: GreeParams | None = None,
 def make_controller(params: GreeParams | None = None, controller=None):
     """A controller System from a spec: ``None`` (the report's PID, Eq. 12),
     a kind of :data:`CONTROLLER_KINDS` (its default design), ``PidGains`` or a
-    3-tuple, a :class:`LeadPidDesign`, or a System (returned as it is)."""
+    3-tuple, a :class:`LeadPidDesign`, a :class:`~gree_drake.controllers.lqg.SampledLqg`
+    (its discrete realization), or a System (returned as it is)."""
     if controller is None:
         controller = "pid"
     if isinstance(controller, str):
         controller = controller_design(controller, params)
     if isinstance(controller, LeadPidDesign):
         return LeadPid(controller)
+    if isinstance(controller, SampledLqg):
+        return sampled_lqg_system(controller)
     if isinstance(controller, (PidGains, tuple, list)):
         return Pid(PidGains(*controller))
     return controller
@@ -48,4 +52,6 @@ def describe(controller) -> str:
         leads = "; ".join(f"({z:.6g}, {p:.6g})" for z, p in controller.design.leads)
         return (f"lead PID b1={g.b1:.6g}, b0={g.b0:.6g}, b_minus1={g.b_minus1:.6g}, "
                 f"lead (zero, pole) rad/s {leads}")
+    if controller.get_name().startswith("SampledLqg") or controller.HasInputPort("encoder_angle"):
+        return controller.get_name()
     return type(controller).__name__

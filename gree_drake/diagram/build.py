@@ -370,9 +370,12 @@ def _wire_sensor(b, blk, opts, noise_input):
             sensed = comp
     else:
         _wire_tilt(b, rotor, accel, comp, opts.fidelity == "full", noise_input)
-    for port in ("voltage", "voltage_rate"):
-        b.Connect(sensed.GetOutputPort(port),
-                  blk["controller"].GetInputPort(f"accelerometer_{port}"))
+    ctrl = blk["controller"]
+    for port in ("voltage", "voltage_rate"):        # what the controller reads
+        if ctrl.HasInputPort(f"accelerometer_{port}"):
+            b.Connect(sensed.GetOutputPort(port), ctrl.GetInputPort(f"accelerometer_{port}"))
+    if ctrl.HasInputPort("encoder_angle"):
+        b.Connect(rotor.GetOutputPort("encoder_angle"), ctrl.GetInputPort("encoder_angle"))
 
 
 def _wire_tilt(b, rotor, accel, comp, full, noise_input):

@@ -1,0 +1,143 @@
+"""The GREE's open-loop plant as a linear model with named channels, from Drake's linearization.
+
+:func:`plant_model` linearizes the Fig. 7 blocks with the loop open at the
+motor (``build_gree_diagram(break_loop=True)``) and keeps the plant's states
+(the report's controller, still in that diagram, is dropped):
+
+    x' = A x + B_u u + B_eps [eps, eps', eps''] + B_vib [x0v'', y0v'']
+             + B_noise n + B_torque tau_d
+    [accelerometer_voltage, encoder_angle, elevation_error]
+       = C x + D_eps [eps, eps', eps'']
+
+``u`` is the drive voltage (V), ``n`` the sensor's tilt noise (rad, added
+before its filter), ``tau_d`` a torque on the rotor (N m: friction not in
+the model, for instance). The state is the blocks' (``state_names``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..diagram.build import ModelOptions, build_gree_diagram
+from ..params import GreeParams, resolve_params
+from .linear import _operating_context, linearize
+
+#: The measured and performance outputs of :func:`plant_model`, in order.
+PLANT_OUTPUTS = ("accelerometer_voltage", "encoder_angle", "elevation_error")
+
+
+@dataclass
+class PlantModel:
+    """The linear open-loop GREE (see the module docstring); SI units."""
+
+    A: np.ndarray
+    B_u: np.ndarray
+    B_eps: np.ndarray
+    B_vib: np.ndarray
+    B_noise: np.ndarray
+    B_torque: np.ndarray
+    C: np.ndarray
+    D_eps: np.ndarray
+    state_names: tuple
+    params: GreeParams
+    options: ModelOptions
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    def output(self, name: str) -> int:
+        """The row of output ``name`` in ``C`` (:data:`PLANT_OUTPUTS`)."""
+        return PLANT_OUTPUTS.index(name)
+
+    def residualized(self) -> dict:
+        """The plant with the accelerometer's states residualized (their
+        derivatives set to zero: the sensor as its static gain, exact at DC):
+        ``A``, ``B_u``, ``B_eps``, ``B_vib``, ``B_noise``, ``B_torque`` on the
+        slow states ``names`` (indices ``slow``), and the accelerometer voltage
+        ``C_v x + D_v_eps eps + D_v_vib vib + D_v_noise n + D_v_torque tau``."""
+        fast = [k for k, s in enumerate(self.state_names) if s.startswith("accelerometer.")]
+        slow = [k for k in range(self.n) if k not in fast]
+        Aff_inv = np.linalg.inv(self.A[np.ix_(fast, fast)])
+        Asf = self.A[np.ix_(slow, fast)]
+        cv = self.C[self.output("accelerometer_voltage")]
+        out = {"slow": slow, "names": tuple(self.state_names[k] for k in slow),
+               "A": self.A[np.ix_(slow, slow)] - Asf @ Aff_inv @ self.A[np.ix_(fast, slow)]}
+        # x_fast = -Aff^-1 (Afs x + B_fast u): the voltage and the slow states' share
+        x_f = -Aff_inv @ self.A[np.ix_(fast, slow)]
+        out["C_v"] = (cv[slow] + cv[fast] @ x_f)[None, :]
+        for key, Bm in (("u", self.B_u), ("eps", self.B_eps), ("vib", self.B_vib),
+                        ("noise", self.B_noise), ("torque", self.B_torque)):
+            bf = -Aff_inv @ Bm[fast]
+            out[f"B_{key}"] = Bm[slow] + Asf @ bf
+            out[f"D_v_{key}"] = (cv[fast] @ bf)[None, :]
+        if np.any(out["D_v_u"]):
+            raise AssertionError("plant: the residualized sensor reads the drive at once")
+        return out
+
+
+def plant_model(params: GreeParams | None = None,
+                options: ModelOptions | None = None) -> PlantModel:
+    """The open-loop plant at rest (see the module docstring).
+
+    ``options`` default to the full model with the physical sensor and the
+    linear bearing spring (Eq. 9, the Dahl model's slope at a reversal); the
+    hybrid friction cannot be linearized. Needs ``fidelity="full"`` and the
+    one-body rotor, with no compensation (a controller's business).
+    """
+    p = resolve_params(params)
+    opts = options or ModelOptions(fidelity="full", sensor="physical", friction="linear")
+    opts.validate()
+    if opts.fidelity != "full" or opts.rotor != "one_body" or opts.compensation != "none":
+        raise ValueError("options: the plant model needs fidelity='full', "
+                         "rotor='one_body' and compensation='none'")
+    if opts.friction == "hybrid":
+        raise ValueError("options.friction: 'hybrid' has discrete state and cannot "
+                         "be linearized; use 'linear' (its slope at a reversal) or 'none'")
+    d = build_gree_diagram(p, options=opts, break_loop=True, noise_input=True)
+    keep, names = _plant_states(d)
+    lin = {}
+    for u in ("motor_voltage_command", "elevation", "base_vibration", "sensor_noise"):
+        for y in PLANT_OUTPUTS:
+            lin[u, y] = linearize(d, u, y)
+    A = lin["motor_voltage_command", PLANT_OUTPUTS[0]].A[np.ix_(keep, keep)]
+    B = {u: lin[u, PLANT_OUTPUTS[0]].B[keep] for u in
+         ("motor_voltage_command", "elevation", "base_vibration", "sensor_noise")}
+    C = np.vstack([lin["elevation", y].C[:, keep] for y in PLANT_OUTPUTS])
+    D_eps = np.vstack([lin["elevation", y].D for y in PLANT_OUTPUTS])
+    for u in ("motor_voltage_command", "base_vibration", "sensor_noise"):
+        if np.any(np.vstack([lin[u, y].D for y in PLANT_OUTPUTS])):
+            raise AssertionError(f"plant: unexpected feedthrough from {u}")
+    i = names.index("motor.current")
+    B_torque = A[:, i:i + 1] / p.motor.k_tau         # a torque acts as k_tau i does
+    B_torque[i] = 0.0
+    return PlantModel(A=A, B_u=B["motor_voltage_command"], B_eps=B["elevation"],
+                      B_vib=B["base_vibration"], B_noise=B["sensor_noise"],
+                      B_torque=B_torque, C=C, D_eps=D_eps, state_names=tuple(names),
+                      params=p, options=opts)
+
+
+def _plant_states(d):
+    """Indices and names of the continuous states of every subsystem of the
+    open-loop diagram but its ``controller``."""
+    ctx = _operating_context(d)
+    x = ctx.get_mutable_continuous_state_vector()
+    owner = np.empty(x.size(), dtype=object)
+    for system in d.GetSystems():
+        k = system.num_continuous_states()
+        if k == 0:
+            continue
+        x.SetFromVector(np.zeros(x.size()))
+        system.GetMyMutableContextFromRoot(ctx).get_mutable_continuous_state_vector() \
+            .SetFromVector(np.arange(1, k + 1, dtype=float))
+        v = x.CopyToVector()
+        for j in np.nonzero(v)[0]:
+            owner[j] = (system.get_name(), int(v[j]) - 1)
+    keep = [j for j in range(x.size()) if owner[j][0] != "controller"]
+    labels = {"rotor": ("theta1", "theta1_dot"), "motor": ("current",),
+              "accelerometer": ("v", "vdot")}
+    names = [f"{owner[j][0]}.{labels.get(owner[j][0], ())[owner[j][1]]}"
+             if owner[j][1] < len(labels.get(owner[j][0], ())) else
+             f"{owner[j][0]}.{owner[j][1]}" for j in keep]
+    return keep, names
