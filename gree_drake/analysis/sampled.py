@@ -12,8 +12,8 @@ rate, one sample of computation delay appended, then
   voltage and the encoder angle ``beta = eps - theta1``;
 - the regulator (``DiscreteTimeLinearQuadraticRegulator``) on the plant and
   the delay, cost ``sum theta1^2 + rho u^2``;
-- feedforward of the estimated disturbances ``d`` and ``eps'`` (the back
-  EMF of the relative speed) that cancels them in steady state.
+- feedforward of the estimated disturbances (the torque and the elevation)
+  from the regulator equations, which cancels them in steady state.
 
 Analysis (:func:`sampled_loop`): the discretized plant, every input and
 output named, in closed loop with the controller as realized
@@ -49,7 +49,8 @@ REPORT_NOISE_DENSITY = math.radians(0.32e-3) / math.sqrt(250.0)
 
 @dataclass
 class LqgWeights:
-    """The design's knobs and noise models (SI).
+    """The design's knobs and noise models (SI); the defaults are the design
+    point (README, "A GREE that could be built").
 
     ``sample_hz``: the controller's rate. ``rho`` (rad^2/V^2): the regulator's
     cost of drive voltage against ``theta1``. ``torque_noise`` (N^2 m^2/s):
@@ -61,21 +62,27 @@ class LqgWeights:
     ``adc_noise_V``, ``encoder_noise_rad``: the measurement noise (rms per
     sample) of the accelerometer's converter and of the encoder (a 24-bit
     encoder's quantization, 2 pi / 2^24 / sqrt(12)).
-    ``design_friction``: the bearing in the design model (``"none"``: the
-    friction torque is the disturbance ``d``, so the design does not count
-    on the Dahl model's small-motion spring, which vanishes when the bearing
-    slides; ``"linear"``: the spring).
+    ``friction_observer``: compute the bearing's Dahl torque from the
+    encoder (:mod:`gree_drake.controllers.friction_observer`; ``observer_
+    deadband`` rad its reversal deadband). The design model has the bearing
+    as its small-motion spring ``Tc/tau_c`` (Eq. 9, the Dahl slope at a
+    reversal); the observer tells the controller how far the Dahl torque is
+    from that spring (nothing just after a reversal; all of the spring's
+    torque past ``Tc`` once the bearing slides), so the design holds in both
+    regimes. Without it the spring is the model, and a sliding bearing
+    (a slewing or tracking antenna) is a growing torque error for ``d``.
     """
 
     sample_hz: float = 2000.0
-    rho: float = 1e-12
-    torque_noise: float = 1e-6
+    rho: float = 1e-6
+    torque_noise: float = 1e-2
     elevation_accel_noise: float = 1e4
     vibration_density: float = 1e-4
     noise_density: float = REPORT_NOISE_DENSITY
     adc_noise_V: float = 1e-4
     encoder_noise_rad: float = 2 * math.pi / 2 ** 24 / math.sqrt(12.0)
-    design_friction: str = "none"
+    friction_observer: bool = True
+    observer_deadband: float = 3e-7
 
     def validate(self) -> None:
         for name in ("sample_hz", "rho", "adc_noise_V", "encoder_noise_rad"):
@@ -83,9 +90,7 @@ class LqgWeights:
         for name in ("torque_noise", "elevation_accel_noise", "vibration_density",
                      "noise_density"):
             check_value(name, getattr(self, name), NONNEGATIVE)
-        if self.design_friction not in ("none", "linear"):
-            raise ValueError(f"design_friction: unknown option {self.design_friction!r} "
-                             "(one of none, linear)")
+        check_value("observer_deadband", self.observer_deadband, NONNEGATIVE)
 
 
 def zoh(A, B, h: float):
@@ -149,7 +154,8 @@ def design_lqg(params: GreeParams | None = None, weights: LqgWeights | None = No
     p = resolve_params(params)
     if plant is None:
         plant = plant_model(p, ModelOptions(fidelity="full", sensor="physical",
-                                            friction=w.design_friction))
+                                            friction="none" if w.friction_observer
+                                            else "linear"))
     h = 1.0 / w.sample_hz
     Ac, Bc, G, S, Cy, Rv = design_model(plant, w)
     N = Ac.shape[0]
@@ -169,7 +175,11 @@ def design_lqg(params: GreeParams | None = None, weights: LqgWeights | None = No
     return SampledLqg(period=h, A=A, B=B, C=C, M=Mf, K=K,
                       voltage_limit=p.motor.voltage_limit, state_names=names,
                       description=f"sampled LQG at {w.sample_hz:g} Hz, rho={w.rho:g}, "
-                                  f"torque_noise={w.torque_noise:g}")
+                                  f"torque_noise={w.torque_noise:g}"
+                                  + (", Dahl friction observer" if w.friction_observer else ""),
+                      observer_params=p.copy() if w.friction_observer else None,
+                      observer_deadband=w.observer_deadband,
+                      design_spring=0.0)
 
 
 def _filter_gain(A, C, Gw, S, V, h, N, scale):
@@ -193,8 +203,12 @@ def _filter_gain(A, C, Gw, S, V, h, N, scale):
 
 def _regulator(Phi, Gu, Cy, N, rho):
     """The gain on the design state: LQR on the slow plant and the delay
-    (cost ``theta1^2 + rho u^2``), then the feedforward that cancels ``d`` and
-    the elevation's states in steady state."""
+    (cost ``theta1^2 + rho u^2``), and the feedforward of the disturbance
+    states that the regulator equations give (Francis): with ``w = [d, eps,
+    eps_dot, eps_ddot]`` evolving as ``w+ = S w``, ``Pi S = Ap Pi + Bp Gamma +
+    Ep`` and ``theta1 = Ct Pi = 0`` make ``theta1`` vanish in steady state under
+    a constant torque and an elevation up to a parabola, through the motor's
+    lag and the computation delay."""
     ns = N - 4
     Ap = np.zeros((ns + 1, ns + 1))          # [x, a]: the plant and the delay
     Ap[:ns, :ns], Ap[:ns, ns:] = Phi[:ns, :ns], Gu[:ns]
@@ -203,15 +217,28 @@ def _regulator(Phi, Gu, Cy, N, rho):
     ct = np.zeros((1, ns + 1))
     ct[0, 0] = 1.0                            # theta1
     Kp, _ = DiscreteTimeLinearQuadraticRegulator(Ap, Bp, ct.T @ ct, np.array([[rho]]))
-    dc = np.linalg.inv(np.eye(ns + 1) - (Ap - Bp @ Kp))
-    t_u = (ct @ dc @ Bp)[0, 0]
+    S = Phi[ns:N, ns:N]
+    Ep = np.zeros((ns + 1, N - ns))
+    Ep[:ns] = Phi[:ns, ns:N]
+    Pi, Gamma = _regulator_equations(Ap, Bp, ct, Ep, S)
     K = np.zeros((1, N + 1))
     K[0, :ns], K[0, N] = Kp[0, :ns], Kp[0, ns]
-    for j in range(ns, N):                   # d and the elevation's three
-        e = np.zeros((ns + 1, 1))
-        e[:ns] = Phi[:ns, j:j + 1]
-        K[0, j] = (ct @ dc @ e)[0, 0] / t_u
+    K[0, ns:N] = -(Gamma + Kp @ Pi)[0]
     return K
+
+
+def _regulator_equations(A, B, C, E, S):
+    """``(Pi, Gamma)`` with ``Pi S = A Pi + B Gamma + E`` and ``C Pi = 0``."""
+    n, m, q = A.shape[0], B.shape[1], S.shape[0]
+    # unknowns vec(Pi) (n q), vec(Gamma) (m q); column-major vec
+    top = np.hstack([np.kron(S.T, np.eye(n)) - np.kron(np.eye(q), A),
+                     -np.kron(np.eye(q), B)])
+    bottom = np.hstack([np.kron(np.eye(q), C), np.zeros((C.shape[0] * q, m * q))])
+    rhs = np.concatenate([E.flatten(order="F"), np.zeros(C.shape[0] * q)])
+    sol = np.linalg.solve(np.vstack([top, bottom]), rhs)
+    Pi = sol[:n * q].reshape((n, q), order="F")
+    Gamma = sol[n * q:].reshape((m, q), order="F")
+    return Pi, Gamma
 
 
 # ---------------------------------------------------------------- analysis
@@ -235,6 +262,7 @@ class SampledLoop:
     readout_feedthrough: np.ndarray
     period: float
     design: SampledLqg = field(repr=False)
+    plant: PlantModel = field(repr=False, default=None)
 
     def poles(self) -> np.ndarray:
         """Closed-loop poles as continuous-time equivalents ``ln(z)/h`` (rad/s)."""
@@ -247,75 +275,134 @@ class SampledLoop:
     def stable(self) -> bool:
         return self.spectral_radius() < 1.0
 
-    def noise_rms(self, density: float = REPORT_NOISE_DENSITY) -> dict:
+    def noise_rms(self, density: float = REPORT_NOISE_DENSITY,
+                  readout_hz: float | None = None) -> dict:
         """Rms of the drive voltage (V), ``theta1`` (rad) and the readout error
-        (rad) from white tilt noise of one-sided ``density`` (rad/sqrt(Hz)),
-        held over each sample (variance ``density^2 / (2 h)``)."""
+        (rad; through a first-order filter of ``readout_hz`` when given, at the
+        sample rate) from white tilt noise of one-sided ``density``
+        (rad/sqrt(Hz)), held over each sample (variance ``density^2 / (2 h)``).
+        Discrete Lyapunov equation (Drake's ``RealDiscreteLyapunovEquation``)."""
         if not self.stable():
             return {"drive_V": math.inf, "theta1_rad": math.inf, "readout_rad": math.inf}
+        F, e, rows = self._with_readout_filter(readout_hz)
+        X = RealDiscreteLyapunovEquation(F.T, e @ e.T * density ** 2 / (2 * self.period))
+        return {k: math.sqrt(max((row @ X @ row.T).item(), 0.0)) for k, row in rows.items()}
+
+    def noise_dc_gain(self) -> float:
+        """The readout's error per radian of a constant sensor tilt error (a
+        bias): what a drift of the sensor does to the reading."""
         e = self.E[:, [LOOP_INPUTS.index("sensor_noise")]]
-        X = RealDiscreteLyapunovEquation(self.F.T, e @ e.T * density ** 2 / (2 * self.period))
-        rms = {k: math.sqrt(max((row @ X @ row.T).item(), 0.0)) for k, row in
-               (("drive_V", self.drive), ("theta1_rad", self.theta1),
-                ("readout_rad", self.readout))}
-        return rms
+        x = np.linalg.solve(np.eye(self.F.shape[0]) - self.F, e)
+        return float(abs((self.readout @ x).item()))
+
+    def _with_readout_filter(self, readout_hz):
+        """``(F, e, rows)``: the loop with, for ``readout_hz``, the readout's
+        first-order filter appended (its state last); ``e`` the noise column."""
+        e = self.E[:, [LOOP_INPUTS.index("sensor_noise")]]
+        rows = {"drive_V": self.drive, "theta1_rad": self.theta1, "readout_rad": self.readout}
+        if readout_hz is None:
+            return self.F, e, rows
+        check_value("readout_hz", readout_hz, POSITIVE)
+        a = math.exp(-2 * math.pi * readout_hz * self.period)
+        S = self.F.shape[0]
+        F = np.zeros((S + 1, S + 1))
+        F[:S, :S] = self.F
+        F[S, :S] = (1 - a) * self.readout[0]
+        F[S, S] = a
+        pad = {k: np.hstack([v, np.zeros((1, 1))]) for k, v in rows.items()}
+        pad["readout_rad"] = np.zeros((1, S + 1))
+        pad["readout_rad"][0, S] = 1.0
+        return F, np.vstack([e, np.zeros((1, 1))]), pad
 
     def elevation_response(self, f_hz, row: str = "theta1") -> np.ndarray:
-        """``row / eps`` at ``f_hz`` (the elevation ``[eps, eps', eps'']`` a
-        sinusoid, held over the sample: good well below the sample rate)."""
+        """``row / eps`` at the sample instants for the elevation a sinusoid
+        at each of ``f_hz`` (Hz): exact for the sampled-data loop. Over a
+        sample the plant moves from ``x`` to ``Phi x + (z I - Phi) x_p``, with
+        ``x_p = (j w I - A)^-1 B_eps [1, j w, -w^2]`` its forced response; the
+        controller reads the elevation (the encoder) at the instant."""
         out = []
         r = {"theta1": self.theta1, "readout": self.readout, "drive": self.drive}[row]
-        s_cols = self.E[:, :3]
+        pl, n = self.plant, self.plant.n
+        Phi = self.F[:n, :n]
         for f in np.atleast_1d(f_hz):
             wv = 2 * math.pi * f
             z = np.exp(1j * wv * self.period)
-            x = np.linalg.solve(z * np.eye(self.F.shape[0]) - self.F,
-                                s_cols @ np.array([1.0, 1j * wv, -wv * wv]))
+            e = np.array([1.0, 1j * wv, -wv * wv])
+            forcing = self.E[:, :3] @ e                 # the controller's rows: exact
+            x_p = np.linalg.solve(1j * wv * np.eye(n) - pl.A, pl.B_eps @ e)
+            forcing[:n] = (z * np.eye(n) - Phi) @ x_p
+            x = np.linalg.solve(z * np.eye(self.F.shape[0]) - self.F, forcing)
             y = (r @ x).item()
             if row == "readout":                  # the encoder reads eps at once
-                y += (self.readout_feedthrough[:, :3] @ np.array([1.0, 1j * wv, -wv * wv])).item()
+                y += (self.readout_feedthrough[:, :3] @ e).item()
             out.append(complex(y))
         return np.array(out)
 
 
-def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
-                 options: ModelOptions | None = None,
-                 plant: PlantModel | None = None) -> SampledLoop:
-    """``design`` on the plant of ``params`` / ``options`` (default: the full
-    model, physical sensor, the bearing's linear spring)."""
-    plant = plant or plant_model(params, options)
-    h = design.period
-    n = plant.n
+def observer_slope(design: SampledLqg, sliding: bool = False) -> float:
+    """The slope (N m/rad) of the torque correction the controller is told,
+    linearized: the Dahl torque's slope (``Tc / tau_c`` just after a reversal,
+    0 once sliding) less the design's spring. 0 without an observer."""
+    p = design.observer_params
+    if p is None:
+        return 0.0
+    return (0.0 if sliding else p.friction.Tc / p.friction.tau_c) - design.design_spring
+
+
+def _closed_loop_blocks(design: SampledLqg, plant: PlantModel, slope: float):
+    """The sampled loop's pieces: the plant's ZOH ``(Phi, Gam)`` on inputs
+    ``[u, LOOP_INPUTS...]``, and the controller's rows. State ``[x, ctrl]``;
+    the friction observer's correction is ``slope`` times the encoder angle
+    at the sample (it reads the encoder when the controller does)."""
+    h, n = design.period, plant.n
     ins = np.hstack([plant.B_u, plant.B_eps, plant.B_vib, plant.B_noise, plant.B_torque])
     Phi, Gam = zoh(plant.A, ins, h)
     m = design.A.shape[0]
-    Ad, Bd, G = design.update_matrices()          # controller: [q, r], inputs [y, c]
+    Ad, Bd, G = design.update_matrices()      # controller: [q, r, o], inputs [y, c, T]
+    nc = Ad.shape[0]
     Cy = np.vstack([plant.C[plant.output("accelerometer_voltage")],
                     plant.C[plant.output("encoder_angle")]])
     Dy = np.vstack([plant.D_eps[plant.output("accelerometer_voltage")],
                     plant.D_eps[plant.output("encoder_angle")]])
-    S = n + m + 1
+    # the controller's inputs [y, T] from the plant: T = slope * beta
+    Cin = np.vstack([Cy, slope * Cy[1:2]])
+    Din = np.vstack([Dy, slope * Dy[1:2]])
+    S = n + nc
     F = np.zeros((S, S))
     E = np.zeros((S, len(LOOP_INPUTS)))
     F[:n, :n] = Phi
+    E[:n] = Gam[:, 1:]
+    # c = G [q, r, o, y, T]
+    Gq, Gin = G[:, :nc], G[:, nc:]
+    Bin, Bc = np.hstack([Bd[:, :2], Bd[:, 3:]]), Bd[:, 2:3]
+    c = slice(n, S)
+    F[c, c] = Ad + Bc @ Gq
+    F[c, :n] = (Bin + Bc @ Gin) @ Cin
+    E[c, :3] = (Bin + Bc @ Gin) @ Din
+    return F, E, Phi, Gam, Cy, Dy, m, nc
+
+
+def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
+                 options: ModelOptions | None = None,
+                 plant: PlantModel | None = None,
+                 observer_slope_Nm_per_rad: float | None = None) -> SampledLoop:
+    """``design`` on the plant of ``params`` / ``options`` (default: the full
+    model, physical sensor, the bearing's linear spring), its friction
+    observer linearized at ``observer_slope_Nm_per_rad`` (default
+    :func:`observer_slope`: just after a reversal)."""
+    plant = plant or plant_model(params, options)
+    slope = observer_slope(design) if observer_slope_Nm_per_rad is None \
+        else observer_slope_Nm_per_rad
+    F, E, Phi, Gam, Cy, Dy, m, nc = _closed_loop_blocks(design, plant, slope)
+    n, S = plant.n, F.shape[0]
     # over [t_k, t_k+1) the drive holds the register's new value r[k+1] =
     # q[k][-1], the command computed at t_k-1 (Drake updates the state at t_k)
     F[:n, n + m - 1] = Gam[:, 0]
-    E[:n] = Gam[:, 1:]
-    # c = G [q, r, y]; y = Cy x + Dy eps
-    Gq, Gy = G[:, :m + 1], G[:, m + 1:]
-    cx = Gy @ Cy                                  # c from x
-    ce = np.zeros((1, len(LOOP_INPUTS)))
-    ce[:, :3] = Gy @ Dy
-    F[n:, n:] += Ad + Bd[:, 2:] @ Gq
-    F[n:, :n] += Bd[:, :2] @ Cy + Bd[:, 2:] @ cx
-    E[n:, :3] += Bd[:, :2] @ Dy
-    E[n:] += Bd[:, 2:] @ ce
     drive = np.zeros((1, S))
     drive[0, n + m - 1] = 1.0
     theta1 = np.zeros((1, S))
     theta1[0, :n] = plant.C[plant.output("elevation_error")]
-    # readout: the filtered estimate of eps (design state 'eps')
+    # readout: the filtered estimate of eps at the sample (the register's next value)
     k_eps = design.state_names.index("eps")
     I_MC = np.eye(m) - design.M @ design.C
     readout = np.zeros((1, S))
@@ -324,7 +411,8 @@ def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
     feed = np.zeros((1, len(LOOP_INPUTS)))
     feed[0, :3] = design.M[k_eps] @ Dy
     return SampledLoop(F=F, E=E, drive=drive, theta1=theta1, readout=readout,
-                       readout_feedthrough=feed, period=h, design=design)
+                       readout_feedthrough=feed, period=design.period, design=design,
+                       plant=plant)
 
 
 class _DiscreteLoop:
@@ -343,45 +431,44 @@ class _DiscreteLoop:
         return np.array(out)
 
 
-def input_loop(design: SampledLqg, plant: PlantModel) -> _DiscreteLoop:
+def input_loop(design: SampledLqg, plant: PlantModel,
+               observer_slope_Nm_per_rad: float | None = None) -> _DiscreteLoop:
     """The loop broken at the plant input: ``L = -(command reaching the
-    drive) / (voltage applied)``, with the hold, the computation delay and the
-    controller as realized."""
-    h = design.period
-    n = plant.n
-    Phi, Gam = zoh(plant.A, plant.B_u, h)
-    m = design.A.shape[0]
-    Ad, Bd, G = design.update_matrices()
-    Cy = np.vstack([plant.C[plant.output("accelerometer_voltage")],
-                    plant.C[plant.output("encoder_angle")]])
-    Gq, Gy = G[:, :m + 1], G[:, m + 1:]
-    S = n + m + 1
-    a = np.zeros((S, S))
+    drive) / (voltage applied)``, with the hold, the computation delay, the
+    controller as realized and its friction observer linearized (as
+    :func:`sampled_loop`)."""
+    slope = observer_slope(design) if observer_slope_Nm_per_rad is None \
+        else observer_slope_Nm_per_rad
+    F, E, Phi, Gam, Cy, Dy, m, nc = _closed_loop_blocks(design, plant, slope)
+    n, S = plant.n, F.shape[0]
     b = np.zeros((S, 1))
-    a[:n, :n] = Phi
-    b[:n] = Gam
-    a[n:, n:] = Ad + Bd[:, 2:] @ Gq
-    a[n:, :n] = Bd[:, :2] @ Cy + Bd[:, 2:] @ (Gy @ Cy)
+    b[:n] = Gam[:, :1]
     c = np.zeros((1, S))
     c[0, n + m - 1] = -1.0                   # L = -(command held next) / (applied)
-    return _DiscreteLoop(a, b, c, 0.0, h)
+    return _DiscreteLoop(F, b, c, 0.0, design.period)
 
 
 @dataclass
 class InputMargins:
-    """Margins at the plant input: classical (:class:`Margins`) and the
-    balanced disk margin ``alpha`` with the gain (dB) and phase (deg) it
-    guarantees together."""
+    """Margins at the plant input: classical (:class:`Margins`: its crossovers
+    and gain margins), ``phase_margin_deg`` the least distance of the phase
+    from -180 deg (mod 360, either way round: a loop with integrators and a
+    lightly damped mode crosses |L| = 1 with phase lead as well as lag) at
+    ``phase_margin_hz``, and the balanced disk margin ``alpha`` with the
+    gain (dB) and phase (deg) it guarantees together."""
 
     classical: Margins
+    phase_margin_deg: float
+    phase_margin_hz: float
     disk_alpha: float
     disk_gain_db: float
     disk_phase_deg: float
 
 
-def input_margins(design: SampledLqg, plant: PlantModel, n: int = 4000) -> InputMargins:
+def input_margins(design: SampledLqg, plant: PlantModel, n: int = 4000,
+                  observer_slope_Nm_per_rad: float | None = None) -> InputMargins:
     """:class:`InputMargins` of :func:`input_loop`, up to just below Nyquist."""
-    loop = input_loop(design, plant)
+    loop = input_loop(design, plant, observer_slope_Nm_per_rad)
     f_nyq = 0.5 / design.period
     m = margins(loop, f_min=1e-4, f_max=0.999 * f_nyq, n=n)
     f = np.geomspace(1e-4, 0.999 * f_nyq, n)
@@ -393,5 +480,8 @@ def input_margins(design: SampledLqg, plant: PlantModel, n: int = 4000) -> Input
     else:
         gain_db = 20 * math.log10((2 + alpha) / (2 - alpha))
         phase = math.degrees(2 * math.atan(alpha / 2))
-    return InputMargins(classical=m, disk_alpha=alpha, disk_gain_db=gain_db,
-                        disk_phase_deg=phase)
+    pms = [(180.0 - abs((math.degrees(np.angle(loop.frequency_response([fc])[0])) + 180.0)
+                        % 360.0 - 180.0), fc) for fc in m.gain_crossovers_hz]
+    pm, f_pm = min(pms) if pms else (math.inf, math.nan)
+    return InputMargins(classical=m, phase_margin_deg=pm, phase_margin_hz=f_pm,
+                        disk_alpha=alpha, disk_gain_db=gain_db, disk_phase_deg=phase)

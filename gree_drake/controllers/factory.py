@@ -8,7 +8,7 @@ from .lqg import SampledLqg, sampled_lqg_system
 from .pid import Pid, PidGains, design_pid
 
 #: The controller kinds a scenario or a study names.
-CONTROLLER_KINDS = ("pid", "lead_pid")
+CONTROLLER_KINDS = ("pid", "lead_pid", "lqg")
 
 DEFAULT_F_HZ = (0.01, 500.0, 500.0)
 """Eq. 12's closed-loop break frequencies of the report's design, Hz."""
@@ -19,6 +19,9 @@ def controller_design(kind: str = "pid", params: GreeParams | None = None,
     """The design of the kind named: the report's PID (Eq. 12, ``PidGains``)
     or the lead PID (``LeadPidDesign``), at break frequencies ``f_hz`` (Hz)."""
     check_option("controller.kind", kind, CONTROLLER_KINDS)
+    if kind == "lqg":
+        raise ValueError("controller.kind: 'lqg' is designed on the linearized plant, "
+                         "gree_drake.analysis.sampled.design_lqg (layers above this one)")
     if kind == "pid":
         return design_pid(params, f_hz)
     return design_lead_pid(params, f_hz)

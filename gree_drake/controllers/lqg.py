@@ -8,6 +8,20 @@ last element is the command the drive applies over ``[t_k, t_k+1)``::
     c_k = sat(-K f_k, voltage_limit)              (the command, computed now)
     q_k+1 = A f_k + B c_k                         (the prediction)
     r_k+1 = last element of q_k                   (applied one sample later)
+    o_k+1 = eps element of f_k                    (the readout, held)
+
+With ``observer_params``, a Dahl friction observer
+(:mod:`gree_drake.controllers.friction_observer`) computes the bearing's
+torque from the encoder, less the design model's bearing spring
+``design_spring``; the controller takes that correction as a known part of
+the torque disturbance ``d`` (in the prediction, and cancelled), so ``d`` is
+left only what the observer's model misses. The observer reads the encoder
+when the controller does (its output feeds through from the reading).
+
+The encoder angle is read less ``encoder_zero`` (rad: the angle at which
+the bearing was relaxed when the controller started, so that the design
+model's bearing spring acts on the deflection from there), and the readout
+adds it back.
 
 ``voltage_command`` is ``r``: the command computed at ``t_k`` reaches the drive
 at ``t_k+1``, one sample of computation delay, held over the sample (a
@@ -23,9 +37,12 @@ the drive limit: observer-based anti-windup.
     - encoder_angle
     output_ports:
     - voltage_command
+    - readout
     - estimate
 
-``estimate`` is ``q`` (the design model's predicted state, layout
+``readout`` (rad) is the elevation the GREE reports: the filtered estimate
+of ``eps`` at the last sample, held until the next (so at most one period
+old). ``estimate`` is ``q`` (the design model's predicted state, layout
 ``SampledLqg.state_names``). The design is
 :func:`gree_drake.analysis.sampled.design_lqg`; this module only realizes it.
 Built from Drake's C++ primitives (a discrete ``LinearSystem``, a
@@ -38,9 +55,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LinearSystem, MatrixGain, Multiplexer, Saturation
+from pydrake.systems.primitives import (AffineSystem, ConstantVectorSource, LinearSystem,
+                                        MatrixGain, Multiplexer, Saturation)
 
+from ..params import GreeParams
 from ..validation import POSITIVE, POSITIVE_OR_INF, check_value
+from .friction_observer import FrictionObserver
 
 
 @dataclass(frozen=True)
@@ -59,6 +79,14 @@ class SampledLqg:
     voltage_limit: float
     state_names: tuple
     description: str = ""
+    encoder_zero: float = 0.0
+    #: The Dahl friction observer's beliefs (``params.friction``), or None
+    #: for none (:mod:`gree_drake.controllers.friction_observer`).
+    observer_params: GreeParams | None = None
+    observer_deadband: float = 3e-7
+    #: The bearing spring of the design model (N m/rad): the observer's
+    #: torque less this spring is what the controller is told.
+    design_spring: float = 0.0
 
     def validate(self) -> None:
         check_value("period", self.period, POSITIVE)
@@ -78,18 +106,36 @@ class SampledLqg:
     def sample_hz(self) -> float:
         return 1.0 / self.period
 
+    #: Registers after the prediction ``q`` in the realization's state.
+    REGISTERS = ("command", "readout")
+
     def update_matrices(self):
-        """The realization's discrete ``LinearSystem``: state ``[q, r]``, input
-        ``[y (2), c (1)]``; and the gain ``raw = G [q, r, y]`` before the limit."""
+        """The realization's discrete ``LinearSystem``: state ``[q, r, o]``,
+        input ``[y (2), c, T]`` (``y`` less the encoder zero, ``T`` the friction
+        observer's torque: a known part of the torque disturbance, in the
+        measurement and the prediction as ``d`` is and cancelled as ``d`` is);
+        and the gain ``raw = G [q, r, o, y, T]`` before the limit."""
         m = self.A.shape[0]
         I_MC = np.eye(m) - self.M @ self.C
-        Ad = np.zeros((m + 1, m + 1))
+        k = self.state_names.index("eps")
+        kd = self.state_names.index("torque_disturbance")
+        # the filtered estimate f = I_MC q + M y + fT T: T is read by the
+        # sensor as d is (C[:, kd]), so it is no innovation
+        fT = -self.M @ self.C[:, kd]
+        bT = self.A[:, kd].copy()                            # T acts over the sample as d
+        bT[kd] = 0.0                                         # ... but is not integrated
+        Ad = np.zeros((m + 2, m + 2))
         Ad[:m, :m] = self.A @ I_MC
         Ad[m, m - 1] = 1.0                                   # r+ = the applied command
-        Bd = np.zeros((m + 1, 3))
+        Ad[m + 1, :m] = I_MC[k]                              # o+ = the filtered eps
+        Bd = np.zeros((m + 2, 4))
         Bd[:m, :2] = self.A @ self.M
-        Bd[:m, 2:] = self.B
-        G = np.hstack([-self.K @ I_MC, np.zeros((1, 1)), -self.K @ self.M])
+        Bd[:m, 2:3] = self.B
+        Bd[:m, 3] = self.A @ fT + bT
+        Bd[m + 1, :2] = self.M[k]
+        Bd[m + 1, 3] = fT[k]
+        G = np.hstack([-self.K @ I_MC, np.zeros((1, 2)), -self.K @ self.M,
+                       -self.K @ fT[:, None] - self.K[:, kd:kd + 1]])
         return Ad, Bd, G
 
 
@@ -97,34 +143,57 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg"):
     """The Drake Diagram realizing ``design`` (ports: the module docstring)."""
     design.validate()
     Ad, Bd, G = design.update_matrices()
+    ns = Ad.shape[0]
     m = design.A.shape[0]
     b = DiagramBuilder()
-    y = b.AddNamedSystem("measurements", Multiplexer([1, 1]))
+    # the measurements, the encoder less its zero
+    y = b.AddNamedSystem("measurements", AffineSystem(
+        D=np.eye(2), y0=np.array([0.0, -design.encoder_zero])))
+    ins = b.AddNamedSystem("measurement_inputs", Multiplexer([1, 1]))
+    b.Connect(ins.get_output_port(), y.get_input_port())
     core = b.AddNamedSystem("estimator", LinearSystem(
-        Ad, Bd, np.eye(m + 1), np.zeros((m + 1, 3)), time_period=design.period))
-    state_and_y = b.AddNamedSystem("state_and_measurements", Multiplexer([m + 1, 2]))
+        Ad, Bd, np.eye(ns), np.zeros((ns, 4)), time_period=design.period))
+    if design.observer_params is not None:
+        obs = b.AddNamedSystem("friction_observer", FrictionObserver(
+            design.observer_params, design.period, design.observer_deadband,
+            spring_stiffness=design.design_spring, spring_zero=design.encoder_zero))
+        encoder = _pick(b, "encoder", 2, [1])
+        b.Connect(ins.get_output_port(), encoder.get_input_port())
+        b.Connect(encoder.get_output_port(), obs.get_input_port())
+        torque = obs.GetOutputPort("torque_correction")
+    else:
+        torque = b.AddNamedSystem("no_friction_observer",
+                                  ConstantVectorSource([0.0])).get_output_port()
+    state_and_y = b.AddNamedSystem("state_measurements_torque", Multiplexer([ns, 2, 1]))
     gain = b.AddNamedSystem("gain", MatrixGain(G))
     limit = design.voltage_limit if math.isfinite(design.voltage_limit) else 1e300
     sat = b.AddNamedSystem("drive_limit", Saturation([-limit], [limit]))
-    into_core = b.AddNamedSystem("measurements_and_command", Multiplexer([2, 1]))
+    into_core = b.AddNamedSystem("core_inputs", Multiplexer([2, 1, 1]))
     b.Connect(core.get_output_port(), state_and_y.get_input_port(0))
     b.Connect(y.get_output_port(), state_and_y.get_input_port(1))
+    b.Connect(torque, state_and_y.get_input_port(2))
     b.Connect(state_and_y.get_output_port(), gain.get_input_port())
     b.Connect(gain.get_output_port(), sat.get_input_port())
     b.Connect(y.get_output_port(), into_core.get_input_port(0))
     b.Connect(sat.get_output_port(), into_core.get_input_port(1))
+    b.Connect(torque, into_core.get_input_port(2))
     b.Connect(into_core.get_output_port(), core.get_input_port())
-    select_r = np.zeros((1, m + 1))
-    select_r[0, m] = 1.0
-    select_q = np.hstack([np.eye(m), np.zeros((m, 1))])
-    r = b.AddNamedSystem("command_register", MatrixGain(select_r))
-    q = b.AddNamedSystem("prediction", MatrixGain(select_q))
-    b.Connect(core.get_output_port(), r.get_input_port())
-    b.Connect(core.get_output_port(), q.get_input_port())
-    b.ExportInput(y.get_input_port(0), "accelerometer_voltage")
-    b.ExportInput(y.get_input_port(1), "encoder_angle")
+    r = _pick(b, "command_register", ns, [m])
+    q = _pick(b, "prediction", ns, list(range(m)))
+    o = b.AddNamedSystem("readout_register", AffineSystem(
+        D=np.eye(ns)[[m + 1]], y0=np.array([design.encoder_zero])))
+    for s in (r, q, o):
+        b.Connect(core.get_output_port(), s.get_input_port())
+    b.ExportInput(ins.get_input_port(0), "accelerometer_voltage")
+    b.ExportInput(ins.get_input_port(1), "encoder_angle")
     b.ExportOutput(r.get_output_port(), "voltage_command")
+    b.ExportOutput(o.get_output_port(), "readout")
     b.ExportOutput(q.get_output_port(), "estimate")
     d = b.Build()
     d.set_name(name)
     return d
+
+
+def _pick(b, name, n, rows):
+    """A MatrixGain picking ``rows`` of an ``n``-vector."""
+    return b.AddNamedSystem(name, MatrixGain(np.eye(n)[rows]))

@@ -9,6 +9,7 @@
     - sensor_noise (noise_input=True only)
     output_ports:
     - encoder_angle
+    - readout
     - elevation_error
     - motor_voltage
     - motor_current
@@ -27,7 +28,9 @@ the GREE in report axes (x down along gravity, y horizontal; m/s^2). The
 mount kinematics (Eq. 5, :class:`gree_drake.blocks.mount.MountKinematics`) add
 the elevation motion's acceleration at ``l0`` from the elevation axis.
 
-Outputs (SI): ``encoder_angle`` beta = eps - theta1 (rad), ``elevation_error``
+Outputs (SI): ``encoder_angle`` beta = eps - theta1 (rad), ``readout`` the
+elevation the GREE reports (rad: the encoder angle, as the report reads it;
+a sampled controller's own estimate, :mod:`gree_drake.controllers.lqg`), ``elevation_error``
 theta1 (rad), ``motor_voltage`` applied drive voltage (V), ``motor_current``
 (A), ``accelerometer_voltage`` (V), ``motor_torque`` (N m), ``friction_torque``
 (N m), ``sensed_tilt`` (rad), ``rotor_state`` (see
@@ -206,6 +209,15 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
         raise ValueError(f"fast: unknown option {fast!r} (one of False, True, 'monolithic')")
     hybrid = opts.friction == "hybrid"
     ctrl = make_controller(p, gains if controller is None else controller)
+    if is_sampled(ctrl):        # the continuous plant as built, the controller beside it
+        plant = build_gree_diagram(p, options=opts, controller=_NO_CONTROLLER,
+                                   estimator_params=estimator_params,
+                                   noise_input=noise_input, fast=fast, name=name + "_plant")
+        diagram = _close_sampled_loop(plant, ctrl, break_loop)
+        diagram.set_name(name)
+        return diagram
+    if ctrl is _NO_CONTROLLER:
+        ctrl, break_loop = None, True
     wiring = dict(opts=opts, controller=ctrl, estimator_params=estimator_params,
                   break_loop=break_loop, noise_input=noise_input)
     if fast == "monolithic":
@@ -221,6 +233,53 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
                          memory="block" if fast and hybrid else "state", **wiring)
     diagram.set_name(name)
     return diagram
+
+
+#: ``controller=_NO_CONTROLLER``: the plant alone, its drive an input
+#: ``motor_voltage_command`` (for a sampled controller closed around it).
+_NO_CONTROLLER = object()
+
+
+def is_sampled(controller) -> bool:
+    """Whether ``controller`` has discrete state (a sampled controller): its
+    loop is closed outside the continuous plant, which can then be compiled
+    whole while the controller keeps its own update events."""
+    return (controller is not None and controller is not _NO_CONTROLLER
+            and hasattr(controller, "num_discrete_state_groups")
+            and controller.num_discrete_state_groups() > 0)
+
+
+def _close_sampled_loop(plant, ctrl, break_loop):
+    """``plant`` (the GREE without controller) and the sampled ``ctrl`` it
+    feeds: the measurements the controller reads, its command to the drive
+    (or, ``break_loop``, both exported), every plant port exported as it is
+    and the controller's ``estimate`` as ``controller_estimate``."""
+    b = DiagramBuilder()
+    g = b.AddNamedSystem("plant", plant)
+    c = b.AddNamedSystem("controller", ctrl)
+    for k in range(c.num_input_ports()):
+        port = c.get_input_port(k)
+        if not g.HasOutputPort(port.get_name()):
+            raise ValueError(f"controller: reads {port.get_name()!r}, which the GREE "
+                             "does not measure")
+        b.Connect(g.GetOutputPort(port.get_name()), port)
+    if break_loop:
+        b.ExportOutput(c.GetOutputPort("voltage_command"), "controller_output")
+        b.ExportInput(g.GetInputPort("motor_voltage_command"), "motor_voltage_command")
+    else:
+        b.Connect(c.GetOutputPort("voltage_command"), g.GetInputPort("motor_voltage_command"))
+    for k in range(g.num_input_ports()):
+        if g.get_input_port(k).get_name() != "motor_voltage_command":
+            b.ExportInput(g.get_input_port(k), g.get_input_port(k).get_name())
+    for k in range(g.num_output_ports()):
+        port = g.get_output_port(k)
+        if not (port.get_name() == "readout" and c.HasOutputPort("readout")):
+            b.ExportOutput(port, port.get_name())
+    if c.HasOutputPort("readout"):              # what the GREE reports: the estimate
+        b.ExportOutput(c.GetOutputPort("readout"), "readout")
+    if c.HasOutputPort("estimate"):
+        b.ExportOutput(c.GetOutputPort("estimate"), "controller_estimate")
+    return b.Build()
 
 
 def _build(p, opts, controller, estimator_params, break_loop, noise_input,
@@ -290,8 +349,9 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, memory) -> dict:
         "accelerometer": Accelerometer(p, "rebalance" if two_body else
                                        "second_order" if full else "ideal"),
         "mount": MountKinematics(p),
-        "controller": controller,
     }
+    if controller is not None:
+        blocks["controller"] = controller
     if opts.compensation == "lever_arm":
         pe = p if estimator_params is None else estimator_params
         blocks["compensator"] = LeverArmCompensator(
@@ -329,10 +389,11 @@ def _wire_elevation(b, blk):
 
 def _wire_drive(b, blk, opts, break_loop):
     """Controller to motor (or the broken loop's ports), motor to rotor, back EMF."""
-    motor, rotor, ctrl = blk["motor"], blk["rotor"], blk["controller"]
-    if break_loop:
+    motor, rotor, ctrl = blk["motor"], blk["rotor"], blk.get("controller")
+    if break_loop or ctrl is None:
         b.ExportInput(motor.GetInputPort("voltage_command"), "motor_voltage_command")
-        b.ExportOutput(ctrl.GetOutputPort("voltage_command"), "controller_output")
+        if ctrl is not None:
+            b.ExportOutput(ctrl.GetOutputPort("voltage_command"), "controller_output")
     else:
         b.Connect(ctrl.GetOutputPort("voltage_command"),
                   motor.GetInputPort("voltage_command"))
@@ -370,7 +431,9 @@ def _wire_sensor(b, blk, opts, noise_input):
             sensed = comp
     else:
         _wire_tilt(b, rotor, accel, comp, opts.fidelity == "full", noise_input)
-    ctrl = blk["controller"]
+    ctrl = blk.get("controller")
+    if ctrl is None:
+        return
     for port in ("voltage", "voltage_rate"):        # what the controller reads
         if ctrl.HasInputPort(f"accelerometer_{port}"):
             b.Connect(sensed.GetOutputPort(port), ctrl.GetInputPort(f"accelerometer_{port}"))
@@ -401,6 +464,7 @@ def _export_outputs(b, blk):
     rotor, motor = blk["rotor"], blk["motor"]
     for system, port, name in (
             (rotor, "encoder_angle", "encoder_angle"),
+            (rotor, "encoder_angle", "readout"),
             (rotor, "elevation_error", "elevation_error"),
             (motor, "voltage", "motor_voltage"), (motor, "current", "motor_current"),
             (blk["accelerometer"], "voltage", "accelerometer_voltage"),

@@ -52,8 +52,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from ..analysis.linear import LinearModel, balance, linearize
+from ..analysis.sampled import sampled_loop
 from ..controllers.factory import make_controller
-from ..diagram.build import build_gree_diagram
+from ..diagram.build import ModelOptions, build_gree_diagram
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from ..units import RAD_TO_MDEG
@@ -122,6 +123,8 @@ class ErrorBudget:
             "terms": [{"name": t.name, "mdeg_1sigma": t.mdeg, "source": t.source,
                        "inputs": t.inputs} for t in self.terms],
             "rss_mdeg_1sigma": self.rss * RAD_TO_MDEG,
+            # the drive voltage the sensor noise alone demands (V rms)
+            "drive_voltage_noise_rms_V": self.term("noise").inputs.get("drive_voltage_rms_V"),
             "k_sigma": self.k_sigma,
             "total_mdeg": self.total * RAD_TO_MDEG,
             "requirements": {k: {"requirement_mdeg": r, "margin_mdeg": m, "met": ok}
@@ -293,6 +296,8 @@ def noise_term(sc, density: float | None = None,
                readout_hz: float | None = None) -> BudgetTerm:
     D = density_from_rms() if density is None else density
     check_value("density", D, "nonnegative")
+    if sc.controller.kind == "lqg":
+        return _sampled_noise_term(sc, D, readout_hz)
     built = analysis_diagram(sc)
     raw = noise_path(sc, diagram=built)
     path = raw.with_readout(readout_hz)
@@ -310,6 +315,28 @@ def noise_term(sc, density: float | None = None,
          "drive_voltage_rms_V": v_rms, "drive_voltage_limit_V": limit,
          "drive_saturates": bool(3 * v_rms > limit),
          "note": _drive_note(v_rms, limit)})
+
+
+def _sampled_noise_term(sc, D: float, readout_hz: float | None) -> BudgetTerm:
+    """The noise term of a scenario with the sampled controller: its readout
+    (the controller's estimate) and drive from the sampled loop's discrete
+    Lyapunov equation, on the plant with the bearing's small-motion spring."""
+    p = sc.params.copy()
+    design = sc.controller.design(p)
+    loop = sampled_loop(design, p, ModelOptions(fidelity="full", sensor="physical",
+                                                friction="linear"))
+    rms = loop.noise_rms(D, readout_hz)
+    limit = sc.params.motor.voltage_limit
+    return BudgetTerm(
+        "noise", rms["readout_rad"],
+        "white tilt noise through the sampled loop (sensor_noise -> readout error), "
+        "discrete Lyapunov variance"
+        + (f", {readout_hz:g} Hz readout filter" if readout_hz else ", raw readout"),
+        {"density_mdeg_per_sqrt_hz": D * RAD_TO_MDEG, "readout_hz": readout_hz,
+         "dc_gain": loop.noise_dc_gain(), "sample_hz": design.sample_hz,
+         "drive_voltage_rms_V": rms["drive_V"], "drive_voltage_limit_V": limit,
+         "drive_saturates": bool(3 * rms["drive_V"] > limit),
+         "note": _drive_note(rms["drive_V"], limit)})
 
 
 def _drive_note(v_rms: float, limit: float) -> str:
@@ -343,16 +370,19 @@ def drift_terms(horizon_s: float, drift=None, dc_gain: float = 1.0):
 
 # ---------------------------------------------------------------- dynamic
 def dynamic_term(result, settle_s: float = 0.0, scenario_name: str = "") -> BudgetTerm:
-    """rms elevation error of a simulation after ``settle_s`` s."""
+    """rms readout error of a simulation after ``settle_s`` s: what the GREE
+    reports (``readout``) less the true elevation at the same instant (for
+    the report's design the readout is the encoder, so this is the
+    elevation error theta1 with its sign turned)."""
     t = np.asarray(result.t)
-    e = np.asarray(result.signals["elevation_error"])
+    e = np.asarray(result.signals["readout"]) - np.asarray(result.eps)
     sel = t >= settle_s
     if not np.any(sel):
         raise ValueError(f"settle_s: {settle_s!r} s is past the run's end ({t[-1]:g} s)")
     rms = float(np.sqrt(np.mean(e[sel] ** 2)))
     return BudgetTerm(
         "dynamic", rms,
-        f"rms elevation error of simulate({scenario_name or 'scenario'}) "
+        f"rms readout error of simulate({scenario_name or 'scenario'}) "
         f"from {settle_s:g} s to {t[-1]:g} s",
         {"simulated_s": float(t[-1]), "settle_s": settle_s,
          "peak_mdeg": float(np.max(np.abs(e[sel]))) * RAD_TO_MDEG,

@@ -49,6 +49,8 @@ def summary_table(summary: dict) -> str:
                           f" ({summary['status']})"),
             ("peak error", f"{summary['peak_error_mdeg']:.4g} mdeg"),
             ("rms error", f"{summary['rms_error_mdeg']:.4g} mdeg"),
+            ("readout error", f"peak {summary['readout_error_peak_mdeg']:.4g}, rms "
+                              f"{summary['readout_error_rms_mdeg']:.4g} mdeg"),
             ("peak motor voltage", f"{summary['peak_motor_voltage_V']:.4g} V"),
             ("peak motor current", f"{summary['peak_motor_current_A']:.4g} A"),
             ("friction reversals", str(summary["friction_reversals"])),

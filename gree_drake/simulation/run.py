@@ -147,6 +147,9 @@ class _Assembly:
             "duration_s": st.duration,
             "peak_error_mdeg": _peak(err) * RAD_TO_MDEG,
             "rms_error_mdeg": _rms(err) * RAD_TO_MDEG,
+            # what the GREE reports less the true elevation at the same instant
+            "readout_error_peak_mdeg": _mdeg(_peak(signals["readout"] - eps.data()[0])),
+            "readout_error_rms_mdeg": _mdeg(_rms(signals["readout"] - eps.data()[0])),
             "peak_motor_voltage_V": _peak(signals["motor_voltage"]),
             "peak_motor_current_A": _peak(signals["motor_current"]),
             "vibration": None if self.vibration is None else {
@@ -287,6 +290,10 @@ def attach_monitor(simulator, gree, settings: SimulationSettings | None = None,
 
 def _peak(x) -> float | None:
     return float(np.max(np.abs(x))) if len(x) else None
+
+
+def _mdeg(rad: float | None) -> float | None:
+    return None if rad is None else rad * RAD_TO_MDEG
 
 
 def _rms(x) -> float | None:

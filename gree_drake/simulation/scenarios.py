@@ -9,6 +9,7 @@ to its results, so a run can be repeated exactly.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..blocks.sources import ElevationInput, fade_window
 from ..config import from_mapping, load_yaml_mapping, to_plain
+from ..analysis.sampled import LqgWeights, design_lqg
 from ..controllers.factory import CONTROLLER_KINDS, DEFAULT_F_HZ, controller_design
 from ..diagram.build import ModelOptions
 from ..params import GreeParams
@@ -31,15 +33,20 @@ SIDEREAL_RATE = 7.2921159e-5
 
 @dataclass
 class ControllerConfig:
-    """``kind``: ``"pid"`` (the report's, Eq. 12) or ``"lead_pid"`` (the
-    full-model design, :mod:`gree_drake.controllers.lead_pid`); ``f_hz``:
-    Eq. 12's break frequencies, Hz."""
+    """``kind``: ``"pid"`` (the report's, Eq. 12), ``"lead_pid"`` (the
+    full-model design, :mod:`gree_drake.controllers.lead_pid`) or ``"lqg"``
+    (the sampled LQG, :func:`gree_drake.analysis.sampled.design_lqg`, with
+    the weights ``lqg``); ``f_hz``: Eq. 12's break frequencies, Hz (the PIDs)."""
 
     kind: str = "pid"
     f_hz: list[float] = field(default_factory=lambda: list(DEFAULT_F_HZ))
+    lqg: LqgWeights = field(default_factory=LqgWeights)
 
-    def design(self, params: GreeParams):
-        """The design this names, for ``params``."""
+    def design(self, params: GreeParams, eps0: float = 0.0):
+        """The design this names, for ``params``; a sampled controller's
+        encoder zero is ``eps0`` (rad), where the bearing starts relaxed."""
+        if self.kind == "lqg":
+            return dataclasses.replace(design_lqg(params, self.lqg), encoder_zero=eps0)
         return controller_design(self.kind, params, self.f_hz)
 
 
@@ -109,6 +116,10 @@ class Scenario:
             raise ValueError("controller.f_hz: must hold three frequencies")
         for i, f in enumerate(self.controller.f_hz):
             check_value(f"controller.f_hz[{i}]", f, POSITIVE)
+        try:
+            self.controller.lqg.validate()
+        except ValueError as e:
+            raise ValueError(f"controller.lqg.{e}") from None
         check_option("track.kind", self.track.kind, ("constant", "sidereal"))
         try:
             self.track.elevation_input().validate()
@@ -216,12 +227,18 @@ def _realistic() -> Scenario:
         "elevation jitter 1.41 mdeg amplitude (1 mdeg rms) at 2 Hz: an assumed "
         "figure of a mdeg rms at a few Hz, near the 1-3 Hz structural modes assumed "
         "for the vibration; not a measurement",
-        "vibration is the synthetic default, 0.5-1 mg rms per mode (an assumption)",
-        "the accelerometer senses the specific force at l1 + k1 (one-body rotor); "
-        "the lead PID with lever-arm compensation; drive limit +/-48 V",
-        "slow to simulate (very small steps); the run reports what it reached when "
-        "its wall budget ends",
+        "vibration is the synthetic default, 0.5-1 mg rms per mode and 0.5 mg of "
+        "wind sway below 0.1 Hz (an assumption); a gravity reference reads "
+        "horizontal acceleration as tilt, 1 mg as 57 mdeg",
+        "the accelerometer senses the specific force at l1 + k1 = 15 mm (one-body "
+        "rotor); the sampled LQG at 2 kHz with its Dahl friction observer "
+        "(gree_drake.analysis.sampled.design_lqg); drive limit +/-48 V",
+        "the GREE mounted 1 cm from the elevation axis (l0 = 0.01 m): at Table 1's "
+        "1 m the mount's tangential acceleration leaves the sampled design no margin",
     ]
+    s.model = ModelOptions(fidelity="full", sensor="physical", friction="hybrid")
+    s.controller = ControllerConfig("lqg")
+    s.params.mass.l0 = 0.01
     s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,
                           jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
                           fade_in_time=0.2)
@@ -285,7 +302,7 @@ def run_scenario(sc: Scenario, progress: bool = False) -> SimulationResult:
     """
     p = sc.params.copy()
     try:
-        result = simulate(p, sc.controller.design(p), sc.model,
+        result = simulate(p, sc.controller.design(p, sc.track.elevation_input().eps0), sc.model,
                           sc.track.elevation_input(), sc.settings,
                           vibration=sc.vibration_record(), progress=progress)
     except SimulationDivergedError as e:

@@ -13,16 +13,17 @@ LOGGED = (("encoder_angle", "encoder_rad"),
           ("motor_voltage", "motor_voltage_V"),
           ("motor_current", "motor_current_A"),
           ("accelerometer_voltage", "accelerometer_V"),
-          ("friction_torque", "friction_torque_Nm"))
+          ("friction_torque", "friction_torque_Nm"),
+          ("readout", "readout_rad"))
 
 #: The loosest accuracy accepted: past it an error-controlled scheme's
 #: results stop meaning anything for a mdeg-level instrument (the paper
 #: scenario's error is already 4e-3 mdeg off a tight reference at 1e-4).
 MAX_ACCURACY = 1e-3
 
-#: Bytes the loggers hold per logged row (11 values and 8 sample times, at
+#: Bytes the loggers hold per logged row (12 values and 9 sample times, at
 #: 8 bytes, twice over while a log grows); ``settings.max_log_bytes`` bounds it.
-LOG_BYTES_PER_ROW = 2 * 8 * 19
+LOG_BYTES_PER_ROW = 2 * 8 * 21
 
 #: Drake schemes without error control: they run at ``max_step``.
 FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
