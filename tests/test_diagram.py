@@ -14,7 +14,7 @@ from gree_drake.analysis import linearize
 from gree_drake.controllers.pid import Pid
 
 INPUTS = {"elevation": 3, "base_vibration": 2}
-OUTPUTS = {"encoder_angle": 1, "elevation_error": 1, "motor_voltage": 1,
+OUTPUTS = {"encoder_angle": 1, "readout": 1, "elevation_error": 1, "motor_voltage": 1,
            "motor_current": 1, "accelerometer_voltage": 1, "motor_torque": 1,
            "friction_torque": 1, "sensed_tilt": 1, "rotor_state": 2,
            "base_acceleration": 2}

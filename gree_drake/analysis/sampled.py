@@ -24,6 +24,7 @@ the plant input (:func:`input_margins`, with the disk margin).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -75,7 +76,7 @@ class LqgWeights:
 
     sample_hz: float = 2000.0
     rho: float = 1e-6
-    torque_noise: float = 1e-2
+    torque_noise: float = 1.0
     elevation_accel_noise: float = 1e4
     vibration_density: float = 1e-4
     noise_density: float = REPORT_NOISE_DENSITY
@@ -485,3 +486,69 @@ def input_margins(design: SampledLqg, plant: PlantModel, n: int = 4000,
     pm, f_pm = min(pms) if pms else (math.inf, math.nan)
     return InputMargins(classical=m, phase_margin_deg=pm, phase_margin_hz=f_pm,
                         disk_alpha=alpha, disk_gain_db=gain_db, disk_phase_deg=phase)
+
+
+# ------------------------------------------------------------------ studies
+#: The design weights swept for the trade-off (README): the estimator's torque
+#: noise (N^2 m^2/s) and the regulator's cost of drive (rad^2/V^2).
+TRADEOFF_TORQUE_NOISE = (1e-6, 1e-4, 1e-2, 1.0)
+TRADEOFF_RHO = (1e-8, 1e-6, 1e-4)
+#: Frequencies of the rejection and readout figures, Hz.
+FIGURE_HZ = (0.01, 1.0, 20.0)
+
+
+def design_plants(params: GreeParams | None = None):
+    """The plant with the bearing stuck (its small-motion spring) and sliding
+    (none): the two regimes a design must hold in."""
+    p = resolve_params(params)
+    return (plant_model(p, ModelOptions(fidelity="full", sensor="physical", friction="linear")),
+            plant_model(p, ModelOptions(fidelity="full", sensor="physical", friction="none")))
+
+
+def evaluate(design: SampledLqg, stuck: PlantModel, sliding: PlantModel,
+             density: float = REPORT_NOISE_DENSITY) -> dict:
+    """The figures of merit of ``design`` (SI, dB, deg): the sensor noise's
+    drive, ``theta1`` and readout rms; the rejection ``|theta1/eps|`` and the
+    readout error ``|readout/eps - 1|`` at :data:`FIGURE_HZ` (stuck bearing);
+    the margins at the plant input in both regimes."""
+    out = {}
+    for regime, plant in (("stuck", stuck), ("sliding", sliding)):
+        slope = observer_slope(design, sliding=regime == "sliding")
+        loop = sampled_loop(design, plant=plant, observer_slope_Nm_per_rad=slope)
+        out[f"{regime}_stable"] = loop.stable()
+        if not loop.stable():
+            continue
+        m = input_margins(design, plant, n=1500, observer_slope_Nm_per_rad=slope)
+        out[f"{regime}_pm_deg"] = m.phase_margin_deg
+        out[f"{regime}_gm_db"] = m.classical.gain_margin_db
+        out[f"{regime}_disk_deg"] = m.disk_phase_deg
+        if regime == "stuck":
+            out.update({f"{k}_rms": v for k, v in loop.noise_rms(density).items()})
+            out["rejection_db"] = list(20 * np.log10(np.abs(
+                loop.elevation_response(FIGURE_HZ))))
+            out["readout_error_db"] = list(20 * np.log10(np.abs(
+                loop.elevation_response(FIGURE_HZ, "readout") - 1)))
+    return out
+
+
+def tradeoff(params: GreeParams | None = None, torque_noise=TRADEOFF_TORQUE_NOISE,
+             rho=TRADEOFF_RHO, base: LqgWeights | None = None) -> list:
+    """:func:`evaluate` over the grid of design weights: ``[(weights, figures)]``."""
+    stuck, sliding = design_plants(params)
+    base = base or LqgWeights()
+    rows = []
+    for tn in torque_noise:
+        for r in rho:
+            w = dataclasses.replace(base, torque_noise=tn, rho=r)
+            rows.append((w, evaluate(design_lqg(params, w, plant=sliding), stuck, sliding)))
+    return rows
+
+
+def sample_rate_study(params: GreeParams | None = None,
+                      rates_hz=(500.0, 1000.0, 2000.0, 5000.0),
+                      base: LqgWeights | None = None) -> list:
+    """:func:`evaluate` of the design point at each sample rate."""
+    stuck, sliding = design_plants(params)
+    base = base or LqgWeights()
+    return [(f, evaluate(design_lqg(params, dataclasses.replace(base, sample_hz=f),
+                                    plant=sliding), stuck, sliding)) for f in rates_hz]

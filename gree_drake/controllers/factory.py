@@ -46,7 +46,8 @@ def make_controller(params: GreeParams | None = None, controller=None):
 
 
 def describe(controller) -> str:
-    """One line naming a controller System and its gains."""
+    """One line naming a controller (a System, or a :class:`SampledLqg` design)
+    and its gains."""
     if isinstance(controller, Pid):
         return "PID " + ", ".join(f"{k}={v:.6g}"
                                   for k, v in controller.gains._asdict().items())
@@ -55,6 +56,6 @@ def describe(controller) -> str:
         leads = "; ".join(f"({z:.6g}, {p:.6g})" for z, p in controller.design.leads)
         return (f"lead PID b1={g.b1:.6g}, b0={g.b0:.6g}, b_minus1={g.b_minus1:.6g}, "
                 f"lead (zero, pole) rad/s {leads}")
-    if controller.get_name().startswith("SampledLqg") or controller.HasInputPort("encoder_angle"):
-        return controller.get_name()
+    if isinstance(controller, SampledLqg):
+        return controller.description
     return type(controller).__name__

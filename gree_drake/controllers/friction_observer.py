@@ -5,11 +5,13 @@ the encoder angle ``beta`` (the excursion since the last reversal and the
 torque there). The encoder reads ``beta`` to a fraction of a microradian, so
 a controller can compute the friction torque the rotor feels and cancel it,
 instead of leaving the bearing's small-motion spring ``Tc/tau_c`` (a 5 Hz
-coupling to the antenna) to its feedback. At each sample ``t_k``::
+coupling to the antenna) to its feedback. At each sample ``t_k``, with
+``beta_a`` the last reading that moved by more than ``deadband`` (an anchor,
+so that slow motion, a few nrad a sample on a sidereal track, accumulates)::
 
-    d = beta_k - beta_k-1
-    moving in direction s, d s < -deadband:   a reversal at beta_k-1
-    at rest (s = 0), |d| > deadband:          motion starts at beta_k-1
+    d = beta_k - beta_a;  if |d| > deadband:  beta_a = beta_k, and
+        moving in direction s, d s < 0:       a reversal at the old beta_a
+        at rest (s = 0):                      motion starts at the old beta_a
     T_k = the hybrid model's torque at beta_k           (Eq. 8)
 
 with the reversal bookkeeping of
@@ -48,7 +50,7 @@ from ..blocks.friction import FrictionMemory, make_friction
 from ..params import GreeParams, resolve_params
 from ..validation import NONNEGATIVE, POSITIVE, check_value
 
-#: The observer's state: the last encoder reading, the Dahl memory
+#: The observer's state: the anchor reading (``beta_prev``), the Dahl memory
 #: (:data:`gree_drake.blocks.friction.FrictionMemory`) and the torque.
 ObserverState = namedview("ObserverState",
                           ["beta_prev"] + list(FrictionMemory.get_fields()) + ["torque"])
@@ -101,13 +103,12 @@ class FrictionObserver(LeafSystem):
         s = ObserverState(context.get_discrete_state_vector().CopyToVector())
         mem = [s.beta_rev, s.T0, s.direction, s.reversals]
         step = beta - s.beta_prev
-        starts = s.direction == 0 and abs(step) > self._deadband
-        turns = s.direction != 0 and s.direction * step < -self._deadband
-        if starts or turns:                      # at the previous reading
-            mem = self._model.on_reversal(s.beta_prev, step, None, mem)
+        if abs(step) > self._deadband:
+            if s.direction == 0 or s.direction * step < 0:   # at the anchor
+                mem = self._model.on_reversal(s.beta_prev, step, None, mem)
+            s.beta_prev = beta
         s.beta_rev, s.T0, s.direction, s.reversals = mem
         s.torque = self._model.torque(beta, step, None, mem)
-        s.beta_prev = beta
         return s
 
     def _update(self, context, state):
@@ -119,4 +120,5 @@ class FrictionObserver(LeafSystem):
 
     def _correction(self, context, output: BasicVector):
         s = self._next(context)
-        output.SetAtIndex(0, s.torque - self._k * (s.beta_prev - self._zero))
+        beta = self._beta.Eval(context)[0]
+        output.SetAtIndex(0, s.torque - self._k * (beta - self._zero))

@@ -139,8 +139,12 @@ class SampledLqg:
         return Ad, Bd, G
 
 
-def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg"):
-    """The Drake Diagram realizing ``design`` (ports: the module docstring)."""
+def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
+                       anti_windup: bool = True):
+    """The Drake Diagram realizing ``design`` (ports: the module docstring).
+    ``anti_windup=False`` feeds the estimator the command before the drive
+    limit instead of the one the drive applies: the naive realization, which
+    winds up (kept to show the difference, ``tests/test_lqg.py``)."""
     design.validate()
     Ad, Bd, G = design.update_matrices()
     ns = Ad.shape[0]
@@ -175,7 +179,7 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg"):
     b.Connect(state_and_y.get_output_port(), gain.get_input_port())
     b.Connect(gain.get_output_port(), sat.get_input_port())
     b.Connect(y.get_output_port(), into_core.get_input_port(0))
-    b.Connect(sat.get_output_port(), into_core.get_input_port(1))
+    b.Connect((sat if anti_windup else gain).get_output_port(), into_core.get_input_port(1))
     b.Connect(torque, into_core.get_input_port(2))
     b.Connect(into_core.get_output_port(), core.get_input_port())
     r = _pick(b, "command_register", ns, [m])

@@ -25,6 +25,7 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.factory import describe, make_controller
+from ..controllers.lqg import SampledLqg
 from ..diagram.build import ModelOptions, build_gree_diagram
 from ..diagram.compile import elevation_source
 from ..params import GreeParams, resolve_params, to_dict
@@ -59,6 +60,7 @@ def simulate(params: GreeParams | None = None, controller=None,
     if opts.friction == "linear":
         p.friction.spring_rest_angle = elev.eps0
     ctrl = make_controller(p, controller)
+    label = describe(controller if isinstance(controller, SampledLqg) else ctrl)
     run = _Assembly(p, opts, elev, st, ctrl, vibration)
     sim = _simulator(run.diagram, st)
     wall0 = time.monotonic()
@@ -77,7 +79,7 @@ def simulate(params: GreeParams | None = None, controller=None,
         failure = f"{Monitor.INTERRUPTED} at t = {sim.get_context().get_time():.6g} s"
     finally:
         monitor.close()
-    result = run.result(sim, failure, time.monotonic() - wall0, p, opts, elev, st, ctrl)
+    result = run.result(sim, failure, time.monotonic() - wall0, p, opts, elev, st, label)
     if failure is not None:
         cause = "" if result.summary["status"] != "diverged" else (
             " Likely cause: an unstable closed loop (check "
@@ -86,7 +88,7 @@ def simulate(params: GreeParams | None = None, controller=None,
             "loop follows (l0 eps'' / g).")
         raise SimulationDivergedError(
             f"simulation stopped: {failure}. Model {asdict(opts)} with "
-            f"{describe(ctrl)}.{cause}", result=result, reason=result.summary["status"])
+            f"{label}.{cause}", result=result, reason=result.summary["status"])
     return result
 
 
@@ -121,7 +123,7 @@ class _Assembly:
         b.Connect(port, sink.get_input_port())
         return sink
 
-    def result(self, sim, failure, wall, p, opts, elev, st, ctrl) -> SimulationResult:
+    def result(self, sim, failure, wall, p, opts, elev, st, label) -> SimulationResult:
         """What the loggers hold, and the run's summary."""
         ctx = sim.get_context()
         eps = self.eps_log.FindLog(ctx)
@@ -138,7 +140,7 @@ class _Assembly:
             "simulated_s": float(ctx.get_time()),
             "model": asdict(opts),
             "params": _params_summary(p),
-            "controller": describe(ctrl),
+            "controller": label,
             "elevation": asdict(elev),
             "integrator": st.integrator,
             "accuracy": st.accuracy if st.error_controlled else None,
