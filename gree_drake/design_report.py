@@ -24,6 +24,13 @@ from .simulation.scenarios import run_scenario, scenario
 
 BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
 END = "<!-- design-summary:end -->"
+LQG_BEGIN = "<!-- lqg-design:begin (python -m gree_drake.design_report) -->"
+LQG_END = "<!-- lqg-design:end -->"
+
+#: Draws of the robustness study in the README (``analysis.sampled.robustness``).
+ROBUSTNESS_DRAWS = 40
+#: DSN pointing requirements, mdeg (3 sigma here).
+BANDS_MDEG = {"S": 28.0, "X": 8.0, "Ka": 2.0}
 
 LEVER_ARMS_M = (1e-3, 1e-4, 1e-5, 1e-6)
 MOUNT_OFFSETS_M = (0.01, 0.1, 1.0)
@@ -151,6 +158,128 @@ def summary_markdown(params: GreeParams | None = None) -> str:
     return "\n".join(lines)
 
 
+def lqg_params() -> GreeParams:
+    """Tables 1-2 as the sampled LQG assumes them: the GREE 1 cm from the
+    elevation axis, the 48 V drive."""
+    p = GreeParams()
+    p.mass.l0 = 0.01
+    p.motor.voltage_limit = 48.0
+    return p
+
+
+def _mdeg(rad):
+    return rad * 180.0 / math.pi * 1e3
+
+
+def _fig(e, key):
+    return " / ".join(f"{v:.1f}" for v in e[key])
+
+
+def tradeoff_table(rows) -> str:
+    out = ["| torque noise (N^2 m^2/s) | rho (rad^2/V^2) | drive from noise (V rms) | "
+           "theta1 noise (mdeg rms) | readout noise (mdeg rms) | rejection 0.01 / 1 / 20 Hz "
+           "(dB) | readout error 0.01 / 1 / 20 Hz (dB) | PM / GM stuck (deg, dB) | "
+           "PM / GM sliding |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for w, e in rows:
+        if not (e.get("stuck_stable") and e.get("sliding_stable")):
+            out.append(f"| {w.torque_noise:g} | {w.rho:g} | unstable | | | | | | |")
+            continue
+        out.append(
+            f"| {w.torque_noise:g} | {w.rho:g} | {e['drive_V_rms']:.3g} | "
+            f"{_mdeg(e['theta1_rad_rms']):.3f} | {_mdeg(e['readout_rad_rms']):.3f} | "
+            f"{_fig(e, 'rejection_db')} | {_fig(e, 'readout_error_db')} | "
+            f"{e['stuck_pm_deg']:.0f} / {e['stuck_gm_db']:.1f} | "
+            f"{e['sliding_pm_deg']:.0f} / {e['sliding_gm_db']:.1f} |")
+    return "\n".join(out)
+
+
+def lqg_markdown() -> str:
+    """The sampled LQG's design block of the README (generated)."""
+    from .analysis import sampled
+    from .errors.budget import noise_term
+    from .simulation.vibration import SyntheticVibration
+    p = lqg_params()
+    w = sampled.LqgWeights()
+    design = sampled.design_lqg(p, w)
+    stuck, sliding = sampled.design_plants(p)
+    point = sampled.evaluate(design, stuck, sliding)
+    rows = sampled.tradeoff(p)
+    rates = sampled.sample_rate_study(p)
+    rob = sampled.robustness(design, p, draws=ROBUSTNESS_DRAWS)
+    held = [r for r in rob if r["stable"]]
+    worst = {k: min(r[k] for r in held) if held else math.nan
+             for k in ("pm_deg", "gm_db", "disk_deg")}
+    n_stable = len(held)
+    single = []
+    for group, name in sampled.TOLERANCED:
+        for f in (0.9, 1.1):
+            q = p.copy()
+            setattr(getattr(q, group), name, getattr(getattr(q, group), name) * f)
+            e = sampled.evaluate_margins(design, *sampled.design_plants(q))
+            if not e["stable"]:
+                single.append(f"{name} x {f:g}")
+    loop = sampled.sampled_loop(design, plant=stuck)
+    vib = sampled.vibration_readout_rms(loop, SyntheticVibration().psd)
+    scale = {b: (v / 3.0) / _mdeg(vib) for b, v in BANDS_MDEG.items()}
+    from .simulation.scenarios import scenario
+    lead_drive = noise_term(scenario("physical")).inputs["drive_voltage_rms_V"]
+    rate_rows = ["| sample rate (Hz) | drive from noise (V rms) | readout noise (mdeg rms) "
+                 "| readout error 0.01 / 1 / 20 Hz (dB) | PM / GM stuck | PM / GM sliding |",
+                 "| --- | --- | --- | --- | --- | --- |"]
+    for f, e in rates:
+        rate_rows.append(
+            f"| {f:g} | {e['drive_V_rms']:.3g} | {_mdeg(e['readout_rad_rms']):.3f} | "
+            f"{_fig(e, 'readout_error_db')} | {e['stuck_pm_deg']:.0f} / "
+            f"{e['stuck_gm_db']:.1f} | {e['sliding_pm_deg']:.0f} / {e['sliding_gm_db']:.1f} |")
+    lines = [
+        LQG_BEGIN,
+        f"Design point (`analysis.sampled.LqgWeights()`): {w.sample_hz:g} Hz, torque noise "
+        f"{w.torque_noise:g} N^2 m^2/s, rho {w.rho:g} rad^2/V^2, the GREE {p.mass.l0 * 100:g} "
+        f"cm from the elevation axis, the accelerometer at l1 + k1 = "
+        f"{p.sensor_lever_arm * 1e3:g} mm, the 48 V drive. Sensor noise "
+        f"{_mdeg(sampled.REPORT_NOISE_DENSITY):.4f} mdeg/sqrt(Hz) (0.32 mdeg over 250 Hz) "
+        f"demands {point['drive_V_rms']:.3g} V rms of drive (3 sigma "
+        f"{3 * point['drive_V_rms']:.3g} V against 48 V); the encoder reads "
+        f"{_mdeg(point['theta1_rad_rms']):.3f} mdeg rms of it and the readout "
+        f"{_mdeg(point['readout_rad_rms']):.3f} mdeg rms (at 2 kHz, unfiltered). Margins "
+        f"at the plant input: stuck bearing PM {point['stuck_pm_deg']:.1f} deg, GM "
+        f"{point['stuck_gm_db']:.1f} dB, disk {point['stuck_disk_deg']:.1f} deg; sliding "
+        f"PM {point['sliding_pm_deg']:.1f} deg, GM {point['sliding_gm_db']:.1f} dB, disk "
+        f"{point['sliding_disk_deg']:.1f} deg. Rejection |theta1/eps| "
+        f"{_fig(point, 'rejection_db')} dB and readout error |readout/eps - 1| "
+        f"{_fig(point, 'readout_error_db')} dB at 0.01 / 1 / 20 Hz.",
+        "",
+        "The trade-off over the design weights (stuck bearing for the noise and "
+        "responses; margins in both regimes):",
+        "",
+        tradeoff_table(rows),
+        "",
+        f"Off this chart: the lead PID on the same plant (physical sensor, lever-arm "
+        f"compensation) turns the sensor noise into {lead_drive:.3g} V rms of drive, and "
+        "the report's PID differentiates the white noise without bound.",
+        "",
+        "The sample rate, the design point's weights otherwise:",
+        "",
+        "\n".join(rate_rows),
+        "",
+        f"Robustness: {ROBUSTNESS_DRAWS} draws of every Table 1-2 parameter within +/-10 %: "
+        f"{n_stable} stable (the target, all of them, is not met); the least margins of "
+        f"the stable ones PM {worst['pm_deg']:.1f} deg, GM {worst['gm_db']:.1f} dB, disk "
+        f"{worst['disk_deg']:.1f} deg. One parameter at a time, unstable at "
+        + (", ".join(single) if single else "none") + ": the sensor's scale factor "
+        "and the accelerometer's distance from the rotor axis, through which the "
+        "estimator reads the rotor's acceleration (calibrate both; issue 14 stays open).",
+        "",
+        f"Vibration: the synthetic spectrum puts {_mdeg(vib):.1f} mdeg rms on the readout "
+        "(the loop's response integrated over its PSD, both axes). Its 3 sigma meets "
+        + ", ".join(f"{b} band ({v:g} mdeg) up to {scale[b]:.3g} x the spectrum's amplitude"
+                    for b, v in BANDS_MDEG.items()) + ".",
+        LQG_END,
+    ]
+    return "\n".join(lines)
+
+
 def write_figures(out_dir: str) -> list:
     """The design figures, Fig. 13 again (the paper scenario, 1 s) and, with
     Graphviz, the diagram; returns the paths written."""
@@ -171,6 +300,8 @@ def _run(a) -> int:
     if a.plots:
         writable_dir("--plots", a.plots)
     print(summary_markdown())
+    print()
+    print(lqg_markdown())
     if a.plots:
         for path in write_figures(a.plots):
             print("wrote", path, file=sys.stderr)

@@ -53,3 +53,12 @@ def test_figures_are_written(tmp_path):
         with open(path, "rb") as f:
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
         assert os.path.getsize(path) > 10_000
+
+
+def test_readme_lqg_design_is_the_generated_one():
+    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+        readme = f.read()
+    start = readme.index(design_report.LQG_BEGIN)
+    end = readme.index(design_report.LQG_END) + len(design_report.LQG_END)
+    assert readme[start:end] == design_report.lqg_markdown(), (
+        "README's sampled-LQG block is stale: paste `python -m gree_drake.design_report`")

@@ -552,3 +552,71 @@ def sample_rate_study(params: GreeParams | None = None,
     base = base or LqgWeights()
     return [(f, evaluate(design_lqg(params, dataclasses.replace(base, sample_hz=f),
                                     plant=sliding), stuck, sliding)) for f in rates_hz]
+
+
+#: Table 1-2 parameters varied by :func:`robustness`: ``(group, name)``.
+TOLERANCED = (("mass", "I1"), ("mass", "I2"), ("mass", "m1"), ("mass", "m2"),
+              ("mass", "l1"), ("mass", "l2"), ("mass", "k1"), ("mass", "l0"),
+              ("motor", "k_tau"), ("motor", "L"), ("motor", "R"), ("motor", "k_v"),
+              ("accelerometer", "SF"), ("accelerometer", "f_break_hz"),
+              ("friction", "Tc"), ("friction", "tau_c"))
+
+
+def robustness(design: SampledLqg, params: GreeParams | None = None, draws: int = 40,
+               spread: float = 0.10, seed: int = 0) -> list:
+    """``design`` (its beliefs unchanged) on ``draws`` plants whose every
+    :data:`TOLERANCED` parameter is drawn uniformly within ``+/- spread``
+    of ``params``; in both bearing regimes. Returns one dict a draw: the
+    factors drawn, ``stable``, and the least PM / GM / disk margin."""
+    check_value("draws", draws, POSITIVE)
+    p0 = resolve_params(params)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(int(draws)):
+        factors = 1.0 + spread * rng.uniform(-1.0, 1.0, len(TOLERANCED))
+        p = p0.copy()
+        for (group, name), f in zip(TOLERANCED, factors):
+            setattr(getattr(p, group), name, getattr(getattr(p, group), name) * f)
+        row = {"factors": dict(zip([n for _, n in TOLERANCED], factors))}
+        e = evaluate_margins(design, *design_plants(p))
+        row.update(e)
+        out.append(row)
+    return out
+
+
+def evaluate_margins(design: SampledLqg, stuck: PlantModel, sliding: PlantModel) -> dict:
+    """``stable``, and the least phase margin (deg), gain margin (dB) and
+    disk margin (deg) over the two bearing regimes (``-inf`` if unstable)."""
+    pm = gm = disk = math.inf
+    stable = True
+    for regime, plant in (("stuck", stuck), ("sliding", sliding)):
+        slope = observer_slope(design, sliding=regime == "sliding")
+        if not sampled_loop(design, plant=plant, observer_slope_Nm_per_rad=slope).stable():
+            stable = False
+            continue
+        m = input_margins(design, plant, n=1500, observer_slope_Nm_per_rad=slope)
+        pm, gm = min(pm, m.phase_margin_deg), min(gm, m.classical.gain_margin_db)
+        disk = min(disk, m.disk_phase_deg)
+    if not stable:
+        pm = gm = disk = -math.inf
+    return {"stable": stable, "pm_deg": pm, "gm_db": gm, "disk_deg": disk}
+
+
+def vibration_readout_rms(loop: SampledLoop, psd, f_min: float = 1e-3,
+                          f_max: float | None = None, n: int = 1500) -> float:
+    """The readout error's rms (rad) under base vibration of one-sided PSD
+    ``psd(f)`` ((m/s^2)^2/Hz, the same on both report axes, independent):
+    ``sqrt(int |H_x|^2 + |H_y|^2) psd df`` over a log grid to just below
+    Nyquist, ``H`` the loop's response from each axis to the readout error
+    (the readout's share of the vibration is all error: the true elevation
+    does not move)."""
+    f_max = f_max or 0.45 / loop.period
+    f = np.geomspace(f_min, f_max, n)
+    S = loop.F.shape[0]
+    gain = np.zeros(n)
+    for k, fk in enumerate(f):
+        z = np.exp(2j * math.pi * fk * loop.period)
+        x = np.linalg.solve(z * np.eye(S) - loop.F, loop.E[:, 3:5])
+        h = loop.readout @ x + loop.readout_feedthrough[:, 3:5]
+        gain[k] = float(np.sum(np.abs(h) ** 2))
+    return math.sqrt(float(np.trapezoid(gain * np.asarray(psd(f)), f)))

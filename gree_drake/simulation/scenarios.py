@@ -243,7 +243,11 @@ def _realistic() -> Scenario:
                           jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
                           fade_in_time=0.2)
     s.settings.duration = 1.0
+    s.settings.accuracy = 1e-4
+    s.settings.max_wall_seconds = 300.0
     s.assumptions.append("jitter and vibration faded in over the first 0.2 s")
+    s.assumptions.append("integrator accuracy 1e-4 (the default 1e-7 runs at 0.003x real "
+                         "time here; the paper scenario's error moves 4e-3 mdeg at 1e-4)")
     s.settings.error_bound = 1.0
     return s
 
