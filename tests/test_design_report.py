@@ -12,13 +12,17 @@ from gree_drake.analysis import studies
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_readme_design_summary_is_the_generated_one():
+@pytest.mark.parametrize("begin, end, generate", [
+    (design_report.BEGIN, design_report.END, design_report.summary_markdown),
+    (design_report.LQG_BEGIN, design_report.LQG_END, design_report.lqg_markdown),
+], ids=["design summary", "sampled LQG"])
+def test_readme_blocks_are_the_generated_ones(begin, end, generate):
     with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
         readme = f.read()
-    start = readme.index(design_report.BEGIN)
-    end = readme.index(design_report.END) + len(design_report.END)
-    assert readme[start:end] == design_report.summary_markdown(), (
-        "README's design summary is stale: paste `python -m gree_drake.design_report`")
+    start = readme.index(begin)
+    stop = readme.index(end) + len(end)
+    assert readme[start:stop] == generate(), (
+        "a README block is stale: paste `python -m gree_drake.design_report`")
 
 
 def test_mounting_offset_floor_is_l0_w2_over_g():
@@ -54,11 +58,3 @@ def test_figures_are_written(tmp_path):
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
         assert os.path.getsize(path) > 10_000
 
-
-def test_readme_lqg_design_is_the_generated_one():
-    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
-        readme = f.read()
-    start = readme.index(design_report.LQG_BEGIN)
-    end = readme.index(design_report.LQG_END) + len(design_report.LQG_END)
-    assert readme[start:end] == design_report.lqg_markdown(), (
-        "README's sampled-LQG block is stale: paste `python -m gree_drake.design_report`")
