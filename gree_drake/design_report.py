@@ -194,6 +194,42 @@ def tradeoff_table(rows) -> str:
     return "\n".join(out)
 
 
+def rate_table(rates) -> str:
+    rows = ["| sample rate (Hz) | drive from noise (V rms) | readout noise (mdeg rms) "
+            "| readout error 0.01 / 1 / 20 Hz (dB) | PM / GM stuck | PM / GM sliding |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for f, e in rates:
+        rows.append(
+            f"| {f:g} | {e['drive_V_rms']:.3g} | {_mdeg(e['readout_rad_rms']):.3f} | "
+            f"{_fig(e, 'readout_error_db')} | {e['stuck_pm_deg']:.0f} / "
+            f"{e['stuck_gm_db']:.1f} | {e['sliding_pm_deg']:.0f} / {e['sliding_gm_db']:.1f} |")
+    return "\n".join(rows)
+
+
+def robustness_sentence(design, p) -> str:
+    """The random draws' and the one-at-a-time robustness of ``design``."""
+    from .analysis import sampled
+    rob = sampled.robustness(design, p, draws=ROBUSTNESS_DRAWS)
+    held = [r for r in rob if r["stable"]]
+    worst = {k: min(r[k] for r in held) if held else math.nan
+             for k in ("pm_deg", "gm_db", "disk_deg")}
+    single = []
+    for group, name in sampled.TOLERANCED:
+        for f in (0.9, 1.1):
+            q = p.copy()
+            setattr(getattr(q, group), name, getattr(getattr(q, group), name) * f)
+            if not sampled.evaluate_margins(design, *sampled.design_plants(q))["stable"]:
+                single.append(f"{name} x {f:g}")
+    return (f"Robustness: {ROBUSTNESS_DRAWS} draws of every Table 1-2 parameter within "
+            f"+/-10 %: {len(held)} stable (the target, all of them, is not met); the least "
+            f"margins of the stable ones PM {worst['pm_deg']:.1f} deg, GM "
+            f"{worst['gm_db']:.1f} dB, disk {worst['disk_deg']:.1f} deg. One parameter at a "
+            "time, unstable at " + (", ".join(single) if single else "none")
+            + ": the sensor's scale factor and the accelerometer's distance from the rotor "
+            "axis, through which the estimator reads the rotor's acceleration (calibrate "
+            "both; issue 14 stays open).")
+
+
 def lqg_markdown() -> str:
     """The sampled LQG's design block of the README (generated)."""
     from .analysis import sampled
@@ -206,32 +242,11 @@ def lqg_markdown() -> str:
     point = sampled.evaluate(design, stuck, sliding)
     rows = sampled.tradeoff(p)
     rates = sampled.sample_rate_study(p)
-    rob = sampled.robustness(design, p, draws=ROBUSTNESS_DRAWS)
-    held = [r for r in rob if r["stable"]]
-    worst = {k: min(r[k] for r in held) if held else math.nan
-             for k in ("pm_deg", "gm_db", "disk_deg")}
-    n_stable = len(held)
-    single = []
-    for group, name in sampled.TOLERANCED:
-        for f in (0.9, 1.1):
-            q = p.copy()
-            setattr(getattr(q, group), name, getattr(getattr(q, group), name) * f)
-            e = sampled.evaluate_margins(design, *sampled.design_plants(q))
-            if not e["stable"]:
-                single.append(f"{name} x {f:g}")
     loop = sampled.sampled_loop(design, plant=stuck)
     vib = sampled.vibration_readout_rms(loop, SyntheticVibration().psd)
     scale = {b: (v / 3.0) / _mdeg(vib) for b, v in BANDS_MDEG.items()}
     from .simulation.scenarios import scenario
     lead_drive = noise_term(scenario("physical")).inputs["drive_voltage_rms_V"]
-    rate_rows = ["| sample rate (Hz) | drive from noise (V rms) | readout noise (mdeg rms) "
-                 "| readout error 0.01 / 1 / 20 Hz (dB) | PM / GM stuck | PM / GM sliding |",
-                 "| --- | --- | --- | --- | --- | --- |"]
-    for f, e in rates:
-        rate_rows.append(
-            f"| {f:g} | {e['drive_V_rms']:.3g} | {_mdeg(e['readout_rad_rms']):.3f} | "
-            f"{_fig(e, 'readout_error_db')} | {e['stuck_pm_deg']:.0f} / "
-            f"{e['stuck_gm_db']:.1f} | {e['sliding_pm_deg']:.0f} / {e['sliding_gm_db']:.1f} |")
     lines = [
         LQG_BEGIN,
         f"Design point (`analysis.sampled.LqgWeights()`): {w.sample_hz:g} Hz, torque noise "
@@ -261,15 +276,9 @@ def lqg_markdown() -> str:
         "",
         "The sample rate, the design point's weights otherwise:",
         "",
-        "\n".join(rate_rows),
+        rate_table(rates),
         "",
-        f"Robustness: {ROBUSTNESS_DRAWS} draws of every Table 1-2 parameter within +/-10 %: "
-        f"{n_stable} stable (the target, all of them, is not met); the least margins of "
-        f"the stable ones PM {worst['pm_deg']:.1f} deg, GM {worst['gm_db']:.1f} dB, disk "
-        f"{worst['disk_deg']:.1f} deg. One parameter at a time, unstable at "
-        + (", ".join(single) if single else "none") + ": the sensor's scale factor "
-        "and the accelerometer's distance from the rotor axis, through which the "
-        "estimator reads the rotor's acceleration (calibrate both; issue 14 stays open).",
+        robustness_sentence(design, p),
         "",
         f"Vibration: the synthetic spectrum puts {_mdeg(vib):.1f} mdeg rms on the readout "
         "(the loop's response integrated over its PSD, both axes). Its 3 sigma meets "
