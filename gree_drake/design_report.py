@@ -295,6 +295,8 @@ def write_figures(out_dir: str) -> list:
     written = [fn(os.path.join(out_dir, name)) for name, fn in (
         ("fig11.png", plots.fig11), ("lever_arm.png", plots.lever_arm),
         ("mounting_offset.png", plots.mounting_offset))]
+    written.append(plots.lqg_tradeoff(os.path.join(out_dir, "lqg_tradeoff.png"),
+                                      params=lqg_params()))
     sc = scenario("paper")
     sc.settings.duration = 1.0
     written.append(plots.response(run_scenario(sc), os.path.join(out_dir, "fig13_paper.png")))
@@ -322,7 +324,8 @@ def main(argv=None) -> int:
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--plots", metavar="DIR",
                     help="also write fig11.png, lever_arm.png, mounting_offset.png, "
-                         "fig13_paper.png and (with Graphviz) diagram.png")
+                         "lqg_tradeoff.png, fig13_paper.png and (with Graphviz) "
+                         "diagram.png")
     return run_command(_run, ap.parse_args(argv))
 
 

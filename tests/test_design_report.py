@@ -7,7 +7,7 @@ import pytest
 
 from gree_drake import GreeParams
 from gree_drake import design_report, plots
-from gree_drake.analysis import studies
+from gree_drake.analysis import sampled, studies
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -52,7 +52,11 @@ def test_figures_are_written(tmp_path):
                           {"data": studies.lever_arm_sweep([1e-4, 1e-2])}),
                          ("mount.png", plots.mounting_offset,
                           {"data": studies.mounting_offset_floor(
-                              [0.0, 1.0], studies.log_grid(0.1, 10, 10))})):
+                              [0.0, 1.0], studies.log_grid(0.1, 10, 10))}),
+                         ("lqg.png", plots.lqg_tradeoff,
+                          {"rows": sampled.tradeoff(design_report.lqg_params(),
+                                                    torque_noise=(1e-2, 1.0),
+                                                    rho=(1e-6, 1e-4))})):
         path = fn(str(tmp_path / name), **kw)
         with open(path, "rb") as f:
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
