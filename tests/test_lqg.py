@@ -17,6 +17,7 @@ from gree_drake.analysis.sampled import (LOOP_INPUTS, LqgWeights, design_lqg, in
 from gree_drake.diagram.build import ModelOptions
 from gree_drake.errors.sensor_noise import density_from_rms, tilt_noise_source
 from gree_drake.params import GreeParams
+from gree_drake.simulation.acquisition import acquisition
 
 STUCK = ModelOptions(fidelity="full", sensor="physical", friction="linear")
 FREE = ModelOptions(fidelity="full", sensor="physical", friction="none")
@@ -140,6 +141,7 @@ def test_the_design_point_margins_at_the_plant_input(design, plants, sliding):
         scaled = dataclasses.replace(plant, B_u=plant.B_u * g)
         loop = sampled_loop(design, plant=scaled, observer_slope_Nm_per_rad=slope)
         assert loop.stable() == stable, factor
+        assert (np.max(loop.poles().real) < 0) == stable     # ln(z)/h, rad/s
 
 
 def test_the_report_target_and_what_the_design_reaches(design, plants):
@@ -153,36 +155,6 @@ def test_the_report_target_and_what_the_design_reaches(design, plants):
     assert ro[0] < -72 and ro[1] < -50 and ro[2] < -20, ro
 
 
-def _acquisition(params, design, anti_windup, duration=0.5):
-    """The rotor started 1 deg off level (a power-on acquisition) under the
-    hybrid bearing and the 48 V drive: ``(theta1, drive voltage)`` logged."""
-    from gree_drake.controllers.lqg import sampled_lqg_system
-    b = DiagramBuilder()
-    g = b.AddNamedSystem("gree", build_gree_diagram(
-        params, options=STUCK.with_changes(friction="hybrid"),
-        controller=sampled_lqg_system(design, anti_windup=anti_windup), fast="monolithic"))
-    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0, 0])).get_output_port(),
-              g.GetInputPort("elevation"))
-    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0])).get_output_port(),
-              g.GetInputPort("base_vibration"))
-    logs = {q: b.AddSystem(VectorLogSink(1, 1e-3)) for q in ("elevation_error",
-                                                           "motor_voltage")}
-    for q, lg in logs.items():
-        b.Connect(g.GetOutputPort(q), lg.get_input_port())
-    d = b.Build()
-    sim = Simulator(d)
-    sim.get_mutable_integrator().set_target_accuracy(1e-4)
-    sim.get_mutable_context().SetAccuracy(1e-4)
-    # the compiled plant's state: theta1 first (the rotor is the first block)
-    sim.get_mutable_context().get_mutable_continuous_state_vector().SetAtIndex(
-        0, math.radians(1.0))
-    gree = d.GetSubsystemByName("gree")
-    assert gree.GetOutputPort("elevation_error").Eval(
-        gree.GetMyContextFromRoot(sim.get_context()))[0] == pytest.approx(math.radians(1.0))
-    sim.AdvanceTo(duration)
-    return [logs[q].FindLog(sim.get_context()).data()[0] for q in logs]
-
-
 def test_a_1_deg_rotor_offset_saturates_the_drive_without_windup(params, design):
     """The criterion met: with the estimator fed the command the drive applies,
     the rotor stays within 2 deg while the drive is saturated; fed the
@@ -191,10 +163,10 @@ def test_a_1_deg_rotor_offset_saturates_the_drive_without_windup(params, design)
     drive at its limit most of the time (a large-signal acquisition mode is
     the remedy)."""
     assert params.motor.voltage_limit == 48.0
-    th, v = _acquisition(params, design, anti_windup=True)
+    _, th, v = acquisition(params, design, anti_windup=True)
     assert np.max(np.abs(v)) == pytest.approx(48.0)           # it saturated
     assert np.max(np.abs(th)) < math.radians(2.0)
-    th_naive, _ = _acquisition(params, design, anti_windup=False)
+    _, th_naive, _ = acquisition(params, design, anti_windup=False)
     assert np.max(np.abs(th_naive)) > math.radians(10.0)
 
 

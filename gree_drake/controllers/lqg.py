@@ -106,9 +106,6 @@ class SampledLqg:
     def sample_hz(self) -> float:
         return 1.0 / self.period
 
-    #: Registers after the prediction ``q`` in the realization's state.
-    REGISTERS = ("command", "readout")
-
     def update_matrices(self):
         """The realization's discrete ``LinearSystem``: state ``[q, r, o]``,
         input ``[y (2), c, T]`` (``y`` less the encoder zero, ``T`` the friction

@@ -1,0 +1,49 @@
+"""A sampled controller's acquisition: the rotor started off level under the hybrid bearing.
+
+One home for the run that ``tests/test_lqg.py`` checks (0.5 s) and
+``benchmarks/acquisition.py`` reports (2 s).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+from ..controllers.lqg import sampled_lqg_system
+from ..diagram.build import ModelOptions, build_gree_diagram
+
+
+def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.0,
+                duration: float = 0.5, accuracy: float = 1e-4):
+    """The full model (physical sensor, hybrid bearing) with ``design``
+    realized (``anti_windup`` as :func:`~gree_drake.controllers.lqg.sampled_lqg_system`),
+    the elevation and vibration still, the rotor ``offset_deg`` off level at
+    the start. Returns ``(t, theta1, motor_voltage)`` logged every ms."""
+    b = DiagramBuilder()
+    g = b.AddNamedSystem("gree", build_gree_diagram(
+        params, options=ModelOptions(fidelity="full", sensor="physical", friction="hybrid"),
+        controller=sampled_lqg_system(design, anti_windup=anti_windup), fast="monolithic"))
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0, 0])).get_output_port(),
+              g.GetInputPort("elevation"))
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0])).get_output_port(),
+              g.GetInputPort("base_vibration"))
+    logs = [b.AddSystem(VectorLogSink(1, 1e-3)) for _ in range(2)]
+    for port, lg in zip(("elevation_error", "motor_voltage"), logs):
+        b.Connect(g.GetOutputPort(port), lg.get_input_port())
+    d = b.Build()
+    sim = Simulator(d)
+    sim.get_mutable_integrator().set_target_accuracy(accuracy)
+    sim.get_mutable_context().SetAccuracy(1e-4)
+    # the compiled plant's state: theta1 first (the rotor is the first block)
+    x = sim.get_mutable_context().get_mutable_continuous_state_vector()
+    x.SetAtIndex(0, math.radians(offset_deg))
+    gree_ctx = g.GetMyContextFromRoot(sim.get_context())
+    if not np.isclose(g.GetOutputPort("elevation_error").Eval(gree_ctx)[0],
+                      math.radians(offset_deg)):
+        raise AssertionError("acquisition: theta1 is not the compiled plant's first state")
+    sim.AdvanceTo(duration)
+    th, v = (lg.FindLog(sim.get_context()) for lg in logs)
+    return th.sample_times(), th.data()[0], v.data()[0]
