@@ -5,7 +5,7 @@ import re
 import tempfile
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from gree_drake.config import to_plain
 from gree_drake.simulation import scenarios
@@ -43,6 +43,9 @@ def _yaml(obj):
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.tuples(st.sampled_from(PATHS), VALUES), min_size=1, max_size=4))
+@example([("name", [])])                         # once a TypeError (unhashable name)
+@example([("name", {"a": 1})])
+@example([("name", 3)])
 def test_malformed_configs_are_refused_by_field(entries):
     data = {}
     for path, value in entries:

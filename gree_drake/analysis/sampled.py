@@ -266,9 +266,14 @@ class SampledLoop:
     plant: PlantModel = field(repr=False, default=None)
 
     def poles(self) -> np.ndarray:
-        """Closed-loop poles as continuous-time equivalents ``ln(z)/h`` (rad/s)."""
-        z = np.linalg.eigvals(self.F)
-        return np.sort_complex(np.log(z.astype(complex)) / self.period)
+        """Closed-loop poles as continuous-time equivalents ``ln(z)/h`` (rad/s);
+        a pole at ``z = 0`` (a pure delay state, settled in one sample) is
+        ``-inf``."""
+        z = np.linalg.eigvals(self.F).astype(complex)
+        s = np.full(z.shape, -np.inf + 0j)
+        live = np.abs(z) > 0
+        s[live] = np.log(z[live]) / self.period
+        return np.sort_complex(s)
 
     def spectral_radius(self) -> float:
         return float(np.max(np.abs(np.linalg.eigvals(self.F))))

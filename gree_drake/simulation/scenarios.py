@@ -257,7 +257,7 @@ SCENARIOS = {"paper": _paper, "physical": _physical, "realistic": _realistic}
 
 def scenario(name: str) -> Scenario:
     """A built-in scenario by name (a fresh copy)."""
-    if name not in SCENARIOS:
+    if not isinstance(name, str) or name not in SCENARIOS:
         raise ValueError(f"scenario: unknown {name!r} (one of {', '.join(SCENARIOS)})")
     s = SCENARIOS[name]()
     s.validate()
@@ -272,6 +272,8 @@ def from_yaml_string(text: str, base: str | None = None) -> Scenario:
     would otherwise run the bare defaults)."""
     data = load_yaml_mapping(text, "config")
     name = data.get("name")
+    if name is not None and not isinstance(name, str):
+        raise ValueError(f"name: must be a string, got {type(name).__name__} {name!r}")
     if name is not None and name not in SCENARIOS and base is None:
         raise ValueError(f"name: unknown scenario {name!r} (one of {', '.join(SCENARIOS)}; "
                          "or give the base with --scenario and any name)")
