@@ -28,7 +28,7 @@ LQG_BEGIN = "<!-- lqg-design:begin (python -m gree_drake.design_report) -->"
 LQG_END = "<!-- lqg-design:end -->"
 
 #: Draws of the robustness study in the README (``analysis.sampled.robustness``).
-ROBUSTNESS_DRAWS = 40
+ROBUSTNESS_DRAWS = 400
 #: DSN pointing requirements, mdeg (3 sigma here).
 BANDS_MDEG = {"S": 28.0, "X": 8.0, "Ka": 2.0}
 
@@ -178,20 +178,25 @@ def _fig(e, key):
 def tradeoff_table(rows) -> str:
     out = ["| torque noise (N^2 m^2/s) | rho (rad^2/V^2) | drive from noise (V rms) | "
            "theta1 noise (mdeg rms) | readout noise (mdeg rms) | rejection 0.01 / 1 / 20 Hz "
-           "(dB) | readout error 0.01 / 1 / 20 Hz (dB) | PM / GM stuck (deg, dB) | "
-           "PM / GM sliding |",
-           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+           "(dB) | readout error 0.01 / 1 / 20 Hz (dB) | worst rejection, readout error "
+           "0.1-20 Hz (dB at Hz) | PM / GM stuck (deg, dB) | PM / GM sliding |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for w, e in rows:
         if not (e.get("stuck_stable") and e.get("sliding_stable")):
-            out.append(f"| {w.torque_noise:g} | {w.rho:g} | unstable | | | | | | |")
+            out.append(f"| {w.torque_noise:g} | {w.rho:g} | unstable | | | | | | | |")
             continue
         out.append(
             f"| {w.torque_noise:g} | {w.rho:g} | {e['drive_V_rms']:.3g} | "
             f"{_mdeg(e['theta1_rad_rms']):.3f} | {_mdeg(e['readout_rad_rms']):.3f} | "
             f"{_fig(e, 'rejection_db')} | {_fig(e, 'readout_error_db')} | "
-            f"{e['stuck_pm_deg']:.0f} / {e['stuck_gm_db']:.1f} | "
+            f"{_peaks(e)} | {e['stuck_pm_deg']:.0f} / {e['stuck_gm_db']:.1f} | "
             f"{e['sliding_pm_deg']:.0f} / {e['sliding_gm_db']:.1f} |")
     return "\n".join(out)
+
+
+def _peaks(e) -> str:
+    return (f"{e['peak_rejection_db']:.1f} at {e['peak_rejection_hz']:.1f}, "
+            f"{e['peak_readout_error_db']:.1f} at {e['peak_readout_error_hz']:.1f}")
 
 
 def rate_table(rates) -> str:
@@ -206,28 +211,47 @@ def rate_table(rates) -> str:
     return "\n".join(rows)
 
 
-def robustness_sentence(design, p) -> str:
-    """The random draws' and the one-at-a-time robustness of ``design``."""
+def lqg_robustness_table(design, p) -> str:
+    """The random draws' and the one-at-a-time robustness of ``design``:
+    a sentence and the table of the worst cases."""
     from .analysis import sampled
     rob = sampled.robustness(design, p, draws=ROBUSTNESS_DRAWS)
     held = [r for r in rob if r["stable"]]
-    worst = {k: min(r[k] for r in held) if held else math.nan
-             for k in ("pm_deg", "gm_db", "disk_deg")}
+    met = [r for r in held if r["pm_deg"] >= 30.0 and r["gm_db"] >= 6.0]
     single = []
     for group, name in sampled.TOLERANCED:
         for f in (0.9, 1.1):
             q = p.copy()
             setattr(getattr(q, group), name, getattr(getattr(q, group), name) * f)
-            if not sampled.evaluate_margins(design, *sampled.design_plants(q))["stable"]:
-                single.append(f"{name} x {f:g}")
-    return (f"Robustness: {ROBUSTNESS_DRAWS} draws of every Table 1-2 parameter within "
-            f"+/-10 %: {len(held)} stable (the target, all of them, is not met); the least "
-            f"margins of the stable ones PM {worst['pm_deg']:.1f} deg, GM "
-            f"{worst['gm_db']:.1f} dB, disk {worst['disk_deg']:.1f} deg. One parameter at a "
-            "time, unstable at " + (", ".join(single) if single else "none")
-            + ": the sensor's scale factor and the accelerometer's distance from the rotor "
-            "axis, through which the estimator reads the rotor's acceleration (calibrate "
-            "both; issue 14 stays open).")
+            e = sampled.evaluate_margins(design, *sampled.design_plants(q))
+            single.append((f"{name} x {f:g}", e))
+    single_met = [k for k, e in single if e["stable"] and e["pm_deg"] >= 30.0
+                  and e["gm_db"] >= 6.0]
+    lines = [
+        f"Robustness: {ROBUSTNESS_DRAWS} draws of every Table 1-2 parameter uniform within "
+        f"+/-10 % ({len(sampled.TOLERANCED)} parameters), and each parameter alone at "
+        f"x 0.9 and x 1.1: {len(held)} of the draws stable and {len(met)} with PM >= 30 deg "
+        f"and GM >= 6 dB (the target: "
+        + ("met" if len(met) == len(rob) and len(single_met) == len(single) else "**not met**")
+        + f"); {len(single_met)} of the {len(single)} one-at-a-time cases meet it. "
+        "The worst cases (least margin over both bearing regimes):",
+        "",
+        "| case | PM (deg) | GM (dB) | disk (deg) | largest deviations |",
+        "| --- | --- | --- | --- | --- |"]
+    cases = [(f"draw {k}", r, _largest(r["factors"])) for k, r in enumerate(rob)]
+    cases += [(k, e, "") for k, e in single]
+    cases.sort(key=lambda c: (c[1]["pm_deg"], c[1]["gm_db"]))
+    worst = cases[:4] + [c for c in sorted(cases, key=lambda c: c[1]["gm_db"])[:2]
+                         if c not in cases[:4]]
+    for label, e, dev in worst:
+        lines.append(f"| {label} | {e['pm_deg']:.1f} | {e['gm_db']:.1f} | "
+                     f"{e['disk_deg']:.1f} | {dev} |")
+    return "\n".join(lines)
+
+
+def _largest(factors, n: int = 3) -> str:
+    top = sorted(factors.items(), key=lambda kv: -abs(kv[1] - 1.0))[:n]
+    return ", ".join(f"{k} x {v:.3f}" for k, v in top)
 
 
 def lqg_markdown() -> str:
@@ -263,7 +287,10 @@ def lqg_markdown() -> str:
         f"PM {point['sliding_pm_deg']:.1f} deg, GM {point['sliding_gm_db']:.1f} dB, disk "
         f"{point['sliding_disk_deg']:.1f} deg. Rejection |theta1/eps| "
         f"{_fig(point, 'rejection_db')} dB and readout error |readout/eps - 1| "
-        f"{_fig(point, 'readout_error_db')} dB at 0.01 / 1 / 20 Hz.",
+        f"{_fig(point, 'readout_error_db')} dB at 0.01 / 1 / 20 Hz; the worst over "
+        f"0.1-20 Hz, rejection {point['peak_rejection_db']:.1f} dB at "
+        f"{point['peak_rejection_hz']:.1f} Hz and readout error "
+        f"{point['peak_readout_error_db']:.1f} dB at {point['peak_readout_error_hz']:.1f} Hz.",
         "",
         "The trade-off over the design weights (stuck bearing for the noise and "
         "responses; margins in both regimes):",
@@ -278,7 +305,7 @@ def lqg_markdown() -> str:
         "",
         rate_table(rates),
         "",
-        robustness_sentence(design, p),
+        lqg_robustness_table(design, p),
         "",
         f"Vibration: the synthetic spectrum puts {_mdeg(vib):.1f} mdeg rms on the readout "
         "(the loop's response integrated over its PSD, both axes). Its 3 sigma meets "

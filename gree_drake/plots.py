@@ -149,28 +149,37 @@ def response(result, path: str) -> str:
 def lqg_tradeoff(path: str, rows=None, params=None) -> str:
     """The sampled LQG's trade-off over its design weights
     (:func:`gree_drake.analysis.sampled.tradeoff`): the readout's noise against
-    its error at 1 Hz and at 20 Hz, one marker a design, its phase margin
-    (stuck bearing) written beside it; unstable designs left out."""
+    its error at 1 Hz and its worst error over 0.1-20 Hz, one marker a design,
+    its least phase margin (both bearing regimes) written beside it, the
+    design point starred; unstable designs left out."""
     from .analysis import sampled
     rows = sampled.tradeoff(params) if rows is None else rows
+    point = sampled.LqgWeights()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    for ax, k, f in ((axes[0], 1, "1 Hz"), (axes[1], 2, "20 Hz")):
+    panels = ((axes[0], lambda e: e["readout_error_db"][1], "at 1 Hz"),
+              (axes[1], lambda e: e["peak_readout_error_db"], "worst over 0.1-20 Hz"))
+    for ax, value, label in panels:
         for tn in sorted({w.torque_noise for w, _ in rows}):
-            pts = [(e["readout_rad_rms"] * RAD_TO_MDEG, e["readout_error_db"][k],
-                    e["stuck_pm_deg"]) for w, e in rows if w.torque_noise == tn
+            pts = [(e["readout_rad_rms"] * RAD_TO_MDEG, value(e),
+                    min(e["stuck_pm_deg"], e["sliding_pm_deg"]),
+                    (w.torque_noise, w.rho) == (point.torque_noise, point.rho))
+                   for w, e in rows if w.torque_noise == tn
                    and e.get("stuck_stable") and e.get("sliding_stable")]
             if not pts:
                 continue
-            x, y, pm = zip(*pts)
+            x, y, _, _ = zip(*pts)
             ax.semilogx(x, y, "o-", label=f"torque noise {tn:g}")
-            for xi, yi, pmi in pts:
+            for xi, yi, pmi, here in pts:
+                if here:
+                    ax.plot([xi], [yi], "k*", markersize=14, label="design point")
                 ax.annotate(f"{pmi:.0f}", (xi, yi), fontsize=7, xytext=(3, 3),
                             textcoords="offset points")
         ax.set_xlabel("readout noise from the sensor, mdeg rms")
-        ax.set_ylabel(f"readout error |readout/eps - 1| at {f}, dB")
+        ax.set_ylabel(f"readout error |readout/eps - 1| {label}, dB")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-    axes[0].set_title("Sampled LQG: each line rho 1e-8 .. 1e-4; PM (deg) at each point")
+    rhos = sorted({w.rho for w, _ in rows})
+    axes[0].set_title(f"Sampled LQG: each line rho {rhos[0]:g} .. {rhos[-1]:g}; least PM (deg)")
     return _save(fig, path)
 
 

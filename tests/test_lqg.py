@@ -12,8 +12,10 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from gree_drake import build_gree_diagram
 from gree_drake.analysis.plant import plant_model
-from gree_drake.analysis.sampled import (LOOP_INPUTS, LqgWeights, design_lqg, input_margins,
-                                         observer_slope, sampled_loop)
+from gree_drake.analysis.sampled import (LOOP_INPUTS, TOLERANCED, LqgWeights, design_lqg,
+                                         design_plants, evaluate_margins, input_margins,
+                                         observer_slope, peak_response, robustness,
+                                         sampled_loop)
 from gree_drake.diagram.build import ModelOptions
 from gree_drake.errors.sensor_noise import density_from_rms, tilt_noise_source
 from gree_drake.params import GreeParams
@@ -95,7 +97,9 @@ def test_the_continuous_plant_with_the_discrete_controller_agrees_with_the_analy
         params, plants, design):
     """A small constant base acceleration (1e-4 m/s^2): Drake's simulation of
     the Fig. 7 blocks (bearing spring) with the controller as realized, sample by
-    sample, against the discrete closed loop of the analysis."""
+    sample, against the discrete closed loop of the analysis: ``theta1`` and
+    the readout (held: the log at a sample shows the analysis' value of the
+    sample before)."""
     small = dataclasses.replace(design, observer_deadband=0.0)
     loop = sampled_loop(small, plant=plants[0])
     u = np.zeros(len(LOOP_INPUTS))
@@ -104,14 +108,25 @@ def test_the_continuous_plant_with_the_discrete_controller_agrees_with_the_analy
         got = _closed_loop_run(params, small, STUCK, {"vib_y": 1e-4}, duration, fast=fast)
         th = got["elevation_error"]
         s = np.zeros(loop.F.shape[0])
-        want = []
+        want, want_ro = [], []
         for _ in th:
             want.append((loop.theta1 @ s).item())
+            want_ro.append((loop.readout @ s + loop.readout_feedthrough @ u).item())
             s = loop.F @ s + loop.E @ u
-        want = np.array(want)
-        assert np.max(np.abs(want)) > 1e-9
+        want, want_ro = np.array(want), np.array(want_ro[:-1])
+        assert np.max(np.abs(want)) > 1e-9 and np.max(np.abs(want_ro)) > 1e-9
         # the controller's Dahl observer is the analysis' spring to ~|beta|/tau_c
         assert np.max(np.abs(th - want)) < 1e-3 * np.max(np.abs(want)), fast
+        ro = got["readout"][1:]
+        assert np.max(np.abs(ro - want_ro)) < 1e-3 * np.max(np.abs(want_ro)), fast
+
+
+def test_the_readout_is_unbiased_at_dc_with_the_bearing_stuck(design, plants):
+    """A constant elevation: the readout reads it (the friction observer's
+    torque is part of the filtered estimate, as in the realization)."""
+    for plant, slope in ((plants[0], None), (plants[1], observer_slope(design, True))):
+        loop = sampled_loop(design, plant=plant, observer_slope_Nm_per_rad=slope)
+        assert abs(loop.elevation_response([1e-6], "readout")[0] - 1) < 1e-8
 
 
 def test_the_lyapunov_drive_noise_equals_the_simulated_one_within_5_percent(
@@ -146,28 +161,85 @@ def test_the_design_point_margins_at_the_plant_input(design, plants, sliding):
 
 def test_the_report_target_and_what_the_design_reaches(design, plants):
     """The error rejection |theta1/eps| and the readout error |readout/eps - 1|
-    of the design point, stuck bearing (the numbers the README states)."""
+    of the design point, stuck bearing (the numbers the README states): the
+    report's -80 dB is not reached at 0.01 Hz; the worst over 0.1-20 Hz is
+    near 7 Hz."""
     loop = sampled_loop(design, plant=plants[0])
     rej = 20 * np.log10(np.abs(loop.elevation_response([0.01, 1.0, 20.0])))
     ro = 20 * np.log10(np.abs(loop.elevation_response([0.01, 1.0, 20.0], "readout") - 1))
     assert loop.stable()
-    assert rej[0] < -70 and rej[1] < -30 and rej[2] < -14, rej
-    assert ro[0] < -72 and ro[1] < -50 and ro[2] < -20, ro
+    assert -80 < rej[0] < -60 and rej[1] < -22 and rej[2] < -31, rej
+    assert ro[0] < -90 and ro[1] < -51 and ro[2] < -12.5, ro
+    peak, f_peak = peak_response(loop)
+    assert 20 * math.log10(peak) < -14.5 and 6.0 < f_peak < 8.0, (peak, f_peak)
+    peak, f_peak = peak_response(loop, "readout")
+    assert 20 * math.log10(peak) < -12.5, (peak, f_peak)
 
 
-def test_a_1_deg_rotor_offset_saturates_the_drive_without_windup(params, design):
-    """The criterion met: with the estimator fed the command the drive applies,
-    the rotor stays within 2 deg while the drive is saturated; fed the
-    unsaturated command (the naive realization) it runs away past 10 deg. Not
-    met (README): it does not settle; it cycles at about +/-1.3 deg with the
-    drive at its limit most of the time (a large-signal acquisition mode is
-    the remedy)."""
+def test_a_fast_disturbance_estimate_leaves_a_resonance_near_7_hz(params, plants):
+    """Why the design point's torque noise is 0.1 (LqgWeights): at 1, the
+    previous point (rho 1e-6, vibration density 1e-4), a lightly damped pair
+    near 7 Hz lets the rotor follow ~80 % of the elevation there and the
+    readout miss ~69 %, which the three figure frequencies do not show."""
+    w = dataclasses.replace(LqgWeights(), torque_noise=1.0, rho=1e-6, vibration_density=1e-4)
+    loop = sampled_loop(design_lqg(params, w, plant=plants[1]), plant=plants[0])
+    rej = np.abs(loop.elevation_response([0.01, 1.0, 20.0]))
+    assert np.all(rej < 0.2)                       # fine at the figure frequencies
+    peak, f_peak = peak_response(loop)
+    assert 0.75 < peak < 0.85 and 6.5 < f_peak < 7.5, (peak, f_peak)
+    peak, f_peak = peak_response(loop, "readout")
+    assert 0.64 < peak < 0.74 and 6.5 < f_peak < 7.5, (peak, f_peak)
+    slow = loop.poles()[np.argmax(loop.poles().real)]
+    assert abs(slow.imag) / (2 * math.pi) == pytest.approx(7.05, abs=0.1)
+    assert -slow.real / abs(slow) < 0.05                  # damping ratio
+
+
+def test_the_synthetic_spectrum_against_the_design_vibration_density():
+    """LqgWeights: the synthetic vibration's density is ~5e-3 m/s^2/sqrt(Hz)
+    at 1 Hz and ~1.4e-4 at 10 Hz, around the design's white 1e-3."""
+    from gree_drake.simulation.vibration import SyntheticVibration
+    d1, d10 = np.sqrt(SyntheticVibration().psd([1.0, 10.0]))
+    assert d1 == pytest.approx(5e-3, rel=0.05) and d10 == pytest.approx(1.4e-4, rel=0.05)
+    assert d10 < LqgWeights().vibration_density < d1
+
+
+def test_robustness_over_10_percent_in_every_parameter(params, design):
+    """Issue 14's robustness target: stable with PM >= 30 deg and GM >= 6 dB
+    over +/-10 % in every Table 1-2 parameter, as random draws (the README's
+    table) and each parameter alone at its ends."""
+    rows = robustness(design, params, draws=12, seed=3)
+    assert all(r["stable"] and r["pm_deg"] >= 30 and r["gm_db"] >= 6 for r in rows), rows
+    for group, name in TOLERANCED:
+        for f in (0.9, 1.1):
+            q = params.copy()
+            setattr(getattr(q, group), name, getattr(getattr(q, group), name) * f)
+            e = evaluate_margins(design, *design_plants(q))
+            assert e["stable"] and e["pm_deg"] >= 30 and e["gm_db"] >= 6, (name, f, e)
+
+
+def test_robustness_fails_where_it_should(params, design):
+    """The check can fail: a 3x error in the sensor's scale factor is out of reach."""
+    q = params.copy()
+    q.accelerometer.SF *= 3.0
+    e = evaluate_margins(design, *design_plants(q))
+    assert not (e["stable"] and e["pm_deg"] >= 30 and e["gm_db"] >= 6), e
+
+
+def test_a_1_deg_rotor_offset_saturates_the_drive_and_settles(params, design):
+    """The criterion: from 1 deg off level under the hybrid bearing, the drive
+    saturates and the rotor is within 1 mdeg of level after 1 s and stays
+    there; fed the command the drive applies (anti-windup), the overshoot is
+    smaller than fed the unsaturated command (the naive realization). Not
+    met: the overshoot itself, ~1.3 deg (the estimator starts at zero, so it
+    first reads the offset as much as elevation as rotor tilt)."""
     assert params.motor.voltage_limit == 48.0
-    _, th, v = acquisition(params, design, anti_windup=True)
+    t, th, v = acquisition(params, design, anti_windup=True, duration=1.2)
     assert np.max(np.abs(v)) == pytest.approx(48.0)           # it saturated
-    assert np.max(np.abs(th)) < math.radians(2.0)
-    _, th_naive, _ = acquisition(params, design, anti_windup=False)
-    assert np.max(np.abs(th_naive)) > math.radians(10.0)
+    assert np.max(np.abs(th[t >= 1.0])) < math.radians(1e-3)
+    over = -np.min(th)
+    assert math.radians(1.0) < over < math.radians(1.5), math.degrees(over)
+    _, th_naive, _ = acquisition(params, design, anti_windup=False, duration=0.5)
+    assert -np.min(th_naive) > 1.2 * over
 
 
 def test_the_realistic_scenario_reports_its_readout(tmp_path):

@@ -19,9 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
+
 from ..diagram.build import ModelOptions, build_gree_diagram
 from ..params import GreeParams, resolve_params
-from .linear import _operating_context, linearize
+from .linear import LinearModel, _linearize, _operating_context
 
 #: The measured and performance outputs of :func:`plant_model`, in order.
 PLANT_OUTPUTS = ("accelerometer_voltage", "encoder_angle", "elevation_error")
@@ -97,17 +100,15 @@ def plant_model(params: GreeParams | None = None,
                          "be linearized; use 'linear' (its slope at a reversal) or 'none'")
     d = build_gree_diagram(p, options=opts, break_loop=True, noise_input=True)
     keep, names = _plant_states(d)
-    lin = {}
-    for u in ("motor_voltage_command", "elevation", "base_vibration", "sensor_noise"):
-        for y in PLANT_OUTPUTS:
-            lin[u, y] = linearize(d, u, y)
-    A = lin["motor_voltage_command", PLANT_OUTPUTS[0]].A[np.ix_(keep, keep)]
-    B = {u: lin[u, PLANT_OUTPUTS[0]].B[keep] for u in
-         ("motor_voltage_command", "elevation", "base_vibration", "sensor_noise")}
-    C = np.vstack([lin["elevation", y].C[:, keep] for y in PLANT_OUTPUTS])
-    D_eps = np.vstack([lin["elevation", y].D for y in PLANT_OUTPUTS])
+    lin = _linearize_all(d)
+    cols = np.cumsum([0] + [d.GetInputPort(u).size() for u in PLANT_INPUTS])
+    block = {u: slice(cols[k], cols[k + 1]) for k, u in enumerate(PLANT_INPUTS)}
+    A = lin.A[np.ix_(keep, keep)]
+    B = {u: lin.B[keep, block[u]] for u in PLANT_INPUTS}
+    C = lin.C[:, keep]
+    D_eps = lin.D[:, block["elevation"]]
     for u in ("motor_voltage_command", "base_vibration", "sensor_noise"):
-        if np.any(np.vstack([lin[u, y].D for y in PLANT_OUTPUTS])):
+        if np.any(lin.D[:, block[u]]):
             raise AssertionError(f"plant: unexpected feedthrough from {u}")
     i = names.index("motor.current")
     B_torque = A[:, i:i + 1] / p.motor.k_tau         # a torque acts as k_tau i does
@@ -116,6 +117,38 @@ def plant_model(params: GreeParams | None = None,
                       B_vib=B["base_vibration"], B_noise=B["sensor_noise"],
                       B_torque=B_torque, C=C, D_eps=D_eps, state_names=tuple(names),
                       params=p, options=opts)
+
+
+#: The open-loop diagram's inputs, in the order of :func:`_linearize_all`'s columns.
+PLANT_INPUTS = ("motor_voltage_command", "elevation", "base_vibration", "sensor_noise")
+
+
+def _linearize_all(d):
+    """One Drake ``Linearize`` of ``d`` from all of :data:`PLANT_INPUTS`
+    (stacked) to all of :data:`PLANT_OUTPUTS` (stacked), at rest: ``d``
+    wrapped with a demultiplexer and a multiplexer (one call instead of one a
+    pair of ports). The wrapper's state is ``d``'s, in its order."""
+    b = DiagramBuilder()
+    inner = b.AddNamedSystem("plant", d)
+    sizes = [d.GetInputPort(u).size() for u in PLANT_INPUTS]
+    demux = b.AddNamedSystem("inputs", Demultiplexer(sizes))
+    mux = b.AddNamedSystem("outputs", Multiplexer([d.GetOutputPort(y).size()
+                                                   for y in PLANT_OUTPUTS]))
+    for k, u in enumerate(PLANT_INPUTS):
+        b.Connect(demux.get_output_port(k), inner.GetInputPort(u))
+    for k, y in enumerate(PLANT_OUTPUTS):
+        b.Connect(inner.GetOutputPort(y), mux.get_input_port(k))
+    b.ExportInput(demux.get_input_port(), "inputs")
+    b.ExportOutput(mux.get_output_port(), "outputs")
+    w = b.Build()
+    w.set_name(d.get_name())
+    ctx = w.CreateDefaultContext()
+    w.get_input_port(0).FixValue(ctx, np.zeros(sum(sizes)))
+    lin = _linearize(w, ctx, input_port_index=w.get_input_port(0).get_index(),
+                     output_port_index=w.get_output_port(0).get_index(),
+                     equilibrium_check_tolerance=1e-6)
+    return LinearModel(np.array(lin.A()), np.array(lin.B()), np.array(lin.C()),
+                       np.array(lin.D()))
 
 
 def _plant_states(d):

@@ -72,13 +72,26 @@ class LqgWeights:
     torque past ``Tc`` once the bearing slides), so the design holds in both
     regimes. Without it the spring is the model, and a sliding bearing
     (a slewing or tracking antenna) is a growing torque error for ``d``.
+
+    Why these defaults (README, "A GREE that could be built"): the
+    accelerometer reads ``theta1 + L theta1''/g`` and the encoder ``eps -
+    theta1``, so near the sensor's blind frequency ``sqrt(g/L)`` (4.1 Hz at
+    15 mm) a rotor motion that ``d`` could explain and an elevation motion
+    look alike. A fast ``d`` (``torque_noise`` 1, the best rejection at 1 Hz)
+    leaves a lightly damped closed-loop pair near 7 Hz, where the rotor
+    follows 80 % of the elevation and the readout misses 69 % of it; 0.1
+    with ``rho`` 1e-5 keeps the peak near -15 dB. ``vibration_density``
+    2e-3: the synthetic spectrum's is 5e-3 at 1 Hz and 1.4e-4 at 10 Hz; at
+    1e-4 (which underrated it below 15 Hz) the estimator leans on the
+    sensor's scale factor, and a 10 % error in it, or in the lever arm,
+    destabilizes the loop.
     """
 
     sample_hz: float = 2000.0
-    rho: float = 1e-6
-    torque_noise: float = 1.0
+    rho: float = 1e-5
+    torque_noise: float = 0.1
     elevation_accel_noise: float = 1e4
-    vibration_density: float = 1e-4
+    vibration_density: float = 2e-3
     noise_density: float = REPORT_NOISE_DENSITY
     adc_noise_V: float = 1e-4
     encoder_noise_rad: float = 2 * math.pi / 2 ** 24 / math.sqrt(12.0)
@@ -411,11 +424,13 @@ def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
     # readout: the filtered estimate of eps at the sample (the register's next value)
     k_eps = design.state_names.index("eps")
     I_MC = np.eye(m) - design.M @ design.C
+    # ... with the friction observer's torque T = slope * beta (fT T)
+    f_T = design.torque_update()[k_eps] * slope
     readout = np.zeros((1, S))
     readout[0, n:n + m] = I_MC[k_eps]
-    readout[0, :n] = (design.M[k_eps] @ Cy)
+    readout[0, :n] = design.M[k_eps] @ Cy + f_T * Cy[1]
     feed = np.zeros((1, len(LOOP_INPUTS)))
-    feed[0, :3] = design.M[k_eps] @ Dy
+    feed[0, :3] = design.M[k_eps] @ Dy + f_T * Dy[1]
     return SampledLoop(F=F, E=E, drive=drive, theta1=theta1, readout=readout,
                        readout_feedthrough=feed, period=design.period, design=design,
                        plant=plant)
@@ -429,12 +444,11 @@ class _DiscreteLoop:
         self.a, self.b, self.c, self.d, self.h = a, b, c, d, period
 
     def frequency_response(self, f_hz):
-        out = []
-        for f in np.atleast_1d(f_hz):
-            z = np.exp(2j * math.pi * f * self.h)
-            out.append(complex((self.c @ np.linalg.solve(z * np.eye(self.a.shape[0]) - self.a,
-                                                         self.b)).item() + self.d))
-        return np.array(out)
+        z = np.exp(2j * math.pi * np.atleast_1d(np.asarray(f_hz, float)) * self.h)
+        eye = np.eye(self.a.shape[0])
+        x = np.linalg.solve(z[:, None, None] * eye - self.a,      # one solve a frequency,
+                            np.broadcast_to(self.b, (z.size,) + self.b.shape))   # batched
+        return (self.c @ x)[:, 0, 0] + self.d
 
 
 def input_loop(design: SampledLqg, plant: PlantModel,
@@ -496,10 +510,25 @@ def input_margins(design: SampledLqg, plant: PlantModel, n: int = 4000,
 # ------------------------------------------------------------------ studies
 #: The design weights swept for the trade-off (README): the estimator's torque
 #: noise (N^2 m^2/s) and the regulator's cost of drive (rad^2/V^2).
-TRADEOFF_TORQUE_NOISE = (1e-6, 1e-4, 1e-2, 1.0)
-TRADEOFF_RHO = (1e-8, 1e-6, 1e-4)
+TRADEOFF_TORQUE_NOISE = (1e-3, 1e-2, 0.1, 1.0)
+TRADEOFF_RHO = (1e-7, 1e-5, 1e-4)
 #: Frequencies of the rejection and readout figures, Hz.
 FIGURE_HZ = (0.01, 1.0, 20.0)
+#: The band (Hz) over which :func:`peak_response` finds the worst rejection and
+#: readout error: an antenna's structural modes and its servo's bandwidth.
+PEAK_BAND_HZ = (0.1, 20.0)
+
+
+def peak_response(loop: SampledLoop, row: str = "theta1", band=PEAK_BAND_HZ,
+                  n: int = 400) -> tuple:
+    """``(peak, f_hz)``: the largest ``|theta1/eps|`` (``row="theta1"``) or
+    ``|readout/eps - 1|`` (``"readout"``) over ``band`` on a log grid, and
+    where. The three figure frequencies can miss a resonance between them."""
+    f = np.geomspace(band[0], band[1], n)
+    h = loop.elevation_response(f, row)
+    mag = np.abs(h - 1.0) if row == "readout" else np.abs(h)
+    k = int(np.argmax(mag))
+    return float(mag[k]), float(f[k])
 
 
 def design_plants(params: GreeParams | None = None):
@@ -514,7 +543,8 @@ def evaluate(design: SampledLqg, stuck: PlantModel, sliding: PlantModel,
              density: float = REPORT_NOISE_DENSITY) -> dict:
     """The figures of merit of ``design`` (SI, dB, deg): the sensor noise's
     drive, ``theta1`` and readout rms; the rejection ``|theta1/eps|`` and the
-    readout error ``|readout/eps - 1|`` at :data:`FIGURE_HZ` (stuck bearing);
+    readout error ``|readout/eps - 1|`` at :data:`FIGURE_HZ` and their peaks
+    over :data:`PEAK_BAND_HZ` (:func:`peak_response`; stuck bearing);
     the margins at the plant input in both regimes."""
     out = {}
     for regime, plant in (("stuck", stuck), ("sliding", sliding)):
@@ -533,6 +563,9 @@ def evaluate(design: SampledLqg, stuck: PlantModel, sliding: PlantModel,
                 loop.elevation_response(FIGURE_HZ))))
             out["readout_error_db"] = list(20 * np.log10(np.abs(
                 loop.elevation_response(FIGURE_HZ, "readout") - 1)))
+            for row, key in (("theta1", "peak_rejection"), ("readout", "peak_readout_error")):
+                peak, f_pk = peak_response(loop, row)
+                out[f"{key}_db"], out[f"{key}_hz"] = 20 * math.log10(peak), f_pk
     return out
 
 

@@ -106,6 +106,12 @@ class SampledLqg:
     def sample_hz(self) -> float:
         return 1.0 / self.period
 
+    def torque_update(self) -> np.ndarray:
+        """``fT``: the filtered estimate is ``f = (I - M C) q + M y + fT T``;
+        the friction observer's torque ``T`` is read by the sensor as ``d``
+        is (``C[:, d]``), so it is no innovation."""
+        return -self.M @ self.C[:, self.state_names.index("torque_disturbance")]
+
     def update_matrices(self):
         """The realization's discrete ``LinearSystem``: state ``[q, r, o]``,
         input ``[y (2), c, T]`` (``y`` less the encoder zero, ``T`` the friction
@@ -116,9 +122,7 @@ class SampledLqg:
         I_MC = np.eye(m) - self.M @ self.C
         k = self.state_names.index("eps")
         kd = self.state_names.index("torque_disturbance")
-        # the filtered estimate f = I_MC q + M y + fT T: T is read by the
-        # sensor as d is (C[:, kd]), so it is no innovation
-        fT = -self.M @ self.C[:, kd]
+        fT = self.torque_update()
         bT = self.A[:, kd].copy()                            # T acts over the sample as d
         bT[kd] = 0.0                                         # ... but is not integrated
         Ad = np.zeros((m + 2, m + 2))
