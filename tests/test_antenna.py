@@ -8,7 +8,7 @@ from pydrake.systems.framework import (DiagramBuilder, InputPortSelection,
                                        OutputPortSelection)
 from pydrake.systems.primitives import Linearize, VectorLogSink
 
-from gree_drake.examples.antenna import AntennaParams, build_pointing_diagram
+from gree_drake.examples.antenna import AntennaParams, build_pointing_diagram, pointing_run
 
 RAD_TO_MDEG = 180 / math.pi * 1e3
 
@@ -58,3 +58,27 @@ def test_the_gree_is_wired_by_port_name_and_the_loops_are_stable():
 def test_bad_feedback_option():
     with pytest.raises(ValueError, match="^feedback: unknown option"):
         build_pointing_diagram("radar")
+
+
+def test_the_sampled_gree_as_built_reads_the_boresight_in_the_antenna_loop():
+    """Issue 14 (5b): the GREE as built (full model, physical sensor, hybrid
+    bearing, the sampled LQG, 1 cm off the elevation axis) in the antenna
+    loop under gravity sag and the 2 Hz flexible mode, the servo on its
+    readout: the readout follows the boresight within Ka band's 2 mdeg by
+    far, and the servo points the reflector, not the axis (the sag, 4.4 mdeg,
+    is gone)."""
+    import dataclasses as dc
+
+    from gree_drake.analysis.sampled import design_lqg
+    from gree_drake.design_report import lqg_params
+    p = lqg_params()
+    got = pointing_run("gree", duration=1.5, settle=0.5, gree_params=p,
+                       gree_controller=design_lqg(p))
+    assert all(np.isfinite(v) for v in got.values()), got
+    assert 0 < got["reading_peak_mdeg"] < 0.05, got
+    assert 0 < got["pointing_rms_mdeg"] < 2.0, got
+    with pytest.raises(ValueError, match="^settle: must be below duration"):
+        pointing_run("gree", duration=1.0, settle=1.0)
+    with pytest.raises(ValueError, match="^gree_options: not with gree_controller"):
+        build_pointing_diagram("gree", gree_params=p, gree_options={"friction": "none"},
+                               gree_controller=dc.replace(design_lqg(p)))

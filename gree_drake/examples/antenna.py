@@ -19,6 +19,7 @@ Model (an example, not a particular antenna; parameters in
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -30,6 +31,7 @@ from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, Multipl
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from ..blocks.sources import ElevationInput, ElevationSource
+from ..controllers.lqg import SampledLqg
 from ..diagram.build import build_gree_diagram
 from ..params import GreeParams, resolve_params
 from ..validation import check_option, check_value
@@ -198,25 +200,30 @@ ElevationServo = ElevationServo_[None]
 
 def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None = None,
                            gree_params: GreeParams | None = None, eps0: float = 0.5,
-                           track_rate: float = 7.2921159e-5, gree_options=None):
+                           track_rate: float = 7.2921159e-5, gree_options=None,
+                           gree_controller: SampledLqg | None = None):
     """The antenna elevation loop with the GREE on the reflector.
 
-    ``feedback``: ``"gree"`` (the servo reads the GREE's encoder) or
-    ``"gimbal"`` (the axis encoder). ``eps0`` rad, ``track_rate`` rad/s: the
-    commanded celestial track ``eps_cmd = eps0 + rate t``. The GREE is the
-    Diagram of :func:`gree_drake.diagram.build.build_gree_diagram` (``gree_options``
-    its keyword arguments; default the report's reduced model with Dahl
-    friction, on the elevation axis), wired by port name.
+    ``feedback``: ``"gree"`` (the servo reads the GREE) or ``"gimbal"`` (the
+    axis encoder). ``eps0`` rad, ``track_rate`` rad/s: the commanded
+    celestial track ``eps_cmd = eps0 + rate t``. The GREE is the Diagram of
+    :func:`gree_drake.diagram.build.build_gree_diagram`, wired by port name:
+
+    - default: the report's reduced model with Dahl friction (``gree_options``
+      its keyword arguments), read by its encoder angle, as the report reads it;
+    - ``gree_controller`` (a :class:`~gree_drake.controllers.lqg.SampledLqg`):
+      the GREE as built, the full model, physical sensor, hybrid bearing and
+      that controller (its encoder zero set to the start), mounted at
+      ``gree_params.mass.l0`` from the elevation axis, read by its ``readout``.
 
     Outputs: ``pointing_error`` ``eps_b - eps_cmd`` (rad), ``gimbal_angle``
-    (rad), ``gree_reading`` (rad), ``boresight`` ``[eps_b, eps_b', eps_b'']``.
-    The run starts at rest, pointed by the fed-back sensor.
+    (rad), ``gree_reading`` (rad), ``gree_reading_error`` (the reading less the
+    boresight, rad), ``boresight`` ``[eps_b, eps_b', eps_b'']``. The run
+    starts at rest, pointed by the fed-back sensor.
     """
     check_option("feedback", feedback, ("gree", "gimbal"))
     a = AntennaParams() if antenna is None else antenna
     p = resolve_params(gree_params)
-    opts = dict(fidelity="reduced", friction="dahl")
-    opts.update(gree_options or {})
     b = DiagramBuilder()
     # Start at rest where the fed-back angle reads eps0: the gimbal at eps0, or
     # (GREE feedback) the axis where the boresight q + S0 cos q is eps0.
@@ -224,8 +231,19 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
     if feedback == "gree":
         for _ in range(30):
             q0 = eps0 - a.sag_amplitude * math.cos(q0)
-    p.friction.spring_rest_angle = eps0 if feedback == "gimbal" else q0 + \
-        a.sag_amplitude * math.cos(q0)
+    boresight0 = q0 + a.sag_amplitude * math.cos(q0)
+    p.friction.spring_rest_angle = boresight0
+    if gree_controller is None:
+        opts = dict(fidelity="reduced", friction="dahl")
+        opts.update(gree_options or {})
+        reading = "encoder_angle"
+    else:
+        if gree_options:
+            raise ValueError("gree_options: not with gree_controller (the GREE as built "
+                             "is the full model, physical sensor, hybrid bearing)")
+        opts = dict(fidelity="full", sensor="physical", friction="hybrid", fast="monolithic",
+                    controller=dataclasses.replace(gree_controller, encoder_zero=boresight0))
+        reading = "readout"
     ant = b.AddNamedSystem("antenna", AntennaElevation(a, q0=q0))
     servo = b.AddNamedSystem("servo", ElevationServo(a, measured0=eps0))
     gree = b.AddNamedSystem("gree", build_gree_diagram(p, **opts))
@@ -237,16 +255,55 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
     b.Connect(cmd.get_output_port(), servo.GetInputPort("command"))
     b.Connect(servo.GetOutputPort("torque"), ant.GetInputPort("torque"))
     measured = (ant.GetOutputPort("gimbal_angle") if feedback == "gimbal"
-                else gree.GetOutputPort("encoder_angle"))
+                else gree.GetOutputPort(reading))
     b.Connect(measured, servo.GetInputPort("measured"))
-    # pointing error = boresight - command (first elements of the 3-vectors)
+    # pointing error = boresight - command; reading error = reading - boresight
     err = b.AddNamedSystem("pointing", MatrixGain(np.array([[1.0, 0, 0, -1.0, 0, 0]])))
     both = b.AddNamedSystem("boresight_and_command", Multiplexer([3, 3]))
     b.Connect(ant.GetOutputPort("boresight"), both.get_input_port(0))
     b.Connect(cmd.get_output_port(), both.get_input_port(1))
     b.Connect(both.get_output_port(), err.get_input_port())
+    r_err = b.AddNamedSystem("reading_error", MatrixGain(np.array([[1.0, -1.0, 0, 0]])))
+    r_in = b.AddNamedSystem("reading_and_boresight", Multiplexer([1, 3]))
+    b.Connect(gree.GetOutputPort(reading), r_in.get_input_port(0))
+    b.Connect(ant.GetOutputPort("boresight"), r_in.get_input_port(1))
+    b.Connect(r_in.get_output_port(), r_err.get_input_port())
     b.ExportOutput(err.get_output_port(), "pointing_error")
     b.ExportOutput(ant.GetOutputPort("gimbal_angle"), "gimbal_angle")
-    b.ExportOutput(gree.GetOutputPort("encoder_angle"), "gree_reading")
+    b.ExportOutput(gree.GetOutputPort(reading), "gree_reading")
+    b.ExportOutput(r_err.get_output_port(), "gree_reading_error")
     b.ExportOutput(ant.GetOutputPort("boresight"), "boresight")
     return b.Build()
+
+
+def pointing_run(feedback: str = "gree", duration: float = 4.0, settle: float = 1.0,
+                 gree_params: GreeParams | None = None,
+                 gree_controller: SampledLqg | None = None, accuracy: float = 1e-4) -> dict:
+    """Simulate :func:`build_pointing_diagram` for ``duration`` s and return
+    the rms and peak (mdeg) of ``pointing_error`` and ``gree_reading_error``
+    after ``settle`` s (keys ``pointing_rms_mdeg``, ``pointing_peak_mdeg``,
+    ``reading_rms_mdeg``, ``reading_peak_mdeg``)."""
+    check_value("duration", duration, "positive")
+    check_value("settle", settle, "nonnegative")
+    if settle >= duration:
+        raise ValueError(f"settle: must be below duration {duration:g} s (got {settle:g})")
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import VectorLogSink
+    b = DiagramBuilder()
+    d = b.AddSystem(build_pointing_diagram(feedback, gree_params=gree_params,
+                                           gree_controller=gree_controller))
+    logs = {k: b.AddSystem(VectorLogSink(1, 0.005))
+            for k in ("pointing_error", "gree_reading_error")}
+    for k, lg in logs.items():
+        b.Connect(d.GetOutputPort(k), lg.get_input_port())
+    sim = Simulator(b.Build())
+    sim.get_mutable_integrator().set_target_accuracy(accuracy)
+    sim.get_mutable_context().SetAccuracy(1e-4)
+    sim.AdvanceTo(duration)
+    out = {}
+    for key, name in (("pointing", "pointing_error"), ("reading", "gree_reading_error")):
+        log = logs[name].FindLog(sim.get_context())
+        x = np.degrees(log.data()[0][log.sample_times() > settle]) * 1e3
+        out[f"{key}_rms_mdeg"] = float(np.sqrt(np.mean(x ** 2)))
+        out[f"{key}_peak_mdeg"] = float(np.max(np.abs(x)))
+    return out
