@@ -183,6 +183,49 @@ def lqg_tradeoff(path: str, rows=None, params=None) -> str:
     return _save(fig, path)
 
 
+def rank_correlation(x, y) -> float:
+    """Spearman's rank correlation of two samples (ties by order): nan if
+    either is constant."""
+    rx = np.argsort(np.argsort(np.asarray(x, float))).astype(float)
+    ry = np.argsort(np.argsort(np.asarray(y, float))).astype(float)
+    if len(rx) < 2 or np.ptp(np.asarray(x, float)) == 0 or np.ptp(np.asarray(y, float)) == 0:
+        return math.nan
+    return float(np.corrcoef(rx, ry)[0, 1])
+
+
+def sweep_figure(path: str, rows, metric: str, threshold: float, fields) -> str:
+    """A sweep's ``metric`` (mdeg) over its ``ok`` rows: histogram, CDF with
+    the yield's threshold, and the rank correlation of the metric with each
+    numeric varied field (the sensitivity)."""
+    ok = [r for r in rows if r["status"] == "ok" and r.get(metric) is not None]
+    y = np.array([r[metric] for r in ok], float)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    if y.size:
+        axes[0].hist(y, bins=max(5, min(40, y.size // 3)))
+        axes[1].plot(np.sort(y), np.arange(1, y.size + 1) / y.size, drawstyle="steps-post")
+    axes[1].axvline(threshold, color="k", ls="--", label=f"threshold {threshold:g} mdeg")
+    axes[0].set_xlabel(f"{metric}")
+    axes[0].set_ylabel("samples")
+    axes[0].set_title(f"{len(ok)} ok of {len(rows)} finished")
+    axes[1].set_xlabel(f"{metric}")
+    axes[1].set_ylabel("fraction at or below")
+    axes[1].legend(fontsize=8)
+    names, rho = [], []
+    for f in fields:
+        xs = [r[f"vary.{f}"] for r in ok]
+        if xs and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs):
+            names.append(f)
+            rho.append(rank_correlation(xs, y))
+    if names:
+        axes[2].barh(names, np.nan_to_num(rho))
+    axes[2].set_xlim(-1, 1)
+    axes[2].set_xlabel(f"rank correlation with {metric}")
+    axes[2].set_title("sensitivity (numeric varied fields)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return _save(fig, path)
+
+
 def _finish(fig, ax, path: str, xlabel: str, ylabel: str, title: str) -> str:
     """Label, legend, grid and save a one-axes figure."""
     ax.set_xlabel(xlabel)

@@ -1,0 +1,80 @@
+"""``python -m gree_drake.sweep SPEC.yaml --out DIR``: Monte-Carlo and parameter sweeps of a scenario on dask.distributed.
+
+The spec (:mod:`gree_drake.sweeps.spec`): a base scenario and its overrides,
+``samples``, ``seed``, ``vary`` (dotted fields to distributions or grids).
+Outputs in ``--out``: ``results.csv`` (a row per sample, written as each
+finishes), ``results.parquet``, ``summary.json`` (counts by status,
+percentiles, the yield against ``threshold_mdeg`` with its 95 % interval, the
+spec and versions) and ``sweep.png``. ``--resume`` runs only the samples
+missing from ``results.csv``; ``--only I`` prints sample I's scenario and runs
+it here, without a cluster. Exit codes: 0 done (failed samples are rows), 2
+bad input (the spec, the folder, a scheduler that does not answer), 130
+interrupted (the finished rows kept).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .cli import readable_file, run_command, writable_dir
+from .sweeps.engine import run_sample, run_sweep
+from .sweeps.spec import load_spec
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m gree_drake.sweep",
+                                 description=__doc__.splitlines()[0].split(": ", 1)[1])
+    ap.add_argument("spec", metavar="SPEC.yaml", help="the sweep's description")
+    ap.add_argument("--out", default="sweep_out", metavar="DIR",
+                    help="output folder (default ./sweep_out)")
+    ap.add_argument("--workers", type=int, metavar="N",
+                    help="local worker processes (default: the machine's cores)")
+    ap.add_argument("--scheduler", metavar="ADDRESS",
+                    help="an existing dask scheduler, tcp://host:port")
+    ap.add_argument("--resume", action="store_true",
+                    help="run only the samples missing from DIR/results.csv")
+    ap.add_argument("--only", type=int, metavar="I",
+                    help="print sample I's scenario and run it here (no cluster)")
+    ap.add_argument("--quiet", action="store_true", help="no progress line")
+    return ap
+
+
+def _progress(done, failed, running, eta):
+    print(f"\rdone {done}, failed {failed}, to go {running}, ETA {eta:6.0f} s ",
+          end="", file=sys.stderr, flush=True)
+
+
+def _run(a) -> int:
+    readable_file("spec", a.spec)
+    spec = load_spec(a.spec)
+    if a.workers is not None and a.workers < 1:
+        raise ValueError(f"--workers: must be >= 1 (got {a.workers})")
+    if a.only is not None:
+        if not 0 <= a.only < spec.samples:
+            raise ValueError(f"--only: must be in 0..{spec.samples - 1} (got {a.only})")
+        from pydrake.common.yaml import yaml_dump
+        print(yaml_dump(spec.scenario_data(a.only)))
+        row = run_sample(spec.to_plain(), a.only)
+        print("\n".join(f"{k}: {v}" for k, v in row.items()))
+        return 0
+    writable_dir("--out", a.out)
+    show = None if a.quiet or not sys.stderr.isatty() else _progress
+    s = run_sweep(spec, a.out, workers=a.workers, scheduler=a.scheduler, resume=a.resume,
+                  progress=show)
+    if show:
+        print(file=sys.stderr)
+    y = s["yield"]
+    print(f"{s['finished']} of {s['samples']} samples: "
+          + ", ".join(f"{k} {v}" for k, v in s["count_by_status"].items() if v)
+          + f"; yield ({y['metric']} <= {y['threshold_mdeg']:g} mdeg) "
+          f"{y['passed']}/{y['of']}, 95 % interval {y['ci95'][0]:.3f}-{y['ci95'][1]:.3f}")
+    print(f"wrote {a.out}/results.csv, results.parquet, summary.json, sweep.png")
+    return 0
+
+
+def main(argv=None) -> int:
+    return run_command(_run, _parser().parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,167 @@
+"""Running a sweep on dask.distributed: the samples' descriptions go to the
+workers, which build and simulate their scenarios (Drake systems do not
+pickle); rows come back as they finish.
+
+:func:`run_sweep` uses a ``LocalCluster`` of one-thread worker processes, as
+many as the machine has cores unless told, or an existing scheduler
+(``scheduler="tcp://host:port"``). A sample that diverges, hits its wall
+budget or raises is a row with that status and the message; a worker lost
+mid-sample is retried (``retries``); Ctrl-C keeps the finished rows.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+from ..simulation.scenarios import run_scenario
+from ..simulation.settings import SimulationDivergedError
+from . import results
+from .spec import SweepSpec, spec_from_mapping
+
+#: Summary keys copied into a row.
+ROW_KEYS = ("peak_error_mdeg", "rms_error_mdeg", "readout_error_peak_mdeg",
+            "readout_error_rms_mdeg", "peak_motor_voltage_V", "friction_reversals",
+            "simulated_s", "wall_time_s")
+
+
+def run_sample(spec_plain: dict, index: int) -> dict:
+    """Sample ``index`` of the spec (plain data), simulated here: its row.
+    Never raises for the sample's own failure (status ``diverged``,
+    ``wall_budget``, ``interrupted`` or ``error``, with the message)."""
+    spec = spec_from_mapping(spec_plain)
+    drawn = spec.draw(index)
+    row = {"index": index, **{f"vary.{k}": v for k, v in drawn.items()}}
+    t0 = time.perf_counter()
+    try:
+        summary = run_scenario(spec.scenario_for(index)).summary
+        row.update(status="ok", message=None)
+    except SimulationDivergedError as e:
+        summary = e.result.summary if e.result is not None else {}
+        row.update(status=e.reason if e.reason in results.STATUSES else "diverged",
+                   message=str(e))
+    except Exception as e:                        # a bad draw or a bug: a row, not a crash
+        summary = {}
+        row.update(status="error", message=f"{type(e).__name__}: {e}")
+    row.update({k: summary.get(k) for k in ROW_KEYS})
+    if row.get("wall_time_s") is None:
+        row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+def versions() -> dict:
+    from importlib import metadata
+    out = {"python": sys.version.split()[0]}
+    for name in ("gree-drake", "drake", "numpy", "dask", "distributed"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def connect(scheduler: str | None = None, workers: int | None = None, timeout: float = 10.0):
+    """A dask ``Client``: on ``scheduler``, or a ``LocalCluster`` of
+    ``workers`` one-thread processes (default: the machine's cores).
+    ``ValueError`` naming ``--scheduler`` if none answers within ``timeout`` s."""
+    from distributed import Client, LocalCluster
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=f"{timeout}s")
+        except (OSError, TimeoutError) as e:
+            raise ValueError(f"--scheduler: no dask scheduler answers at {scheduler} "
+                             f"within {timeout:g} s ({type(e).__name__})") from None
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ValueError(f"--workers: must be a whole number >= 1 (got {workers!r})")
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    return Client(cluster)
+
+
+def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
+              scheduler: str | None = None, resume: bool = False, progress=None,
+              retries: int = 2, client=None) -> dict:
+    """Run ``spec``'s samples (the missing ones with ``resume``), writing
+    ``results.csv`` as they finish, then ``results.parquet``,
+    ``summary.json`` and ``sweep.png``; returns the summary. ``progress``:
+    ``callable(done, failed, running, eta_s)`` or None. ``client``: an
+    existing dask client (else :func:`connect`)."""
+    os.makedirs(out_dir, exist_ok=True)
+    fields = list(spec.vary)
+    done_rows = results.read_rows(out_dir, fields) if resume else []
+    if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
+        raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
+                         "finish that sweep, or another folder)")
+    todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
+    own = client is None
+    client = client or connect(scheduler, workers)
+    writer = results.RowWriter(out_dir, fields)
+    rows = list(done_rows)
+    try:
+        _gather(client, spec, todo, rows, writer, progress, retries)
+    finally:
+        writer.close()
+        summary = finish(spec, out_dir, rows)
+        if own:
+            _close(client)
+    return summary
+
+
+def _gather(client, spec, todo, rows, writer, progress, retries):
+    from distributed import as_completed
+    plain = spec.to_plain()
+    futures = [client.submit(run_sample, plain, i, pure=False, retries=retries,
+                             key=f"gree-sample-{spec.seed}-{i}") for i in todo]
+    t0, failed = time.perf_counter(), 0
+    try:
+        for k, fut in enumerate(as_completed(futures), 1):
+            try:
+                row = fut.result()
+            except Exception as e:                 # lost worker beyond its retries
+                i = futures.index(fut)
+                row = {"index": todo[i], **{f"vary.{f}": v for f, v in
+                                            spec.draw(todo[i]).items()},
+                       "status": "error", "message": f"{type(e).__name__}: {e}"}
+            writer.write(row)
+            rows.append(row)
+            failed += row["status"] != "ok"
+            if progress is not None:
+                rate = (time.perf_counter() - t0) / k
+                progress(k, failed, len(todo) - k, rate * (len(todo) - k))
+    except KeyboardInterrupt:
+        client.cancel(futures)
+        raise
+
+
+def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
+    """``results.parquet``, ``summary.json`` and ``sweep.png`` of ``rows``."""
+    import json
+    rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
+    results.write_parquet(out_dir, rows, list(spec.vary))
+    summary = results.summarize(rows, spec.to_plain(), spec.samples, spec.metric,
+                                spec.threshold_mdeg, versions())
+    with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=2, default=_json_default)
+    from .. import plots
+    plots.sweep_figure(os.path.join(out_dir, "sweep.png"), rows, spec.metric,
+                       spec.threshold_mdeg, list(spec.vary))
+    return summary
+
+
+def _json_default(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return str(x)
+
+
+def _close(client):
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+__all__ = ["run_sample", "run_sweep", "connect", "finish"]

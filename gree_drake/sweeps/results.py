@@ -1,0 +1,133 @@
+"""A sweep's rows on disk and their summary.
+
+Rows go to ``results.csv`` as samples finish (one line each, flushed: an
+interrupted sweep keeps them; ``--resume`` reads them back), and, when the
+sweep ends or stops, all of them sorted by index to ``results.parquet``
+(pyarrow). Drawn values are columns ``vary.<field>`` (JSON for lists).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+
+import numpy as np
+
+#: The columns of a row, before the drawn values.
+COLUMNS = ("index", "status", "message", "peak_error_mdeg", "rms_error_mdeg",
+           "readout_error_peak_mdeg", "readout_error_rms_mdeg", "peak_motor_voltage_V",
+           "friction_reversals", "simulated_s", "wall_time_s")
+STATUSES = ("ok", "diverged", "wall_budget", "interrupted", "error")
+NUMERIC = COLUMNS[3:]
+
+
+def columns(vary_fields) -> list:
+    return list(COLUMNS) + [f"vary.{k}" for k in vary_fields]
+
+
+def _cell(value):
+    if isinstance(value, (list, dict)):
+        return json.dumps(value)
+    return "" if value is None else value
+
+
+class RowWriter:
+    """Appends rows to ``DIR/results.csv`` (the header once), flushed each row."""
+
+    def __init__(self, out_dir: str, vary_fields):
+        self.path = os.path.join(out_dir, "results.csv")
+        self.columns = columns(vary_fields)
+        new = not os.path.exists(self.path) or os.path.getsize(self.path) == 0
+        self._f = open(self.path, "a", newline="", encoding="utf-8")
+        self._w = csv.DictWriter(self._f, fieldnames=self.columns)
+        if new:
+            self._w.writeheader()
+            self._f.flush()
+
+    def write(self, row: dict) -> None:
+        self._w.writerow({k: _cell(row.get(k)) for k in self.columns})
+        self._f.flush()
+
+    def close(self) -> None:
+        self._f.close()
+
+
+def read_rows(out_dir: str, vary_fields) -> list:
+    """The rows of ``DIR/results.csv`` (typed back), the last of each index."""
+    path = os.path.join(out_dir, "results.csv")
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        if reader.fieldnames != columns(vary_fields):
+            raise ValueError(f"{path}: its columns are not this spec's "
+                             "(a different sweep; use another --out)")
+        rows = {}
+        for raw in reader:
+            row = {"index": int(raw["index"]), "status": raw["status"],
+                   "message": raw["message"] or None}
+            for k in NUMERIC:
+                row[k] = float(raw[k]) if raw[k] != "" else None
+            for k in vary_fields:
+                v = raw[f"vary.{k}"]
+                row[f"vary.{k}"] = json.loads(v) if v[:1] in "[{" else _number(v)
+            rows[row["index"]] = row
+    return [rows[i] for i in sorted(rows)]
+
+
+def _number(text):
+    try:
+        f = float(text)
+    except ValueError:
+        return text
+    return int(f) if f.is_integer() and "." not in text and "e" not in text.lower() else f
+
+
+def write_parquet(out_dir: str, rows: list, vary_fields):
+    """``DIR/results.parquet`` of ``rows`` (by index); None without pyarrow."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return None
+    cols = columns(vary_fields)
+    data = {k: [json.dumps(r.get(k)) if isinstance(r.get(k), (list, dict)) else r.get(k)
+                for r in rows] for k in cols}
+    path = os.path.join(out_dir, "results.parquet")
+    pq.write_table(pa.table(data), path)
+    return path
+
+
+def wilson(successes: int, n: int, z: float = 1.959964) -> tuple:
+    """The Wilson score interval of a proportion (95 % by default)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
+              threshold: float, versions: dict) -> dict:
+    """Counts by status; percentiles 50 / 95 / 99 of each error over the
+    ``ok`` rows; the yield (``metric <= threshold`` over every finished row: a
+    failed sample is not a pass) with its 95 % Wilson interval."""
+    counts = {s: sum(1 for r in rows if r["status"] == s) for s in STATUSES}
+    ok = [r for r in rows if r["status"] == "ok"]
+    pct = {}
+    for k in ("peak_error_mdeg", "rms_error_mdeg", "readout_error_peak_mdeg",
+              "readout_error_rms_mdeg", "peak_motor_voltage_V"):
+        v = np.array([r[k] for r in ok if r.get(k) is not None], float)
+        pct[k] = ({f"p{q}": float(np.percentile(v, q)) for q in (50, 95, 99)}
+                  if v.size else None)
+    passed = sum(1 for r in ok if r.get(metric) is not None and r[metric] <= threshold)
+    lo, hi = wilson(passed, len(rows))
+    return {"samples": samples, "finished": len(rows), "missing": samples - len(rows),
+            "count_by_status": counts, "percentiles": pct,
+            "yield": {"metric": metric, "threshold_mdeg": threshold, "passed": passed,
+                      "of": len(rows), "fraction": passed / len(rows) if rows else None,
+                      "ci95": [lo, hi]},
+            "spec": spec_plain, "versions": versions}

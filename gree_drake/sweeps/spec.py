@@ -1,0 +1,238 @@
+"""A sweep's description: the base scenario, its overrides, and what varies.
+
+YAML (``python -m gree_drake.sweep SPEC.yaml``)::
+
+    scenario: paper            # the base (a built-in scenario)
+    samples: 200
+    seed: 11
+    threshold_mdeg: 1.0        # the yield's threshold on `metric` (default 1)
+    metric: readout_error_peak_mdeg
+    settings: {duration: 3.0}  # any other key: an override of the scenario
+    vary:
+      params.mass.I1: {relative_normal: 0.05}      # N(1, 0.05) x the base value
+      params.friction.Tc: {relative_uniform: 0.2}  # U(0.8, 1.2) x the base value
+      vibration.synthetic.seed: {integers: [0, 1000]}   # lo <= n < hi
+      controller.f_hz: {grid: [[0.01, 300, 300], [0.01, 500, 500]]}
+
+Also ``normal: [mean, std]``, ``uniform: [lo, hi]``, ``choice: [...]``.
+Grid fields form a Cartesian product; sample ``i`` takes its combination
+``i mod (number of combinations)``, in the order the fields are listed.
+Random draws for sample ``i`` come from ``numpy.random.default_rng([seed,
+i])``, field by field in sorted order: a sample is the same drawn alone
+(``--only I``) or in any sweep, on any number of workers.
+"""
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import load_yaml_mapping, to_plain
+from ..config import from_mapping
+from ..simulation.scenarios import SCENARIOS, Scenario, _merge, scenario
+
+DISTRIBUTIONS = ("relative_normal", "relative_uniform", "normal", "uniform", "integers",
+                 "choice", "grid")
+#: Keys of a spec that are not scenario overrides.
+SPEC_KEYS = ("scenario", "samples", "seed", "vary", "threshold_mdeg", "metric")
+#: Row columns a yield can be taken on (mdeg).
+METRICS = ("peak_error_mdeg", "rms_error_mdeg", "readout_error_peak_mdeg",
+           "readout_error_rms_mdeg")
+
+
+@dataclass
+class SweepSpec:
+    """A checked sweep (see the module docstring); ``overrides`` the scenario
+    keys on top of ``scenario``, ``vary`` ``{dotted field: {kind: args}}``."""
+
+    scenario: str = "paper"
+    samples: int = 1
+    seed: int = 0
+    vary: dict = field(default_factory=dict)
+    overrides: dict = field(default_factory=dict)
+    threshold_mdeg: float = 1.0
+    metric: str = "readout_error_peak_mdeg"
+
+    def to_plain(self) -> dict:
+        """The spec as YAML-ready data (what the workers receive)."""
+        return {"scenario": self.scenario, "samples": self.samples, "seed": self.seed,
+                "threshold_mdeg": self.threshold_mdeg, "metric": self.metric,
+                "vary": copy.deepcopy(self.vary), **copy.deepcopy(self.overrides)}
+
+    def base(self) -> dict:
+        """The base scenario with the overrides, as plain data."""
+        return _merge(to_plain(scenario(self.scenario)), self.overrides)
+
+    def grid_size(self) -> int:
+        return math.prod(len(v["grid"]) for v in self.vary.values() if "grid" in v)
+
+    def draw(self, index: int) -> dict:
+        """``{field: value}`` of sample ``index`` (reproducible alone)."""
+        if not 0 <= index < self.samples:
+            raise ValueError(f"index: must be in 0..{self.samples - 1} (got {index})")
+        base = self.base()
+        grids = [(k, v["grid"]) for k, v in self.vary.items() if "grid" in v]
+        out = {}
+        if grids:
+            combo = list(itertools.product(*[g for _, g in grids]))[index % self.grid_size()]
+            out.update({k: copy.deepcopy(c) for (k, _), c in zip(grids, combo)})
+        rng = np.random.default_rng([self.seed, index])
+        for key in sorted(k for k, v in self.vary.items() if "grid" not in v):
+            out[key] = _draw(self.vary[key], _get(base, key), rng)
+        return out
+
+    def scenario_data(self, index: int) -> dict:
+        """Sample ``index``'s scenario as plain data (its drawn values set)."""
+        data = self.base()
+        for key, value in self.draw(index).items():
+            _set(data, key, value)
+        return data
+
+    def scenario_for(self, index: int) -> Scenario:
+        """Sample ``index``'s scenario, validated (``ValueError`` naming the field)."""
+        s = from_mapping(Scenario, self.scenario_data(index), "")
+        s.validate()
+        return s
+
+
+def _draw(dist: dict, base, rng):
+    (kind, arg), = dist.items()
+    if kind == "relative_normal":
+        return float(base) * float(rng.normal(1.0, arg))
+    if kind == "relative_uniform":
+        return float(base) * float(rng.uniform(1.0 - arg, 1.0 + arg))
+    if kind == "normal":
+        return float(rng.normal(arg[0], arg[1]))
+    if kind == "uniform":
+        return float(rng.uniform(arg[0], arg[1]))
+    if kind == "integers":
+        return int(rng.integers(arg[0], arg[1]))
+    return copy.deepcopy(arg[int(rng.integers(0, len(arg)))])        # choice
+
+
+def _get(data: dict, dotted: str):
+    node = data
+    for part in dotted.split("."):
+        node = node[part]
+    return node
+
+
+def _set(data: dict, dotted: str, value) -> None:
+    *head, last = dotted.split(".")
+    node = data
+    for part in head:
+        node = node[part]
+    node[last] = value
+
+
+def _leaves(data, prefix=""):
+    for k, v in data.items():
+        if isinstance(v, dict) and v:
+            yield from _leaves(v, prefix + k + ".")
+        else:
+            yield prefix + k
+
+
+# ------------------------------------------------------------------ checks
+def load_spec(path: str) -> SweepSpec:
+    """The spec in the YAML file ``path``, checked."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read ({e.strerror})") from None
+    return spec_from_mapping(load_yaml_mapping(text, path))
+
+
+def spec_from_mapping(data: dict) -> SweepSpec:
+    """A :class:`SweepSpec` from plain data, every rule checked before
+    anything runs: ``ValueError("<field>: ...")`` otherwise."""
+    if not isinstance(data, dict):
+        raise ValueError("spec: must be a mapping")
+    name = data.get("scenario", "paper")
+    if not isinstance(name, str) or name not in SCENARIOS:
+        raise ValueError(f"scenario: unknown {name!r} (one of {', '.join(SCENARIOS)})")
+    samples, seed = data.get("samples", 1), data.get("seed", 0)
+    for key, value, low in (("samples", samples, 1), ("seed", seed, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"{key}: must be a whole number >= {low} (got {value!r})")
+    threshold = data.get("threshold_mdeg", 1.0)
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) \
+            or not math.isfinite(threshold) or threshold <= 0:
+        raise ValueError(f"threshold_mdeg: must be a finite number > 0 (got {threshold!r})")
+    metric = data.get("metric", "readout_error_peak_mdeg")
+    if metric not in METRICS:
+        raise ValueError(f"metric: unknown {metric!r} (one of {', '.join(METRICS)})")
+    vary = data.get("vary", {}) or {}
+    if not isinstance(vary, dict):
+        raise ValueError("vary: must be a mapping of dotted fields to distributions")
+    spec = SweepSpec(scenario=name, samples=samples, seed=seed, vary=copy.deepcopy(vary),
+                     overrides={k: v for k, v in data.items() if k not in SPEC_KEYS},
+                     threshold_mdeg=float(threshold), metric=metric)
+    base = spec.base()
+    from_mapping(Scenario, base, "").validate()
+    for key, dist in vary.items():
+        _check_field(key, base)
+        _check_distribution(key, dist, _get(base, key))
+    _check_grid(spec)
+    return spec
+
+
+def _check_field(key, base) -> None:
+    leaves = list(_leaves(base))
+    if not isinstance(key, str) or key not in leaves:
+        head = key.split(".")[0] if isinstance(key, str) else ""
+        near = [k for k in leaves if k.split(".")[0] == head] or \
+            sorted({k.split(".")[0] for k in leaves})
+        raise ValueError(f"vary.{key}: unknown field (allowed: {', '.join(near)})")
+
+
+def _number(x) -> bool:
+    return not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def _check_distribution(key, dist, base) -> None:
+    where = f"vary.{key}"
+    if not isinstance(dist, dict) or len(dist) != 1:
+        raise ValueError(f"{where}: must be one of {{{', '.join(DISTRIBUTIONS)}}}: ...")
+    (kind, arg), = dist.items()
+    if kind not in DISTRIBUTIONS:
+        raise ValueError(f"{where}: unknown distribution {kind!r} "
+                         f"(one of {', '.join(DISTRIBUTIONS)})")
+    if kind in ("relative_normal", "relative_uniform"):
+        if not _number(arg) or arg < 0:
+            raise ValueError(f"{where}.{kind}: the spread must be a number >= 0 (got {arg!r})")
+        if kind == "relative_uniform" and arg > 1:
+            raise ValueError(f"{where}.{kind}: the spread must be <= 1 (got {arg!r})")
+        if not _number(base):
+            raise ValueError(f"{where}.{kind}: the base value {base!r} is not a number")
+    elif kind in ("normal", "uniform", "integers"):
+        if not (isinstance(arg, list) and len(arg) == 2 and all(_number(a) for a in arg)):
+            raise ValueError(f"{where}.{kind}: must be [a, b], two numbers (got {arg!r})")
+        if kind == "normal" and arg[1] < 0:
+            raise ValueError(f"{where}.normal: the std must be >= 0 (got {arg[1]!r})")
+        if kind in ("uniform", "integers") and not arg[0] < arg[1]:
+            raise ValueError(f"{where}.{kind}: needs lo < hi (got {arg!r})")
+        if kind == "integers" and not all(float(a).is_integer() for a in arg):
+            raise ValueError(f"{where}.integers: lo and hi must be whole numbers (got {arg!r})")
+    elif not isinstance(arg, list) or not arg:
+        raise ValueError(f"{where}.{kind}: must be a non-empty list (got {arg!r})")
+
+
+def _check_grid(spec: SweepSpec) -> None:
+    """Every grid and choice entry builds a valid scenario, checked alone on
+    the base (named ``vary.<field>.grid[k]``)."""
+    for key, dist in spec.vary.items():
+        (kind, arg), = dist.items()
+        if kind not in ("grid", "choice"):
+            continue
+        for k, value in enumerate(arg):
+            data = spec.base()
+            _set(data, key, copy.deepcopy(value))
+            try:
+                from_mapping(Scenario, data, "").validate()
+            except ValueError as e:
+                raise ValueError(f"vary.{key}.{kind}[{k}]: {e}") from None
