@@ -77,7 +77,7 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
         raise ValueError(f"--workers: must be a whole number >= 1 (got {workers!r})")
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+                           dashboard_address=":0")
     return Client(cluster)
 
 

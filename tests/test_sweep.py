@@ -1,0 +1,210 @@
+"""Sweeps on dask.distributed (issue 15): the spec's checks, reproducible
+samples, rows as they finish, resume, failure isolation and the clusters."""
+import csv
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from gree_drake.sweeps.engine import connect, run_sample, run_sweep
+from gree_drake.sweeps.results import read_rows, wilson
+from gree_drake.sweeps.spec import spec_from_mapping
+
+SMALL = {"scenario": "paper", "samples": 4, "seed": 11, "settings": {"duration": 0.05},
+         "vary": {"params.mass.I1": {"relative_normal": 0.05},
+                  "params.friction.Tc": {"relative_uniform": 0.2},
+                  "vibration.synthetic.seed": {"integers": [0, 1000]},
+                  "controller.f_hz": {"grid": [[0.01, 300, 300], [0.01, 500, 500]]}}}
+
+
+def _spec(**changes):
+    data = json.loads(json.dumps(SMALL))
+    data.update(changes)
+    return data
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from distributed import Client, LocalCluster
+    c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                     dashboard_address=":0")
+    client = Client(c)
+    yield client
+    client.close()
+    c.close()
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"vary": {"params.mass.I9": {"relative_normal": 0.1}}},
+     r"^vary\.params\.mass\.I9: unknown field \(allowed: params\.mass\.I1, "),
+    ({"vary": {"params.mass.I1": {"relative_normal": -0.1}}},
+     r"^vary\.params\.mass\.I1\.relative_normal: the spread must be a number >= 0"),
+    ({"vary": {"params.mass.I1": {"relative_uniform": -0.2}}},
+     r"^vary\.params\.mass\.I1\.relative_uniform: the spread must be"),
+    ({"vary": {"params.mass.I1": {"normal": [1.0, -1.0]}}}, r"^vary\.params\.mass\.I1\.normal: "),
+    ({"vary": {"params.mass.I1": {"uniform": [2.0, 1.0]}}}, r"needs lo < hi"),
+    ({"vary": {"params.mass.I1": {"gamma": 1.0}}}, r"unknown distribution 'gamma'"),
+    ({"vary": {"controller.f_hz": {"grid": [[0.01, 300, 300], [0.01, -5, 500]]}}},
+     r"^vary\.controller\.f_hz\.grid\[1\]: "),
+    ({"vary": {"model.friction": {"choice": ["hybrid", "sticky"]}}},
+     r"^vary\.model\.friction\.choice\[1\]: "),
+    ({"samples": 0}, r"^samples: must be a whole number >= 1"),
+    ({"samples": -3}, r"^samples: "),
+    ({"seed": 1.5}, r"^seed: "),
+    ({"scenario": "nope"}, r"^scenario: unknown 'nope'"),
+    ({"threshold_mdeg": 0}, r"^threshold_mdeg: "),
+    ({"metric": "speed"}, r"^metric: unknown 'speed'"),
+    ({"settings": {"duraton": 1.0}}, r"^settings\.duraton"),
+])
+def test_bad_specs_are_refused_by_field(change, message):
+    with pytest.raises(ValueError, match=message):
+        spec_from_mapping(_spec(**change))
+
+
+def test_a_sample_is_the_same_drawn_alone_or_in_any_sweep():
+    a = spec_from_mapping(_spec())
+    b = spec_from_mapping(_spec(samples=40))
+    for i in range(4):
+        assert a.draw(i) == b.draw(i)
+    assert a.draw(0) != a.draw(1)
+    assert [a.draw(i)["controller.f_hz"][1] for i in range(4)] == [300, 500, 300, 500]
+    assert a.scenario_for(1).controller.f_hz == [0.01, 500, 500]
+    with pytest.raises(ValueError, match=r"^index: must be in 0\.\.3"):
+        a.draw(4)
+
+
+def test_wilson_interval():
+    lo, hi = wilson(95, 100)
+    assert lo == pytest.approx(0.8882, abs=1e-3) and hi == pytest.approx(0.9785, abs=1e-3)
+    assert wilson(0, 10)[0] == pytest.approx(0.0, abs=1e-12)
+    assert wilson(10, 10)[1] == pytest.approx(1.0, abs=1e-12)
+
+
+def _rows(out):
+    with open(os.path.join(out, "results.csv"), newline="") as f:
+        rows = sorted(csv.DictReader(f), key=lambda r: int(r["index"]))
+    for r in rows:
+        r.pop("wall_time_s")
+    return rows
+
+
+def test_two_workers_give_the_rows_one_worker_gives(tmp_path, cluster):
+    spec = spec_from_mapping(_spec())
+    s2 = run_sweep(spec, str(tmp_path / "two"), client=cluster)
+    row0 = run_sample(spec.to_plain(), 2)
+    assert s2["count_by_status"]["ok"] == 4 and s2["finished"] == 4
+    one = _rows(str(tmp_path / "two"))
+    # the same samples, computed one at a time here, read the same
+    assert float(one[2]["peak_error_mdeg"]) == pytest.approx(row0["peak_error_mdeg"], rel=1e-12)
+    s1 = run_sweep(spec, str(tmp_path / "one"), workers=1)
+    assert _rows(str(tmp_path / "one")) == one
+    for name in ("results.parquet", "summary.json", "sweep.png"):
+        assert os.path.getsize(tmp_path / "two" / name) > 0
+    assert s1["percentiles"] == s2["percentiles"]
+    assert s2["versions"]["drake"] and s2["spec"]["seed"] == 11
+
+
+def test_resume_runs_only_the_missing_samples(tmp_path, cluster):
+    out = str(tmp_path / "r")
+    spec = spec_from_mapping(_spec())
+    run_sweep(spec, out, client=cluster)
+    path = os.path.join(out, "results.csv")
+    lines = open(path).read().splitlines()
+    kept = [lines[0]] + [ln for ln in lines[1:] if not ln.startswith(("1,", "3,"))]
+    open(path, "w").write("\n".join(kept) + "\n")          # as if stopped after two rows
+    before = {r["index"]: r["wall_time_s"] for r in read_rows(out, list(spec.vary))}
+    assert sorted(before) == [0, 2]
+    s = run_sweep(spec, out, resume=True, client=cluster)
+    after = read_rows(out, list(spec.vary))
+    assert [r["index"] for r in after] == [0, 1, 2, 3] and s["finished"] == 4
+    assert {r["index"]: r["wall_time_s"] for r in after if r["index"] in before} == before
+    with pytest.raises(ValueError, match=r"^--out: .* already holds results\.csv"):
+        run_sweep(spec, out, client=cluster)
+
+
+def test_a_failing_sample_is_a_row_not_a_crashed_sweep(tmp_path, cluster):
+    """A draw that does not validate (a negative inertia) is an ``error`` row
+    with the message; a wall budget is a ``wall_budget`` row; the rest run."""
+    spec = spec_from_mapping(_spec(samples=6, vary={
+        "params.mass.I1": {"normal": [0.0128, 0.02]},
+        "settings.max_wall_seconds": {"choice": [60.0, 1e-6]}}))
+    s = run_sweep(spec, str(tmp_path / "f"), client=cluster)
+    rows = read_rows(str(tmp_path / "f"), list(spec.vary))
+    assert s["finished"] == 6 and sum(s["count_by_status"].values()) == 6
+    assert {"ok", "error", "wall_budget"} <= {r["status"] for r in rows}, rows
+    for r in rows:
+        if r["vary.params.mass.I1"] < 0:
+            assert r["status"] == "error" and "I1" in r["message"]
+        elif r["vary.settings.max_wall_seconds"] < 1:
+            assert r["status"] == "wall_budget", r
+        else:
+            assert r["status"] == "ok"
+    assert s["yield"]["of"] == 6 and s["yield"]["passed"] <= s["count_by_status"]["ok"]
+
+
+def test_a_scheduler_that_does_not_answer_is_bad_input():
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]          # nothing listens here once closed
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=r"^--scheduler: no dask scheduler answers at"):
+        connect(f"tcp://127.0.0.1:{port}", timeout=3.0)
+    assert time.perf_counter() - t0 < 30       # not a hang (a bound, not a timing)
+
+
+def test_the_command_line(tmp_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(json.dumps(_spec(samples=2)))
+    run = [sys.executable, "-m", "gree_drake.sweep", str(spec)]
+    got = subprocess.run(run + ["--only", "1"], capture_output=True, text=True, timeout=300)
+    assert got.returncode == 0, got.stderr
+    assert "f_hz" in got.stdout and "status: ok" in got.stdout
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(json.dumps(_spec(vary={"params.mass.nope": {"normal": [0, 1]}})))
+    got = subprocess.run([sys.executable, "-m", "gree_drake.sweep", str(bad)],
+                         capture_output=True, text=True, timeout=300)
+    assert got.returncode == 2 and got.stderr.startswith("error: vary.params.mass.nope")
+    assert "Traceback" not in got.stderr
+    got = subprocess.run(run + ["--only", "5"], capture_output=True, text=True, timeout=300)
+    assert got.returncode == 2 and "--only: must be in 0..1" in got.stderr
+
+
+def _free_port():
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def test_a_scheduler_and_two_workers_started_as_processes(tmp_path):
+    """As the README shows: ``dask scheduler`` and two ``dask worker`` processes,
+    and the sweep command with ``--scheduler``."""
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    bindir = os.path.dirname(sys.executable)
+    procs = [subprocess.Popen([os.path.join(bindir, "dask"), "scheduler", "--host", "127.0.0.1",
+                               "--port", str(port), "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        time.sleep(3)
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [os.path.join(bindir, "dask"), "worker", addr, "--nthreads", "1",
+                 "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        spec = tmp_path / "spec.yaml"
+        spec.write_text(json.dumps(_spec()))
+        got = subprocess.run([sys.executable, "-m", "gree_drake.sweep", str(spec), "--out",
+                              str(tmp_path / "o"), "--scheduler", addr],
+                             capture_output=True, text=True, timeout=600)
+        assert got.returncode == 0, got.stderr
+        assert "4 of 4 samples: ok 4" in got.stdout
+        s = json.loads((tmp_path / "o" / "summary.json").read_text())
+        assert s["count_by_status"]["ok"] == 4
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
