@@ -196,7 +196,8 @@ def rank_correlation(x, y) -> float:
 def sweep_figure(path: str, rows, metric: str, threshold: float, fields) -> str:
     """A sweep's ``metric`` (mdeg) over its ``ok`` rows: histogram, CDF with
     the yield's threshold, and the rank correlation of the metric with each
-    numeric varied field (the sensitivity)."""
+    varied field (the sensitivity; a grid or choice by its entry, in the
+    order the samples first use them)."""
     ok = [r for r in rows if r["status"] == "ok" and r.get(metric) is not None]
     y = np.array([r[metric] for r in ok], float)
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
@@ -213,14 +214,22 @@ def sweep_figure(path: str, rows, metric: str, threshold: float, fields) -> str:
     names, rho = [], []
     for f in fields:
         xs = [r[f"vary.{f}"] for r in ok]
-        if xs and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs):
+        if not xs:
+            continue
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs):
             names.append(f)
-            rho.append(rank_correlation(xs, y))
+        else:                      # a grid or choice: its entries in order of first use
+            order = {}
+            for r in sorted(rows, key=lambda r: r["index"]):
+                order.setdefault(repr(r[f"vary.{f}"]), len(order))
+            xs = [order[repr(v)] for v in xs]
+            names.append(f"{f} (entry)")
+        rho.append(rank_correlation(xs, y))
     if names:
         axes[2].barh(names, np.nan_to_num(rho))
     axes[2].set_xlim(-1, 1)
     axes[2].set_xlabel(f"rank correlation with {metric}")
-    axes[2].set_title("sensitivity (numeric varied fields)")
+    axes[2].set_title("sensitivity to each varied field")
     for ax in axes:
         ax.grid(True, alpha=0.3)
     return _save(fig, path)

@@ -50,7 +50,7 @@ def test_malformed_configs_are_refused_by_field(entries):
     data = {}
     for path, value in entries:
         top = _nest(path, value)
-        data = scenarios._merge(data, top)
+        data = scenarios.merge_mappings(data, top)
     try:
         text = _yaml(data)
     except Exception:

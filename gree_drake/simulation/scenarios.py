@@ -277,7 +277,7 @@ def from_yaml_string(text: str, base: str | None = None) -> Scenario:
     if name is not None and name not in SCENARIOS and base is None:
         raise ValueError(f"name: unknown scenario {name!r} (one of {', '.join(SCENARIOS)}; "
                          "or give the base with --scenario and any name)")
-    merged = _merge(to_plain(scenario(base or name or "paper")), data)
+    merged = merge_mappings(to_plain(scenario(base or name or "paper")), data)
     s = from_mapping(Scenario, merged, "")
     s.validate()
     return s
@@ -288,11 +288,12 @@ def from_yaml(path, base: str | None = None) -> Scenario:
         return from_yaml_string(f.read(), base)
 
 
-def _merge(base: dict, over: dict) -> dict:
+def merge_mappings(base: dict, over: dict) -> dict:
+    """``base`` with ``over``'s keys on top, nested mappings merged key by key."""
     out = dict(base)
     for k, v in over.items():
         if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = _merge(out[k], v)
+            out[k] = merge_mappings(out[k], v)
         else:
             out[k] = v
     return out

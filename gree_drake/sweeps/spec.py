@@ -32,7 +32,7 @@ import numpy as np
 
 from ..config import load_yaml_mapping, to_plain
 from ..config import from_mapping
-from ..simulation.scenarios import SCENARIOS, Scenario, _merge, scenario
+from ..simulation.scenarios import SCENARIOS, Scenario, merge_mappings, scenario
 
 DISTRIBUTIONS = ("relative_normal", "relative_uniform", "normal", "uniform", "integers",
                  "choice", "grid")
@@ -64,7 +64,7 @@ class SweepSpec:
 
     def base(self) -> dict:
         """The base scenario with the overrides, as plain data."""
-        return _merge(to_plain(scenario(self.scenario)), self.overrides)
+        return merge_mappings(to_plain(scenario(self.scenario)), self.overrides)
 
     def grid_size(self) -> int:
         return math.prod(len(v["grid"]) for v in self.vary.values() if "grid" in v)
