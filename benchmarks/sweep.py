@@ -5,8 +5,12 @@ synthetic vibration's seed varied), on a LocalCluster of 2 workers and then of
 1, side by side in one run, and writes ``benchmarks/sweep.json``:
 
 - ``efficiency_2``: the 2-worker sweep's wall time over (the sum of the
-  samples' own simulation wall times) / 2, the issue's target <= 1.3;
-- ``scaling_1_to_2``: the 1-worker wall time over the 2-worker one (target >= 1.7);
+  samples' own simulation wall times) / 2, the issue's target <= 1.3
+  (``efficiency_1`` the same for 1 worker);
+- ``scaling_1_to_2``: the 1-worker wall time over the 2-worker one (target
+  >= 1.7), and ``scaling_at_equal_sample_speed``, ``2 efficiency_1 /
+  efficiency_2``: the same with a change in the machine's speed between the
+  two runs divided out;
 - ``same_rows``: whether both sweeps wrote the same rows (wall times aside).
 """
 import argparse
@@ -30,6 +34,23 @@ def _rows(out):
     return rows, walls
 
 
+def measures(samples, duration, wall, rows) -> dict:
+    """The figures of the two runs: ``wall[n]`` s and ``rows[n] = (rows,
+    sample walls)`` for ``n`` workers. Each run's efficiency is its wall over
+    its own samples' summed wall / workers; the scaling at equal sample speed
+    divides out a difference in how fast the machine ran the samples in the
+    two runs (a shared machine's neighbours)."""
+    eff = {n: wall[n] / (sum(rows[n][1]) / n) for n in (1, 2)}
+    return {"samples": samples, "duration_s": duration, "cores": os.cpu_count(),
+            "wall_2_workers_s": wall[2], "wall_1_worker_s": wall[1],
+            "sum_of_sample_walls_2_s": sum(rows[2][1]),
+            "sum_of_sample_walls_1_s": sum(rows[1][1]),
+            "efficiency_2": eff[2], "efficiency_1": eff[1],
+            "scaling_1_to_2": wall[1] / wall[2],
+            "scaling_at_equal_sample_speed": 2 * eff[1] / eff[2],
+            "same_rows": rows[1][0] == rows[2][0]}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=200)
@@ -47,13 +68,7 @@ def main(argv=None) -> int:
         run_sweep(spec, out, workers=n)
         wall[n] = time.perf_counter() - t0
         rows[n] = _rows(out)
-    sum_single = sum(rows[2][1])
-    result = {"samples": a.samples, "duration_s": a.duration, "cores": os.cpu_count(),
-              "wall_2_workers_s": wall[2], "wall_1_worker_s": wall[1],
-              "sum_of_sample_walls_s": sum_single,
-              "efficiency_2": wall[2] / (sum_single / 2),
-              "scaling_1_to_2": wall[1] / wall[2],
-              "same_rows": rows[1][0] == rows[2][0]}
+    result = measures(a.samples, a.duration, wall, rows)
     with open(a.out, "w") as f:
         json.dump(result, f, indent=2)
     print(json.dumps(result, indent=2))

@@ -208,3 +208,28 @@ def test_a_scheduler_and_two_workers_started_as_processes(tmp_path):
             p.terminate()
         for p in procs:
             p.wait(timeout=30)
+
+
+def test_ctrl_c_keeps_the_finished_rows(tmp_path):
+    """SIGINT mid-sweep: exit 130, the rows finished so far in results.csv and
+    summarized, the rest missing (``--resume`` would run them)."""
+    import signal
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(json.dumps(_spec(samples=40, settings={"duration": 0.3})))
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "gree_drake.sweep", str(spec), "--out", str(out),
+                          "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    csv_path = out / "results.csv"
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if csv_path.exists() and len(csv_path.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    rows = read_rows(str(out), list(SMALL["vary"]))
+    assert 2 <= len(rows) < 40
+    s = json.loads((out / "summary.json").read_text())
+    assert s["finished"] == len(rows) and s["missing"] == 40 - len(rows)
