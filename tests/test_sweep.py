@@ -233,3 +233,41 @@ def test_ctrl_c_keeps_the_finished_rows(tmp_path):
     assert 2 <= len(rows) < 40
     s = json.loads((out / "summary.json").read_text())
     assert s["finished"] == len(rows) and s["missing"] == 40 - len(rows)
+
+
+def _exit_now():
+    os._exit(1)
+
+
+def test_a_worker_lost_mid_sample_is_retried(tmp_path):
+    """A worker process killed while it simulates: its nanny restarts it, the
+    scheduler reruns the sample, and every row is ``ok``."""
+    import threading
+
+    from distributed import Client, LocalCluster
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=":0")
+    client = Client(cluster)
+    try:
+        spec = spec_from_mapping(_spec(samples=6, settings={"duration": 0.5}))
+        got = {}
+        th = threading.Thread(target=lambda: got.update(
+            s=run_sweep(spec, str(tmp_path / "k"), client=client)))
+        th.start()
+        busy, deadline = [], time.time() + 120
+        while not busy and time.time() < deadline:
+            busy = [w for w, keys in client.processing().items() if keys]
+            time.sleep(0.05)
+        assert busy, "no sample started"
+        time.sleep(0.5)                                    # mid-sample
+        try:
+            client.run(_exit_now, workers=busy[:1])
+        except Exception:                                  # the worker died answering
+            pass
+        th.join(timeout=600)
+        assert not th.is_alive()
+        assert got["s"]["count_by_status"]["ok"] == 6, got["s"]["count_by_status"]
+        assert busy[0] not in client.scheduler_info()["workers"]   # it was lost
+    finally:
+        client.close()
+        cluster.close()
