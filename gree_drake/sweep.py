@@ -5,7 +5,7 @@ The spec (:mod:`gree_drake.sweeps.spec`): a base scenario and its overrides,
 Outputs in ``--out``: ``results.csv`` (a row per sample, written as each
 finishes), ``results.parquet``, ``summary.json`` (counts by status,
 percentiles, the yield against ``threshold_mdeg`` with its 95 % interval, the
-spec and versions) and ``sweep.png``. ``--resume`` runs only the samples
+spec and versions), ``sweep.png`` and ``spec.json`` (the spec the rows belong to). ``--resume`` runs only the samples
 missing from ``results.csv``; ``--only I`` prints sample I's scenario and runs
 it here, without a cluster. Exit codes: 0 done (failed samples are rows), 2
 bad input (the spec, the folder, a scheduler that does not answer), 130
@@ -47,8 +47,6 @@ def _progress(done, failed, running, eta):
 def _run(a) -> int:
     readable_file("spec", a.spec)
     spec = load_spec(a.spec)
-    if a.workers is not None and a.workers < 1:
-        raise ValueError(f"--workers: must be >= 1 (got {a.workers})")
     if a.only is not None:
         if not 0 <= a.only < spec.samples:
             raise ValueError(f"--only: must be in 0..{spec.samples - 1} (got {a.only})")
@@ -68,7 +66,7 @@ def _run(a) -> int:
           + ", ".join(f"{k} {v}" for k, v in s["count_by_status"].items() if v)
           + f"; yield ({y['metric']} <= {y['threshold_mdeg']:g} mdeg) "
           f"{y['passed']}/{y['of']}, 95 % interval {y['ci95'][0]:.3f}-{y['ci95'][1]:.3f}")
-    print(f"wrote {a.out}/results.csv, results.parquet, summary.json, sweep.png")
+    print(f"wrote {a.out}/results.csv, results.parquet, summary.json, sweep.png, spec.json")
     return 0
 
 

@@ -82,3 +82,16 @@ def test_the_sampled_gree_as_built_reads_the_boresight_in_the_antenna_loop():
     with pytest.raises(ValueError, match="^gree_options: not with gree_controller"):
         build_pointing_diagram("gree", gree_params=p, gree_options={"friction": "none"},
                                gree_controller=dc.replace(design_lqg(p)))
+
+
+def test_every_feedback_builds_with_the_sampled_gree():
+    from gree_drake.analysis.sampled import design_lqg
+    from gree_drake.design_report import lqg_params
+    p = lqg_params()
+    design = design_lqg(p)
+    for feedback in ("gree", "gimbal"):
+        d = build_pointing_diagram(feedback, gree_params=p, gree_controller=design)
+        for port in ("pointing_error", "gree_reading", "gree_reading_error", "boresight"):
+            assert d.HasOutputPort(port), (feedback, port)
+        gree = [s for s in d.GetSystems() if s.get_name() == "gree"][0]
+        assert gree.HasOutputPort("readout")

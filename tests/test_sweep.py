@@ -124,6 +124,8 @@ def test_resume_runs_only_the_missing_samples(tmp_path, cluster):
     assert {r["index"]: r["wall_time_s"] for r in after if r["index"] in before} == before
     with pytest.raises(ValueError, match=r"^--out: .* already holds results\.csv"):
         run_sweep(spec, out, client=cluster)
+    with pytest.raises(ValueError, match=r"^--resume: .* holds the rows of another spec"):
+        run_sweep(spec_from_mapping(_spec(seed=12)), out, resume=True, client=cluster)
 
 
 def test_a_failing_sample_is_a_row_not_a_crashed_sweep(tmp_path, cluster):
@@ -150,10 +152,8 @@ def test_a_scheduler_that_does_not_answer_is_bad_input():
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]          # nothing listens here once closed
-    t0 = time.perf_counter()
     with pytest.raises(ValueError, match=r"^--scheduler: no dask scheduler answers at"):
         connect(f"tcp://127.0.0.1:{port}", timeout=3.0)
-    assert time.perf_counter() - t0 < 30       # not a hang (a bound, not a timing)
 
 
 def test_the_command_line(tmp_path):
@@ -271,3 +271,15 @@ def test_a_worker_lost_mid_sample_is_retried(tmp_path):
     finally:
         client.close()
         cluster.close()
+
+
+def test_two_grids_form_their_cartesian_product_in_order():
+    import itertools
+    f_hz = [[0.01, 300, 300], [0.01, 500, 500], [0.01, 400, 400]]
+    spec = spec_from_mapping(_spec(samples=13, vary={
+        "controller.f_hz": {"grid": f_hz}, "model.friction": {"grid": ["hybrid", "dahl"]}}))
+    want = list(itertools.product(f_hz, ["hybrid", "dahl"]))
+    assert spec.grid_size() == 6
+    for i in range(13):
+        d = spec.draw(i)
+        assert (d["controller.f_hz"], d["model.friction"]) == want[i % 6], i

@@ -91,10 +91,11 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     existing dask client (else :func:`connect`)."""
     os.makedirs(out_dir, exist_ok=True)
     fields = list(spec.vary)
-    done_rows = results.read_rows(out_dir, fields) if resume else []
     if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
         raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
                          "finish that sweep, or another folder)")
+    _claim(out_dir, spec.to_plain(), resume)
+    done_rows = results.read_rows(out_dir, fields) if resume else []
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
     own = client is None
     client = client or connect(scheduler, workers)
@@ -108,6 +109,20 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
         if own:
             _close(client)
     return summary
+
+
+def _claim(out_dir: str, plain: dict, resume: bool) -> None:
+    """``DIR/spec.json``: the spec whose rows the folder holds. ``--resume``
+    with another spec would mix two sweeps' rows: refused."""
+    import json
+    path = os.path.join(out_dir, "spec.json")
+    if resume and os.path.exists(path):
+        with open(path, encoding="utf-8") as f:
+            if json.load(f) != json.loads(json.dumps(plain)):
+                raise ValueError(f"--resume: {out_dir} holds the rows of another spec "
+                                 f"({path}); resume with that spec or use another --out")
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(plain, f, indent=2)
 
 
 def _gather(client, spec, todo, rows, writer, progress, retries):

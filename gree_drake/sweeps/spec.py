@@ -24,7 +24,6 @@ i])``, field by field in sorted order: a sample is the same drawn alone
 from __future__ import annotations
 
 import copy
-import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -32,6 +31,7 @@ import numpy as np
 
 from ..config import load_yaml_mapping, to_plain
 from ..config import from_mapping
+from ..validation import POSITIVE, check_value
 from ..simulation.scenarios import SCENARIOS, Scenario, merge_mappings, scenario
 
 DISTRIBUTIONS = ("relative_normal", "relative_uniform", "normal", "uniform", "integers",
@@ -76,9 +76,10 @@ class SweepSpec:
         base = self.base()
         grids = [(k, v["grid"]) for k, v in self.vary.items() if "grid" in v]
         out = {}
-        if grids:
-            combo = list(itertools.product(*[g for _, g in grids]))[index % self.grid_size()]
-            out.update({k: copy.deepcopy(c) for (k, _), c in zip(grids, combo)})
+        k = index % self.grid_size()          # itertools.product's order: last field fastest
+        for key, g in reversed(grids):
+            k, r = divmod(k, len(g))
+            out[key] = copy.deepcopy(g[r])
         rng = np.random.default_rng([self.seed, index])
         for key in sorted(k for k, v in self.vary.items() if "grid" not in v):
             out[key] = _draw(self.vary[key], _get(base, key), rng)
@@ -159,10 +160,7 @@ def spec_from_mapping(data: dict) -> SweepSpec:
     for key, value, low in (("samples", samples, 1), ("seed", seed, 0)):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f"{key}: must be a whole number >= {low} (got {value!r})")
-    threshold = data.get("threshold_mdeg", 1.0)
-    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) \
-            or not math.isfinite(threshold) or threshold <= 0:
-        raise ValueError(f"threshold_mdeg: must be a finite number > 0 (got {threshold!r})")
+    threshold = check_value("threshold_mdeg", data.get("threshold_mdeg", 1.0), POSITIVE)
     metric = data.get("metric", "readout_error_peak_mdeg")
     if metric not in METRICS:
         raise ValueError(f"metric: unknown {metric!r} (one of {', '.join(METRICS)})")
