@@ -11,6 +11,9 @@ synthetic vibration's seed varied), on a LocalCluster of 2 workers and then of
   >= 1.7), and ``scaling_at_equal_sample_speed``, ``2 efficiency_1 /
   efficiency_2``: the same with a change in the machine's speed between the
   two runs divided out;
+- ``efficiency_2_against_1_worker_samples``: the 2-worker wall over the
+  1-worker run's summed sample walls / 2, the samples timed one at a time on
+  the machine (the issue's "single-run wall times" read literally);
 - ``same_rows``: whether both sweeps wrote the same rows (wall times aside).
 """
 import argparse
@@ -46,6 +49,7 @@ def measures(samples, duration, wall, rows) -> dict:
             "sum_of_sample_walls_2_s": sum(rows[2][1]),
             "sum_of_sample_walls_1_s": sum(rows[1][1]),
             "efficiency_2": eff[2], "efficiency_1": eff[1],
+            "efficiency_2_against_1_worker_samples": wall[2] / (sum(rows[1][1]) / 2),
             "scaling_1_to_2": wall[1] / wall[2],
             "scaling_at_equal_sample_speed": 2 * eff[1] / eff[2],
             "same_rows": rows[1][0] == rows[2][0]}

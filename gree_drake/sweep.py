@@ -39,9 +39,9 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _progress(done, failed, running, eta):
-    print(f"\rdone {done}, failed {failed}, to go {running}, ETA {eta:6.0f} s ",
-          end="", file=sys.stderr, flush=True)
+def _progress(done, failed, running, queued, eta):
+    print(f"\rdone {done}, failed {failed}, running {running}, queued {queued}, "
+          f"ETA {eta:6.0f} s ", end="", file=sys.stderr, flush=True)
 
 
 def _run(a) -> int:
@@ -50,6 +50,7 @@ def _run(a) -> int:
     if a.only is not None:
         if not 0 <= a.only < spec.samples:
             raise ValueError(f"--only: must be in 0..{spec.samples - 1} (got {a.only})")
+        spec.check_draws([a.only])
         from pydrake.common.yaml import yaml_dump
         print(yaml_dump(spec.scenario_data(a.only)))
         row = run_sample(spec.to_plain(), a.only)

@@ -59,6 +59,8 @@ def cluster():
     ({"threshold_mdeg": 0}, r"^threshold_mdeg: "),
     ({"metric": "speed"}, r"^metric: unknown 'speed'"),
     ({"settings": {"duraton": 1.0}}, r"^settings\.duraton"),
+    ({"vary": {"vibration.synthetic.seed": {"integers": [0, 1e30]}}},
+     r"^vary\.vibration\.synthetic\.seed\.integers: lo and hi must be whole numbers within"),
 ])
 def test_bad_specs_are_refused_by_field(change, message):
     with pytest.raises(ValueError, match=message):
@@ -94,7 +96,12 @@ def _rows(out):
 
 def test_two_workers_give_the_rows_one_worker_gives(tmp_path, cluster):
     spec = spec_from_mapping(_spec())
-    s2 = run_sweep(spec, str(tmp_path / "two"), client=cluster)
+    calls = []
+    s2 = run_sweep(spec, str(tmp_path / "two"), client=cluster,
+                   progress=lambda *a: calls.append(a))
+    # done / failed / running / queued / ETA after each sample
+    assert [c[0] for c in calls] == [1, 2, 3, 4] and all(c[1] == 0 for c in calls)
+    assert all(c[2] + c[3] == 4 - c[0] and c[2] <= 2 and c[4] >= 0 for c in calls)
     row0 = run_sample(spec.to_plain(), 2)
     assert s2["count_by_status"]["ok"] == 4 and s2["finished"] == 4
     one = _rows(str(tmp_path / "two"))
@@ -129,23 +136,116 @@ def test_resume_runs_only_the_missing_samples(tmp_path, cluster):
 
 
 def test_a_failing_sample_is_a_row_not_a_crashed_sweep(tmp_path, cluster):
-    """A draw that does not validate (a negative inertia) is an ``error`` row
-    with the message; a wall budget is a ``wall_budget`` row; the rest run."""
-    spec = spec_from_mapping(_spec(samples=6, vary={
-        "params.mass.I1": {"normal": [0.0128, 0.02]},
-        "settings.max_wall_seconds": {"choice": [60.0, 1e-6]}}))
+    """The report's PID on the full model diverges: a ``diverged`` row with
+    the monitor's message; a wall budget is a ``wall_budget`` row; the rest
+    run, and a failed sample counts against the yield."""
+    spec = spec_from_mapping(_spec(samples=4, settings={"duration": 0.3}, vary={
+        "model.fidelity": {"grid": ["reduced", "full"]},
+        "settings.max_wall_seconds": {"grid": [60.0, 1e-6]}}))
     s = run_sweep(spec, str(tmp_path / "f"), client=cluster)
     rows = read_rows(str(tmp_path / "f"), list(spec.vary))
-    assert s["finished"] == 6 and sum(s["count_by_status"].values()) == 6
-    assert {"ok", "error", "wall_budget"} <= {r["status"] for r in rows}, rows
+    assert s["finished"] == 4 and sum(s["count_by_status"].values()) == 4
+    want = {("reduced", 60.0): "ok", ("full", 60.0): "diverged",
+            ("reduced", 1e-6): "wall_budget", ("full", 1e-6): "wall_budget"}
     for r in rows:
-        if r["vary.params.mass.I1"] < 0:
-            assert r["status"] == "error" and "I1" in r["message"]
-        elif r["vary.settings.max_wall_seconds"] < 1:
-            assert r["status"] == "wall_budget", r
-        else:
-            assert r["status"] == "ok"
-    assert s["yield"]["of"] == 6 and s["yield"]["passed"] <= s["count_by_status"]["ok"]
+        key = (r["vary.model.fidelity"], r["vary.settings.max_wall_seconds"])
+        assert r["status"] == want[key], r
+        assert (r["message"] is None) == (r["status"] == "ok"), r
+    diverged = next(r for r in rows if r["status"] == "diverged")
+    assert "exceeds the bound" in diverged["message"] and diverged["simulated_s"] < 0.3
+    assert s["yield"]["of"] == 4 and s["yield"]["passed"] <= 1
+
+
+def test_a_sample_that_raises_is_an_error_row(monkeypatch):
+    """A bug or an unforeseen failure in a sample: an ``error`` row with the
+    exception's type and message, its wall time, no figures. A chattering
+    drive keeps its own status (``saturated``)."""
+    from gree_drake.simulation.settings import SimulationDivergedError
+    from gree_drake.sweeps import engine
+
+    def boom(sc):
+        raise RuntimeError("boom")
+    monkeypatch.setattr(engine, "run_scenario", boom)
+    row = run_sample(spec_from_mapping(_spec()).to_plain(), 1)
+    assert row["status"] == "error" and row["message"] == "RuntimeError: boom"
+    assert row["peak_error_mdeg"] is None and row["wall_time_s"] >= 0
+    assert row["vary.controller.f_hz"] == [0.01, 500, 500]
+
+    def chatter(sc):
+        raise SimulationDivergedError("drive chatters", reason="saturated")
+    monkeypatch.setattr(engine, "run_scenario", chatter)
+    row = run_sample(spec_from_mapping(_spec()).to_plain(), 0)
+    assert row["status"] == "saturated" and row["message"] == "drive chatters"
+
+
+def test_a_draw_the_scenario_refuses_is_bad_input_before_anything_runs(tmp_path):
+    """``normal`` on an inertia can draw a negative one: refused naming the
+    field, the sample and the value, before a cluster is asked for (the
+    scheduler here does not exist) and before the folder is written."""
+    spec = spec_from_mapping(_spec(samples=6, vary={
+        "params.mass.I1": {"normal": [0.0128, 0.02]}}))
+    bad = [i for i in range(6) if spec.draw(i)["params.mass.I1"] <= 0]
+    assert bad, "the seed draws no negative inertia: pick another"
+    out = tmp_path / "never"
+    with pytest.raises(ValueError, match=rf"^vary\.params\.mass\.I1: sample {bad[0]} "
+                                         r"draws -[0-9.e-]+, which the scenario refuses "
+                                         r"\(params\.mass\.I1: "):
+        run_sweep(spec, str(out), scheduler=f"tcp://127.0.0.1:{_free_port()}")
+    assert not out.exists()
+    good = [i for i in range(6) if i not in bad]
+    spec.check_draws(good)                     # the others are fine
+    with pytest.raises(ValueError, match=r"^vary\.params\.mass\.I1: sample "):
+        spec.check_draws()
+
+
+def test_drawn_values_read_back_as_the_same_type(tmp_path):
+    """Booleans, text, lists, whole and real numbers survive results.csv
+    (``--resume`` mixes read-back rows with fresh ones) and parquet keeps a
+    column of one kind native."""
+    import pyarrow.parquet as pq
+
+    from gree_drake.sweeps.results import RowWriter, write_parquet
+    fields = ["settings.fast_path", "model.friction", "controller.f_hz",
+              "vibration.synthetic.seed", "params.mass.I1", "mixed"]
+    rows = [{"index": i, "status": "ok", "vary.settings.fast_path": i == 0,
+             "vary.model.friction": ["hybrid", "dahl"][i], "vary.controller.f_hz": [0.01, 300, 300],
+             "vary.vibration.synthetic.seed": 7 + i, "vary.params.mass.I1": 0.0128 * (1 + i),
+             "vary.mixed": ["1", 1][i]} for i in range(2)]
+    w = RowWriter(str(tmp_path), fields)
+    for r in rows:
+        w.write(r)
+    w.close()
+    back = read_rows(str(tmp_path), fields)
+    for r, b in zip(rows, back):
+        for k in r:
+            if k.startswith("vary."):
+                assert b[k] == r[k] and type(b[k]) is type(r[k]), (k, b[k])
+    write_parquet(str(tmp_path), back + [dict(back[0], index=2)], fields)
+    t = pq.read_table(str(tmp_path / "results.parquet")).to_pydict()
+    assert t["vary.settings.fast_path"] == [True, False, True]
+    assert t["vary.vibration.synthetic.seed"] == [7, 8, 7]
+    assert t["vary.controller.f_hz"][0] == "[0.01, 300, 300]"
+    assert t["vary.mixed"] == ['"1"', "1", '"1"']
+
+
+def test_two_sweeps_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_path,
+                                                                          cluster):
+    """Dask shares a result between tasks of the same key: the keys carry
+    the spec's digest, so two sweeps at once that differ only in their
+    duration each get their own samples."""
+    import threading
+    specs = {d: spec_from_mapping(_spec(samples=2, settings={"duration": d}))
+             for d in (0.05, 0.1)}
+    got = {}
+    threads = [threading.Thread(target=lambda d=d: got.update({d: run_sweep(
+        specs[d], str(tmp_path / str(d)), client=cluster)})) for d in specs]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=600)
+    for d in specs:
+        rows = read_rows(str(tmp_path / str(d)), list(SMALL["vary"]))
+        assert [r["simulated_s"] for r in rows] == pytest.approx([d, d]), d
 
 
 def test_a_scheduler_that_does_not_answer_is_bad_input():
@@ -154,6 +254,23 @@ def test_a_scheduler_that_does_not_answer_is_bad_input():
         port = sock.getsockname()[1]          # nothing listens here once closed
     with pytest.raises(ValueError, match=r"^--scheduler: no dask scheduler answers at"):
         connect(f"tcp://127.0.0.1:{port}", timeout=3.0)
+
+
+def test_a_scheduler_without_workers_is_bad_input():
+    """A scheduler that answers but has no worker would leave the sweep
+    waiting forever: refused after the timeout, naming the remedy."""
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    p = subprocess.Popen([os.path.join(os.path.dirname(sys.executable), "dask"), "scheduler",
+                          "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        with pytest.raises(ValueError, match=r"^--scheduler: the scheduler at .* has no "
+                                             r"workers .*dask worker"):
+            connect(addr, timeout=8.0)
+    finally:
+        p.terminate()
+        p.wait(timeout=30)
 
 
 def test_the_command_line(tmp_path):

@@ -10,6 +10,8 @@ mid-sample is retried (``retries``); Ctrl-C keeps the finished rows.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 import sys
@@ -68,10 +70,18 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
     from distributed import Client, LocalCluster
     if scheduler is not None:
         try:
-            return Client(scheduler, timeout=f"{timeout}s")
+            client = Client(scheduler, timeout=f"{timeout}s")
         except (OSError, TimeoutError) as e:
             raise ValueError(f"--scheduler: no dask scheduler answers at {scheduler} "
                              f"within {timeout:g} s ({type(e).__name__})") from None
+        try:                                   # else the sweep would wait forever
+            client.wait_for_workers(1, timeout=timeout)
+        except TimeoutError:
+            client.close()
+            raise ValueError(f"--scheduler: the scheduler at {scheduler} has no workers "
+                             f"(none joined within {timeout:g} s; start them with "
+                             f"`dask worker {scheduler}`)") from None
+        return client
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"--workers: must be a whole number >= 1 (got {workers!r})")
@@ -86,17 +96,20 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
               retries: int = 2, client=None) -> dict:
     """Run ``spec``'s samples (the missing ones with ``resume``), writing
     ``results.csv`` as they finish, then ``results.parquet``,
-    ``summary.json`` and ``sweep.png``; returns the summary. ``progress``:
-    ``callable(done, failed, running, eta_s)`` or None. ``client``: an
-    existing dask client (else :func:`connect`)."""
-    os.makedirs(out_dir, exist_ok=True)
+    ``summary.json`` and ``sweep.png``; returns the summary. Every sample's
+    draw is checked first (:meth:`SweepSpec.check_draws`). ``progress``:
+    ``callable(done, failed, running, queued, eta_s)`` or None. ``client``:
+    an existing dask client (else :func:`connect`)."""
     fields = list(spec.vary)
     if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
         raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
                          "finish that sweep, or another folder)")
-    _claim(out_dir, spec.to_plain(), resume)
+    _check_resume(out_dir, spec.to_plain(), resume)
     done_rows = results.read_rows(out_dir, fields) if resume else []
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
+    spec.check_draws(todo)
+    os.makedirs(out_dir, exist_ok=True)
+    _claim(out_dir, spec.to_plain())
     own = client is None
     client = client or connect(scheduler, workers)
     writer = results.RowWriter(out_dir, fields)
@@ -111,26 +124,37 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     return summary
 
 
-def _claim(out_dir: str, plain: dict, resume: bool) -> None:
-    """``DIR/spec.json``: the spec whose rows the folder holds. ``--resume``
-    with another spec would mix two sweeps' rows: refused."""
-    import json
+def _check_resume(out_dir: str, plain: dict, resume: bool) -> None:
+    """``--resume`` into a folder whose ``spec.json`` is another spec would
+    mix two sweeps' rows: refused."""
     path = os.path.join(out_dir, "spec.json")
     if resume and os.path.exists(path):
         with open(path, encoding="utf-8") as f:
             if json.load(f) != json.loads(json.dumps(plain)):
                 raise ValueError(f"--resume: {out_dir} holds the rows of another spec "
                                  f"({path}); resume with that spec or use another --out")
-    with open(path, "w", encoding="utf-8") as f:
+
+
+def _claim(out_dir: str, plain: dict) -> None:
+    """``DIR/spec.json``: the spec whose rows the folder holds."""
+    with open(os.path.join(out_dir, "spec.json"), "w", encoding="utf-8") as f:
         json.dump(plain, f, indent=2)
+
+
+def _task_key(plain: dict, index: int) -> str:
+    """Sample ``index``'s dask key: the spec's digest in it, so two sweeps
+    with the same seed on one shared scheduler never share a result."""
+    digest = hashlib.sha1(json.dumps(plain, sort_keys=True).encode()).hexdigest()[:16]
+    return f"gree-sample-{digest}-{index}"
 
 
 def _gather(client, spec, todo, rows, writer, progress, retries):
     from distributed import as_completed
     plain = spec.to_plain()
     futures = [client.submit(run_sample, plain, i, pure=False, retries=retries,
-                             key=f"gree-sample-{spec.seed}-{i}") for i in todo]
+                             key=_task_key(plain, i)) for i in todo]
     t0, failed = time.perf_counter(), 0
+    slots = max(1, sum(client.nthreads().values()))
     try:
         for k, fut in enumerate(as_completed(futures), 1):
             try:
@@ -144,8 +168,9 @@ def _gather(client, spec, todo, rows, writer, progress, retries):
             rows.append(row)
             failed += row["status"] != "ok"
             if progress is not None:
+                left = len(todo) - k
                 rate = (time.perf_counter() - t0) / k
-                progress(k, failed, len(todo) - k, rate * (len(todo) - k))
+                progress(k, failed, min(slots, left), max(0, left - slots), rate * left)
     except KeyboardInterrupt:
         client.cancel(futures)
         raise
@@ -153,7 +178,6 @@ def _gather(client, spec, todo, rows, writer, progress, retries):
 
 def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
     """``results.parquet``, ``summary.json`` and ``sweep.png`` of ``rows``."""
-    import json
     rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
     results.write_parquet(out_dir, rows, list(spec.vary))
     summary = results.summarize(rows, spec.to_plain(), spec.samples, spec.metric,

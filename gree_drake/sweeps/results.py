@@ -3,7 +3,9 @@
 Rows go to ``results.csv`` as samples finish (one line each, flushed: an
 interrupted sweep keeps them; ``--resume`` reads them back), and, when the
 sweep ends or stops, all of them sorted by index to ``results.parquet``
-(pyarrow). Drawn values are columns ``vary.<field>`` (JSON for lists).
+(pyarrow). Drawn values are columns ``vary.<field>``: JSON text in the CSV
+(so they read back as the same type), native in parquet where a column's
+values share one kind, else JSON text.
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ import numpy as np
 COLUMNS = ("index", "status", "message", "peak_error_mdeg", "rms_error_mdeg",
            "readout_error_peak_mdeg", "readout_error_rms_mdeg", "peak_motor_voltage_V",
            "friction_reversals", "simulated_s", "wall_time_s")
-STATUSES = ("ok", "diverged", "wall_budget", "interrupted", "error")
+STATUSES = ("ok", "diverged", "saturated", "wall_budget", "interrupted", "error")
 NUMERIC = COLUMNS[3:]
 
 
@@ -30,6 +32,19 @@ def _cell(value):
     if isinstance(value, (list, dict)):
         return json.dumps(value)
     return "" if value is None else value
+
+
+def _drawn_cell(value) -> str:
+    """A drawn value as JSON text, so that it reads back as the same type
+    (``true``, ``"hybrid"``, ``[0.01, 300, 300]``, ``12``, ``0.5``)."""
+    return json.dumps(value)
+
+
+def _drawn_value(text: str):
+    try:
+        return json.loads(text)
+    except ValueError:                        # not JSON: a hand-edited cell, kept as text
+        return text
 
 
 class RowWriter:
@@ -46,7 +61,8 @@ class RowWriter:
             self._f.flush()
 
     def write(self, row: dict) -> None:
-        self._w.writerow({k: _cell(row.get(k)) for k in self.columns})
+        self._w.writerow({k: _drawn_cell(row.get(k)) if k.startswith("vary.")
+                          else _cell(row.get(k)) for k in self.columns})
         self._f.flush()
 
     def close(self) -> None:
@@ -70,18 +86,19 @@ def read_rows(out_dir: str, vary_fields) -> list:
             for k in NUMERIC:
                 row[k] = float(raw[k]) if raw[k] != "" else None
             for k in vary_fields:
-                v = raw[f"vary.{k}"]
-                row[f"vary.{k}"] = json.loads(v) if v[:1] in "[{" else _number(v)
+                row[f"vary.{k}"] = _drawn_value(raw[f"vary.{k}"])
             rows[row["index"]] = row
     return [rows[i] for i in sorted(rows)]
 
 
-def _number(text):
-    try:
-        f = float(text)
-    except ValueError:
-        return text
-    return int(f) if f.is_integer() and "." not in text and "e" not in text.lower() else f
+def _column(values: list) -> list:
+    """A parquet column: native when its values share one kind (numbers,
+    booleans or text, None allowed), else each value as JSON text."""
+    kinds = {"bool" if isinstance(v, bool) else "number" if isinstance(v, (int, float))
+             else "text" if isinstance(v, str) else "json" for v in values if v is not None}
+    if len(kinds) <= 1 and kinds != {"json"}:
+        return values
+    return [None if v is None else json.dumps(v) for v in values]
 
 
 def write_parquet(out_dir: str, rows: list, vary_fields):
@@ -92,8 +109,7 @@ def write_parquet(out_dir: str, rows: list, vary_fields):
     except ImportError:
         return None
     cols = columns(vary_fields)
-    data = {k: [json.dumps(r.get(k)) if isinstance(r.get(k), (list, dict)) else r.get(k)
-                for r in rows] for k in cols}
+    data = {k: _column([r.get(k) for r in rows]) for k in cols}
     path = os.path.join(out_dir, "results.parquet")
     pq.write_table(pa.table(data), path)
     return path

@@ -55,6 +55,7 @@ class SweepSpec:
     overrides: dict = field(default_factory=dict)
     threshold_mdeg: float = 1.0
     metric: str = "readout_error_peak_mdeg"
+    _base: dict = field(default=None, init=False, repr=False, compare=False)
 
     def to_plain(self) -> dict:
         """The spec as YAML-ready data (what the workers receive)."""
@@ -63,8 +64,10 @@ class SweepSpec:
                 "vary": copy.deepcopy(self.vary), **copy.deepcopy(self.overrides)}
 
     def base(self) -> dict:
-        """The base scenario with the overrides, as plain data."""
-        return merge_mappings(to_plain(scenario(self.scenario)), self.overrides)
+        """The base scenario with the overrides, as plain data (a fresh copy)."""
+        if self._base is None:
+            self._base = merge_mappings(to_plain(scenario(self.scenario)), self.overrides)
+        return copy.deepcopy(self._base)
 
     def grid_size(self) -> int:
         return math.prod(len(v["grid"]) for v in self.vary.values() if "grid" in v)
@@ -98,6 +101,25 @@ class SweepSpec:
         s.validate()
         return s
 
+    def check_draws(self, indices=None) -> None:
+        """Every sample in ``indices`` (default all) draws a valid scenario,
+        checked before anything runs (no Drake: about 2 ms a sample). A draw
+        the scenario refuses (a negative inertia from ``normal``, a grid
+        combination) is bad input, not a failed sample: ``ValueError``
+        naming the varied field, the sample and the value."""
+        for i in range(self.samples) if indices is None else indices:
+            try:
+                self.scenario_for(i)
+            except ValueError as e:
+                drawn = self.draw(i)
+                culprit = str(e).split(":", 1)[0]
+                key = next((k for k in drawn if k == culprit or culprit.startswith(k + ".")),
+                           None)
+                what = (f"vary.{key}: sample {i} draws {drawn[key]!r}" if key else
+                        f"vary: sample {i} draws {drawn}")
+                raise ValueError(f"{what}, which the scenario refuses ({e}); narrow the "
+                                 "distribution or bound the field") from None
+
 
 def _draw(dist: dict, base, rng):
     (kind, arg), = dist.items()
@@ -110,7 +132,7 @@ def _draw(dist: dict, base, rng):
     if kind == "uniform":
         return float(rng.uniform(arg[0], arg[1]))
     if kind == "integers":
-        return int(rng.integers(arg[0], arg[1]))
+        return int(rng.integers(int(arg[0]), int(arg[1])))
     return copy.deepcopy(arg[int(rng.integers(0, len(arg)))])        # choice
 
 
@@ -214,8 +236,10 @@ def _check_distribution(key, dist, base) -> None:
             raise ValueError(f"{where}.normal: the std must be >= 0 (got {arg[1]!r})")
         if kind in ("uniform", "integers") and not arg[0] < arg[1]:
             raise ValueError(f"{where}.{kind}: needs lo < hi (got {arg!r})")
-        if kind == "integers" and not all(float(a).is_integer() for a in arg):
-            raise ValueError(f"{where}.integers: lo and hi must be whole numbers (got {arg!r})")
+        if kind == "integers" and not all(float(a).is_integer() and abs(a) < 2 ** 63
+                                          for a in arg):
+            raise ValueError(f"{where}.integers: lo and hi must be whole numbers within "
+                             f"+/-2^63 (got {arg!r})")
     elif not isinstance(arg, list) or not arg:
         raise ValueError(f"{where}.{kind}: must be a non-empty list (got {arg!r})")
 
