@@ -63,10 +63,11 @@ def _run(a) -> int:
     if show:
         print(file=sys.stderr)
     y = s["yield"]
+    ci = "" if y["ci95"] is None else f", 95 % interval {y['ci95'][0]:.3f}-{y['ci95'][1]:.3f}"
     print(f"{s['finished']} of {s['samples']} samples: "
           + ", ".join(f"{k} {v}" for k, v in s["count_by_status"].items() if v)
           + f"; yield ({y['metric']} <= {y['threshold_mdeg']:g} mdeg) "
-          f"{y['passed']}/{y['of']}, 95 % interval {y['ci95'][0]:.3f}-{y['ci95'][1]:.3f}")
+          f"{y['passed']}/{y['of']}{ci}")
     print(f"wrote {a.out}/results.csv, results.parquet, summary.json, sweep.png, spec.json")
     return 0
 

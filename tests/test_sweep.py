@@ -256,6 +256,24 @@ def test_a_scheduler_that_does_not_answer_is_bad_input():
         connect(f"tcp://127.0.0.1:{port}", timeout=3.0)
 
 
+def test_workers_with_a_scheduler_is_refused():
+    with pytest.raises(ValueError, match=r"^--workers: sizes a local cluster; with "
+                                         r"--scheduler"):
+        connect("tcp://127.0.0.1:1", workers=2)
+
+
+def test_a_sweep_stopped_before_any_sample_has_no_interval(tmp_path):
+    """Nothing finished: summary.json is plain JSON with no interval (not
+    NaN), the figure still drawn."""
+    from gree_drake.sweeps.engine import finish
+    spec = spec_from_mapping(_spec())
+    s = finish(spec, str(tmp_path), [])
+    got = json.loads((tmp_path / "summary.json").read_text(),
+                     parse_constant=lambda c: pytest.fail(f"{c} in summary.json"))
+    assert got["yield"]["ci95"] is None and s["missing"] == 4 and s["finished"] == 0
+    assert os.path.getsize(tmp_path / "sweep.png") > 0
+
+
 def test_a_scheduler_without_workers_is_bad_input():
     """A scheduler that answers but has no worker would leave the sweep
     waiting forever: refused after the timeout, naming the remedy."""

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import sys
 import time
@@ -68,6 +67,9 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
     ``workers`` one-thread processes (default: the machine's cores).
     ``ValueError`` naming ``--scheduler`` if none answers within ``timeout`` s."""
     from distributed import Client, LocalCluster
+    if scheduler is not None and workers is not None:
+        raise ValueError("--workers: sizes a local cluster; with --scheduler the workers "
+                         "are the cluster's own (give one of the two)")
     if scheduler is not None:
         try:
             client = Client(scheduler, timeout=f"{timeout}s")
@@ -108,17 +110,18 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     done_rows = results.read_rows(out_dir, fields) if resume else []
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
     spec.check_draws(todo)
-    os.makedirs(out_dir, exist_ok=True)
-    _claim(out_dir, spec.to_plain())
     own = client is None
     client = client or connect(scheduler, workers)
-    writer = results.RowWriter(out_dir, fields)
-    rows = list(done_rows)
+    rows, writer = list(done_rows), None
     try:
+        os.makedirs(out_dir, exist_ok=True)
+        _claim(out_dir, spec.to_plain())
+        writer = results.RowWriter(out_dir, fields)
         _gather(client, spec, todo, rows, writer, progress, retries)
     finally:
-        writer.close()
-        summary = finish(spec, out_dir, rows)
+        if writer is not None:
+            writer.close()
+            summary = finish(spec, out_dir, rows)
         if own:
             _close(client)
     return summary
@@ -183,17 +186,11 @@ def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
     summary = results.summarize(rows, spec.to_plain(), spec.samples, spec.metric,
                                 spec.threshold_mdeg, versions())
     with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=2, default=_json_default)
+        json.dump(summary, f, indent=2, default=str)
     from .. import plots
     plots.sweep_figure(os.path.join(out_dir, "sweep.png"), rows, spec.metric,
                        spec.threshold_mdeg, list(spec.vary))
     return summary
-
-
-def _json_default(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return str(x)
 
 
 def _close(client):

@@ -140,10 +140,10 @@ def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
         pct[k] = ({f"p{q}": float(np.percentile(v, q)) for q in (50, 95, 99)}
                   if v.size else None)
     passed = sum(1 for r in ok if r.get(metric) is not None and r[metric] <= threshold)
-    lo, hi = wilson(passed, len(rows))
+    ci = list(wilson(passed, len(rows))) if rows else None     # none finished: no interval
     return {"samples": samples, "finished": len(rows), "missing": samples - len(rows),
             "count_by_status": counts, "percentiles": pct,
             "yield": {"metric": metric, "threshold_mdeg": threshold, "passed": passed,
                       "of": len(rows), "fraction": passed / len(rows) if rows else None,
-                      "ci95": [lo, hi]},
+                      "ci95": ci},
             "spec": spec_plain, "versions": versions}
