@@ -227,6 +227,10 @@ def sweep_figure(path: str, rows, metric: str, threshold: float, fields) -> str:
         rho.append(rank_correlation(xs, y))
     if names:
         axes[2].barh(names, np.nan_to_num(rho))
+        for k, r in enumerate(rho):          # the value beside its bar (nan: a constant)
+            axes[2].annotate(f"{r:+.2f}" if np.isfinite(r) else "n/a", (0, k),
+                             xytext=(4 if not r < 0 else -4, 0), textcoords="offset points",
+                             ha="left" if not r < 0 else "right", va="center", fontsize=8)
     axes[2].set_xlim(-1, 1)
     axes[2].set_xlabel(f"rank correlation with {metric}")
     axes[2].set_title("sensitivity to each varied field")

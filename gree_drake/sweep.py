@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli import readable_file, run_command, writable_dir
+from .cli import exit_code, readable_file, run_command, writable_dir
 from .sweeps.engine import run_sample, run_sweep
 from .sweeps.spec import load_spec
 
@@ -55,7 +55,7 @@ def _run(a) -> int:
         print(yaml_dump(spec.scenario_data(a.only)))
         row = run_sample(spec.to_plain(), a.only)
         print("\n".join(f"{k}: {v}" for k, v in row.items()))
-        return 0
+        return exit_code("interrupted") if row["status"] == "interrupted" else 0
     writable_dir("--out", a.out)
     show = None if a.quiet or not sys.stderr.isatty() else _progress
     s = run_sweep(spec, a.out, workers=a.workers, scheduler=a.scheduler, resume=a.resume,

@@ -151,3 +151,29 @@ def test_linearizing_an_output_that_does_not_depend_on_the_input_does_not_crash(
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0 and r.stdout.strip() == "ok", (r.returncode, r.stderr)
+
+
+def test_ctrl_c_in_process_stops_the_run_at_the_next_step_and_restores_the_handler():
+    """Ctrl-C sets a flag the monitor reads at the next step (a
+    ``KeyboardInterrupt`` raised inside a callback Drake's C++ makes can be
+    lost there): the run stops ``interrupted`` with what it simulated, and
+    Python's own handler is back afterwards."""
+    import os
+    import signal
+    import threading
+
+    from gree_drake.simulation.scenarios import run_scenario, scenario
+    from gree_drake.simulation.settings import SimulationDivergedError
+    sc = scenario("paper")
+    sc.settings.duration = 300.0
+    timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(SimulationDivergedError) as got:
+            run_scenario(sc)
+    finally:
+        timer.cancel()
+    assert got.value.reason == "interrupted"
+    assert "interrupted (SIGINT) at t = " in str(got.value)
+    assert 0 < got.value.result.summary["simulated_s"] < 300
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

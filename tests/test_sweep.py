@@ -418,3 +418,24 @@ def test_two_grids_form_their_cartesian_product_in_order():
     for i in range(13):
         d = spec.draw(i)
         assert (d["controller.f_hz"], d["model.friction"]) == want[i % 6], i
+
+
+def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
+    """``docs/sweep_example.yaml`` as the README quotes it: 40 ok, readout
+    error peak p50 / p95 / p99 0.473 / 0.737 / 0.773 mdeg, yield 40 / 40 with
+    its interval 0.912-1.000, the crossover grid the dominant factor."""
+    from gree_drake.sweeps.results import read_rows as rows_of
+    from gree_drake.sweeps.spec import load_spec
+    from gree_drake.plots import rank_correlation
+    spec = load_spec(os.path.join(os.path.dirname(__file__), "..", "docs", "sweep_example.yaml"))
+    s = run_sweep(spec, str(tmp_path / "ex"), client=cluster)
+    assert s["count_by_status"]["ok"] == 40
+    p = s["percentiles"]["readout_error_peak_mdeg"]
+    assert [round(p[k], 3) for k in ("p50", "p95", "p99")] == [0.473, 0.737, 0.773]
+    assert (s["yield"]["passed"], s["yield"]["of"]) == (40, 40)
+    assert [round(c, 3) for c in s["yield"]["ci95"]] == [0.912, 1.0]
+    rows = rows_of(str(tmp_path / "ex"), list(spec.vary))
+    y = [r["readout_error_peak_mdeg"] for r in rows]
+    rho = {f: abs(rank_correlation([r[f"vary.{f}"] if f != "controller.f_hz" else
+                                    r[f"vary.{f}"][1] for r in rows], y)) for f in spec.vary}
+    assert max(rho, key=rho.get) == "controller.f_hz", rho
