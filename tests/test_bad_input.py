@@ -78,6 +78,14 @@ def test_config_names_are_checked_and_the_default_base_is_paper(tmp_path):
         scenarios.from_yaml_string("vibration: {kind: none, file: x.csv}\n")
 
 
+def _sigint_default():
+    """In the child before it starts: SIGINT's default disposition. A shell
+    that starts the tests in the background has SIGINT ignored, and a child
+    inherits that (Python then installs no handler), so Ctrl-C would be lost."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_writes_what_was_simulated_and_exits_130(tmp_path):
     import json
     import signal
@@ -87,7 +95,8 @@ def test_ctrl_c_writes_what_was_simulated_and_exits_130(tmp_path):
     out = tmp_path / "run"
     p = subprocess.Popen([sys.executable, "-m", "gree_drake.simulate", "--duration", "300",
                           "--out", str(out), "--quiet"], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+                         stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                         preexec_fn=_sigint_default)
     deadline = time.monotonic() + 120
     while not out.exists() and time.monotonic() < deadline:     # --out is made first
         time.sleep(0.2)
@@ -153,11 +162,12 @@ def test_linearizing_an_output_that_does_not_depend_on_the_input_does_not_crash(
     assert r.returncode == 0 and r.stdout.strip() == "ok", (r.returncode, r.stderr)
 
 
-def test_ctrl_c_in_process_stops_the_run_at_the_next_step_and_restores_the_handler():
-    """Ctrl-C sets a flag the monitor reads at the next step (a
-    ``KeyboardInterrupt`` raised inside a callback Drake's C++ makes can be
-    lost there): the run stops ``interrupted`` with what it simulated, and
-    Python's own handler is back afterwards."""
+def test_ctrl_c_in_process_stops_the_run_with_what_it_simulated():
+    """In a notebook or a script (no command line): Ctrl-C mid-run raises
+    ``SimulationDivergedError`` with reason ``interrupted`` and the result so
+    far, not a bare ``KeyboardInterrupt``. (Python's own SIGINT handler is set
+    for the test: a shell that starts pytest in the background has it
+    ignored.)"""
     import os
     import signal
     import threading
@@ -166,6 +176,7 @@ def test_ctrl_c_in_process_stops_the_run_at_the_next_step_and_restores_the_handl
     from gree_drake.simulation.settings import SimulationDivergedError
     sc = scenario("paper")
     sc.settings.duration = 300.0
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     try:
@@ -173,7 +184,7 @@ def test_ctrl_c_in_process_stops_the_run_at_the_next_step_and_restores_the_handl
             run_scenario(sc)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, before)
     assert got.value.reason == "interrupted"
     assert "interrupted (SIGINT) at t = " in str(got.value)
     assert 0 < got.value.result.summary["simulated_s"] < 300
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -354,7 +354,7 @@ def test_ctrl_c_keeps_the_finished_rows(tmp_path):
     out = tmp_path / "o"
     p = subprocess.Popen([sys.executable, "-m", "gree_drake.sweep", str(spec), "--out", str(out),
                           "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+                         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     csv_path = out / "results.csv"
     deadline = time.time() + 300
     while time.time() < deadline:

@@ -12,12 +12,9 @@ what was simulated, instead of hanging or returning NaN.
 """
 from __future__ import annotations
 
-import contextlib
 import math
 import re
-import signal
 import sys
-import threading
 import time
 from dataclasses import asdict
 
@@ -73,9 +70,8 @@ def simulate(params: GreeParams | None = None, controller=None,
     sim.set_monitor(monitor)
     failure = None
     try:
-        with _sigint_stops(monitor):
-            sim.Initialize()         # the monitor runs here too
-            sim.AdvanceTo(st.duration)
+        sim.Initialize()         # the monitor runs here too
+        sim.AdvanceTo(st.duration)
     except RuntimeError as e:
         m = re.search(r'failed with message: "(.*)"', str(e), re.S)
         failure = m.group(1) if m else str(e)
@@ -224,13 +220,9 @@ class Monitor:
         self.limit = voltage_limit
         self.progress, self.calls = progress, 0
         self.window = None                    # (t0, calls0, samples, saturated)
-        #: Set by :func:`_sigint_stops`' handler: the next call stops the run.
-        self.interrupted = False
 
     def __call__(self, root_context):
         t = root_context.get_time()
-        if self.interrupted:
-            return self._fail(f"{self.INTERRUPTED} at t = {t:.6g} s")
         if self.progress is not None:
             self.progress.update(t)
         x = root_context.get_continuous_state_vector().CopyToVector()
@@ -281,28 +273,6 @@ class Monitor:
     def close(self):
         if self.progress is not None:
             self.progress.close()
-
-
-@contextlib.contextmanager
-def _sigint_stops(monitor: Monitor):
-    """Ctrl-C during the run sets ``monitor.interrupted``, and the monitor
-    stops the simulator at its next step. A ``KeyboardInterrupt`` raised
-    inside a callback that Drake's C++ calls can be caught and lost there (the
-    run then goes on to its end); a flag the monitor reads cannot. Only in the
-    main thread, and only over Python's own handler (a host's handler, or one
-    in a worker thread, is left alone: Ctrl-C then raises as before)."""
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
-        yield
-        return
-
-    def handler(signum, frame):
-        monitor.interrupted = True
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def attach_monitor(simulator, gree, settings: SimulationSettings | None = None,
