@@ -225,21 +225,51 @@ def test_robustness_fails_where_it_should(params, design):
     assert not (e["stable"] and e["pm_deg"] >= 30 and e["gm_db"] >= 6), e
 
 
-def test_a_1_deg_rotor_offset_saturates_the_drive_and_settles(params, design):
-    """The criterion: from 1 deg off level under the hybrid bearing, the drive
-    saturates and the rotor is within 1 mdeg of level after 1 s and stays
-    there; fed the command the drive applies (anti-windup), the overshoot is
-    smaller than fed the unsaturated command (the naive realization). Not
-    met: the overshoot itself, ~1.3 deg (the estimator starts at zero, so it
-    first reads the offset as much as elevation as rotor tilt)."""
+def test_a_1_deg_rotor_offset_from_a_zero_estimate_saturates_the_drive_and_settles(
+        params, design):
+    """The estimator started at zero: from 1 deg off level under the hybrid
+    bearing, the drive saturates and the rotor is within 1 mdeg of level
+    after 1 s; fed the command the drive applies (anti-windup), the overshoot
+    is smaller than fed the unsaturated command (the naive realization). The
+    overshoot itself is over 1 deg: the estimator first reads the offset as
+    much as elevation as rotor tilt (the next test starts it from the reading)."""
     assert params.motor.voltage_limit == 48.0
-    t, th, v = acquisition(params, design, anti_windup=True, duration=1.2)
+    t, th, v = acquisition(params, design, anti_windup=True, duration=1.2, start="zero")
     assert np.max(np.abs(v)) == pytest.approx(48.0)           # it saturated
     assert np.max(np.abs(th[t >= 1.0])) < math.radians(1e-3)
     over = -np.min(th)
     assert math.radians(1.0) < over < math.radians(1.5), math.degrees(over)
-    _, th_naive, _ = acquisition(params, design, anti_windup=False, duration=0.5)
+    _, th_naive, _ = acquisition(params, design, anti_windup=False, duration=0.5,
+                                 start="zero")
     assert -np.min(th_naive) > 1.2 * over
+
+
+def test_started_from_the_reading_a_1_deg_offset_is_taken_out_without_overshoot_to_speak_of(
+        params, design):
+    """Started from the reading at rest (as a GREE switched on would be): the
+    estimate is right from the first sample, the drive stays far inside its
+    limit, the overshoot is under 0.05 deg (5 %), against over 1 deg from
+    zero, and after 1 s the rotor is within 0.03 mdeg of level."""
+    t, th, v = acquisition(params, design, duration=1.2, start="reading")
+    assert np.max(np.abs(v)) < 0.2 * params.motor.voltage_limit
+    assert -np.min(th) < math.radians(0.05), math.degrees(-np.min(th))
+    assert np.max(np.abs(th[t >= 1.0])) < math.radians(3e-5)
+    with pytest.raises(ValueError, match=r"^start: unknown 'cold' \(one of reading, zero\)"):
+        acquisition(params, design, start="cold")
+
+
+def test_the_static_state_reads_back_the_reading(design):
+    """``static_state(y)``: at rest (rates, current, disturbance, command
+    zero) with ``C q = y``; a non-finite reading is refused."""
+    y = np.array([2.5, -0.01])
+    q = design.static_state(y)
+    assert design.C @ q == pytest.approx(y, rel=1e-12, abs=1e-15)
+    nonzero = {design.state_names[j] for j in np.flatnonzero(q)}
+    assert nonzero == {"rotor.theta1", "eps"}
+    assert q[design.state_names.index("rotor.theta1")] == pytest.approx(
+        2.5 / design.C[0, 0], rel=1e-12)
+    with pytest.raises(ValueError, match=r"^y: the reading must be finite"):
+        design.static_state([math.nan, 0.0])
 
 
 def test_the_realistic_scenario_reports_its_readout(tmp_path):

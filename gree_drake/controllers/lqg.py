@@ -112,6 +112,21 @@ class SampledLqg:
         is (``C[:, d]``), so it is no innovation."""
         return -self.M @ self.C[:, self.state_names.index("torque_disturbance")]
 
+    def static_state(self, y) -> np.ndarray:
+        """The design model's state at rest that reads ``y`` = [accelerometer
+        voltage (V), encoder angle less ``encoder_zero`` (rad)]: the rotor's
+        tilt and the elevation solved from the two readings (the sensor reads
+        the tilt, the encoder the elevation less it), every rate, the current,
+        the torque disturbance and the command zero."""
+        y = np.asarray(y, float).reshape(2)
+        if not np.all(np.isfinite(y)):
+            raise ValueError(f"y: the reading must be finite (got {y.tolist()})")
+        tilt = self.state_names.index("rotor.theta1")
+        eps = self.state_names.index("eps")
+        q = np.zeros(self.A.shape[0])
+        q[[tilt, eps]] = np.linalg.solve(self.C[:, [tilt, eps]], y)
+        return q
+
     def update_matrices(self):
         """The realization's discrete ``LinearSystem``: state ``[q, r, o]``,
         input ``[y (2), c, T]`` (``y`` less the encoder zero, ``T`` the friction
@@ -197,6 +212,27 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
     d = b.Build()
     d.set_name(name)
     return d
+
+
+def start_from_reading(controller, root_context, design: SampledLqg) -> np.ndarray:
+    """Start ``controller`` (:func:`sampled_lqg_system` of ``design``, inside
+    the diagram whose context is ``root_context``) from the reading at its
+    inputs: the estimator at :meth:`SampledLqg.static_state`, the command
+    register at zero, the readout at the elevation read. A GREE switched on
+    at rest reads its sensor before it drives the rotor; started at zero
+    instead, the estimator first splits a rotor offset between rotor tilt and
+    elevation, and the loop drives the rotor through it
+    (``benchmarks/acquisition.py`` measures both). Call it after the plant's
+    state is set (its sensor settled: the reading is what the start uses).
+    Returns the static state."""
+    ctx = controller.GetMyContextFromRoot(root_context)
+    y = [controller.GetInputPort("accelerometer_voltage").Eval(ctx)[0],
+         controller.GetInputPort("encoder_angle").Eval(ctx)[0] - design.encoder_zero]
+    q = design.static_state(y)
+    estimator = controller.GetSubsystemByName("estimator")
+    estimator.GetMyMutableContextFromRoot(root_context).SetDiscreteState(
+        np.concatenate([q, [0.0, q[design.state_names.index("eps")]]]))
+    return q
 
 
 def _pick(b, name, n, rows):

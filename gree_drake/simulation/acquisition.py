@@ -12,20 +12,29 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from ..controllers.lqg import sampled_lqg_system
+from ..controllers.lqg import sampled_lqg_system, start_from_reading
 from ..diagram.build import ModelOptions, build_gree_diagram
+
+#: How the estimator starts: from the reading at rest
+#: (:func:`~gree_drake.controllers.lqg.start_from_reading`) or at zero.
+STARTS = ("reading", "zero")
 
 
 def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.0,
-                duration: float = 0.5, accuracy: float = 1e-4):
+                duration: float = 0.5, accuracy: float = 1e-4, start: str = "reading"):
     """The full model (physical sensor, hybrid bearing) with ``design``
     realized (``anti_windup`` as :func:`~gree_drake.controllers.lqg.sampled_lqg_system`),
     the elevation and vibration still, the rotor ``offset_deg`` off level at
-    the start. Returns ``(t, theta1, motor_voltage)`` logged every ms."""
+    the start, at rest, its sensor settled there; the estimator started as
+    ``start`` says (:data:`STARTS`). Returns ``(t, theta1, motor_voltage)``
+    logged every ms."""
+    if start not in STARTS:
+        raise ValueError(f"start: unknown {start!r} (one of {', '.join(STARTS)})")
     b = DiagramBuilder()
+    ctrl = sampled_lqg_system(design, anti_windup=anti_windup)
     g = b.AddNamedSystem("gree", build_gree_diagram(
         params, options=ModelOptions(fidelity="full", sensor="physical", friction="hybrid"),
-        controller=sampled_lqg_system(design, anti_windup=anti_windup), fast="monolithic"))
+        controller=ctrl, fast="monolithic"))
     b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0, 0])).get_output_port(),
               g.GetInputPort("elevation"))
     b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0])).get_output_port(),
@@ -44,6 +53,29 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
     if not np.isclose(g.GetOutputPort("elevation_error").Eval(gree_ctx)[0],
                       math.radians(offset_deg)):
         raise AssertionError("acquisition: theta1 is not the compiled plant's first state")
+    _settle_sensor(d, sim.get_mutable_context())
+    if start == "reading":
+        start_from_reading(ctrl, sim.get_context(), design)
     sim.AdvanceTo(duration)
     th, v = (lg.FindLog(sim.get_context()) for lg in logs)
     return th.sample_times(), th.data()[0], v.data()[0]
+
+
+def _settle_sensor(diagram, root, first: int = 3) -> None:
+    """The physical sensor at rest where the rotor is: its states (those
+    after the rotor's two and the motor's one) where their derivatives
+    vanish. They enter linearly (a second-order filter), so three
+    evaluations solve it; checked after."""
+    idx = list(range(first, root.get_continuous_state_vector().size()))
+
+    def rates(xs):
+        x = root.get_mutable_continuous_state_vector()   # (taking it marks the caches stale)
+        for j, v in zip(idx, xs):
+            x.SetAtIndex(j, float(v))
+        return diagram.EvalTimeDerivatives(root).CopyToVector()[idx]
+
+    f0 = rates(np.zeros(len(idx)))
+    J = np.column_stack([rates(e) - f0 for e in np.eye(len(idx))])
+    f = rates(np.linalg.solve(J, -f0))
+    if not np.all(np.abs(f) <= 1e-9 * (1.0 + np.max(np.abs(f0)))):
+        raise AssertionError(f"acquisition: the sensor did not settle ({f})")
