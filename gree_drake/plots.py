@@ -183,24 +183,14 @@ def lqg_tradeoff(path: str, rows=None, params=None) -> str:
     return _save(fig, path)
 
 
-def rank_correlation(x, y) -> float:
-    """Spearman's rank correlation of two samples (ties by order): nan if
-    either is constant."""
-    rx = np.argsort(np.argsort(np.asarray(x, float))).astype(float)
-    ry = np.argsort(np.argsort(np.asarray(y, float))).astype(float)
-    if len(rx) < 2 or np.ptp(np.asarray(x, float)) == 0 or np.ptp(np.asarray(y, float)) == 0:
-        return math.nan
-    return float(np.corrcoef(rx, ry)[0, 1])
-
-
-def sweep_figure(path: str, rows, metric: str, threshold: float, fields) -> str:
+def sweep_figure(path: str, rows, metric: str, threshold: float, sensitivity: dict) -> str:
     """A sweep's ``metric`` (mdeg) over its ``ok`` rows: histogram, CDF with
-    the yield's threshold, and the rank correlation of the metric with each
-    varied field (the sensitivity; a grid or choice by its entry, in the
-    order the samples first use them)."""
+    the yield's threshold, and ``sensitivity`` (:func:`gree_drake.sweeps.results.sensitivity`:
+    each varied field's rank correlation with the metric, its effect in mdeg
+    beside the bar)."""
     ok = [r for r in rows if r["status"] == "ok" and r.get(metric) is not None]
     y = np.array([r[metric] for r in ok], float)
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     if y.size:
         axes[0].hist(y, bins=max(5, min(40, y.size // 3)))
         axes[1].plot(np.sort(y), np.arange(1, y.size + 1) / y.size, drawstyle="steps-post")
@@ -211,29 +201,22 @@ def sweep_figure(path: str, rows, metric: str, threshold: float, fields) -> str:
     axes[1].set_xlabel(f"{metric}")
     axes[1].set_ylabel("fraction at or below")
     axes[1].legend(fontsize=8)
-    names, rho = [], []
-    for f in fields:
-        xs = [r[f"vary.{f}"] for r in ok]
-        if not xs:
-            continue
-        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs):
-            names.append(f)
-        else:                      # a grid or choice: its entries in order of first use
-            order = {}
-            for r in sorted(rows, key=lambda r: r["index"]):
-                order.setdefault(repr(r[f"vary.{f}"]), len(order))
-            xs = [order[repr(v)] for v in xs]
-            names.append(f"{f} (entry)")
-        rho.append(rank_correlation(xs, y))
+    names = [f + (" (entry)" if s["by"] == "entry" else "") + (" *" if s["within_grid"] else "")
+             for f, s in sensitivity.items()]
+    rho = [s["rank_correlation"] for s in sensitivity.values()]
+    rho = [math.nan if r is None else r for r in rho]
     if names:
         axes[2].barh(names, np.nan_to_num(rho))
-        for k, r in enumerate(rho):          # the value beside its bar (nan: a constant)
-            axes[2].annotate(f"{r:+.2f}" if np.isfinite(r) else "n/a", (0, k),
-                             xytext=(4 if not r < 0 else -4, 0), textcoords="offset points",
-                             ha="left" if not r < 0 else "right", va="center", fontsize=8)
+        for k, (r, s) in enumerate(zip(rho, sensitivity.values())):
+            e = s["effect_mdeg"]
+            text = "constant" if not np.isfinite(r) else f"{r:+.2f}, {e:+.2g} mdeg"
+            axes[2].annotate(text, (0, k), xytext=(4 if not r < 0 else -4, 0),
+                             textcoords="offset points", ha="left" if not r < 0 else "right",
+                             va="center", fontsize=8)
     axes[2].set_xlim(-1, 1)
-    axes[2].set_xlabel(f"rank correlation with {metric}")
-    axes[2].set_title("sensitivity to each varied field")
+    axes[2].set_xlabel("rank correlation (* within each grid combination)")
+    axes[2].set_title("sensitivity: correlation, and effect (upper half less lower)",
+                      fontsize=10)
     for ax in axes:
         ax.grid(True, alpha=0.3)
     return _save(fig, path)

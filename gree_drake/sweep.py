@@ -53,6 +53,8 @@ def _run(a) -> int:
         spec.check_draws([a.only])
         from pydrake.common.yaml import yaml_dump
         print(yaml_dump(spec.scenario_data(a.only)))
+        print(f"# the controller is designed on {'its own' if spec.design == 'drawn' else 'the nominal'}"
+              f" parameters (design: {spec.design})")
         row = run_sample(spec.to_plain(), a.only)
         print("\n".join(f"{k}: {v}" for k, v in row.items()))
         return exit_code("interrupted") if row["status"] == "interrupted" else 0

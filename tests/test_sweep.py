@@ -58,6 +58,7 @@ def cluster():
     ({"scenario": "nope"}, r"^scenario: unknown 'nope'"),
     ({"threshold_mdeg": 0}, r"^threshold_mdeg: "),
     ({"metric": "speed"}, r"^metric: unknown 'speed'"),
+    ({"design": "exact"}, r"^design: unknown 'exact' \(one of nominal, drawn\)"),
     ({"settings": {"duraton": 1.0}}, r"^settings\.duraton"),
     ({"vary": {"vibration.synthetic.seed": {"integers": [0, 1e30]}}},
      r"^vary\.vibration\.synthetic\.seed\.integers: lo and hi must be whole numbers within"),
@@ -163,7 +164,7 @@ def test_a_sample_that_raises_is_an_error_row(monkeypatch):
     from gree_drake.simulation.settings import SimulationDivergedError
     from gree_drake.sweeps import engine
 
-    def boom(sc):
+    def boom(sc, **kw):
         raise RuntimeError("boom")
     monkeypatch.setattr(engine, "run_scenario", boom)
     row = run_sample(spec_from_mapping(_spec()).to_plain(), 1)
@@ -171,7 +172,7 @@ def test_a_sample_that_raises_is_an_error_row(monkeypatch):
     assert row["peak_error_mdeg"] is None and row["wall_time_s"] >= 0
     assert row["vary.controller.f_hz"] == [0.01, 500, 500]
 
-    def chatter(sc):
+    def chatter(sc, **kw):
         raise SimulationDivergedError("drive chatters", reason="saturated")
     monkeypatch.setattr(engine, "run_scenario", chatter)
     row = run_sample(spec_from_mapping(_spec()).to_plain(), 0)
@@ -422,20 +423,69 @@ def test_two_grids_form_their_cartesian_product_in_order():
 
 def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
     """``docs/sweep_example.yaml`` as the README quotes it: 40 ok, readout
-    error peak p50 / p95 / p99 0.473 / 0.737 / 0.773 mdeg, yield 40 / 40 with
-    its interval 0.912-1.000, the crossover grid the dominant factor."""
-    from gree_drake.sweeps.results import read_rows as rows_of
+    error peak p50 / p95 / p99, the yield 40 / 40 with its interval, and the
+    sensitivity: the crossover grid moves the error by 0.46 mdeg; within
+    each crossover the bearing's Coulomb torque is the consistent factor,
+    with an effect under 0.001 mdeg."""
     from gree_drake.sweeps.spec import load_spec
-    from gree_drake.plots import rank_correlation
     spec = load_spec(os.path.join(os.path.dirname(__file__), "..", "docs", "sweep_example.yaml"))
     s = run_sweep(spec, str(tmp_path / "ex"), client=cluster)
     assert s["count_by_status"]["ok"] == 40
     p = s["percentiles"]["readout_error_peak_mdeg"]
-    assert [round(p[k], 3) for k in ("p50", "p95", "p99")] == [0.473, 0.737, 0.773]
+    assert [round(p[k], 3) for k in ("p50", "p95", "p99")] == README_EXAMPLE_PERCENTILES
     assert (s["yield"]["passed"], s["yield"]["of"]) == (40, 40)
     assert [round(c, 3) for c in s["yield"]["ci95"]] == [0.912, 1.0]
-    rows = rows_of(str(tmp_path / "ex"), list(spec.vary))
-    y = [r["readout_error_peak_mdeg"] for r in rows]
-    rho = {f: abs(rank_correlation([r[f"vary.{f}"] if f != "controller.f_hz" else
-                                    r[f"vary.{f}"][1] for r in rows], y)) for f in spec.vary}
-    assert max(rho, key=rho.get) == "controller.f_hz", rho
+    sens = s["sensitivity"]
+    f_hz, tc = sens["controller.f_hz"], sens["params.friction.Tc"]
+    assert f_hz["by"] == "entry" and not f_hz["within_grid"]
+    assert f_hz["effect_mdeg"] == pytest.approx(-0.46, abs=0.01)      # 500 Hz: less error
+    assert tc["within_grid"] and tc["rank_correlation"] < -0.9
+    assert abs(tc["effect_mdeg"]) < 1e-3
+    assert max(sens, key=lambda f: abs(sens[f]["effect_mdeg"])) == "controller.f_hz"
+
+
+#: The README's figures for docs/sweep_example.yaml (mdeg).
+README_EXAMPLE_PERCENTILES = [0.486, 0.715, 0.716]
+
+
+def test_sensitivity_within_grid_groups_removes_a_grids_confounding():
+    """A field with no effect that happens to differ between two grid groups
+    reads as correlated overall, not within each group; the effect is the
+    upper half's median less the lower half's."""
+    from gree_drake.sweeps.results import sensitivity
+    rows = [{"index": i, "status": "ok", "vary.g": ["a", "b"][i // 10],
+             "vary.x": float(i), "vary.z": float((7 * i) % 10),
+             "m": (10.0 if i >= 10 else 0.0) + 0.1 * ((7 * i) % 10)} for i in range(20)]
+    pooled = sensitivity(rows, "m", ["x", "z", "g"])
+    within = sensitivity(rows, "m", ["x", "z", "g"], grid_fields=["g"])
+    assert pooled["x"]["rank_correlation"] > 0.5 and pooled["x"]["effect_mdeg"] > 5
+    assert abs(within["x"]["rank_correlation"]) < 0.5 and abs(within["x"]["effect_mdeg"]) < 0.5
+    assert within["z"]["rank_correlation"] == pytest.approx(1.0)
+    assert within["z"]["effect_mdeg"] == pytest.approx(0.5)
+    assert within["g"]["by"] == "entry" and within["g"]["effect_mdeg"] == pytest.approx(10.0, abs=0.5)
+
+
+def test_the_controller_is_designed_on_the_nominal_parts_unless_told():
+    """A tolerance study: the sample's plant has its drawn inertia, its
+    controller the design made from the nominal one (Eq. 12's gains do not
+    know the part); a grid entry is a design alternative, designed for.
+    ``design: drawn`` designs on the sample's own parameters, and the two
+    differ."""
+    from gree_drake.simulation.scenarios import run_scenario
+    data = _spec(samples=2, vary={"params.mass.I1": {"relative_normal": 0.3},
+                                  "params.accelerometer.SF": {"grid": [287.0, 300.0]}})
+    spec = spec_from_mapping(data)
+    base = spec.base()["params"]
+    for i in range(2):
+        drawn = spec.draw(i)
+        dp, sc = spec.design_params(i), spec.scenario_for(i)
+        assert dp.mass.I1 == base["mass"]["I1"] != sc.params.mass.I1
+        assert dp.accelerometer.SF == drawn["params.accelerometer.SF"] == sc.params.accelerometer.SF
+    nominal = run_sample(spec.to_plain(), 1)
+    by_hand = run_scenario(spec.scenario_for(1), design_params=spec.design_params(1)).summary
+    assert nominal["peak_error_mdeg"] == by_hand["peak_error_mdeg"]
+    drawn = spec_from_mapping(dict(data, design="drawn"))
+    assert drawn.design_params(1) is None
+    own = run_sample(drawn.to_plain(), 1)
+    assert own["status"] == nominal["status"] == "ok"
+    assert own["peak_error_mdeg"] != pytest.approx(nominal["peak_error_mdeg"], rel=1e-6)

@@ -300,16 +300,21 @@ def merge_mappings(base: dict, over: dict) -> dict:
 
 
 # ---------------------------------------------------------------- running
-def run_scenario(sc: Scenario, progress: bool = False) -> SimulationResult:
+def run_scenario(sc: Scenario, progress: bool = False,
+                 design_params: GreeParams | None = None) -> SimulationResult:
     """Simulate a scenario (already validated); its summary names it.
+    ``design_params``: the parameters the controller is designed on, when
+    they are not the plant's own (a tolerance study: the parts vary, the
+    design made from their nominal values does not); default ``sc.params``.
 
     Raises :class:`gree_drake.simulation.settings.SimulationDivergedError`
     (with the partial result, also named) if the monitor stops the run,
     ``ValueError`` for bad inputs.
     """
     p = sc.params.copy()
+    dp = p if design_params is None else design_params.copy()
     try:
-        result = simulate(p, sc.controller.design(p, sc.track.elevation_input().eps0), sc.model,
+        result = simulate(p, sc.controller.design(dp, sc.track.elevation_input().eps0), sc.model,
                           sc.track.elevation_input(), sc.settings,
                           vibration=sc.vibration_record(), progress=progress)
     except SimulationDivergedError as e:

@@ -36,7 +36,8 @@ def run_sample(spec_plain: dict, index: int) -> dict:
     row = {"index": index, **{f"vary.{k}": v for k, v in drawn.items()}}
     t0 = time.perf_counter()
     try:
-        summary = run_scenario(spec.scenario_for(index)).summary
+        summary = run_scenario(spec.scenario_for(index),
+                               design_params=spec.design_params(index)).summary
         row.update(status="ok", message=None)
     except SimulationDivergedError as e:
         summary = e.result.summary if e.result is not None else {}
@@ -183,13 +184,15 @@ def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
     """``results.parquet``, ``summary.json`` and ``sweep.png`` of ``rows``."""
     rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
     results.write_parquet(out_dir, rows, list(spec.vary))
+    grids = [k for k, v in spec.vary.items() if "grid" in v]
+    sens = results.sensitivity(rows, spec.metric, list(spec.vary), grids)
     summary = results.summarize(rows, spec.to_plain(), spec.samples, spec.metric,
-                                spec.threshold_mdeg, versions())
+                                spec.threshold_mdeg, versions(), sens)
     with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=2, default=str)
     from .. import plots
     plots.sweep_figure(os.path.join(out_dir, "sweep.png"), rows, spec.metric,
-                       spec.threshold_mdeg, list(spec.vary))
+                       spec.threshold_mdeg, sens)
     return summary
 
 

@@ -115,6 +115,69 @@ def write_parquet(out_dir: str, rows: list, vary_fields):
     return path
 
 
+def rank_correlation(x, y) -> float:
+    """Spearman's rank correlation of two samples (ties by order): nan if
+    either is constant or has fewer than 3 values."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if len(x) < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return math.nan
+    rx = np.argsort(np.argsort(x)).astype(float)
+    ry = np.argsort(np.argsort(y)).astype(float)
+    return float(np.corrcoef(rx, ry)[0, 1])
+
+
+def _effect(x, y) -> float:
+    """The median of ``y`` over the upper half of ``x`` less that over the
+    lower half (by rank): nan if ``x`` is constant."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if len(x) < 2 or np.ptp(x) == 0:
+        return math.nan
+    order = np.argsort(x, kind="stable")
+    half = len(x) // 2
+    return float(np.median(y[order[len(x) - half:]]) - np.median(y[order[:half]]))
+
+
+def sensitivity(rows: list, metric: str, fields, grid_fields=()) -> dict:
+    """Each varied field's hold on ``metric`` over the ``ok`` rows:
+    ``{field: {"rank_correlation", "effect_mdeg", "by", "within_grid"}}``.
+    ``effect_mdeg``: the metric's median over the samples in the field's upper
+    half less that over its lower half (the size, where the correlation is
+    the consistency). A field that is not numbers (a choice of options, a
+    list) goes by its entry, in the order the samples first use them
+    (``by: entry``). A field that is not a grid is taken within each
+    combination of the grid fields' entries and the figures averaged,
+    weighted by the group's size (``within_grid``): a grid's large effect
+    would otherwise read as a correlation of every field that happened to
+    differ between its groups."""
+    ok = sorted((r for r in rows if r["status"] == "ok" and r.get(metric) is not None),
+                key=lambda r: r["index"])
+    grid_fields = list(grid_fields)
+    out = {}
+    for f in fields:
+        xs = [r[f"vary.{f}"] for r in ok]
+        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs)
+        if not numeric:
+            entry = {}
+            for v in xs:
+                entry.setdefault(json.dumps(v, sort_keys=True), len(entry))
+            xs = [entry[json.dumps(v, sort_keys=True)] for v in xs]
+        strata = [] if f in grid_fields else grid_fields
+        groups = {}
+        for r, x in zip(ok, xs):
+            key = json.dumps([r[f"vary.{g}"] for g in strata], sort_keys=True)
+            groups.setdefault(key, ([], []))
+            groups[key][0].append(x)
+            groups[key][1].append(r[metric])
+        figs = [(len(gx), rank_correlation(gx, gy), _effect(gx, gy))
+                for gx, gy in groups.values()]
+        figs = [t for t in figs if math.isfinite(t[1])]
+        n = sum(t[0] for t in figs)
+        out[f] = {"rank_correlation": sum(t[0] * t[1] for t in figs) / n if n else None,
+                  "effect_mdeg": sum(t[0] * t[2] for t in figs) / n if n else None,
+                  "by": "value" if numeric else "entry", "within_grid": bool(strata)}
+    return out
+
+
 def wilson(successes: int, n: int, z: float = 1.959964) -> tuple:
     """The Wilson score interval of a proportion (95 % by default)."""
     if n == 0:
@@ -127,7 +190,7 @@ def wilson(successes: int, n: int, z: float = 1.959964) -> tuple:
 
 
 def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
-              threshold: float, versions: dict) -> dict:
+              threshold: float, versions: dict, sensitivity: dict | None = None) -> dict:
     """Counts by status; percentiles 50 / 95 / 99 of each error over the
     ``ok`` rows; the yield (``metric <= threshold`` over every finished row: a
     failed sample is not a pass) with its 95 % Wilson interval."""
@@ -146,4 +209,4 @@ def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
             "yield": {"metric": metric, "threshold_mdeg": threshold, "passed": passed,
                       "of": len(rows), "fraction": passed / len(rows) if rows else None,
                       "ci95": ci},
-            "spec": spec_plain, "versions": versions}
+            "sensitivity": sensitivity, "spec": spec_plain, "versions": versions}

@@ -15,6 +15,14 @@ YAML (``python -m gree_drake.sweep SPEC.yaml``)::
       controller.f_hz: {grid: [[0.01, 300, 300], [0.01, 500, 500]]}
 
 Also ``normal: [mean, std]``, ``uniform: [lo, hi]``, ``choice: [...]``.
+
+``design: nominal`` (the default): the controller is designed on the base
+scenario's parameters with the sample's grid entries, not its random draws
+(``choice`` included): the parts vary within their tolerances, the design
+made from their nominal values does not, while a grid over ``params.*`` is a
+set of design alternatives, each designed for. ``design: drawn``: designed on
+each sample's own parameters (the design knows the parts exactly: optimistic
+for a tolerance study).
 Grid fields form a Cartesian product; sample ``i`` takes its combination
 ``i mod (number of combinations)``, in the order the fields are listed.
 Random draws for sample ``i`` come from ``numpy.random.default_rng([seed,
@@ -31,13 +39,16 @@ import numpy as np
 
 from ..config import load_yaml_mapping, to_plain
 from ..config import from_mapping
+from ..params import GreeParams
 from ..validation import POSITIVE, check_value
 from ..simulation.scenarios import SCENARIOS, Scenario, merge_mappings, scenario
 
 DISTRIBUTIONS = ("relative_normal", "relative_uniform", "normal", "uniform", "integers",
                  "choice", "grid")
 #: Keys of a spec that are not scenario overrides.
-SPEC_KEYS = ("scenario", "samples", "seed", "vary", "threshold_mdeg", "metric")
+SPEC_KEYS = ("scenario", "samples", "seed", "vary", "threshold_mdeg", "metric", "design")
+#: What the controller is designed on (the module docstring).
+DESIGNS = ("nominal", "drawn")
 #: Row columns a yield can be taken on (mdeg).
 METRICS = ("peak_error_mdeg", "rms_error_mdeg", "readout_error_peak_mdeg",
            "readout_error_rms_mdeg")
@@ -55,13 +66,14 @@ class SweepSpec:
     overrides: dict = field(default_factory=dict)
     threshold_mdeg: float = 1.0
     metric: str = "readout_error_peak_mdeg"
+    design: str = "nominal"
     _base: dict = field(default=None, init=False, repr=False, compare=False)
 
     def to_plain(self) -> dict:
         """The spec as YAML-ready data (what the workers receive)."""
         return {"scenario": self.scenario, "samples": self.samples, "seed": self.seed,
                 "threshold_mdeg": self.threshold_mdeg, "metric": self.metric,
-                "vary": copy.deepcopy(self.vary), **copy.deepcopy(self.overrides)}
+                "design": self.design, "vary": copy.deepcopy(self.vary), **copy.deepcopy(self.overrides)}
 
     def base(self) -> dict:
         """The base scenario with the overrides, as plain data (a fresh copy)."""
@@ -94,6 +106,18 @@ class SweepSpec:
         for key, value in self.draw(index).items():
             _set(data, key, value)
         return data
+
+    def design_params(self, index: int) -> GreeParams | None:
+        """The parameters sample ``index``'s controller is designed on: None
+        (its own) with ``design: drawn``; else the base's with the sample's
+        grid entries (the module docstring)."""
+        if self.design == "drawn":
+            return None
+        data = self.base()
+        for key, value in self.draw(index).items():
+            if "grid" in self.vary[key]:
+                _set(data, key, value)
+        return from_mapping(Scenario, data, "").params
 
     def scenario_for(self, index: int) -> Scenario:
         """Sample ``index``'s scenario, validated (``ValueError`` naming the field)."""
@@ -186,12 +210,15 @@ def spec_from_mapping(data: dict) -> SweepSpec:
     metric = data.get("metric", "readout_error_peak_mdeg")
     if metric not in METRICS:
         raise ValueError(f"metric: unknown {metric!r} (one of {', '.join(METRICS)})")
+    design = data.get("design", "nominal")
+    if design not in DESIGNS:
+        raise ValueError(f"design: unknown {design!r} (one of {', '.join(DESIGNS)})")
     vary = data.get("vary", {}) or {}
     if not isinstance(vary, dict):
         raise ValueError("vary: must be a mapping of dotted fields to distributions")
     spec = SweepSpec(scenario=name, samples=samples, seed=seed, vary=copy.deepcopy(vary),
                      overrides={k: v for k, v in data.items() if k not in SPEC_KEYS},
-                     threshold_mdeg=float(threshold), metric=metric)
+                     threshold_mdeg=float(threshold), metric=metric, design=design)
     base = spec.base()
     from_mapping(Scenario, base, "").validate()
     for key, dist in vary.items():
