@@ -489,3 +489,17 @@ def test_the_controller_is_designed_on_the_nominal_parts_unless_told():
     own = run_sample(drawn.to_plain(), 1)
     assert own["status"] == nominal["status"] == "ok"
     assert own["peak_error_mdeg"] != pytest.approx(nominal["peak_error_mdeg"], rel=1e-6)
+
+
+def test_the_tolerance_study_spec_is_the_robustness_analysis_tolerances():
+    """``docs/sweep_tolerance.yaml`` (``benchmarks/tolerance_sweep.py``, the
+    README's tolerance figures) varies exactly the parameters the linear
+    robustness analysis draws, by the same +/-10 %, and every draw builds."""
+    from gree_drake.analysis.sampled import TOLERANCED
+    from gree_drake.sweeps.spec import load_spec
+    spec = load_spec(os.path.join(os.path.dirname(__file__), "..", "docs",
+                                  "sweep_tolerance.yaml"))
+    assert set(spec.vary) == {f"params.{g}.{n}" for g, n in TOLERANCED}
+    assert all(v == {"relative_uniform": 0.1} for v in spec.vary.values())
+    assert spec.design == "nominal" and spec.scenario == "realistic"
+    spec.check_draws()
