@@ -211,6 +211,41 @@ def rate_table(rates) -> str:
     return "\n".join(rows)
 
 
+def lever_arm_table(rows) -> str:
+    out = ["| l1 + k1 (mm) | drive from noise (V rms) | readout noise (mdeg rms) | worst "
+           "rejection, readout error 0.1-20 Hz (dB at Hz) | PM / GM stuck (deg, dB) | "
+           "PM / GM sliding | readout under the synthetic vibration (mdeg rms) |",
+           "| --- | --- | --- | --- | --- | --- | --- |"]
+    for arm, e in rows:
+        if not (e.get("stuck_stable") and e.get("sliding_stable")):
+            out.append(f"| {arm * 1e3:g} | unstable | | | | | |")
+            continue
+        out.append(
+            f"| {arm * 1e3:g} | {e['drive_V_rms']:.3g} | {_mdeg(e['readout_rad_rms']):.3f} | "
+            f"{_peaks(e)} | {e['stuck_pm_deg']:.1f} / {e['stuck_gm_db']:.1f} | "
+            f"{e['sliding_pm_deg']:.1f} / {e['sliding_gm_db']:.1f} | "
+            f"{_mdeg(e['vibration_readout_rad_rms']):.1f} |")
+    return "\n".join(out)
+
+
+def lever_arm_text(rows) -> str:
+    """What :func:`lever_arm_table`'s rows say, in figures from them."""
+    (a0, e0), (a1, e1) = rows[0], rows[-1]
+    gm = [min(e["stuck_gm_db"], e["sliding_gm_db"]) for _, e in rows[1:]
+          if e.get("stuck_stable") and e.get("sliding_stable")]
+    low = (f"the least GM is {min(gm):.1f}-{max(gm):.1f} dB from {rows[1][0] * 1e3:g} mm "
+           "down" if gm else "the loop is unstable closer in")
+    return (f"With these weights the margins fall as the accelerometer nears the axis: "
+            f"{low}, against {min(e0['stuck_gm_db'], e0['sliding_gm_db']):.1f} dB at "
+            f"{a0 * 1e3:g} mm. A likely reason: off the axis the sensor also reads the "
+            "rotor's own acceleration (L theta1''/g), a measurement the design uses. Nor "
+            "does the axis take out the vibration "
+            f"({_mdeg(e1['vibration_readout_rad_rms']):.1f} mdeg rms at {a1 * 1e3:g} mm, "
+            f"{_mdeg(e0['vibration_readout_rad_rms']):.1f} at {a0 * 1e3:g} mm): a gravity "
+            "reference reads the base's horizontal acceleration as tilt wherever it sits. "
+            "A design for a small arm needs weights of its own, not tried here.")
+
+
 def lqg_robustness_table(design, p) -> str:
     """The random draws' and the one-at-a-time robustness of ``design``:
     a sentence and the table of the worst cases."""
@@ -271,6 +306,7 @@ def lqg_markdown() -> str:
     scale = {b: (v / 3.0) / _mdeg(vib) for b, v in BANDS_MDEG.items()}
     from .simulation.scenarios import scenario
     lead_drive = noise_term(scenario("physical")).inputs["drive_voltage_rms_V"]
+    arms = sampled.lever_arm_study(p, psd=SyntheticVibration().psd)
     lines = [
         LQG_BEGIN,
         f"Design point (`analysis.sampled.LqgWeights()`): {w.sample_hz:g} Hz, torque noise "
@@ -306,6 +342,13 @@ def lqg_markdown() -> str:
         rate_table(rates),
         "",
         lqg_robustness_table(design, p),
+        "",
+        "The accelerometer toward the rotor axis (`analysis.sampled.lever_arm_study`: "
+        "`k1` moved, the design point's weights, the LQG redesigned for each distance):",
+        "",
+        lever_arm_table(arms),
+        "",
+        lever_arm_text(arms),
         "",
         f"Vibration: the synthetic spectrum puts {_mdeg(vib):.1f} mdeg rms on the readout "
         "(the loop's response integrated over its PSD, both axes). Its 3 sigma meets "

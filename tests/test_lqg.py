@@ -290,3 +290,21 @@ def test_the_budget_names_the_drive_the_noise_demands(tmp_path):
     v = term.inputs["drive_voltage_rms_V"]
     assert 0 < v < 5.0 / 3 and term.inputs["sample_hz"] == 2000.0
     assert 0.9 < term.inputs["dc_gain"] < 1.1       # a sensor bias reads 1:1
+
+
+def test_moving_the_accelerometer_onto_the_rotor_axis_costs_the_margins_not_the_vibration(
+        params):
+    """``lever_arm_study``: with the design point's weights, the accelerometer
+    at 0.1 mm from the rotor axis leaves a gain margin under 6 dB where 15 mm
+    has over 20 dB, and reads the synthetic vibration within 20 % of what it
+    reads at 15 mm (a gravity reference reads horizontal acceleration as
+    tilt wherever it sits). The arm is moved through ``k1`` alone."""
+    from gree_drake.analysis.sampled import lever_arm_study
+    from gree_drake.simulation.vibration import SyntheticVibration
+    (a0, far), (a1, near) = lever_arm_study(params, arms_m=(15e-3, 1e-4),
+                                            psd=SyntheticVibration().psd)
+    gm = {k: min(e["stuck_gm_db"], e["sliding_gm_db"]) for k, e in (("far", far), ("near", near))}
+    assert gm["far"] > 20 and gm["near"] < 6, gm
+    ratio = near["vibration_readout_rad_rms"] / far["vibration_readout_rad_rms"]
+    assert 0.8 < ratio < 1.2, ratio
+    assert params.sensor_lever_arm == pytest.approx(15e-3)       # the caller's left alone

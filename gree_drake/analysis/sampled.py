@@ -592,6 +592,33 @@ def sample_rate_study(params: GreeParams | None = None,
                                     plant=sliding), stuck, sliding)) for f in rates_hz]
 
 
+#: Accelerometer distances from the rotor axis, ``l1 + k1`` (m), for
+#: :func:`lever_arm_study`: the design point's 15 mm down to nearly on the axis.
+LEVER_ARMS_M = (15e-3, 5e-3, 1e-3, 1e-4)
+
+
+def lever_arm_study(params: GreeParams | None = None, arms_m=LEVER_ARMS_M,
+                    base: LqgWeights | None = None, psd=None) -> list:
+    """:func:`evaluate` with the accelerometer at each distance ``l1 + k1``
+    from the rotor axis (``k1`` moved, the rotor as it is), the LQG
+    redesigned for each with the design point's weights; with ``psd`` (a
+    base vibration's one-sided PSD, :func:`vibration_readout_rms`) also the
+    readout's rms under it, ``vibration_readout_rad_rms``. ``[(arm_m, figures)]``."""
+    p0 = resolve_params(params)
+    out = []
+    for arm in arms_m:
+        p = p0.copy()
+        p.mass.k1 = arm - p.mass.l1
+        stuck, sliding = design_plants(p)
+        design = design_lqg(p, base, plant=sliding)
+        e = evaluate(design, stuck, sliding)
+        if psd is not None and e.get("stuck_stable"):
+            e["vibration_readout_rad_rms"] = vibration_readout_rms(
+                sampled_loop(design, plant=stuck), psd)
+        out.append((arm, e))
+    return out
+
+
 #: Table 1-2 parameters varied by :func:`robustness`: ``(group, name)``.
 TOLERANCED = (("mass", "I1"), ("mass", "I2"), ("mass", "m1"), ("mass", "m2"),
               ("mass", "l1"), ("mass", "l2"), ("mass", "k1"), ("mass", "l0"),
