@@ -214,17 +214,22 @@ def rate_table(rates) -> str:
 def lever_arm_table(rows) -> str:
     out = ["| l1 + k1 (mm) | drive from noise (V rms) | readout noise (mdeg rms) | worst "
            "rejection, readout error 0.1-20 Hz (dB at Hz) | PM / GM stuck (deg, dB) | "
-           "PM / GM sliding | readout under the synthetic vibration (mdeg rms) |",
-           "| --- | --- | --- | --- | --- | --- | --- |"]
+           "PM / GM sliding | readout under the synthetic vibration (mdeg rms) | best least "
+           "PM / GM over the weight grid (deg, dB) |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm, e in rows:
+        b = e["best"]
+        best = ("none stable" if b["weights"] is None else
+                f"{b['pm_deg']:.1f} / {b['gm_db']:.1f} (torque noise {b['weights'].torque_noise:g},"
+                f" rho {b['weights'].rho:g}, vibration {b['weights'].vibration_density:g})")
         if not (e.get("stuck_stable") and e.get("sliding_stable")):
-            out.append(f"| {arm * 1e3:g} | unstable | | | | | |")
+            out.append(f"| {arm * 1e3:g} | unstable | | | | | | {best} |")
             continue
         out.append(
             f"| {arm * 1e3:g} | {e['drive_V_rms']:.3g} | {_mdeg(e['readout_rad_rms']):.3f} | "
             f"{_peaks(e)} | {e['stuck_pm_deg']:.1f} / {e['stuck_gm_db']:.1f} | "
             f"{e['sliding_pm_deg']:.1f} / {e['sliding_gm_db']:.1f} | "
-            f"{_mdeg(e['vibration_readout_rad_rms']):.1f} |")
+            f"{_mdeg(e['vibration_readout_rad_rms']):.1f} | {best} |")
     return "\n".join(out)
 
 
@@ -243,7 +248,17 @@ def lever_arm_text(rows) -> str:
             f"({_mdeg(e1['vibration_readout_rad_rms']):.1f} mdeg rms at {a1 * 1e3:g} mm, "
             f"{_mdeg(e0['vibration_readout_rad_rms']):.1f} at {a0 * 1e3:g} mm): a gravity "
             "reference reads the base's horizontal acceleration as tilt wherever it sits. "
-            "A design for a small arm needs weights of its own, not tried here.")
+            + _search_text(rows))
+
+
+def _search_text(rows) -> str:
+    near = [(a, e["best"]) for a, e in rows[1:]]
+    gm = [b["gm_db"] for _, b in near if b["weights"] is not None]
+    if not gm:
+        return "No weight set of the grid gives a stable loop closer in."
+    return (f"Nor do other weights save it: the best of the grid's has a least GM of "
+            f"{min(gm):.1f}-{max(gm):.1f} dB from {near[0][0] * 1e3:g} mm down, short of "
+            "the 10 dB target: within this grid, this controller structure needs the arm.")
 
 
 def lqg_robustness_table(design, p) -> str:
@@ -306,7 +321,7 @@ def lqg_markdown() -> str:
     scale = {b: (v / 3.0) / _mdeg(vib) for b, v in BANDS_MDEG.items()}
     from .simulation.scenarios import scenario
     lead_drive = noise_term(scenario("physical")).inputs["drive_voltage_rms_V"]
-    arms = sampled.lever_arm_study(p, psd=SyntheticVibration().psd)
+    arms = sampled.lever_arm_study(p, psd=SyntheticVibration().psd, search=sampled.WEIGHT_GRID)
     lines = [
         LQG_BEGIN,
         f"Design point (`analysis.sampled.LqgWeights()`): {w.sample_hz:g} Hz, torque noise "
@@ -344,7 +359,10 @@ def lqg_markdown() -> str:
         lqg_robustness_table(design, p),
         "",
         "The accelerometer toward the rotor axis (`analysis.sampled.lever_arm_study`: "
-        "`k1` moved, the design point's weights, the LQG redesigned for each distance):",
+        "`k1` moved, the design point's weights, the LQG redesigned for each distance; "
+        "the last column the design of the most margin, min(PM / 45 deg, GM / 10 dB), "
+        f"over the {math.prod(len(v) for v in sampled.WEIGHT_GRID.values())} weight sets "
+        "of `analysis.sampled.WEIGHT_GRID`):",
         "",
         lever_arm_table(arms),
         "",

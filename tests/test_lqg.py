@@ -308,3 +308,20 @@ def test_moving_the_accelerometer_onto_the_rotor_axis_costs_the_margins_not_the_
     ratio = near["vibration_readout_rad_rms"] / far["vibration_readout_rad_rms"]
     assert 0.8 < ratio < 1.2, ratio
     assert params.sensor_lever_arm == pytest.approx(15e-3)       # the caller's left alone
+
+
+def test_no_weights_of_the_grid_give_the_margins_with_the_accelerometer_1_mm_from_the_axis(
+        params):
+    """``best_margins`` over ``WEIGHT_GRID`` (90 designs) at l1 + k1 = 1 mm:
+    the best least GM stays under the 10 dB target. The search can find the
+    target where it exists: at the design point's 15 mm, with two of the grid's
+    weight sets."""
+    from gree_drake.analysis.sampled import WEIGHT_GRID, best_margins
+    p = params.copy()
+    p.mass.k1 = 1e-3 - p.mass.l1
+    near = best_margins(p)
+    assert near["designs"] == 90 and near["stable"] > 0
+    assert near["gm_db"] < 10.0, near
+    far = best_margins(params, {"torque_noise": (0.1,), "rho": (1e-5, 1e-3)})
+    assert far["designs"] == 2 and far["gm_db"] >= 10.0 and far["pm_deg"] >= 45.0, far
+    assert set(WEIGHT_GRID) <= {f.name for f in dataclasses.fields(LqgWeights)}

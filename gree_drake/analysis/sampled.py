@@ -25,6 +25,7 @@ the plant input (:func:`input_margins`, with the disk margin).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -597,13 +598,49 @@ def sample_rate_study(params: GreeParams | None = None,
 LEVER_ARMS_M = (15e-3, 5e-3, 1e-3, 1e-4)
 
 
+#: The weights :func:`best_margins` searches (90 designs): the estimator's
+#: torque noise, the regulator's cost of drive and the vibration density.
+WEIGHT_GRID = {"torque_noise": (1e-4, 1e-3, 1e-2, 0.1, 1.0),
+               "rho": (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3),
+               "vibration_density": (2e-4, 2e-3, 2e-2)}
+
+
+def best_margins(params: GreeParams | None = None, grid=None,
+                 base: LqgWeights | None = None, plants=None) -> dict:
+    """The weights of ``grid`` (default :data:`WEIGHT_GRID`, each key a field
+    of :class:`LqgWeights` and its values) whose design has the most margin,
+    ``min(PM / 45 deg, GM / 10 dB)`` (the design targets) over both bearing
+    regimes: ``{"weights", "pm_deg", "gm_db", "designs", "stable"}`` (the
+    number tried and how many were stable), ``weights`` None if none was."""
+    grid = WEIGHT_GRID if grid is None else grid
+    stuck, sliding = plants or design_plants(params)
+    base = base or LqgWeights()
+    best = {"weights": None, "pm_deg": -math.inf, "gm_db": -math.inf, "designs": 0,
+            "stable": 0}
+    score = -math.inf
+    for values in itertools.product(*grid.values()):
+        w = dataclasses.replace(base, **dict(zip(grid, values)))
+        e = evaluate_margins(design_lqg(params, w, plant=sliding), stuck, sliding)
+        best["designs"] += 1
+        if not e["stable"]:
+            continue
+        best["stable"] += 1
+        s = min(e["pm_deg"] / 45.0, e["gm_db"] / 10.0)
+        if s > score:
+            score = s
+            best.update(weights=w, pm_deg=e["pm_deg"], gm_db=e["gm_db"])
+    return best
+
+
 def lever_arm_study(params: GreeParams | None = None, arms_m=LEVER_ARMS_M,
-                    base: LqgWeights | None = None, psd=None) -> list:
+                    base: LqgWeights | None = None, psd=None, search=None) -> list:
     """:func:`evaluate` with the accelerometer at each distance ``l1 + k1``
     from the rotor axis (``k1`` moved, the rotor as it is), the LQG
     redesigned for each with the design point's weights; with ``psd`` (a
     base vibration's one-sided PSD, :func:`vibration_readout_rms`) also the
-    readout's rms under it, ``vibration_readout_rad_rms``. ``[(arm_m, figures)]``."""
+    readout's rms under it, ``vibration_readout_rad_rms``; with ``search`` (a
+    weight grid, :func:`best_margins`) also the best margins any of its
+    weights reach there, ``best``. ``[(arm_m, figures)]``."""
     p0 = resolve_params(params)
     out = []
     for arm in arms_m:
@@ -615,6 +652,8 @@ def lever_arm_study(params: GreeParams | None = None, arms_m=LEVER_ARMS_M,
         if psd is not None and e.get("stuck_stable"):
             e["vibration_readout_rad_rms"] = vibration_readout_rms(
                 sampled_loop(design, plant=stuck), psd)
+        if search is not None:
+            e["best"] = best_margins(p, search, base, plants=(stuck, sliding))
         out.append((arm, e))
     return out
 
