@@ -189,9 +189,14 @@ def tradeoff_table(rows) -> str:
             f"| {w.torque_noise:g} | {w.rho:g} | {e['drive_V_rms']:.3g} | "
             f"{_mdeg(e['theta1_rad_rms']):.3f} | {_mdeg(e['readout_rad_rms']):.3f} | "
             f"{_fig(e, 'rejection_db')} | {_fig(e, 'readout_error_db')} | "
-            f"{_peaks(e)} | {e['stuck_pm_deg']:.0f} / {e['stuck_gm_db']:.1f} | "
-            f"{e['sliding_pm_deg']:.0f} / {e['sliding_gm_db']:.1f} |")
+            f"{_peaks(e)} | {_margins(e, '.0f')} |")
     return "\n".join(out)
+
+
+def _margins(e, pm_fmt: str = ".1f") -> str:
+    """``PM / GM stuck | PM / GM sliding`` cells of one design's figures."""
+    return " | ".join(f"{e[f'{r}_pm_deg']:{pm_fmt}} / {e[f'{r}_gm_db']:.1f}"
+                      for r in ("stuck", "sliding"))
 
 
 def _peaks(e) -> str:
@@ -206,8 +211,7 @@ def rate_table(rates) -> str:
     for f, e in rates:
         rows.append(
             f"| {f:g} | {e['drive_V_rms']:.3g} | {_mdeg(e['readout_rad_rms']):.3f} | "
-            f"{_fig(e, 'readout_error_db')} | {e['stuck_pm_deg']:.0f} / "
-            f"{e['stuck_gm_db']:.1f} | {e['sliding_pm_deg']:.0f} / {e['sliding_gm_db']:.1f} |")
+            f"{_fig(e, 'readout_error_db')} | {_margins(e, '.0f')} |")
     return "\n".join(rows)
 
 
@@ -227,8 +231,7 @@ def lever_arm_table(rows) -> str:
             continue
         out.append(
             f"| {arm * 1e3:g} | {e['drive_V_rms']:.3g} | {_mdeg(e['readout_rad_rms']):.3f} | "
-            f"{_peaks(e)} | {e['stuck_pm_deg']:.1f} / {e['stuck_gm_db']:.1f} | "
-            f"{e['sliding_pm_deg']:.1f} / {e['sliding_gm_db']:.1f} | "
+            f"{_peaks(e)} | {_margins(e)} | "
             f"{_mdeg(e['vibration_readout_rad_rms']):.1f} | {best} |")
     return "\n".join(out)
 
