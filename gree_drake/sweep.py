@@ -1,7 +1,9 @@
 """``python -m gree_drake.sweep SPEC.yaml --out DIR``: Monte-Carlo and parameter sweeps of a scenario on dask.distributed.
 
 The spec (:mod:`gree_drake.sweeps.spec`): a base scenario and its overrides,
-``samples``, ``seed``, ``vary`` (dotted fields to distributions or grids).
+``samples``, ``seed``, ``vary`` (dotted fields to distributions or grids),
+``design`` (``nominal``: the controller designed on the nominal parts, the
+default; ``drawn``: on each sample's own), ``threshold_mdeg`` and ``metric``.
 Outputs in ``--out``: ``results.csv`` (a row per sample, written as each
 finishes), ``results.parquet``, ``summary.json`` (counts by status,
 percentiles, the yield against ``threshold_mdeg`` with its 95 % interval, the
