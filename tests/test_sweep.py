@@ -503,3 +503,27 @@ def test_the_tolerance_study_spec_is_the_robustness_analysis_tolerances():
     assert all(v == {"relative_uniform": 0.1} for v in spec.vary.values())
     assert spec.design == "nominal" and spec.scenario == "realistic"
     spec.check_draws()
+
+
+class _Workers:
+    """A stand-in client: what ``client.run(versions)`` returns, by worker."""
+
+    def __init__(self, answers):
+        self.answers = answers
+
+    def run(self, function, on_error="raise"):
+        return self.answers
+
+
+def test_workers_must_run_the_same_gree_drake_and_drake(cluster):
+    """A cluster's workers checked before a sweep: the real ones pass; one
+    without the package, or with another drake, is refused by name."""
+    from gree_drake.sweeps.engine import check_workers, versions
+    check_workers(cluster)
+    here = versions()
+    check_workers(_Workers({"tcp://a": dict(here), "tcp://b": dict(here)}))
+    with pytest.raises(ValueError, match=r"^--scheduler: worker tcp://b cannot run gree-drake "
+                                         r"\(ModuleNotFoundError: .*\); install it there"):
+        check_workers(_Workers({"tcp://a": here, "tcp://b": ModuleNotFoundError("gree_drake")}))
+    with pytest.raises(ValueError, match=r"^--scheduler: worker tcp://a runs .*'drake': '0\.1'"):
+        check_workers(_Workers({"tcp://a": dict(here, drake="0.1")}))

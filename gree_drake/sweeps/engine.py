@@ -63,6 +63,27 @@ def versions() -> dict:
     return out
 
 
+#: What a worker must share with this process for its rows to be this
+#: process's: the package and the simulator.
+SAME_VERSIONS = ("gree-drake", "drake")
+
+
+def check_workers(client) -> None:
+    """Every worker of ``client`` imports gree-drake, with the versions of
+    :data:`SAME_VERSIONS` this process has: else ``ValueError`` naming the
+    worker (a worker without the package would fail every sample; one with
+    another version would write rows this spec does not reproduce)."""
+    here = {k: versions()[k] for k in SAME_VERSIONS}
+    for worker, got in client.run(versions, on_error="return").items():
+        if isinstance(got, BaseException):
+            raise ValueError(f"--scheduler: worker {worker} cannot run gree-drake "
+                             f"({type(got).__name__}: {got}); install it there, as here")
+        theirs = {k: got.get(k) for k in SAME_VERSIONS}
+        if theirs != here:
+            raise ValueError(f"--scheduler: worker {worker} runs {theirs}, this process "
+                             f"{here}: install the same versions on every worker")
+
+
 def connect(scheduler: str | None = None, workers: int | None = None, timeout: float = 10.0):
     """A dask ``Client``: on ``scheduler``, or a ``LocalCluster`` of
     ``workers`` one-thread processes (default: the machine's cores).
@@ -79,11 +100,15 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
                              f"within {timeout:g} s ({type(e).__name__})") from None
         try:                                   # else the sweep would wait forever
             client.wait_for_workers(1, timeout=timeout)
+            check_workers(client)
         except TimeoutError:
             client.close()
             raise ValueError(f"--scheduler: the scheduler at {scheduler} has no workers "
                              f"(none joined within {timeout:g} s; start them with "
                              f"`dask worker {scheduler}`)") from None
+        except ValueError:
+            client.close()
+            raise
         return client
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
@@ -203,4 +228,4 @@ def _close(client):
         cluster.close()
 
 
-__all__ = ["run_sample", "run_sweep", "connect", "finish"]
+__all__ = ["run_sample", "run_sweep", "connect", "check_workers", "finish"]
