@@ -8,18 +8,23 @@ Outputs in ``--out``: ``results.csv`` (a row per sample, written as each
 finishes), ``results.parquet``, ``summary.json`` (counts by status,
 percentiles, the yield against ``threshold_mdeg`` with its 95 % interval, the
 spec and versions), ``sweep.png`` and ``spec.json`` (the spec the rows belong to). ``--resume`` runs only the samples
-missing from ``results.csv``; ``--only I`` prints sample I's scenario and runs
-it here, without a cluster. Exit codes: 0 done (failed samples are rows), 2
+missing from ``results.csv``; ``--only I`` prints sample I's scenario, runs
+it here, without a cluster, and writes its outputs to ``DIR/sample_I/`` as
+``python -m gree_drake.simulate`` does (summary, time series, response
+figure, config.yaml: the sample as a scenario to ``--config``). Exit codes: 0 done (failed samples are rows), 2
 bad input (the spec, the folder, a scheduler that does not answer), 130
 interrupted (the finished rows kept).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
+from . import plots
 from .cli import exit_code, readable_file, run_command, writable_dir
-from .sweeps.engine import run_sample, run_sweep
+from .simulation.outputs import write_outputs
+from .sweeps.engine import run_sweep, simulate_sample
 from .sweeps.spec import load_spec
 
 
@@ -36,7 +41,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--resume", action="store_true",
                     help="run only the samples missing from DIR/results.csv")
     ap.add_argument("--only", type=int, metavar="I",
-                    help="print sample I's scenario and run it here (no cluster)")
+                    help="print sample I's scenario, run it here (no cluster) and write "
+                         "its outputs to DIR/sample_I/ as the simulate command does")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     return ap
 
@@ -57,8 +63,19 @@ def _run(a) -> int:
         print(yaml_dump(spec.scenario_data(a.only)))
         print(f"# the controller is designed on {'its own' if spec.design == 'drawn' else 'the nominal'}"
               f" parameters (design: {spec.design})")
-        row = run_sample(spec.to_plain(), a.only)
+        writable_dir("--out", a.out)
+        row, result = simulate_sample(spec, a.only)
         print("\n".join(f"{k}: {v}" for k, v in row.items()))
+        if result is not None:                 # what was simulated, as the simulate command writes it
+            out = os.path.join(a.out, f"sample_{a.only}")
+            written = write_outputs(result, out, spec.scenario_for(a.only))
+            written.append(plots.response(result, os.path.join(out, "response.png")))
+            print("wrote " + ", ".join(written))
+            if spec.design == "nominal" and any(k.startswith("params.") and "grid" not in v
+                                                for k, v in spec.vary.items()):
+                print(f"note: {out}/config.yaml is the sample's scenario; run as a scenario, "
+                      "its controller is designed on its drawn parts, where this sample's "
+                      "was designed on the nominal ones (design: nominal)")
         return exit_code("interrupted") if row["status"] == "interrupted" else 0
     writable_dir("--out", a.out)
     show = None if a.quiet or not sys.stderr.isatty() else _progress

@@ -296,16 +296,26 @@ def test_the_command_line(tmp_path):
     spec = tmp_path / "spec.yaml"
     spec.write_text(json.dumps(_spec(samples=2)))
     run = [sys.executable, "-m", "gree_drake.sweep", str(spec)]
-    got = subprocess.run(run + ["--only", "1"], capture_output=True, text=True, timeout=300)
+    out = tmp_path / "o"
+    got = subprocess.run(run + ["--only", "1", "--out", str(out)], capture_output=True,
+                         text=True, timeout=300)
     assert got.returncode == 0, got.stderr
     assert "f_hz" in got.stdout and "status: ok" in got.stdout
+    for name in ("summary.json", "timeseries.csv", "config.yaml", "response.png"):
+        assert (out / "sample_1" / name).stat().st_size > 0, name
+    s = json.loads((out / "sample_1" / "summary.json").read_text())
+    row = {k.split(": ")[0]: k.split(": ", 1)[1] for k in got.stdout.splitlines()
+           if k.startswith("peak_error_mdeg: ")}
+    assert float(row["peak_error_mdeg"]) == s["peak_error_mdeg"]
+    assert "designed on the nominal ones" in got.stdout       # I1 and Tc are drawn
     bad = tmp_path / "bad.yaml"
     bad.write_text(json.dumps(_spec(vary={"params.mass.nope": {"normal": [0, 1]}})))
     got = subprocess.run([sys.executable, "-m", "gree_drake.sweep", str(bad)],
                          capture_output=True, text=True, timeout=300)
     assert got.returncode == 2 and got.stderr.startswith("error: vary.params.mass.nope")
     assert "Traceback" not in got.stderr
-    got = subprocess.run(run + ["--only", "5"], capture_output=True, text=True, timeout=300)
+    got = subprocess.run(run + ["--only", "5", "--out", str(out)], capture_output=True,
+                         text=True, timeout=300)
     assert got.returncode == 2 and "--only: must be in 0..1" in got.stderr
 
 

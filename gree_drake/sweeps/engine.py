@@ -31,25 +31,31 @@ def run_sample(spec_plain: dict, index: int) -> dict:
     """Sample ``index`` of the spec (plain data), simulated here: its row.
     Never raises for the sample's own failure (status ``diverged``,
     ``wall_budget``, ``interrupted`` or ``error``, with the message)."""
-    spec = spec_from_mapping(spec_plain)
+    return simulate_sample(spec_from_mapping(spec_plain), index)[0]
+
+
+def simulate_sample(spec: SweepSpec, index: int) -> tuple:
+    """``(row, result)``: sample ``index``'s row (:func:`run_sample`) and its
+    :class:`~gree_drake.simulation.settings.SimulationResult`, what was
+    simulated (None if nothing was: an ``error`` row)."""
     drawn = spec.draw(index)
     row = {"index": index, **{f"vary.{k}": v for k, v in drawn.items()}}
     t0 = time.perf_counter()
+    result = None
     try:
-        summary = run_scenario(spec.scenario_for(index),
-                               design_params=spec.design_params(index)).summary
+        result = run_scenario(spec.scenario_for(index), design_params=spec.design_params(index))
         row.update(status="ok", message=None)
     except SimulationDivergedError as e:
-        summary = e.result.summary if e.result is not None else {}
+        result = e.result
         row.update(status=e.reason if e.reason in results.STATUSES else "diverged",
                    message=str(e))
     except Exception as e:                        # a bad draw or a bug: a row, not a crash
-        summary = {}
         row.update(status="error", message=f"{type(e).__name__}: {e}")
+    summary = result.summary if result is not None else {}
     row.update({k: summary.get(k) for k in ROW_KEYS})
     if row.get("wall_time_s") is None:
         row["wall_time_s"] = time.perf_counter() - t0
-    return row
+    return row, result
 
 
 def versions() -> dict:
@@ -228,4 +234,4 @@ def _close(client):
         cluster.close()
 
 
-__all__ = ["run_sample", "run_sweep", "connect", "check_workers", "finish"]
+__all__ = ["run_sample", "simulate_sample", "run_sweep", "connect", "check_workers", "finish"]
