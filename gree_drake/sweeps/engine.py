@@ -90,6 +90,20 @@ def check_workers(client) -> None:
                              f"{here}: install the same versions on every worker")
 
 
+def ready(client, timeout: float = 10.0) -> None:
+    """``client``'s cluster can run a sweep: a worker within ``timeout`` s
+    (else the sweep would wait forever) and every worker as
+    :func:`check_workers` wants it; ``ValueError`` naming ``--scheduler``."""
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        address = getattr(client.scheduler, "address", "?")
+        raise ValueError(f"--scheduler: the scheduler at {address} has no workers (none "
+                         f"joined within {timeout:g} s; start them with "
+                         f"`dask worker {address}`)") from None
+    check_workers(client)
+
+
 def connect(scheduler: str | None = None, workers: int | None = None, timeout: float = 10.0):
     """A dask ``Client``: on ``scheduler``, or a ``LocalCluster`` of
     ``workers`` one-thread processes (default: the machine's cores).
@@ -104,14 +118,8 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
         except (OSError, TimeoutError) as e:
             raise ValueError(f"--scheduler: no dask scheduler answers at {scheduler} "
                              f"within {timeout:g} s ({type(e).__name__})") from None
-        try:                                   # else the sweep would wait forever
-            client.wait_for_workers(1, timeout=timeout)
-            check_workers(client)
-        except TimeoutError:
-            client.close()
-            raise ValueError(f"--scheduler: the scheduler at {scheduler} has no workers "
-                             f"(none joined within {timeout:g} s; start them with "
-                             f"`dask worker {scheduler}`)") from None
+        try:
+            ready(client, timeout)
         except ValueError:
             client.close()
             raise
@@ -133,7 +141,7 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     ``summary.json`` and ``sweep.png``; returns the summary. Every sample's
     draw is checked first (:meth:`SweepSpec.check_draws`). ``progress``:
     ``callable(done, failed, running, queued, eta_s)`` or None. ``client``:
-    an existing dask client (else :func:`connect`)."""
+    an existing dask client (checked by :func:`ready`; else :func:`connect`)."""
     fields = list(spec.vary)
     if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
         raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
@@ -143,7 +151,10 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
     spec.check_draws(todo)
     own = client is None
-    client = client or connect(scheduler, workers)
+    if own:
+        client = connect(scheduler, workers)
+    else:
+        ready(client)                          # a notebook's own cluster: checked as well
     rows, writer = list(done_rows), None
     try:
         os.makedirs(out_dir, exist_ok=True)
