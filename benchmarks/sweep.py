@@ -14,7 +14,9 @@ synthetic vibration's seed varied), on a LocalCluster of 2 workers and then of
 - ``efficiency_2_against_1_worker_samples``: the 2-worker wall over the
   1-worker run's summed sample walls / 2, the samples timed one at a time on
   the machine (the issue's "single-run wall times" read literally);
-- ``same_rows``: whether both sweeps wrote the same rows (wall times aside).
+- ``same_rows``: whether both sweeps wrote the same rows (wall times aside);
+- ``check_draws_ms_per_sample``: the spec's check of every draw, done before
+  any cluster is asked for, per sample.
 """
 import argparse
 import csv
@@ -64,6 +66,9 @@ def main(argv=None) -> int:
     spec = spec_from_mapping({"scenario": "paper", "samples": a.samples, "seed": 11,
                               "settings": {"duration": a.duration},
                               "vary": {"vibration.synthetic.seed": {"integers": [0, 1000]}}})
+    t0 = time.perf_counter()
+    spec.check_draws()                  # what run_sweep does first, before any cluster
+    check_s = time.perf_counter() - t0
     tmp = tempfile.mkdtemp()
     wall, rows = {}, {}
     for n in (2, 1):
@@ -73,6 +78,7 @@ def main(argv=None) -> int:
         wall[n] = time.perf_counter() - t0
         rows[n] = _rows(out)
     result = measures(a.samples, a.duration, wall, rows)
+    result["check_draws_ms_per_sample"] = 1e3 * check_s / a.samples
     with open(a.out, "w") as f:
         json.dump(result, f, indent=2)
     print(json.dumps(result, indent=2))

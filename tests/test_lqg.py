@@ -254,6 +254,11 @@ def test_started_from_the_reading_a_1_deg_offset_is_taken_out_without_overshoot_
     assert np.max(np.abs(v)) < 0.2 * params.motor.voltage_limit
     assert -np.min(th) < math.radians(0.05), math.degrees(-np.min(th))
     assert np.max(np.abs(th[t >= 1.0])) < math.radians(3e-5)
+    # the naive realization the same: the drive never reaches its limit to wind up
+    _, th_naive, v_naive = acquisition(params, design, anti_windup=False, duration=0.5,
+                                       start="reading")
+    assert np.max(np.abs(v_naive)) < 0.2 * params.motor.voltage_limit
+    assert -np.min(th_naive) == pytest.approx(-np.min(th[t <= 0.5]), rel=1e-6)
     with pytest.raises(ValueError, match=r"^start: unknown 'cold' \(one of reading, zero\)"):
         acquisition(params, design, start="cold")
 

@@ -537,3 +537,5 @@ def test_workers_must_run_the_same_gree_drake_and_drake(cluster):
         check_workers(_Workers({"tcp://a": here, "tcp://b": ModuleNotFoundError("gree_drake")}))
     with pytest.raises(ValueError, match=r"^--scheduler: worker tcp://a runs .*'drake': '0\.1'"):
         check_workers(_Workers({"tcp://a": dict(here, drake="0.1")}))
+    with pytest.raises(ValueError, match=r"^client: worker tcp://a runs "):   # a client passed in
+        check_workers(_Workers({"tcp://a": dict(here, drake="0.1")}), where="client")

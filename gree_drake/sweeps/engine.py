@@ -74,34 +74,36 @@ def versions() -> dict:
 SAME_VERSIONS = ("gree-drake", "drake")
 
 
-def check_workers(client) -> None:
+def check_workers(client, where: str = "--scheduler") -> None:
     """Every worker of ``client`` imports gree-drake, with the versions of
     :data:`SAME_VERSIONS` this process has: else ``ValueError`` naming the
-    worker (a worker without the package would fail every sample; one with
-    another version would write rows this spec does not reproduce)."""
+    worker, prefixed ``where`` (a worker without the package would fail
+    every sample; one with another version would write rows this spec does
+    not reproduce)."""
     here = {k: versions()[k] for k in SAME_VERSIONS}
     for worker, got in client.run(versions, on_error="return").items():
         if isinstance(got, BaseException):
-            raise ValueError(f"--scheduler: worker {worker} cannot run gree-drake "
+            raise ValueError(f"{where}: worker {worker} cannot run gree-drake "
                              f"({type(got).__name__}: {got}); install it there, as here")
         theirs = {k: got.get(k) for k in SAME_VERSIONS}
         if theirs != here:
-            raise ValueError(f"--scheduler: worker {worker} runs {theirs}, this process "
+            raise ValueError(f"{where}: worker {worker} runs {theirs}, this process "
                              f"{here}: install the same versions on every worker")
 
 
-def ready(client, timeout: float = 10.0) -> None:
+def ready(client, timeout: float = 10.0, where: str = "--scheduler") -> None:
     """``client``'s cluster can run a sweep: a worker within ``timeout`` s
     (else the sweep would wait forever) and every worker as
-    :func:`check_workers` wants it; ``ValueError`` naming ``--scheduler``."""
+    :func:`check_workers` wants it; ``ValueError`` prefixed ``where`` (the
+    command's ``--scheduler``, or ``client`` for a client passed in)."""
     try:
         client.wait_for_workers(1, timeout=timeout)
     except TimeoutError:
         address = getattr(client.scheduler, "address", "?")
-        raise ValueError(f"--scheduler: the scheduler at {address} has no workers (none "
+        raise ValueError(f"{where}: the scheduler at {address} has no workers (none "
                          f"joined within {timeout:g} s; start them with "
                          f"`dask worker {address}`)") from None
-    check_workers(client)
+    check_workers(client, where)
 
 
 def connect(scheduler: str | None = None, workers: int | None = None, timeout: float = 10.0):
@@ -154,7 +156,7 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     if own:
         client = connect(scheduler, workers)
     else:
-        ready(client)                          # a notebook's own cluster: checked as well
+        ready(client, where="client")          # a notebook's own cluster: checked as well
     rows, writer = list(done_rows), None
     try:
         os.makedirs(out_dir, exist_ok=True)

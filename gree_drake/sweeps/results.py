@@ -190,7 +190,7 @@ def wilson(successes: int, n: int, z: float = 1.959964) -> tuple:
 
 
 def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
-              threshold: float, versions: dict, sensitivity: dict | None = None) -> dict:
+              threshold: float, versions: dict, sensitivities: dict | None = None) -> dict:
     """Counts by status; percentiles 50 / 95 / 99 of each error over the
     ``ok`` rows; the yield (``metric <= threshold`` over every finished row: a
     failed sample is not a pass) with its 95 % Wilson interval."""
@@ -209,4 +209,4 @@ def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
             "yield": {"metric": metric, "threshold_mdeg": threshold, "passed": passed,
                       "of": len(rows), "fraction": passed / len(rows) if rows else None,
                       "ci95": ci},
-            "sensitivity": sensitivity, "spec": spec_plain, "versions": versions}
+            "sensitivity": sensitivities, "spec": spec_plain, "versions": versions}

@@ -127,7 +127,7 @@ class SweepSpec:
 
     def check_draws(self, indices=None) -> None:
         """Every sample in ``indices`` (default all) draws a valid scenario,
-        checked before anything runs (no Drake: about 2 ms a sample). A draw
+        checked before anything runs (no Drake: ``benchmarks/sweep.py`` times it). A draw
         the scenario refuses (a negative inertia from ``normal``, a grid
         combination) is bad input, not a failed sample: ``ValueError``
         naming the varied field, the sample and the value."""
