@@ -57,3 +57,17 @@ def clamp_nonnegative(x):
     if isinstance(x, Expression):
         return if_then_else(x > 0, x, Expression(0.0))
     return x if x > 0 else x * 0.0
+
+
+def where(condition, if_true, if_false):
+    """``if_true`` where ``condition`` holds, else ``if_false``, for every
+    scalar type: a ``symbolic.Formula`` condition gives an ``if_then_else``
+    Expression, a bool (float or AutoDiffXd comparisons) picks one."""
+    from pydrake.symbolic import Formula
+    if isinstance(condition, Formula):
+        return if_then_else(condition, _as_expression(if_true), _as_expression(if_false))
+    return if_true if condition else if_false
+
+
+def _as_expression(x):
+    return x if isinstance(x, Expression) else Expression(float(x))

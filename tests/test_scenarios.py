@@ -86,7 +86,8 @@ def test_physical_scenario_is_reported_as_it_comes_out(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert (code, s["status"]) == (3, "saturated")
     assert "drive chatters at its voltage limit of +/-48 V" in capsys.readouterr().err
-    assert 2e-3 <= s["simulated_s"] < 3e-3
+    # checked every half window (settings.check_period): one window after the first check
+    assert 2e-3 <= s["simulated_s"] <= 3e-3 + 1e-12
     assert s["peak_motor_voltage_V"] == pytest.approx(48.0)
     assert s["scenario"] == "physical" and s["model"]["sensor"] == "physical"
     assert s["simulated_s"] > 0 and (out / "response.png").exists()

@@ -46,7 +46,9 @@ from pydrake.systems.framework import (BasicVector_, LeafSystem_,
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from ..params import resolve_params
-from ..scalar import absolute, clamp_nonnegative, sign
+from pydrake.symbolic import Expression
+
+from ..scalar import absolute, clamp_nonnegative, sign, where
 from ..validation import check_option
 
 FRICTION_MODELS = ("none", "linear", "dahl", "hybrid")
@@ -197,15 +199,39 @@ class HybridDahlFriction(_Model):
         return s * beta_dot + self.deadband
 
     def on_reversal(self, beta, beta_dot, z, mem):
-        T, m = self.torque(beta, beta_dot, z, mem), FrictionMemory(mem)
-        if _value(m.direction) == 0:               # leaving rest: not a reversal
-            return [beta, T, _sign_of(beta_dot), m.reversals]
-        return [beta, T, -m.direction, m.reversals + 1.0]
+        """The memory after a reversal at ``beta`` (any scalar type: the
+        friction observer compiles it to an Expression)."""
+        T = self.torque(beta, beta_dot, z, mem)
+        s, count = mem[_DIR], mem[_COUNT]
+        at_rest = _is_zero(s)                          # leaving rest: not a reversal
+        return [beta, T, where(at_rest, where(beta_dot > 0, 1.0, -1.0), -s),
+                where(at_rest, count, count + 1.0)]
 
     def on_initialize(self, beta, beta_dot, z, mem):
         s = _sign_of(beta_dot) if abs(_value(beta_dot)) > self.deadband else 0.0
         m = FrictionMemory(mem)
         return [beta, m.T0, s, m.reversals]
+
+
+def _is_zero(x):
+    """``x == 0`` as a bool (float, AutoDiffXd) or a Formula (Expression)."""
+    return x == 0 if isinstance(x, Expression) else _value(x) == 0
+
+
+def count_reversals(rate, deadband: float) -> int:
+    """Reversals in a sampled relative rate ``beta'`` (rad/s), by the hybrid
+    model's rule (:meth:`HybridDahlFriction.witness`): motion starts once the
+    rate leaves ``+/- deadband`` (not a reversal), and a reversal is counted
+    each time the rate then passes ``deadband`` the other way. Exact for
+    reversals further apart than two samples."""
+    s, count = 0.0, 0
+    for r in np.asarray(rate, float):
+        if s == 0.0:
+            if abs(r) > deadband:
+                s = 1.0 if r > 0 else -1.0
+        elif s * r < -deadband:
+            s, count = -s, count + 1
+    return count
 
 
 def _value(x):

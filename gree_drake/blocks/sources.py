@@ -80,9 +80,12 @@ def _clamp01(x):
 def _quintic(u, T: float):
     """``10 u^3 - 15 u^4 + 6 u^5`` and its first two time derivatives for
     ``u = (t - t0) / T``."""
-    return (10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5,
-            (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / T,
-            (60 * u - 180 * u ** 2 + 120 * u ** 3) / T ** 2)
+    # Horner form, products only: compiled to an Expression (the fast path's
+    # elevation source) each power would be a pow() call per evaluation
+    u2 = u * u
+    return (u2 * u * (10 + u * (-15 + 6 * u)),
+            u2 * (30 + u * (-60 + 30 * u)) / T,
+            u * (60 + u * (-180 + 120 * u)) / (T * T))
 
 
 def fade_window(t, T: float, clamp=None):

@@ -39,86 +39,107 @@ the spring's torque when the bearing slides). Parameters: the model's ``Tc``
 (N m), ``tau_c`` (rad) and initial torque from ``params.friction`` (the
 controller's belief, which may differ from the bearing), ``period`` s,
 ``deadband`` rad, ``spring_stiffness`` N m/rad, ``spring_zero`` rad.
+
+The state starts unset (``started = 0``): the first reading sets the anchor
+and the reversal point and starts at rest with the initial torque. The
+update is written once for every scalar type (``where`` instead of ``if``),
+so the block converts to ``symbolic.Expression`` and compiles, with the
+controller around it, to one C++ system
+(:func:`gree_drake.diagram.compile.discrete_monolithic`).
 """
 from __future__ import annotations
 
 import numpy as np
 from pydrake.common.containers import namedview
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from ..blocks.friction import FrictionMemory, make_friction
 from ..params import GreeParams, resolve_params
+from ..scalar import absolute, where
 from ..validation import NONNEGATIVE, POSITIVE, check_value
 
 #: The observer's state: the anchor reading (``beta_prev``), the Dahl memory
-#: (:data:`gree_drake.blocks.friction.FrictionMemory`) and the torque.
+#: (:data:`gree_drake.blocks.friction.FrictionMemory`), the torque, and
+#: whether the first reading has been taken (``started``, 0 or 1).
 ObserverState = namedview("ObserverState",
-                          ["beta_prev"] + list(FrictionMemory.get_fields()) + ["torque"])
+                          ["beta_prev"] + list(FrictionMemory.get_fields())
+                          + ["torque", "started"])
+_N = len(ObserverState.get_fields())
+_BP, _BR, _T0, _DIR, _CNT, _TQ, _ST = range(_N)
 
 
-class FrictionObserver(LeafSystem):
-    """The sampled Dahl friction observer (see the module docstring)."""
+@TemplateSystem.define("FrictionObserver_")
+def FrictionObserver_(T):
 
-    def __init__(self, params: GreeParams | None = None, period: float = 5e-4,
-                 deadband: float = 3e-7, spring_stiffness: float = 0.0,
-                 spring_zero: float = 0.0):
-        super().__init__()
-        self._k = check_value("spring_stiffness", spring_stiffness, NONNEGATIVE)
-        self._zero = float(spring_zero)
-        self._params = resolve_params(params)
-        self._period = check_value("period", period, POSITIVE)
-        self._deadband = check_value("deadband", deadband, NONNEGATIVE)
-        self._model = make_friction("hybrid", self._params)
-        self._beta = self.DeclareVectorInputPort("encoder_angle", 1)
-        n = len(ObserverState.get_fields())
-        self._state = self.DeclareDiscreteState(n)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        ticket = {self.discrete_state_ticket(self._state), self._beta.ticket()}
-        self.DeclareVectorOutputPort("friction_torque", 1, self._output,
-                                     prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("torque_correction", 1, self._correction,
-                                     prerequisites_of_calc=ticket)
+    class Impl(LeafSystem_[T]):
+        """The sampled Dahl friction observer (see the module docstring)."""
 
-    @property
-    def params(self) -> GreeParams:
-        return self._params.copy()
+        def _construct(self, params: GreeParams | None = None, period: float = 5e-4,
+                       deadband: float = 3e-7, spring_stiffness: float = 0.0,
+                       spring_zero: float = 0.0, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._k = check_value("spring_stiffness", spring_stiffness, NONNEGATIVE)
+            self._zero = float(spring_zero)
+            self._params = resolve_params(params)
+            self._period = check_value("period", period, POSITIVE)
+            self._deadband = check_value("deadband", deadband, NONNEGATIVE)
+            self._model = make_friction("hybrid", self._params)
+            self._beta = self.DeclareVectorInputPort("encoder_angle", 1)
+            self._state = self.DeclareDiscreteState(_N)
+            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+            ticket = {self.discrete_state_ticket(self._state), self._beta.ticket()}
+            self.DeclareVectorOutputPort("friction_torque", 1, self._output,
+                                         prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort("torque_correction", 1, self._correction,
+                                         prerequisites_of_calc=ticket)
 
-    @property
-    def period(self) -> float:
-        return self._period
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._params, other._period, other._deadband,
+                            other._k, other._zero, converter=converter)
 
-    def _initialize(self, context, state):
-        beta = self._beta.Eval(context)[0]
-        s = ObserverState(np.zeros(len(ObserverState.get_fields())))
-        s.beta_prev, s.beta_rev = beta, beta
-        s.T0 = s.torque = self._params.friction.initial_torque
-        state.get_mutable_vector().SetFromVector(s[:])
-        return EventStatus.Succeeded()
+        @property
+        def params(self) -> GreeParams:
+            return self._params.copy()
 
-    def _next(self, context) -> ObserverState:
-        """The state after reading the encoder now: the outputs show it at
-        once (no sample of lag), the periodic update stores it."""
-        beta = self._beta.Eval(context)[0]
-        s = ObserverState(context.get_discrete_state_vector().CopyToVector())
-        mem = [s.beta_rev, s.T0, s.direction, s.reversals]
-        step = beta - s.beta_prev
-        if abs(step) > self._deadband:
-            if s.direction == 0 or s.direction * step < 0:   # at the anchor
-                mem = self._model.on_reversal(s.beta_prev, step, None, mem)
-            s.beta_prev = beta
-        s.beta_rev, s.T0, s.direction, s.reversals = mem
-        s.torque = self._model.torque(beta, step, None, mem)
-        return s
+        @property
+        def period(self) -> float:
+            return self._period
 
-    def _update(self, context, state):
-        state.get_mutable_vector().SetFromVector(self._next(context)[:])
-        return EventStatus.Succeeded()
+        def step(self, s, beta):
+            """The state after reading ``beta`` in state ``s`` (any scalar
+            type): the outputs show it at once (no sample of lag), the
+            periodic update stores it."""
+            started = s[_ST] > 0.5
+            T_init = self._params.friction.initial_torque
+            beta_prev = where(started, s[_BP], beta)
+            mem = [where(started, s[_BR], beta), where(started, s[_T0], T_init),
+                   where(started, s[_DIR], 0.0), where(started, s[_CNT], 0.0)]
+            step = beta - beta_prev
+            moved = absolute(step) > self._deadband
+            direction = mem[2]
+            turned = self._model.on_reversal(beta_prev, step, None, mem)  # at the anchor
+            turning = where(direction * step < 0, 1.0, where(direction == 0, 1.0, 0.0))
+            mem = [where(moved, where(turning > 0.5, a, b), b) for a, b in zip(turned, mem)]
+            torque = self._model.torque(beta, step, None, mem)
+            return [where(moved, beta, beta_prev)] + mem + [torque, 1.0 + 0.0 * beta]
 
-    def _output(self, context, output: BasicVector):
-        output.SetAtIndex(0, self._next(context).torque)
+        def _next(self, context):
+            beta = self._beta.Eval(context)[0]
+            return self.step(context.get_discrete_state(self._state).CopyToVector(), beta)
 
-    def _correction(self, context, output: BasicVector):
-        s = self._next(context)
-        beta = self._beta.Eval(context)[0]
-        output.SetAtIndex(0, s.torque - self._k * (beta - self._zero))
+        def _update(self, context, state):
+            state.get_mutable_vector().SetFromVector(np.array(self._next(context)))
+
+        def _output(self, context, output: BasicVector_[T]):
+            output.SetAtIndex(0, self._next(context)[_TQ])
+
+        def _correction(self, context, output: BasicVector_[T]):
+            torque = self._next(context)[_TQ]
+            beta = self._beta.Eval(context)[0]
+            output.SetAtIndex(0, torque - self._k * (beta - self._zero))
+
+    return Impl
+
+
+FrictionObserver = FrictionObserver_[None]

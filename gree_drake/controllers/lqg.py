@@ -229,9 +229,16 @@ def start_from_reading(controller, root_context, design: SampledLqg) -> np.ndarr
     y = [controller.GetInputPort("accelerometer_voltage").Eval(ctx)[0],
          controller.GetInputPort("encoder_angle").Eval(ctx)[0] - design.encoder_zero]
     q = design.static_state(y)
-    estimator = controller.GetSubsystemByName("estimator")
-    estimator.GetMyMutableContextFromRoot(root_context).SetDiscreteState(
-        np.concatenate([q, [0.0, q[design.state_names.index("eps")]]]))
+    start = np.concatenate([q, [0.0, q[design.state_names.index("eps")]]])
+    if controller.HasSubsystemNamed("estimator"):
+        estimator = controller.GetSubsystemByName("estimator")
+        estimator.GetMyMutableContextFromRoot(root_context).SetDiscreteState(start)
+    else:   # compiled (diagram.compile.discrete_monolithic): the estimator's group first
+        sampled = controller.GetSubsystemByName("sampled")
+        sctx = sampled.GetMyMutableContextFromRoot(root_context)
+        x = sctx.get_discrete_state_vector().CopyToVector()
+        x[:len(start)] = start
+        sctx.SetDiscreteState(x)
     return q
 
 

@@ -19,6 +19,7 @@
     - sensed_tilt
     - rotor_state
     - base_acceleration
+    - relative_speed
     - friction_reversals (hybrid friction only)
 
 Inputs (SI): ``elevation`` ``[eps, eps', eps'']`` (rad, rad/s, rad/s^2; the
@@ -35,7 +36,8 @@ theta1 (rad), ``motor_voltage`` applied drive voltage (V), ``motor_current``
 (A), ``accelerometer_voltage`` (V), ``motor_torque`` (N m), ``friction_torque``
 (N m), ``sensed_tilt`` (rad), ``rotor_state`` (see
 :class:`gree_drake.blocks.rotor.Rotor`), ``base_acceleration`` of the rotor
-axis (m/s^2), ``friction_reversals`` (count).
+axis (m/s^2), ``relative_speed`` theta1' - eps' (rad/s: the bearing's rate,
+negated), ``friction_reversals`` (count).
 
 Internal wiring::
 
@@ -67,7 +69,7 @@ from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_option, check_value
-from .compile import PythonFallbackWarning, compiled, monolithic
+from .compile import PythonFallbackWarning, compiled, discrete_monolithic, monolithic
 
 FIDELITIES = ("reduced", "full")
 BACK_EMF_MODELS = ("relative", "absolute")
@@ -189,7 +191,9 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     :class:`gree_drake.blocks.friction.BearingFriction` (Python, run only for
     its witness and at reversals); ``"monolithic"`` makes the whole
     continuous loop one C++ ``SymbolicVectorSystem``
-    (:func:`gree_drake.diagram.compile.monolithic`) beside that memory. The
+    (:func:`gree_drake.diagram.compile.monolithic`) beside that memory. Either
+    compiles a sampled controller to one discrete C++ system
+    (:func:`gree_drake.diagram.compile.discrete_monolithic`). The
     monolithic GREE declares every output to depend on every input: close no
     loop around it from an output to an input without a state between (the
     antenna servo's filter is one); if a block has no symbolic form (a
@@ -210,6 +214,8 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     hybrid = opts.friction == "hybrid"
     ctrl = make_controller(p, gains if controller is None else controller)
     if is_sampled(ctrl):        # the continuous plant as built, the controller beside it
+        if fast:                # one discrete C++ system, checked against the realization
+            ctrl = discrete_monolithic(ctrl)
         plant = build_gree_diagram(p, options=opts, controller=_NO_CONTROLLER,
                                    estimator_params=estimator_params,
                                    noise_input=noise_input, fast=fast, name=name + "_plant")
@@ -471,7 +477,8 @@ def _export_outputs(b, blk):
             (motor, "torque", "motor_torque"),
             (rotor, "friction_torque", "friction_torque"),
             (rotor, "sensed_tilt", "sensed_tilt"), (rotor, "state", "rotor_state"),
-            (blk["mount"], "base_acceleration", "base_acceleration")):
+            (blk["mount"], "base_acceleration", "base_acceleration"),
+            (rotor, "relative_speed", "relative_speed")):
         b.ExportOutput(system.GetOutputPort(port), name)
     if rotor.HasOutputPort("friction_reversals"):
         b.ExportOutput(rotor.GetOutputPort("friction_reversals"), "friction_reversals")

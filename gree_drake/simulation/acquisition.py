@@ -53,20 +53,22 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
     if not np.isclose(g.GetOutputPort("elevation_error").Eval(gree_ctx)[0],
                       math.radians(offset_deg)):
         raise AssertionError("acquisition: theta1 is not the compiled plant's first state")
-    _settle_sensor(d, sim.get_mutable_context())
-    if start == "reading":
-        start_from_reading(ctrl, sim.get_context(), design)
+    _settle_sensor(d, sim.get_mutable_context(),
+                   last=g.GetSubsystemByName("plant").num_continuous_states())
+    if start == "reading":     # the controller as built in (compiled: one C++ system)
+        start_from_reading(g.GetSubsystemByName("controller"), sim.get_context(), design)
     sim.AdvanceTo(duration)
     th, v = (lg.FindLog(sim.get_context()) for lg in logs)
     return th.sample_times(), th.data()[0], v.data()[0]
 
 
-def _settle_sensor(diagram, root, first: int = 3) -> None:
+def _settle_sensor(diagram, root, first: int = 3, last: int | None = None) -> None:
     """The physical sensor at rest where the rotor is: its states (those
-    after the rotor's two and the motor's one) where their derivatives
-    vanish. They enter linearly (a second-order filter), so three
-    evaluations solve it; checked after."""
-    idx = list(range(first, root.get_continuous_state_vector().size()))
+    after the rotor's two and the motor's one, up to the plant's last) where
+    their derivatives vanish. They enter linearly (a second-order filter), so
+    three evaluations solve it; checked after."""
+    n = root.get_continuous_state_vector().size() if last is None else last
+    idx = list(range(first, n))
 
     def rates(xs):
         x = root.get_mutable_continuous_state_vector()   # (taking it marks the caches stale)

@@ -21,8 +21,9 @@ from dataclasses import asdict
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+from pydrake.systems.primitives import ConstantVectorSource, Multiplexer, VectorLogSink
 
+from ..blocks.friction import count_reversals
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.factory import describe, make_controller
 from ..controllers.lqg import SampledLqg
@@ -67,11 +68,16 @@ def simulate(params: GreeParams | None = None, controller=None,
     monitor = Monitor(run.diagram, run.gree, st, wall0,
                       _ProgressBar(st.duration, wall0) if progress else None,
                       voltage_limit=p.motor.voltage_limit)
-    sim.set_monitor(monitor)
+    periodic = st.monitor == "periodic"
+    if not periodic:
+        sim.set_monitor(monitor)
     failure = None
     try:
-        sim.Initialize()         # the monitor runs here too
-        sim.AdvanceTo(st.duration)
+        sim.Initialize()         # a per-step monitor runs here too
+        if periodic:
+            failure = _advance_checked(sim, monitor, st)
+        else:
+            sim.AdvanceTo(st.duration)
     except RuntimeError as e:
         m = re.search(r'failed with message: "(.*)"', str(e), re.S)
         failure = m.group(1) if m else str(e)
@@ -92,14 +98,50 @@ def simulate(params: GreeParams | None = None, controller=None,
     return result
 
 
+def _advance_checked(sim, monitor, st) -> str | None:
+    """Advance to ``st.duration`` in pieces of :meth:`SimulationSettings.check_period`,
+    the monitor's checks between pieces: no Python on the per-step path.
+    Returns the monitor's failure message, or None."""
+    ctx = sim.get_context()
+    integ = sim.get_integrator()
+    period = st.check_period(monitor.limit)
+    k = 0
+    while ctx.get_time() < st.duration:
+        k += 1
+        sim.AdvanceTo(min(st.duration, k * period))
+        message = monitor.check(ctx, integ.get_num_steps_taken())
+        if message is not None:
+            return message
+    return None
+
+
+#: What ran in place of the hybrid friction on the fast path.
+DAHL_FORM = ("dahl (i = 1): Eq. 8's continuous form, in place of the hybrid "
+             "memory; reversals counted from the logged bearing rate")
+
+
 class _Assembly:
-    """The run's diagram: the GREE, its sources and its loggers."""
+    """The run's diagram: the GREE, its sources and one logger of every logged signal.
+
+    On the fast path the hybrid friction runs as its continuous form (Dahl
+    with ``i = 1``, :data:`DAHL_FORM`): between reversals the two are the
+    same equation (docs/errata.md), so the whole loop compiles to C++ with no
+    witness in Python (``tests/test_hybrid_fast.py`` checks it against the
+    hybrid model on every rotor and sensor option).
+    """
 
     def __init__(self, p, opts, elev, st, ctrl, vibration):
         b = DiagramBuilder()
-        # The fast path: the whole continuous loop one C++ SymbolicVectorSystem
-        # (with hybrid friction, beside its Python reversal memory).
-        gree_sys = build_gree_diagram(p, controller=ctrl, options=opts,
+        self.dahl_form = st.fast_path and opts.friction == "hybrid"
+        run_p, run_opts = p, opts
+        if self.dahl_form:
+            run_p = p.copy()
+            run_p.friction.material_factor = 1.0
+            run_opts = opts.with_changes(friction="dahl")
+        self.deadband = p.friction.reversal_rate_deadband
+        # The fast path: the whole continuous loop one C++ SymbolicVectorSystem,
+        # a sampled controller one discrete C++ system beside it.
+        gree_sys = build_gree_diagram(run_p, controller=ctrl, options=run_opts,
                                       fast="monolithic" if st.fast_path else False)
         self.gree = gree = b.AddNamedSystem("gree", gree_sys)
         eps = b.AddNamedSystem("elevation_source", elevation_source(elev) if st.fast_path
@@ -110,28 +152,31 @@ class _Assembly:
                else vibration_source(vibration))
         vib = b.AddNamedSystem("vibration", vib).get_output_port()
         b.Connect(vib, gree.GetInputPort("base_vibration"))
-        self.logs = {port: self._log(b, gree.GetOutputPort(port), st.log_period)
-                     for port, _ in LOGGED}
-        self.eps_log = self._log(b, eps, st.log_period, "elevation")
-        self.vib_log = self._log(b, vib, st.log_period, "vibration")
+        sources = ([gree.GetOutputPort(port) for port, _ in LOGGED]
+                   + [gree.GetOutputPort("relative_speed"), eps, vib])
+        mux = b.AddNamedSystem("logged", Multiplexer([s.size() for s in sources]))
+        for i, src in enumerate(sources):
+            b.Connect(src, mux.get_input_port(i))
+        self.log = b.AddNamedSystem("log", VectorLogSink(mux.get_output_port().size(),
+                                                          st.log_period))
+        b.Connect(mux.get_output_port(), self.log.get_input_port())
         self.diagram = b.Build()
 
-    @staticmethod
-    def _log(b, port, period, name=None):
-        sink = b.AddNamedSystem(f"log_{name or port.get_name()}",
-                                VectorLogSink(port.size(), period))
-        b.Connect(port, sink.get_input_port())
-        return sink
-
     def result(self, sim, failure, wall, p, opts, elev, st, label) -> SimulationResult:
-        """What the loggers hold, and the run's summary."""
+        """What the logger holds, and the run's summary."""
         ctx = sim.get_context()
-        eps = self.eps_log.FindLog(ctx)
-        signals = {port: self.logs[port].FindLog(ctx).data()[0] for port, _ in LOGGED}
-        signals["vibration_ax"], signals["vibration_ay"] = self.vib_log.FindLog(ctx).data()
+        log = self.log.FindLog(ctx)
+        data, n = log.data(), len(LOGGED)
+        signals = {port: data[i] for i, (port, _) in enumerate(LOGGED)}
+        eps = data[n + 1]
+        signals["vibration_ax"], signals["vibration_ay"] = data[n + 4], data[n + 5]
         gree_ctx = self.gree.GetMyContextFromRoot(ctx)
-        reversals = (int(self.gree.GetOutputPort("friction_reversals").Eval(gree_ctx)[0])
-                     if self.gree.HasOutputPort("friction_reversals") else None)
+        if self.dahl_form:
+            reversals = count_reversals(data[n], self.deadband)
+        elif self.gree.HasOutputPort("friction_reversals"):
+            reversals = int(self.gree.GetOutputPort("friction_reversals").Eval(gree_ctx)[0])
+        else:
+            reversals = None
         integ = sim.get_integrator()
         err = signals["elevation_error"]
         summary = {
@@ -139,6 +184,8 @@ class _Assembly:
             "message": failure,
             "simulated_s": float(ctx.get_time()),
             "model": asdict(opts),
+            "friction_form": (DAHL_FORM if self.dahl_form else opts.friction),
+            "monitor": st.monitor,
             "params": _params_summary(p),
             "controller": label,
             "elevation": asdict(elev),
@@ -150,8 +197,8 @@ class _Assembly:
             "peak_error_mdeg": _peak(err) * RAD_TO_MDEG,
             "rms_error_mdeg": _rms(err) * RAD_TO_MDEG,
             # what the GREE reports less the true elevation at the same instant
-            "readout_error_peak_mdeg": _mdeg(_peak(signals["readout"] - eps.data()[0])),
-            "readout_error_rms_mdeg": _mdeg(_rms(signals["readout"] - eps.data()[0])),
+            "readout_error_peak_mdeg": _mdeg(_peak(signals["readout"] - eps)),
+            "readout_error_rms_mdeg": _mdeg(_rms(signals["readout"] - eps)),
             "peak_motor_voltage_V": _peak(signals["motor_voltage"]),
             "peak_motor_current_A": _peak(signals["motor_current"]),
             "vibration": None if self.vibration is None else {
@@ -164,7 +211,7 @@ class _Assembly:
             "wall_time_s": wall,
             "real_time_factor": float(ctx.get_time()) / wall if wall > 0 else None,
         }
-        return SimulationResult(t=eps.sample_times(), eps=eps.data()[0],
+        return SimulationResult(t=log.sample_times(), eps=eps,
                                 signals=signals, summary=summary)
 
 
@@ -195,17 +242,22 @@ def _simulator(diagram, st: SimulationSettings) -> Simulator:
 class Monitor:
     """A Drake simulator monitor for a GREE subsystem ``gree`` of ``diagram``.
 
-    Every call: the state finite. Every :data:`MONITOR_STRIDE`-th call (a
-    port evaluation costs about as much as a step of the compiled loop; a
-    runaway grows over many steps): ``elevation_error`` within
+    Called at every step (``settings.monitor: step``, and
+    :func:`attach_monitor`) or between pieces of the run
+    (``settings.monitor: periodic``, :meth:`check`: no Python on the per-step
+    path). Every call: the state finite. Every :data:`MONITOR_STRIDE`-th
+    per-step call (a port evaluation costs about as much as a step of the
+    compiled loop; a runaway grows over many steps), and at every periodic
+    check: ``elevation_error`` within
     ``settings.error_bound``, ``motor_current`` within
     ``settings.current_bound`` and the wall clock since ``wall0`` within
     ``settings.max_wall_seconds``; and, with a finite ``voltage_limit`` (V),
     whether the drive sat at the limit for over 90 % of the last
     ``settings.saturation_window`` s while the steps (one call a step) came
     faster than ``settings.saturation_step_rate`` per simulated second: a
-    loop chattering at its limit. A failure returns ``EventStatus.Failed``
-    with the reason, which stops the simulator.
+    loop chattering at its limit (checked at every check in the window). A
+    failure returns ``EventStatus.Failed`` with the reason, which stops the
+    simulator (per step), or the reason (periodic).
     """
 
     SATURATED = "drive chatters at its voltage limit"
@@ -222,29 +274,46 @@ class Monitor:
         self.window = None                    # (t0, calls0, samples, saturated)
 
     def __call__(self, root_context):
+        """The per-step monitor (``Simulator.set_monitor``)."""
+        message = self._finite(root_context)
+        self.calls += 1
+        if message is None and not (self.calls - 1) % MONITOR_STRIDE:
+            message = self._bounds(root_context)
+        return (EventStatus.Succeeded() if message is None
+                else EventStatus.Failed(self.diagram, message))
+
+    def check(self, root_context, steps: int) -> str | None:
+        """The periodic monitor: every check at once, ``steps`` the
+        integrator's steps so far (for the chatter's step rate). Returns the
+        failure, or None."""
+        self.calls = steps
+        return self._finite(root_context) or self._bounds(root_context)
+
+    def _finite(self, root_context):
         t = root_context.get_time()
         if self.progress is not None:
             self.progress.update(t)
         x = root_context.get_continuous_state_vector().CopyToVector()
         if not math.isfinite(x @ x):           # NaN, inf, or past 1e154: diverged
-            return self._fail(f"non-finite state at t = {t:.6g} s")
-        self.calls += 1
-        if (self.calls - 1) % MONITOR_STRIDE:
-            return EventStatus.Succeeded()
+            return f"non-finite state at t = {t:.6g} s"
+        return None
+
+    def _bounds(self, root_context):
+        t = root_context.get_time()
         ctx, st = self.gree.GetMyContextFromRoot(root_context), self.st
         e, i = self.err.Eval(ctx)[0], self.cur.Eval(ctx)[0]
-        if abs(e) > st.error_bound:
-            return self._fail(f"elevation error {e:.4g} rad exceeds the bound "
-                              f"{st.error_bound:g} rad at t = {t:.6g} s")
-        if abs(i) > st.current_bound:
-            return self._fail(f"motor current {i:.4g} A exceeds the bound "
-                              f"{st.current_bound:g} A at t = {t:.6g} s")
+        if not (abs(e) <= st.error_bound):
+            return (f"elevation error {e:.4g} rad exceeds the bound "
+                    f"{st.error_bound:g} rad at t = {t:.6g} s")
+        if not (abs(i) <= st.current_bound):
+            return (f"motor current {i:.4g} A exceeds the bound "
+                    f"{st.current_bound:g} A at t = {t:.6g} s")
         if time.monotonic() - self.wall0 > st.max_wall_seconds:
-            return self._fail(f"wall-clock budget of {st.max_wall_seconds:g} s "
-                              f"exceeded at t = {t:.6g} s")
+            return (f"wall-clock budget of {st.max_wall_seconds:g} s "
+                    f"exceeded at t = {t:.6g} s")
         if math.isfinite(self.limit):
             return self._check_saturation(t, abs(self.volt.Eval(ctx)[0]))
-        return EventStatus.Succeeded()
+        return None
 
     def _check_saturation(self, t, v):
         if self.window is None:
@@ -254,21 +323,18 @@ class Monitor:
         self.window = (t0, calls0, samples, saturated)
         span = t - t0
         if span < self.st.saturation_window:
-            return EventStatus.Succeeded()
+            return None
         self.window = None
         rate = (self.calls - calls0) / span
         if saturated > 0.9 * samples and rate > self.st.saturation_step_rate:
-            return self._fail(
+            return (
                 f"the {self.SATURATED} of +/-{self.limit:g} V: at the limit in "
                 f"{100 * saturated / samples:.1f} % of the {span * 1e3:.3g} ms to "
                 f"t = {t:.6g} s, with {rate:.3g} integrator steps per simulated "
                 "second there (the loop demands more than the drive gives, and the "
                 "integrator crawls through the chattering corner); what was "
                 "simulated up to here is kept")
-        return EventStatus.Succeeded()
-
-    def _fail(self, message):
-        return EventStatus.Failed(self.diagram, message)
+        return None
 
     def close(self):
         if self.progress is not None:

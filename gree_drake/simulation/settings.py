@@ -25,6 +25,9 @@ MAX_ACCURACY = 1e-3
 #: 8 bytes, twice over while a log grows); ``settings.max_log_bytes`` bounds it.
 LOG_BYTES_PER_ROW = 2 * 8 * 21
 
+#: How a run is monitored (``settings.monitor``).
+MONITORS = ("periodic", "step")
+
 #: Drake schemes without error control: they run at ``max_step``.
 FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
 
@@ -54,7 +57,12 @@ class SimulationSettings:
     (``duration / log_period`` rows) is refused before it starts; ``fast_path``: run the blocks
     compiled to Drake C++ primitives (:mod:`gree_drake.diagram.compile`; with
     continuous friction the whole loop is one C++ system) instead of the
-    Python blocks; the same trajectories to 1e-9 rad (``tests/test_fast.py``).
+    Python blocks; the same trajectories to 1e-9 rad (``tests/test_fast.py``);
+    ``monitor``: ``"periodic"`` (default) checks the run between pieces of
+    ``monitor_period`` simulated s (halved saturation windows, with a drive
+    limit), so no Python runs on the per-step path; ``"step"`` checks at every
+    integrator step (finiteness every step, the rest every
+    :data:`~gree_drake.simulation.run.MONITOR_STRIDE`).
     """
 
     duration: float = 3.0
@@ -70,6 +78,8 @@ class SimulationSettings:
     saturation_step_rate: float = 1e6
     max_log_bytes: float = 8e9
     fast_path: bool = True
+    monitor: str = "periodic"
+    monitor_period: float = 5e-3
 
     def validate(self) -> None:
         from pydrake.systems.analysis import GetIntegrationSchemes
@@ -82,6 +92,10 @@ class SimulationSettings:
             check_value(f"settings.{name}", getattr(self, name), POSITIVE)
         check_value("settings.saturation_step_rate", self.saturation_step_rate,
                     POSITIVE_OR_INF)
+        check_value("settings.monitor_period", self.monitor_period, POSITIVE)
+        if self.monitor not in MONITORS:
+            raise ValueError(f"settings.monitor: unknown {self.monitor!r} "
+                             f"(one of {', '.join(MONITORS)})")
         check_value("settings.max_log_bytes", self.max_log_bytes, POSITIVE)
         if self.accuracy > MAX_ACCURACY:
             raise ValueError(f"settings.accuracy: must be <= {MAX_ACCURACY:g} (got "
@@ -97,6 +111,13 @@ class SimulationSettings:
                 f"is {rows:.3g} rows, about {rows * LOG_BYTES_PER_ROW:.3g} bytes of logs, "
                 f"past settings.max_log_bytes ({self.max_log_bytes:.3g}): lengthen "
                 "settings.log_period or shorten the run")
+
+    def check_period(self, voltage_limit: float = float("inf")) -> float:
+        """Simulated s between the periodic monitor's checks: ``monitor_period``,
+        at most half the saturation window when the drive has a limit."""
+        if voltage_limit != float("inf"):
+            return min(self.monitor_period, 0.5 * self.saturation_window)
+        return self.monitor_period
 
     @property
     def error_controlled(self) -> bool:
