@@ -415,15 +415,38 @@ def monolithic(diagram, name: str | None = None):
     ins, outs = _ports(diagram, "in"), _ports(diagram, "out")
     b = DiagramBuilder()
     u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
-    y = [_expr(e) for g in gs for e in g]
+    xu = np.concatenate([x, u_all])
+    # An output affine in state and inputs is a gain on them (a dense product,
+    # pulled alone); the rest are the core's, computed together.
+    gs = [[_expr(e) for e in g] for g in gs]
+    affine = [_affine_in(g, xu) for g in gs]
+    nonlinear = [j for j, a in enumerate(affine) if a is None]
+    y = [_expr(v) for v in x] + [e for j in nonlinear for e in gs[j]]
     core = b.AddNamedSystem("closed_loop", SymbolicVectorSystem(
         state=x, input=u_all, dynamics=[_expr(e) for e in f], output=y))
+    feeds = _input_feeds(b, ins) if ins else []
     if ins:
-        _mux_into(b, "inputs", _input_feeds(b, ins), core.get_input_port())
-    demux = b.AddNamedSystem("outputs", Demultiplexer([p.size() for p in outs]))
+        _mux_into(b, "inputs", feeds, core.get_input_port())
+    demux = b.AddNamedSystem("outputs", Demultiplexer(
+        [len(x)] + [outs[j].size() for j in nonlinear]))
     b.Connect(core.get_output_port(), demux.get_input_port())
     for j, p in enumerate(outs):
-        b.ExportOutput(demux.get_output_port(j), p.get_name())
+        if affine[j] is None:
+            b.ExportOutput(demux.get_output_port(1 + nonlinear.index(j)), p.get_name())
+            continue
+        D, y0 = affine[j]
+        cols = np.flatnonzero(np.any(D != 0.0, axis=0))
+        srcs, parts = [], []
+        for k, (src, lo, hi) in enumerate(_blocks_of(demux.get_output_port(0), feeds,
+                                                     len(x), [u.size for u in us])):
+            if np.any((cols >= lo) & (cols < hi)):
+                srcs.append(src)
+                parts.append(D[:, lo:hi])
+        if not srcs:                                        # a constant
+            srcs, parts = [demux.get_output_port(0)], [np.zeros((len(y0), len(x)))]
+        g = b.AddNamedSystem(f"out_{p.get_name()}", AffineSystem(D=np.hstack(parts), y0=y0))
+        _mux_into(b, f"{p.get_name()}_terms", srcs, g.get_input_port())
+        b.ExportOutput(g.get_output_port(), p.get_name())
     d = b.Build()
     d.set_name(name or diagram.get_name())
     return d if agrees(diagram, d) else diagram
@@ -504,6 +527,15 @@ def discrete_monolithic(system, name: str | None = None):
                       stacklevel=2)
         return system
     return d
+
+
+def _blocks_of(x_port, feeds, n, sizes):
+    """``(port, first column, past last)`` of the state and each input in ``[x; u]``."""
+    out, lo = [(x_port, 0, n)], n
+    for port, m in zip(feeds, sizes):
+        out.append((port, lo, lo + m))
+        lo += m
+    return out
 
 
 def _stateless_svs(name, inputs, outputs):

@@ -1,0 +1,65 @@
+"""Real-time factors of the built-in scenarios on the fast path: ``python benchmarks/speed.py``.
+
+Each row: a scenario run through :func:`gree_drake.simulation.scenarios.run_scenario`
+for ``--duration`` simulated seconds (default 10), at its default settings and
+at the cheapest setting that ``benchmarks/accuracy.py`` found within its
+accuracy criterion; writes ``benchmarks/speed.json``. Wall times are of this
+machine and this run; the ratios carry over.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+from gree_drake.simulation.scenarios import run_scenario, scenario
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+#: (scenario, label, settings changes).
+ROWS = [
+    ("paper", "default settings", {}),
+    ("paper", "runge_kutta2 fixed 2.5e-4 s", dict(integrator="runge_kutta2", max_step=2.5e-4)),
+    ("realistic", "default settings", {}),
+    ("realistic", "runge_kutta2 fixed 1.25e-4 s",
+     dict(integrator="runge_kutta2", max_step=1.25e-4)),
+]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--out", default=os.path.join(HERE, "speed.json"))
+    a = ap.parse_args(argv)
+    rows = []
+    for name, label, changes in ROWS:
+        sc = scenario(name)
+        sc.settings.duration = a.duration
+        sc.settings.max_wall_seconds = 3600.0
+        for k, v in changes.items():
+            setattr(sc.settings, k, v)
+        sc.validate()
+        t0 = time.perf_counter()
+        r = run_scenario(sc)
+        wall = time.perf_counter() - t0
+        s = r.summary
+        row = {"scenario": name, "setting": label, "simulated_s": s["simulated_s"],
+               "wall_s": wall, "real_time_factor": s["simulated_s"] / wall,
+               "steps": s["integrator_steps"], "derivative_evaluations":
+               s["derivative_evaluations"], "reversals": s["friction_reversals"],
+               "readout_error_rms_mdeg": s["readout_error_rms_mdeg"],
+               "friction_form": s["friction_form"]}
+        rows.append(row)
+        print(f"{name:<10} {label:<30} wall {wall:7.2f} s  RTF {row['real_time_factor']:6.2f}  "
+              f"steps {row['steps']}", flush=True)
+    from accuracy import write_json
+    write_json(a.out, {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
+                       f"{os.cpu_count()} cores", "rows": rows})
+
+
+if __name__ == "__main__":
+    import sys
+    sys.path.insert(0, HERE)
+    main()
