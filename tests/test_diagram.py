@@ -17,7 +17,7 @@ INPUTS = {"elevation": 3, "base_vibration": 2}
 OUTPUTS = {"encoder_angle": 1, "readout": 1, "elevation_error": 1, "motor_voltage": 1,
            "motor_current": 1, "accelerometer_voltage": 1, "motor_torque": 1,
            "friction_torque": 1, "sensed_tilt": 1, "rotor_state": 2,
-           "base_acceleration": 2}
+           "base_acceleration": 2, "relative_speed": 1}
 VALID = [(f, s, e) for f, s, e in itertools.product(
     ("reduced", "full"), ("ideal", "physical"), ("relative", "absolute"))
     if not (f == "reduced" and s == "physical")]

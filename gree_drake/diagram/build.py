@@ -241,9 +241,9 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     return diagram
 
 
-#: ``controller=_NO_CONTROLLER``: the plant alone, its drive an input
+#: ``controller=NO_CONTROLLER``: the plant alone, its drive an input
 #: ``motor_voltage_command`` (for a sampled controller closed around it).
-_NO_CONTROLLER = object()
+NO_CONTROLLER = _NO_CONTROLLER = object()
 
 
 def is_sampled(controller) -> bool:

@@ -16,19 +16,22 @@ import math
 import re
 import sys
 import time
+import warnings
 from dataclasses import asdict
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import ConstantVectorSource, Multiplexer, VectorLogSink
+from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, Multiplexer,
+                                        VectorLogSink)
 
 from ..blocks.friction import count_reversals
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.factory import describe, make_controller
 from ..controllers.lqg import SampledLqg
-from ..diagram.build import ModelOptions, build_gree_diagram
-from ..diagram.compile import elevation_source
+from ..diagram.build import NO_CONTROLLER, ModelOptions, build_gree_diagram, is_sampled
+from ..diagram.compile import (PythonFallbackWarning, discrete_monolithic,
+                               elevation_source, loop_core)
 from ..params import GreeParams, resolve_params, to_dict
 from ..units import RAD_TO_MDEG
 from .settings import LOGGED, SimulationDivergedError, SimulationResult, SimulationSettings
@@ -62,7 +65,7 @@ def simulate(params: GreeParams | None = None, controller=None,
         p.friction.spring_rest_angle = elev.eps0
     ctrl = make_controller(p, controller)
     label = describe(controller if isinstance(controller, SampledLqg) else ctrl)
-    run = _Assembly(p, opts, elev, st, ctrl, vibration)
+    run = _assembly(p, opts, elev, st, ctrl, vibration)
     sim = _simulator(run.diagram, st)
     wall0 = time.monotonic()
     monitor = Monitor(run.diagram, run.gree, st, wall0,
@@ -98,6 +101,20 @@ def simulate(params: GreeParams | None = None, controller=None,
     return result
 
 
+def _assembly(p, opts, elev, st, ctrl, vibration):
+    """The run's diagram: flat on the fast path (:class:`_LeanAssembly`), or,
+    where a block has no symbolic form (a user's controller), the GREE
+    diagram compiled as far as it goes (:class:`_Assembly`)."""
+    if st.fast_path:
+        try:
+            return _LeanAssembly(p, opts, elev, st, ctrl, vibration)
+        except ValueError as e:
+            warnings.warn(f"the flat fast path is not available ({e}); running the "
+                          "GREE diagram compiled block by block", PythonFallbackWarning,
+                          stacklevel=3)
+    return _Assembly(p, opts, elev, st, ctrl, vibration)
+
+
 def _advance_checked(sim, monitor, st) -> str | None:
     """Advance to ``st.duration`` in pieces of :meth:`SimulationSettings.check_period`,
     the monitor's checks between pieces: no Python on the per-step path.
@@ -113,6 +130,113 @@ def _advance_checked(sim, monitor, st) -> str | None:
         if message is not None:
             return message
     return None
+
+
+class _LeanAssembly:
+    """The fast path's run diagram, flat: the continuous loop's derivatives and
+    its nonlinear outputs one C++ ``SymbolicVectorSystem``, its affine outputs
+    one dense gain (:func:`gree_drake.diagram.compile.loop_core`, checked
+    against the Python blocks), a sampled controller one C++ update
+    (:func:`gree_drake.diagram.compile.discrete_monolithic`), the sources and
+    one logger: about a dozen systems on the derivative path instead of the
+    GREE diagram's nested dozens. Raises ``ValueError`` where a block has no
+    symbolic form (a user's controller); :class:`_Assembly` then runs."""
+
+    def __init__(self, p, opts, elev, st, ctrl, vibration):
+        self.dahl_form = opts.friction == "hybrid"
+        run_p, run_opts = p, opts
+        if self.dahl_form:
+            run_p = p.copy()
+            run_p.friction.material_factor = 1.0
+            run_opts = opts.with_changes(friction="dahl")
+        self.deadband = p.friction.reversal_rate_deadband
+        self.vibration = vibration
+        sampled = is_sampled(ctrl)
+        plain = build_gree_diagram(run_p, options=run_opts,
+                                   controller=NO_CONTROLLER if sampled else ctrl)
+        wanted = [n for n, _ in LOGGED if not (sampled and n == "readout")]
+        lc = loop_core(plain, wanted + ["relative_speed"])
+        b = DiagramBuilder()
+        core = b.AddNamedSystem("closed_loop", lc.core)
+        n_nonlinear = lc.core.get_output_port().size() - lc.n
+        if n_nonlinear:
+            parts = b.AddNamedSystem("core_outputs", Demultiplexer([lc.n, n_nonlinear]))
+            b.Connect(core.get_output_port(), parts.get_input_port())
+            x_port, nonlinear_port = parts.get_output_port(0), parts.get_output_port(1)
+        else:
+            x_port, nonlinear_port = core.get_output_port(), None
+        eps = b.AddNamedSystem("elevation_source", elevation_source(elev)).get_output_port()
+        vib = b.AddNamedSystem("vibration", ConstantVectorSource(np.zeros(2))
+                               if vibration is None else vibration_source(vibration))
+        vib = vib.get_output_port()
+        sources = {"elevation": eps, "base_vibration": vib}
+        if sampled:
+            ctrl = b.AddNamedSystem("controller", discrete_monolithic(ctrl))
+            sources["motor_voltage_command"] = ctrl.GetOutputPort("voltage_command")
+        ins = [sources[plain.get_input_port(i).get_name()]
+               for i in range(plain.num_input_ports())]
+        in_mux = b.AddNamedSystem("inputs", Multiplexer(lc.input_sizes))
+        xu = b.AddNamedSystem("state_and_inputs", Multiplexer([lc.n] + lc.input_sizes))
+        b.Connect(x_port, xu.get_input_port(0))
+        for i, src in enumerate(ins):
+            b.Connect(src, in_mux.get_input_port(i))
+            b.Connect(src, xu.get_input_port(i + 1))
+        b.Connect(in_mux.get_output_port(), core.get_input_port())
+        logged, self.rows, off = [], {}, 0
+        affine = [n for n in wanted + ["relative_speed"] if lc.rows[n][0] == "affine"]
+        if affine:
+            gain = b.AddNamedSystem("affine_outputs", lc.affine_rows(affine))
+            b.Connect(xu.get_output_port(), gain.get_input_port())
+            logged.append(gain.get_output_port())
+            for n in affine:
+                self.rows[n], off = off, off + 1
+        nonlinear = [n for n in wanted + ["relative_speed"] if lc.rows[n][0] == "core"]
+        if nonlinear:
+            logged.append(nonlinear_port)
+            for n in nonlinear:
+                self.rows[n] = off + lc.rows[n][1].start - lc.n
+            off += nonlinear_port.size()
+        if sampled:
+            measured = b.AddNamedSystem("measurements", lc.affine_rows(
+                ["accelerometer_voltage", "encoder_angle"]))
+            b.Connect(xu.get_output_port(), measured.get_input_port())
+            split = b.AddNamedSystem("measured", Demultiplexer([1, 1]))
+            b.Connect(measured.get_output_port(), split.get_input_port())
+            b.Connect(split.get_output_port(0), ctrl.GetInputPort("accelerometer_voltage"))
+            b.Connect(split.get_output_port(1), ctrl.GetInputPort("encoder_angle"))
+            logged.append(ctrl.GetOutputPort("readout"))
+            self.rows["readout"], off = off, off + 1
+        logged += [eps, vib]
+        self.rows["eps"], self.rows["vibration_ax"], self.rows["vibration_ay"] = (
+            off, off + 3, off + 4)
+        mux = b.AddNamedSystem("logged", Multiplexer([s.size() for s in logged]))
+        for i, src in enumerate(logged):
+            b.Connect(src, mux.get_input_port(i))
+        self.log = b.AddNamedSystem("log", VectorLogSink(mux.get_output_port().size(),
+                                                          st.log_period))
+        b.Connect(mux.get_output_port(), self.log.get_input_port())
+        self.diagram = b.Build()
+        self.gree = _Probes({n: (mux, mux.get_output_port(), self.rows[n]) for n in
+                             ("elevation_error", "motor_current", "motor_voltage")})
+
+    def result(self, sim, failure, wall, p, opts, elev, st, label) -> SimulationResult:
+        log = self.log.FindLog(sim.get_context())
+        data, r = log.data(), self.rows
+        signals = {port: data[r[port]] for port, _ in LOGGED}
+        signals["vibration_ax"], signals["vibration_ay"] = (data[r["vibration_ax"]],
+                                                            data[r["vibration_ay"]])
+        reversals = (count_reversals(data[r["relative_speed"]], self.deadband)
+                     if self.dahl_form else None)
+        return _result(sim, failure, wall, p, opts, elev, st, label, log.sample_times(),
+                       data[r["eps"]], signals, reversals, self.vibration,
+                       self.dahl_form, "lean")
+
+
+class _Probes:
+    """What the monitor reads, where the run has no GREE subsystem."""
+
+    def __init__(self, probes):
+        self.probes = probes
 
 
 #: What ran in place of the hybrid friction on the fast path.
@@ -168,7 +292,6 @@ class _Assembly:
         log = self.log.FindLog(ctx)
         data, n = log.data(), len(LOGGED)
         signals = {port: data[i] for i, (port, _) in enumerate(LOGGED)}
-        eps = data[n + 1]
         signals["vibration_ax"], signals["vibration_ay"] = data[n + 4], data[n + 5]
         gree_ctx = self.gree.GetMyContextFromRoot(ctx)
         if self.dahl_form:
@@ -177,42 +300,51 @@ class _Assembly:
             reversals = int(self.gree.GetOutputPort("friction_reversals").Eval(gree_ctx)[0])
         else:
             reversals = None
-        integ = sim.get_integrator()
-        err = signals["elevation_error"]
-        summary = {
-            "status": _status(failure),
-            "message": failure,
-            "simulated_s": float(ctx.get_time()),
-            "model": asdict(opts),
-            "friction_form": (DAHL_FORM if self.dahl_form else opts.friction),
-            "monitor": st.monitor,
-            "params": _params_summary(p),
-            "controller": label,
-            "elevation": asdict(elev),
-            "integrator": st.integrator,
-            "accuracy": st.accuracy if st.error_controlled else None,
-            "event_accuracy": st.event_accuracy,
-            "max_step_s": st.max_step,
-            "duration_s": st.duration,
-            "peak_error_mdeg": _peak(err) * RAD_TO_MDEG,
-            "rms_error_mdeg": _rms(err) * RAD_TO_MDEG,
-            # what the GREE reports less the true elevation at the same instant
-            "readout_error_peak_mdeg": _mdeg(_peak(signals["readout"] - eps)),
-            "readout_error_rms_mdeg": _mdeg(_rms(signals["readout"] - eps)),
-            "peak_motor_voltage_V": _peak(signals["motor_voltage"]),
-            "peak_motor_current_A": _peak(signals["motor_current"]),
-            "vibration": None if self.vibration is None else {
-                "source": self.vibration.source,
-                "rms_m_s2": [_rms(signals["vibration_ax"]), _rms(signals["vibration_ay"])],
-                "rms_of": "the applied vibration, over the logged run"},
-            "friction_reversals": reversals,
-            "integrator_steps": int(integ.get_num_steps_taken()),
-            "derivative_evaluations": int(integ.get_num_derivative_evaluations()),
-            "wall_time_s": wall,
-            "real_time_factor": float(ctx.get_time()) / wall if wall > 0 else None,
-        }
-        return SimulationResult(t=log.sample_times(), eps=eps,
-                                signals=signals, summary=summary)
+        return _result(sim, failure, wall, p, opts, elev, st, label, log.sample_times(),
+                       data[n + 1], signals, reversals, self.vibration, self.dahl_form,
+                       "monolithic" if st.fast_path else "plain")
+
+
+def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, reversals,
+            vibration, dahl_form, realization) -> SimulationResult:
+    """The run's result: its logged signals and summary."""
+    ctx = sim.get_context()
+    integ = sim.get_integrator()
+    err = signals["elevation_error"]
+    summary = {
+        "status": _status(failure),
+        "message": failure,
+        "simulated_s": float(ctx.get_time()),
+        "model": asdict(opts),
+        "friction_form": (DAHL_FORM if dahl_form else opts.friction),
+        "realization": realization,
+        "monitor": st.monitor,
+        "params": _params_summary(p),
+        "controller": label,
+        "elevation": asdict(elev),
+        "integrator": st.integrator,
+        "accuracy": st.accuracy if st.error_controlled else None,
+        "event_accuracy": st.event_accuracy,
+        "max_step_s": st.max_step,
+        "duration_s": st.duration,
+        "peak_error_mdeg": _peak(err) * RAD_TO_MDEG,
+        "rms_error_mdeg": _rms(err) * RAD_TO_MDEG,
+        # what the GREE reports less the true elevation at the same instant
+        "readout_error_peak_mdeg": _mdeg(_peak(signals["readout"] - eps)),
+        "readout_error_rms_mdeg": _mdeg(_rms(signals["readout"] - eps)),
+        "peak_motor_voltage_V": _peak(signals["motor_voltage"]),
+        "peak_motor_current_A": _peak(signals["motor_current"]),
+        "vibration": None if vibration is None else {
+            "source": vibration.source,
+            "rms_m_s2": [_rms(signals["vibration_ax"]), _rms(signals["vibration_ay"])],
+            "rms_of": "the applied vibration, over the logged run"},
+        "friction_reversals": reversals,
+        "integrator_steps": int(integ.get_num_steps_taken()),
+        "derivative_evaluations": int(integ.get_num_derivative_evaluations()),
+        "wall_time_s": wall,
+        "real_time_factor": float(ctx.get_time()) / wall if wall > 0 else None,
+    }
+    return SimulationResult(t=t, eps=eps, signals=signals, summary=summary)
 
 
 def _status(failure) -> str:
@@ -266,9 +398,10 @@ class Monitor:
     def __init__(self, diagram, gree, settings: SimulationSettings, wall0: float,
                  progress=None, voltage_limit: float = math.inf):
         self.diagram, self.gree, self.st, self.wall0 = diagram, gree, settings, wall0
-        self.err = gree.GetOutputPort("elevation_error")
-        self.cur = gree.GetOutputPort("motor_current")
-        self.volt = gree.GetOutputPort("motor_voltage")
+        # name -> (subsystem, its output port, element): what the checks read
+        self.probes = getattr(gree, "probes", None) or {
+            name: (gree, gree.GetOutputPort(name), 0)
+            for name in ("elevation_error", "motor_current", "motor_voltage")}
         self.limit = voltage_limit
         self.progress, self.calls = progress, 0
         self.window = None                    # (t0, calls0, samples, saturated)
@@ -300,8 +433,8 @@ class Monitor:
 
     def _bounds(self, root_context):
         t = root_context.get_time()
-        ctx, st = self.gree.GetMyContextFromRoot(root_context), self.st
-        e, i = self.err.Eval(ctx)[0], self.cur.Eval(ctx)[0]
+        st = self.st
+        e, i = self._read("elevation_error", root_context), self._read("motor_current", root_context)
         if not (abs(e) <= st.error_bound):
             return (f"elevation error {e:.4g} rad exceeds the bound "
                     f"{st.error_bound:g} rad at t = {t:.6g} s")
@@ -312,8 +445,12 @@ class Monitor:
             return (f"wall-clock budget of {st.max_wall_seconds:g} s "
                     f"exceeded at t = {t:.6g} s")
         if math.isfinite(self.limit):
-            return self._check_saturation(t, abs(self.volt.Eval(ctx)[0]))
+            return self._check_saturation(t, abs(self._read("motor_voltage", root_context)))
         return None
+
+    def _read(self, name, root_context) -> float:
+        system, port, k = self.probes[name]
+        return port.Eval(system.GetMyContextFromRoot(root_context))[k]
 
     def _check_saturation(self, t, v):
         if self.window is None:
