@@ -26,28 +26,47 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 #: (scenario, simulated s, reference accuracy).
 REFERENCE = {"paper": (2.0, 1e-10), "realistic": (0.5, 1e-7)}
 
-#: Settings tried: (integrator, accuracy or None, max_step s).
+#: Settings tried (``settings`` fields), the first of each the scenario's default.
 CANDIDATES = {
-    "paper": [("runge_kutta3", 1e-7, 1e-3), ("runge_kutta3", 1e-6, 1e-3),
-              ("runge_kutta3", 1e-5, 1e-3), ("bogacki_shampine3", 1e-5, 1e-3),
-              ("runge_kutta2", None, 5e-4), ("runge_kutta2", None, 2.5e-4),
-              ("runge_kutta2", None, 1.25e-4)],
-    "realistic": [("runge_kutta3", 1e-4, 1e-3), ("runge_kutta3", 1e-3, 1e-3),
-                  ("runge_kutta2", None, 1.25e-4), ("runge_kutta2", None, 1e-4),
-                  ("explicit_euler", None, 1.25e-4), ("explicit_euler", None, 1e-4)],
+    "paper": [dict(integrator="runge_kutta3", fixed_step=True, max_step=5e-4),
+              dict(integrator="runge_kutta3", accuracy=1e-7, max_step=1e-3),
+              dict(integrator="runge_kutta3", accuracy=1e-5, max_step=1e-3),
+              dict(integrator="bogacki_shampine3", accuracy=1e-5, max_step=1e-3),
+              dict(integrator="runge_kutta3", fixed_step=True, max_step=2.5e-4),
+              dict(integrator="runge_kutta2", max_step=5e-4),
+              dict(integrator="runge_kutta2", max_step=2.5e-4),
+              dict(integrator="runge_kutta5", fixed_step=True, max_step=1e-3)],
+    "realistic": [dict(integrator="runge_kutta2", max_step=5e-4, sensor_substeps=1),
+                  dict(integrator="runge_kutta3", accuracy=1e-4, max_step=1e-3),
+                  dict(integrator="runge_kutta2", max_step=1.25e-4),
+                  dict(integrator="runge_kutta2", max_step=2.5e-4, sensor_substeps=2),
+                  dict(integrator="runge_kutta3", fixed_step=True, max_step=5e-4,
+                       sensor_substeps=1),
+                  dict(integrator="explicit_euler", max_step=5e-4, sensor_substeps=1)],
 }
+
+
+def label(setting: dict) -> str:
+    """A setting in words: scheme, accuracy or fixed step, sensor sampling."""
+    fixed = setting.get("fixed_step") or "accuracy" not in setting
+    text = setting["integrator"] + (f" fixed {setting['max_step']:g} s" if fixed
+                                    else f" {setting['accuracy']:g}")
+    if setting.get("sensor_substeps"):
+        text += f", sensor sampled x{setting['sensor_substeps']}"
+    return text
+
 
 FIGURES = ("readout_error_rms_mdeg", "readout_error_peak_mdeg", "rms_error_mdeg",
            "peak_error_mdeg")
 
 
-def run(name, duration, integrator, accuracy, max_step, fast=True):
+def run(name, duration, fast=True, **setting):
     sc = scenario(name)
     st = sc.settings
-    st.duration, st.integrator, st.max_step, st.fast_path = duration, integrator, max_step, fast
-    if accuracy is not None:
-        st.accuracy = accuracy
-    st.max_wall_seconds = 3600.0
+    st.duration, st.fast_path, st.max_wall_seconds = duration, fast, 3600.0
+    st.fixed_step, st.sensor_substeps = False, 0
+    for k, v in setting.items():
+        setattr(st, k, v)
     sc.validate()
     t0 = time.perf_counter()
     r = run_scenario(sc)
@@ -79,22 +98,23 @@ def main(argv=None):
     results = {}
     for name in a.scenario or list(REFERENCE):
         duration, tight = REFERENCE[name]
-        ref = run(name, duration, "runge_kutta3", tight, 1e-3, fast=False)
+        ref = run(name, duration, fast=False, integrator="runge_kutta3", accuracy=tight,
+                  max_step=1e-3)
         rows = {"reference": {"setting": f"plain path, runge_kutta3 {tight:g}",
                               "wall_s": ref.summary["bench_wall_s"],
                               **{k: ref.summary[k] for k in FIGURES},
                               "reversals": ref.summary["friction_reversals"]}}
         print(name, rows["reference"], flush=True)
-        for integ, acc, h in CANDIDATES[name]:
-            label = f"{integ} " + (f"{acc:g}" if acc is not None else f"fixed {h:g} s")
-            row = compare(run(name, duration, integ, acc, h), ref)
+        for k, setting in enumerate(CANDIDATES[name]):
+            row = compare(run(name, duration, **setting), ref)
             row["passes"] = row["figures_within"] and (
                 name != "paper" or row["error_history_gap_mdeg"] <= 1e-3)
-            rows[label] = row
-            print(f"  {label:<32} wall {row['wall_s']:7.3f} s  steps {row['steps']:7d}  "
-                  f"error gap {row['error_history_gap_mdeg']:.2e}  readout gap "
-                  f"{row['readout_history_gap_mdeg']:.2e} mdeg  passes {row['passes']}",
-                  flush=True)
+            row["default"] = k == 0
+            rows[label(setting)] = row
+            print(f"  {label(setting):<44} wall {row['wall_s']:7.3f} s  steps "
+                  f"{row['steps']:7d}  error gap {row['error_history_gap_mdeg']:.2e}  "
+                  f"readout gap {row['readout_history_gap_mdeg']:.2e} mdeg  "
+                  f"passes {row['passes']}", flush=True)
         results[name] = {"duration_s": duration, "rows": rows}
     write_json(a.out, results)
 

@@ -36,7 +36,9 @@ def test_command_runs_in_a_subprocess_and_writes_consistent_outputs(tmp_path):
     for name in ("summary.json", "timeseries.csv", "response.png", "config.yaml"):
         assert (out / name).stat().st_size > 0
     s = json.loads((out / "summary.json").read_text())
-    for key in ("scenario", "model", "integrator", "accuracy", "duration_s",
+    # a fixed-step run (the paper scenario's default) has no accuracy: its step is set
+    assert "accuracy" in s and (s["accuracy"] is None) == (not s["error_controlled"])
+    for key in ("scenario", "model", "integrator", "max_step_s", "duration_s",
                 "peak_error_mdeg", "rms_error_mdeg", "peak_motor_voltage_V",
                 "peak_motor_current_A", "friction_reversals", "wall_time_s",
                 "real_time_factor"):
@@ -182,15 +184,18 @@ def test_npz_vibration_and_its_errors(tmp_path):
 
 
 def test_diverging_configuration_stops_quickly_with_the_message(tmp_path, capsys):
-    """The report's PID on the full model: stopped by the monitor (its error bound,
-    not the wall budget) within the first tenth of the run, outputs kept."""
-    cfg = _write(tmp_path / "d.yaml", "name: paper\nmodel: {fidelity: full}\n")
+    """The report's PID on the full model: stopped by the monitor (its error bound
+    or, past it between two checks, the non-finite state; not the wall budget)
+    within the first tenth of the run, outputs kept and finite."""
+    cfg = _write(tmp_path / "d.yaml", "name: paper\nmodel: {fidelity: full}\n"
+                 "settings: {fixed_step: false, max_step: 1.0e-3}\n")
     code = main(["--config", cfg, "--duration", "2", "--out", str(tmp_path / "o"),
                  "--quiet"])
     assert code == EXIT_DIVERGED
     err = capsys.readouterr().err
-    assert "exceeds the bound" in err and "unstable" in err
-    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert ("exceeds the bound" in err or "non-finite state" in err) and "unstable" in err
+    s = json.loads((tmp_path / "o" / "summary.json").read_text(),
+                   parse_constant=lambda c: pytest.fail(f"{c} in summary.json"))
     assert s["status"] == "diverged" and s["simulated_s"] < 0.2
 
 
@@ -206,3 +211,17 @@ def test_yaml_config_reaches_every_model_option():
         scenarios.from_yaml_string("model: {rotor: three_body}\n")
     with pytest.raises(ValueError, match="^vibration.synthetic.modes\\[0\\].zeta"):
         scenarios.from_yaml_string("vibration: {synthetic: {modes: [{zeta: -1}]}}\n")
+
+
+def test_a_fixed_step_unstable_for_the_model_is_refused_before_it_runs(tmp_path, capsys):
+    """The paper scenario's fixed step on the full model: the accelerometer's
+    -1.26e4 rad/s poles would grow under it (arithmetic, not physics), so the
+    run is refused as bad input, naming the field, the pole and a step that works."""
+    cfg = _write(tmp_path / "f.yaml", "name: paper\nmodel: {fidelity: full}\n")
+    code = main(["--config", cfg, "--out", str(tmp_path / "o"), "--quiet"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "settings.max_step: 0.0005 s with runge_kutta3 at a fixed step is unstable" in err
+    assert "pole at -1.2" in err and "settings.fixed_step: false" in err
+    step = float(err.split("use a step under ")[1].split(" s")[0])
+    assert 1.8e-4 < step < 2.1e-4              # about 2.51 / 1.3e4: RK3's real-axis bound

@@ -140,7 +140,8 @@ def test_a_failing_sample_is_a_row_not_a_crashed_sweep(tmp_path, cluster):
     """The report's PID on the full model diverges: a ``diverged`` row with
     the monitor's message; a wall budget is a ``wall_budget`` row; the rest
     run, and a failed sample counts against the yield."""
-    spec = spec_from_mapping(_spec(samples=4, settings={"duration": 0.3}, vary={
+    spec = spec_from_mapping(_spec(samples=4, settings={  # error-controlled: the run
+        "duration": 0.3, "fixed_step": False, "max_step": 1e-3}, vary={  # diverges by physics
         "model.fidelity": {"grid": ["reduced", "full"]},
         "settings.max_wall_seconds": {"grid": [60.0, 1e-6]}}))
     s = run_sweep(spec, str(tmp_path / "f"), client=cluster)

@@ -116,6 +116,19 @@ def zoh(A, B, h: float):
     return np.array(sys.A()), np.array(sys.B())
 
 
+def foh(A, B, h: float):
+    """``(Phi, Gamma0, Gamma1)``: the exact map ``x(h) = Phi x(0) + Gamma0 u(0)
+    + Gamma1 u(h)`` of ``x' = A x + B u`` with ``u`` linear over ``h`` (a
+    first-order hold): :func:`zoh` of the system with ``u`` a state and its
+    constant rate ``(u(h) - u(0)) / h`` the held input."""
+    n, m = A.shape[0], B.shape[1]
+    Aw = np.block([[A, B], [np.zeros((m, n)), np.zeros((m, m))]])
+    Bw = np.vstack([np.zeros((n, m)), np.eye(m)])
+    Pw, Gw = zoh(Aw, Bw, h)
+    Phi, Ga, Gb = Pw[:n, :n], Pw[:n, n:], Gw[:n] / h
+    return Phi, Ga - Gb, Gb
+
+
 # ------------------------------------------------------------------ design
 DESIGN_EXTRA_STATES = ("torque_disturbance", "eps", "eps_dot", "eps_ddot")
 

@@ -156,11 +156,15 @@ class SampledLqg:
 
 
 def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
-                       anti_windup: bool = True):
+                       anti_windup: bool = True, observer_form=None):
     """The Drake Diagram realizing ``design`` (ports: the module docstring).
     ``anti_windup=False`` feeds the estimator the command before the drive
     limit instead of the one the drive applies: the naive realization, which
-    winds up (kept to show the difference, ``tests/test_lqg.py``)."""
+    winds up (kept to show the difference, ``tests/test_lqg.py``).
+    ``observer_form``: a function given the friction observer block that
+    returns the system to run in its place, with its ports (the fast path's
+    compiled form, :func:`gree_drake.diagram.compile.discrete_monolithic`);
+    default the block itself."""
     design.validate()
     Ad, Bd, G = design.update_matrices()
     ns = Ad.shape[0]
@@ -174,9 +178,11 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
     core = b.AddNamedSystem("estimator", LinearSystem(
         Ad, Bd, np.eye(ns), np.zeros((ns, 4)), time_period=design.period))
     if design.observer_params is not None:
-        obs = b.AddNamedSystem("friction_observer", FrictionObserver(
+        obs = FrictionObserver(
             design.observer_params, design.period, design.observer_deadband,
-            spring_stiffness=design.design_spring, spring_zero=design.encoder_zero))
+            spring_stiffness=design.design_spring, spring_zero=design.encoder_zero)
+        obs = b.AddNamedSystem("friction_observer",
+                               obs if observer_form is None else observer_form(obs))
         encoder = _pick(b, "encoder", 2, [1])
         b.Connect(ins.get_output_port(), encoder.get_input_port())
         b.Connect(encoder.get_output_port(), obs.get_input_port())

@@ -288,18 +288,38 @@ def _close_sampled_loop(plant, ctrl, break_loop):
     return b.Build()
 
 
+def plant_without_sensor(params: GreeParams | None = None,
+                         options: ModelOptions | None = None):
+    """The plain GREE plant (no controller: input ``motor_voltage_command``)
+    without its accelerometer, and that accelerometer block: the plant's
+    ``sensed_tilt`` output is the accelerometer's ``tilt`` input, and the
+    plant has no ``accelerometer_voltage`` output. For a simulation that
+    realizes the sensor on its own (:mod:`gree_drake.simulation.run`); the
+    one-body rotor at full fidelity without compensation only (elsewhere the
+    sensor feeds back into the plant)."""
+    p = resolve_params(params)
+    opts = ModelOptions() if options is None else options
+    opts.validate()
+    if (opts.rotor, opts.fidelity, opts.compensation) != ("one_body", "full", "none"):
+        raise ValueError("options: the sensor stands apart only on the one-body rotor "
+                         "at full fidelity without compensation")
+    d = _build(p, opts, None, None, True, False, False, "state", sensor=False)
+    return d, Accelerometer(p, "second_order")
+
+
 def _build(p, opts, controller, estimator_params, break_loop, noise_input,
-           compile_blocks, memory):
+           compile_blocks, memory, sensor=True):
     """The GREE diagram; ``memory``: where the hybrid friction's memory lives:
     ``"state"`` (the rotor's), ``"block"`` (a hybrid BearingFriction beside it) or
     ``"external"`` (exported: input ``friction_memory``, output
     ``bearing_motion`` ``[beta, beta']``, for :func:`_with_reversal_memory`)."""
     b = DiagramBuilder()
     blocks = _add_blocks(b, p, opts, controller, estimator_params, compile_blocks,
-                         memory)
+                         memory, sensor)
     _wire_elevation(b, blocks)
     _wire_drive(b, blocks, opts, break_loop)
-    _wire_sensor(b, blocks, opts, noise_input)
+    if sensor:
+        _wire_sensor(b, blocks, opts, noise_input)
     if memory != "state":
         _wire_memory(b, blocks, external=memory == "external")
     _export_outputs(b, blocks)
@@ -344,8 +364,10 @@ def _wire_memory(b, blk, external):
               rotor.GetInputPort("friction_memory"))
 
 
-def _add_blocks(b, p, opts, controller, estimator_params, fast, memory) -> dict:
-    """The blocks of Fig. 7 under their names, compiled when ``fast``."""
+def _add_blocks(b, p, opts, controller, estimator_params, fast, memory,
+                sensor=True) -> dict:
+    """The blocks of Fig. 7 under their names, compiled when ``fast``
+    (without the accelerometer, ``sensor=False``)."""
     full, two_body = opts.fidelity == "full", opts.rotor == "two_body"
     rotor = Rotor(p, friction=opts.friction, sensor=opts.sensor, bodies=opts.rotor,
                   friction_memory="state" if memory == "state" else "input")
@@ -356,6 +378,8 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, memory) -> dict:
                                        "second_order" if full else "ideal"),
         "mount": MountKinematics(p),
     }
+    if not sensor:
+        del blocks["accelerometer"]
     if controller is not None:
         blocks["controller"] = controller
     if opts.compensation == "lever_arm":
@@ -473,13 +497,14 @@ def _export_outputs(b, blk):
             (rotor, "encoder_angle", "readout"),
             (rotor, "elevation_error", "elevation_error"),
             (motor, "voltage", "motor_voltage"), (motor, "current", "motor_current"),
-            (blk["accelerometer"], "voltage", "accelerometer_voltage"),
+            (blk.get("accelerometer"), "voltage", "accelerometer_voltage"),
             (motor, "torque", "motor_torque"),
             (rotor, "friction_torque", "friction_torque"),
             (rotor, "sensed_tilt", "sensed_tilt"), (rotor, "state", "rotor_state"),
             (blk["mount"], "base_acceleration", "base_acceleration"),
             (rotor, "relative_speed", "relative_speed")):
-        b.ExportOutput(system.GetOutputPort(port), name)
+        if system is not None:
+            b.ExportOutput(system.GetOutputPort(port), name)
     if rotor.HasOutputPort("friction_reversals"):
         b.ExportOutput(rotor.GetOutputPort("friction_reversals"), "friction_reversals")
 

@@ -500,24 +500,30 @@ def discrete_monolithic(system, name: str | None = None):
         return system
     n = len(xd)
     u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
+    affine = [_affine_in(g, xd) for g in gs]
+    # one system of state and inputs: the update, then every output that
+    # reads more than the state (each such system is evaluated at every
+    # derivative evaluation of the diagram, for its dummy state: keep one)
+    rest = [e for g, a in zip(gs, affine) if a is None for e in g]
     b = DiagramBuilder()
     hold = b.AddNamedSystem("sampled", ZeroOrderHold(period, n))
     feeds = _input_feeds(b, _ports(system, "in"))
     update = b.AddNamedSystem("update", _stateless_svs(
-        "update", np.concatenate([xd, u_all]), f))
+        "update", np.concatenate([xd, u_all]), f + rest))
     _mux_into(b, "update_inputs", [hold.get_output_port()] + feeds, update.get_input_port())
-    b.Connect(update.get_output_port(), hold.get_input_port())
-    for p, g in zip(_ports(system, "out"), gs):
-        affine = _affine_in(g, xd)
-        if affine is not None:
-            out = b.AddNamedSystem(f"out_{p.get_name()}", AffineSystem(
-                D=affine[0], y0=affine[1]))
+    rows = np.eye(n + len(rest))
+    latch = b.AddNamedSystem("next_state", MatrixGain(rows[:n]))
+    b.Connect(update.get_output_port(), latch.get_input_port())
+    b.Connect(latch.get_output_port(), hold.get_input_port())
+    off = n
+    for p, g, a in zip(_ports(system, "out"), gs, affine):
+        if a is not None:
+            out = b.AddNamedSystem(f"out_{p.get_name()}", AffineSystem(D=a[0], y0=a[1]))
             b.Connect(hold.get_output_port(), out.get_input_port())
         else:
-            out = b.AddNamedSystem(f"out_{p.get_name()}", _stateless_svs(
-                p.get_name(), np.concatenate([xd, u_all]), g))
-            _mux_into(b, f"{p.get_name()}_inputs", [hold.get_output_port()] + feeds,
-                      out.get_input_port())
+            out = b.AddNamedSystem(f"out_{p.get_name()}", MatrixGain(rows[off:off + len(g)]))
+            b.Connect(update.get_output_port(), out.get_input_port())
+            off += len(g)
         b.ExportOutput(out.get_output_port(), p.get_name())
     d = b.Build()
     d.set_name(label)
@@ -612,8 +618,8 @@ def agrees_discrete(system, other, trials: int = 3, seed: int = 2, rtol: float =
         fix_inputs(other, cb, u)
         na = system.EvalUniquePeriodicDiscreteUpdate(ca)
         ref_next = np.concatenate([na.get_vector(i).CopyToVector() for i in range(na.num_groups())])
-        got_next = other.GetSubsystemByName("update").get_output_port().Eval(
-            other.GetSubsystemContext(other.GetSubsystemByName("update"), cb))
+        got_next = other.GetSubsystemByName("next_state").get_output_port().Eval(
+            other.GetSubsystemContext(other.GetSubsystemByName("next_state"), cb))
         pairs = [(ref_next, got_next)]
         for j in range(system.num_output_ports()):
             p = system.get_output_port(j)

@@ -22,19 +22,22 @@ from dataclasses import asdict
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, Multiplexer,
-                                        VectorLogSink)
+from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, LinearSystem,
+                                        MatrixGain, Multiplexer, VectorLogSink)
 
 from ..blocks.friction import count_reversals
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.factory import describe, make_controller
-from ..controllers.lqg import SampledLqg
-from ..diagram.build import NO_CONTROLLER, ModelOptions, build_gree_diagram, is_sampled
+from ..controllers.lqg import SampledLqg, sampled_lqg_system
+from ..analysis.linear import closed_loop_poles
+from ..analysis.sampled import foh
+from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram, is_sampled,
+                             plant_without_sensor)
 from ..diagram.compile import (PythonFallbackWarning, discrete_monolithic,
-                               elevation_source, loop_core)
+                               elevation_source, is_linear, linear_model, loop_core)
 from ..params import GreeParams, resolve_params, to_dict
 from ..units import RAD_TO_MDEG
-from .settings import LOGGED, SimulationDivergedError, SimulationResult, SimulationSettings
+from .settings import FIXED_STEP_SCHEMES, LOGGED, SimulationDivergedError, SimulationResult, SimulationSettings
 from .vibration import vibration_source
 
 #: The monitor checks output bounds and wall time every this many steps.
@@ -65,7 +68,8 @@ def simulate(params: GreeParams | None = None, controller=None,
         p.friction.spring_rest_angle = elev.eps0
     ctrl = make_controller(p, controller)
     label = describe(controller if isinstance(controller, SampledLqg) else ctrl)
-    run = _assembly(p, opts, elev, st, ctrl, vibration)
+    check_fixed_step(p, opts, elev, st, ctrl, controller)
+    run = _assembly(p, opts, elev, st, ctrl, vibration, controller)
     sim = _simulator(run.diagram, st)
     wall0 = time.monotonic()
     monitor = Monitor(run.diagram, run.gree, st, wall0,
@@ -101,13 +105,73 @@ def simulate(params: GreeParams | None = None, controller=None,
     return result
 
 
-def _assembly(p, opts, elev, st, ctrl, vibration):
+#: The stability function ``R(z)`` of each explicit scheme run at a fixed step:
+#: a mode ``x' = lambda x`` is stepped as ``x <- R(lambda h) x``.
+STABILITY = {
+    "explicit_euler": lambda z: 1 + z,
+    "semi_explicit_euler": lambda z: 1 + z,
+    "runge_kutta2": lambda z: 1 + z + z ** 2 / 2,
+    "runge_kutta3": lambda z: 1 + z + z ** 2 / 2 + z ** 3 / 6,
+    "bogacki_shampine3": lambda z: 1 + z + z ** 2 / 2 + z ** 3 / 6,
+    "runge_kutta5": lambda z: (1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24
+                               + z ** 5 / 120 + z ** 6 / 600),
+}
+
+
+def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
+    """Refuse a fixed step that is unstable for the model: one under which a
+    stable pole of the linearized loop (the continuous plant alone beside a
+    sampled controller; the accelerometer left out where it is sampled on
+    its own) would grow, so that the run would diverge by arithmetic, not
+    physics. Raises ``ValueError`` naming ``settings.max_step``, the pole and
+    the largest stable step; returns the poles (None: error-controlled, an
+    implicit scheme, a controller given as a System, or a loop that cannot be
+    linearized). ``ctrl`` is the controller the run uses, ``spec`` what
+    :func:`~gree_drake.controllers.factory.make_controller` made it from."""
+    R = STABILITY.get(st.integrator)
+    if st.error_controlled or R is None:
+        return None
+    q = p.copy()
+    q.friction.spring_rest_angle = elev.eps0
+    lin = opts.with_changes(friction="linear")
+    try:
+        if is_sampled(ctrl) and st.sensor_substeps and (
+                lin.rotor, lin.fidelity, lin.compensation) == ("one_body", "full", "none"):
+            d = plant_without_sensor(q, lin)[0]
+        elif is_sampled(ctrl):
+            d = build_gree_diagram(q, options=lin, controller=NO_CONTROLLER)
+        elif hasattr(spec, "num_input_ports"):
+            return None     # a System given: the run builds it in; nothing to copy
+        else:           # a fresh controller from the spec: the run builds the one made
+            d = build_gree_diagram(q, options=lin, controller=make_controller(q, spec))
+        poles = closed_loop_poles(d, elevation=elev.eps0)
+    except (RuntimeError, ValueError, TypeError):
+        return None
+    stable = poles[poles.real < 0]
+
+    def grows(h):
+        return bool(np.any(np.abs(R(stable * h)) > 1.0 + 1e-9))
+
+    if grows(st.max_step):
+        lo, hi = 0.0, st.max_step
+        for _ in range(60):
+            lo, hi = (lo, (lo + hi) / 2) if grows((lo + hi) / 2) else ((lo + hi) / 2, hi)
+        worst = stable[np.argmax(np.abs(R(stable * st.max_step)))]
+        raise ValueError(
+            f"settings.max_step: {st.max_step:g} s with {st.integrator} at a fixed step "
+            f"is unstable for this model's pole at {worst:.4g} rad/s: it would diverge "
+            f"by arithmetic; use a step under {lo:.3g} s, or an error-controlled "
+            "integrator (settings.fixed_step: false)")
+    return poles
+
+
+def _assembly(p, opts, elev, st, ctrl, vibration, design=None):
     """The run's diagram: flat on the fast path (:class:`_LeanAssembly`), or,
     where a block has no symbolic form (a user's controller), the GREE
     diagram compiled as far as it goes (:class:`_Assembly`)."""
     if st.fast_path:
         try:
-            return _LeanAssembly(p, opts, elev, st, ctrl, vibration)
+            return _LeanAssembly(p, opts, elev, st, ctrl, vibration, design)
         except ValueError as e:
             warnings.warn(f"the flat fast path is not available ({e}); running the "
                           "GREE diagram compiled block by block", PythonFallbackWarning,
@@ -142,7 +206,7 @@ class _LeanAssembly:
     GREE diagram's nested dozens. Raises ``ValueError`` where a block has no
     symbolic form (a user's controller); :class:`_Assembly` then runs."""
 
-    def __init__(self, p, opts, elev, st, ctrl, vibration):
+    def __init__(self, p, opts, elev, st, ctrl, vibration, design=None):
         self.dahl_form = opts.friction == "hybrid"
         run_p, run_opts = p, opts
         if self.dahl_form:
@@ -152,70 +216,116 @@ class _LeanAssembly:
         self.deadband = p.friction.reversal_rate_deadband
         self.vibration = vibration
         sampled = is_sampled(ctrl)
-        plain = build_gree_diagram(run_p, options=run_opts,
-                                   controller=NO_CONTROLLER if sampled else ctrl)
         wanted = [n for n, _ in LOGGED if not (sampled and n == "readout")]
-        lc = loop_core(plain, wanted + ["relative_speed"])
-        b = DiagramBuilder()
+        self.sensor_substeps = (st.sensor_substeps if sampled and (
+            run_opts.rotor, run_opts.fidelity, run_opts.compensation)
+            == ("one_body", "full", "none") else 0)
+        sensor_block = None
+        if self.sensor_substeps:
+            plain, sensor_block = plant_without_sensor(run_p, run_opts)
+            wanted = [n for n in wanted if n != "accelerometer_voltage"] + ["sensed_tilt"]
+        else:
+            plain = build_gree_diagram(run_p, options=run_opts,
+                                       controller=NO_CONTROLLER if sampled else ctrl)
+        self.lc = lc = loop_core(plain, wanted + ["relative_speed"])
+        b = self.b = DiagramBuilder()
         core = b.AddNamedSystem("closed_loop", lc.core)
         n_nonlinear = lc.core.get_output_port().size() - lc.n
+        self.nonlinear_port = None
+        x_port = core.get_output_port()
         if n_nonlinear:
             parts = b.AddNamedSystem("core_outputs", Demultiplexer([lc.n, n_nonlinear]))
             b.Connect(core.get_output_port(), parts.get_input_port())
-            x_port, nonlinear_port = parts.get_output_port(0), parts.get_output_port(1)
-        else:
-            x_port, nonlinear_port = core.get_output_port(), None
+            x_port, self.nonlinear_port = parts.get_output_port(0), parts.get_output_port(1)
         eps = b.AddNamedSystem("elevation_source", elevation_source(elev)).get_output_port()
         vib = b.AddNamedSystem("vibration", ConstantVectorSource(np.zeros(2))
                                if vibration is None else vibration_source(vibration))
         vib = vib.get_output_port()
         sources = {"elevation": eps, "base_vibration": vib}
         if sampled:
-            ctrl = b.AddNamedSystem("controller", discrete_monolithic(ctrl))
+            ctrl = b.AddNamedSystem("controller", _compiled_controller(ctrl, design))
             sources["motor_voltage_command"] = ctrl.GetOutputPort("voltage_command")
-        ins = [sources[plain.get_input_port(i).get_name()]
-               for i in range(plain.num_input_ports())]
         in_mux = b.AddNamedSystem("inputs", Multiplexer(lc.input_sizes))
-        xu = b.AddNamedSystem("state_and_inputs", Multiplexer([lc.n] + lc.input_sizes))
-        b.Connect(x_port, xu.get_input_port(0))
-        for i, src in enumerate(ins):
+        self.xu = b.AddNamedSystem("state_and_inputs", Multiplexer([lc.n] + lc.input_sizes))
+        b.Connect(x_port, self.xu.get_input_port(0))
+        for i in range(plain.num_input_ports()):
+            src = sources[plain.get_input_port(i).get_name()]
             b.Connect(src, in_mux.get_input_port(i))
-            b.Connect(src, xu.get_input_port(i + 1))
+            b.Connect(src, self.xu.get_input_port(i + 1))
         b.Connect(in_mux.get_output_port(), core.get_input_port())
-        logged, self.rows, off = [], {}, 0
-        affine = [n for n in wanted + ["relative_speed"] if lc.rows[n][0] == "affine"]
+        logged = self._plant_outputs(wanted + ["relative_speed"])
+        if sampled:
+            logged += self._wire_controller(ctrl, sensor_block)
+        self._log(logged + [eps, vib], st.log_period)
+        self.diagram = b.Build()
+
+    def _plant_outputs(self, names) -> list:
+        """The logged plant outputs: the affine ones from one gain, the rest
+        from the core; records their rows."""
+        b, lc, logged = self.b, self.lc, []
+        self.rows, self.off = {}, 0
+        affine = [n for n in names if lc.rows[n][0] == "affine"]
         if affine:
             gain = b.AddNamedSystem("affine_outputs", lc.affine_rows(affine))
-            b.Connect(xu.get_output_port(), gain.get_input_port())
+            b.Connect(self.xu.get_output_port(), gain.get_input_port())
             logged.append(gain.get_output_port())
             for n in affine:
-                self.rows[n], off = off, off + 1
-        nonlinear = [n for n in wanted + ["relative_speed"] if lc.rows[n][0] == "core"]
-        if nonlinear:
-            logged.append(nonlinear_port)
-            for n in nonlinear:
-                self.rows[n] = off + lc.rows[n][1].start - lc.n
-            off += nonlinear_port.size()
-        if sampled:
-            measured = b.AddNamedSystem("measurements", lc.affine_rows(
-                ["accelerometer_voltage", "encoder_angle"]))
-            b.Connect(xu.get_output_port(), measured.get_input_port())
-            split = b.AddNamedSystem("measured", Demultiplexer([1, 1]))
-            b.Connect(measured.get_output_port(), split.get_input_port())
-            b.Connect(split.get_output_port(0), ctrl.GetInputPort("accelerometer_voltage"))
-            b.Connect(split.get_output_port(1), ctrl.GetInputPort("encoder_angle"))
-            logged.append(ctrl.GetOutputPort("readout"))
-            self.rows["readout"], off = off, off + 1
-        logged += [eps, vib]
+                self.rows[n], self.off = self.off, self.off + 1
+        if any(lc.rows[n][0] == "core" for n in names):
+            logged.append(self.nonlinear_port)
+            for n in names:
+                if lc.rows[n][0] == "core":
+                    self.rows[n] = self.off + lc.rows[n][1].start - lc.n
+            self.off += self.nonlinear_port.size()
+        return logged
+
+    def _signal(self, name, label):
+        """A port carrying the plant output ``name`` alone (affine: a gain
+        on state and inputs; else a row of the core's output)."""
+        b, lc = self.b, self.lc
+        which, rows = lc.rows[name]
+        if which == "core":
+            g = b.AddNamedSystem(label, MatrixGain(
+                np.eye(self.nonlinear_port.size())[[rows.start - lc.n]]))
+            b.Connect(self.nonlinear_port, g.get_input_port())
+        else:
+            g = b.AddNamedSystem(label, lc.affine_rows([name]))
+            b.Connect(self.xu.get_output_port(), g.get_input_port())
+        return g.get_output_port()
+
+    def _wire_controller(self, ctrl, sensor_block) -> list:
+        """The sampled controller's measurements (with ``sensor_block``, the
+        accelerometer sampled on its own) and its logged ports."""
+        b, logged = self.b, []
+        accel = None
+        if sensor_block is not None:
+            sensor = b.AddNamedSystem("accelerometer", sampled_sensor(
+                sensor_block, _period(ctrl) / self.sensor_substeps))
+            b.Connect(self._signal("sensed_tilt", "tilt"), sensor.get_input_port())
+            accel = sensor.get_output_port()
+            logged.append(accel)
+            self.rows["accelerometer_voltage"], self.off = self.off, self.off + 1
+        b.Connect(accel if accel is not None else
+                  self._signal("accelerometer_voltage", "measured_accelerometer"),
+                  ctrl.GetInputPort("accelerometer_voltage"))
+        b.Connect(self._signal("encoder_angle", "measured_encoder"),
+                  ctrl.GetInputPort("encoder_angle"))
+        logged.append(ctrl.GetOutputPort("readout"))
+        self.rows["readout"], self.off = self.off, self.off + 1
+        return logged
+
+    def _log(self, logged, period):
+        """One logger of ``logged`` stacked; the monitor's probes into it."""
+        b = self.b
+        off = self.off
         self.rows["eps"], self.rows["vibration_ax"], self.rows["vibration_ay"] = (
             off, off + 3, off + 4)
         mux = b.AddNamedSystem("logged", Multiplexer([s.size() for s in logged]))
         for i, src in enumerate(logged):
             b.Connect(src, mux.get_input_port(i))
         self.log = b.AddNamedSystem("log", VectorLogSink(mux.get_output_port().size(),
-                                                          st.log_period))
+                                                          period))
         b.Connect(mux.get_output_port(), self.log.get_input_port())
-        self.diagram = b.Build()
         self.gree = _Probes({n: (mux, mux.get_output_port(), self.rows[n]) for n in
                              ("elevation_error", "motor_current", "motor_voltage")})
 
@@ -230,6 +340,44 @@ class _LeanAssembly:
         return _result(sim, failure, wall, p, opts, elev, st, label, log.sample_times(),
                        data[r["eps"]], signals, reversals, self.vibration,
                        self.dahl_form, "lean")
+
+
+def _compiled_controller(ctrl, design):
+    """A sampled controller in C++: a sampled LQG realized with its friction
+    observer compiled alone (the estimator is a dense ``LinearSystem``
+    already), any other one compiled whole."""
+    if isinstance(design, SampledLqg):
+        return sampled_lqg_system(design, observer_form=discrete_monolithic)
+    return discrete_monolithic(ctrl)
+
+
+def _period(system) -> float:
+    return system.GetUniquePeriodicDiscreteUpdateAttribute().period_sec()
+
+
+def sampled_sensor(block, h: float):
+    """The linear sensor ``block`` (the second-order accelerometer: input
+    ``tilt``, output ``voltage``) as a discrete ``LinearSystem`` of period
+    ``h`` that is exact where the tilt is linear over each period (a
+    first-order hold, :func:`gree_drake.analysis.sampled.foh`): its state is
+    the sensor's at the last sample and the tilt there, and its output the
+    sensor's voltage now, from them and the tilt now. Exact at the samples
+    (where the sampled controller and the logger read it) after the first,
+    and at the first when the tilt starts at zero; between samples it is
+    the voltage one period after the last sample. Derived from the block's
+    own Jacobians (:func:`gree_drake.diagram.compile.linear_model`), which
+    must describe it exactly (:func:`~gree_drake.diagram.compile.is_linear`)."""
+    model = linear_model(block)
+    if not is_linear(block, model):
+        raise ValueError("the sensor is not linear: it cannot be sampled exactly")
+    A, B, C, D = model
+    Phi, G0, G1 = foh(A, B, h)
+    n = A.shape[0]
+    Cv, Dv = C[:1], D[:1]                                 # the voltage (first output)
+    Ad = np.block([[Phi, G0], [np.zeros((1, n)), np.zeros((1, 1))]])
+    Bd = np.vstack([G1, np.ones((1, 1))])
+    return LinearSystem(Ad, Bd, np.hstack([Cv @ Phi, Cv @ G0]), Cv @ G1 + Dv,
+                        time_period=h)
 
 
 class _Probes:
@@ -307,8 +455,16 @@ class _Assembly:
 
 def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, reversals,
             vibration, dahl_form, realization) -> SimulationResult:
-    """The run's result: its logged signals and summary."""
+    """The run's result: its logged signals and summary (the log up to its
+    first non-finite row: a run that diverged between two checks of the
+    monitor keeps what it computed before)."""
     ctx = sim.get_context()
+    finite = np.all(np.isfinite(np.vstack([eps] + list(signals.values()))), axis=0)
+    dropped = int(len(finite) - np.argmin(finite)) if not np.all(finite) else 0
+    if dropped:
+        keep = len(finite) - dropped
+        t, eps = t[:keep], eps[:keep]
+        signals = {k: v[:keep] for k, v in signals.items()}
     integ = sim.get_integrator()
     err = signals["elevation_error"]
     summary = {
@@ -323,12 +479,14 @@ def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, rever
         "controller": label,
         "elevation": asdict(elev),
         "integrator": st.integrator,
+        "error_controlled": st.error_controlled,
         "accuracy": st.accuracy if st.error_controlled else None,
+        "sensor_substeps": st.sensor_substeps or None,
         "event_accuracy": st.event_accuracy,
         "max_step_s": st.max_step,
         "duration_s": st.duration,
-        "peak_error_mdeg": _peak(err) * RAD_TO_MDEG,
-        "rms_error_mdeg": _rms(err) * RAD_TO_MDEG,
+        "peak_error_mdeg": _mdeg(_peak(err)),
+        "rms_error_mdeg": _mdeg(_rms(err)),
         # what the GREE reports less the true elevation at the same instant
         "readout_error_peak_mdeg": _mdeg(_peak(signals["readout"] - eps)),
         "readout_error_rms_mdeg": _mdeg(_rms(signals["readout"] - eps)),
@@ -339,6 +497,7 @@ def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, rever
             "rms_m_s2": [_rms(signals["vibration_ax"]), _rms(signals["vibration_ay"])],
             "rms_of": "the applied vibration, over the logged run"},
         "friction_reversals": reversals,
+        "non_finite_log_rows_dropped": dropped,
         "integrator_steps": int(integ.get_num_steps_taken()),
         "derivative_evaluations": int(integ.get_num_derivative_evaluations()),
         "wall_time_s": wall,
@@ -363,6 +522,8 @@ def _simulator(diagram, st: SimulationSettings) -> Simulator:
     ResetIntegratorFromFlags(sim, st.integrator, st.max_step)
     if st.error_controlled:
         sim.get_mutable_integrator().set_target_accuracy(st.accuracy)
+    elif st.fixed_step and st.integrator not in FIXED_STEP_SCHEMES:
+        sim.get_mutable_integrator().set_fixed_step_mode(True)     # at max_step
     # The witness isolation of friction reversals needs the context's accuracy
     # under an error-controlled integrator; it sets the isolation window only.
     # The default context is the start: at rest with theta1 = 0, the rotor
@@ -420,6 +581,9 @@ class Monitor:
         integrator's steps so far (for the chatter's step rate). Returns the
         failure, or None."""
         self.calls = steps
+        if time.monotonic() - self.wall0 > self.st.max_wall_seconds:
+            return (f"wall-clock budget of {self.st.max_wall_seconds:g} s exceeded at "
+                    f"t = {root_context.get_time():.6g} s")
         return self._finite(root_context) or self._bounds(root_context)
 
     def _finite(self, root_context):
@@ -427,7 +591,8 @@ class Monitor:
         if self.progress is not None:
             self.progress.update(t)
         x = root_context.get_continuous_state_vector().CopyToVector()
-        if not math.isfinite(x @ x):           # NaN, inf, or past 1e154: diverged
+        peak = float(np.max(np.abs(x), initial=0.0))   # (no BLAS call: its threads spin)
+        if not peak < 1e154:                   # NaN, inf, or past 1e154: diverged
             return f"non-finite state at t = {t:.6g} s"
         return None
 

@@ -183,7 +183,11 @@ def _paper() -> Scenario:
         model=ModelOptions(fidelity="reduced", sensor="ideal", friction="hybrid"),
         controller=ControllerConfig("pid"),
         track=TrackConfig(kind="constant", elevation_deg=45.0, jitter_amplitude=0.01,
-                          jitter_hz=20.0))
+                          jitter_hz=20.0),
+        # the cheapest setting within 1e-3 mdeg of a tight reference
+        # (benchmarks/accuracy.py); the loop's 3.1e3 rad/s pole holds it there
+        settings=SimulationSettings(integrator="runge_kutta3", fixed_step=True,
+                                    max_step=5e-4))
 
 
 def _physical() -> Scenario:
@@ -203,6 +207,8 @@ def _physical() -> Scenario:
         "chatters, and the run stops after one saturation window, saying so",
     ]
     s.params.motor.voltage_limit = 48.0
+    # error-controlled: the chattering drive shows as the steps it forces
+    s.settings = SimulationSettings()
     s.model = ModelOptions(fidelity="full", sensor="physical", friction="hybrid",
                            compensation="lever_arm")
     s.controller = ControllerConfig("lead_pid")
@@ -243,12 +249,21 @@ def _realistic() -> Scenario:
                           jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
                           fade_in_time=0.2)
     s.settings.duration = 1.0
-    s.settings.accuracy = 1e-4
     s.settings.max_wall_seconds = 300.0
+    # the cheapest setting within 1 % of a tight reference (benchmarks/accuracy.py):
+    # the accelerometer sampled exactly at the controller's rate, which takes its
+    # 2 kHz double pole out of the integration, and one step a sample
+    s.settings.integrator, s.settings.max_step, s.settings.sensor_substeps = (
+        "runge_kutta2", 5e-4, 1)
+    s.settings.fixed_step = False
     s.assumptions.append("jitter and vibration faded in over the first 0.2 s")
-    s.assumptions.append("integrator accuracy 1e-4 (the default 1e-7 runs at 0.003x real "
-                         "time here; the paper scenario's error moves 4e-3 mdeg at 1e-4)")
+    s.assumptions.append("one runge_kutta2 step a 2 kHz controller sample, the accelerometer "
+                         "sampled exactly (a first-order hold of its tilt); rms and peak "
+                         "errors within 1 % of a tight reference (benchmarks/accuracy.py)")
     s.settings.error_bound = 1.0
+    # a fixed-step run cannot chatter into ever shorter steps; the window only
+    # spaces the monitor's checks (half a window apart)
+    s.settings.saturation_window = 0.04
     return s
 
 

@@ -62,7 +62,15 @@ class SimulationSettings:
     ``monitor_period`` simulated s (halved saturation windows, with a drive
     limit), so no Python runs on the per-step path; ``"step"`` checks at every
     integrator step (finiteness every step, the rest every
-    :data:`~gree_drake.simulation.run.MONITOR_STRIDE`).
+    :data:`~gree_drake.simulation.run.MONITOR_STRIDE`); ``sensor_substeps``:
+    with a sampled controller, the one-body rotor at full fidelity and no
+    compensation, realize the accelerometer as a discrete system exact for a
+    tilt linear over each of this many sub-periods of the controller's
+    sample (:func:`gree_drake.simulation.run.sampled_sensor`), which takes
+    its 2 kHz double pole out of the integrated state (0, the default: the
+    accelerometer integrated with the rest); ``fixed_step``: run an
+    error-controlled scheme (``runge_kutta3``, ...) at ``max_step`` without
+    error control (the schemes of :data:`FIXED_STEP_SCHEMES` always are).
     """
 
     duration: float = 3.0
@@ -79,7 +87,9 @@ class SimulationSettings:
     max_log_bytes: float = 8e9
     fast_path: bool = True
     monitor: str = "periodic"
-    monitor_period: float = 5e-3
+    monitor_period: float = 0.01
+    sensor_substeps: int = 0
+    fixed_step: bool = False
 
     def validate(self) -> None:
         from pydrake.systems.analysis import GetIntegrationSchemes
@@ -93,6 +103,13 @@ class SimulationSettings:
         check_value("settings.saturation_step_rate", self.saturation_step_rate,
                     POSITIVE_OR_INF)
         check_value("settings.monitor_period", self.monitor_period, POSITIVE)
+        if not isinstance(self.fixed_step, bool):
+            raise ValueError(f"settings.fixed_step: must be true or false (got "
+                             f"{self.fixed_step!r})")
+        if (isinstance(self.sensor_substeps, bool) or not isinstance(self.sensor_substeps, int)
+                or not 0 <= self.sensor_substeps <= 64):
+            raise ValueError("settings.sensor_substeps: must be an integer from 0 to 64 "
+                             f"(got {self.sensor_substeps!r})")
         if self.monitor not in MONITORS:
             raise ValueError(f"settings.monitor: unknown {self.monitor!r} "
                              f"(one of {', '.join(MONITORS)})")
@@ -121,7 +138,7 @@ class SimulationSettings:
 
     @property
     def error_controlled(self) -> bool:
-        return self.integrator not in FIXED_STEP_SCHEMES
+        return self.integrator not in FIXED_STEP_SCHEMES and not self.fixed_step
 
 
 @dataclass
