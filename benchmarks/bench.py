@@ -43,10 +43,12 @@ from gree_drake.simulation.vibration import vibration_trajectory  # noqa: E402
 
 
 def paper_dahl(duration):
+    """The ``paper`` scenario with Dahl friction, error-controlled (steps up to 1 ms)."""
     sc = scenario("paper")
     sc.model.friction = "dahl"
     sc.settings.duration = duration
     sc.settings.max_wall_seconds = 3600.0
+    sc.settings.fixed_step, sc.settings.max_step = False, 1e-3
     return sc
 
 
@@ -140,7 +142,7 @@ def run_scipy_hybrid(sc, method, rtol, atol, t_eval):
         te = t_eval[(t_eval >= t) & (t_eval <= T)]
         sol = solve_ivp(lambda tt, xx: rhs(tt, xx, mem), (t, T), x, method=method,
                         rtol=rtol, atol=atol, t_eval=te, events=event,
-                        max_step=sc.settings.max_step)
+                        max_step=PEER_MAX_STEP)
         nfev += sol.nfev
         keep = sol.t < sol.t_events[0][0] if sol.status == 1 else np.ones(len(sol.t), bool)
         ts.append(sol.t[keep])
@@ -157,6 +159,10 @@ def run_scipy_hybrid(sc, method, rtol, atol, t_eval):
     return {"wall_s": wall, "simulated_s": T, "derivative_evaluations": int(nfev),
             "steps": None, "status": "ok", "friction_reversals": int(reversals),
             "t": np.concatenate(ts), "error": np.concatenate(ys)}
+
+
+#: The flat peers' largest step (s): that of the error-controlled runs they race.
+PEER_MAX_STEP = 1e-3
 
 
 def run_ours(sc, fast=True):
@@ -182,7 +188,7 @@ def run_scipy(sc, method, rtol, atol, t_eval):
     rhs, _ = flat_model(sc)
     t0 = time.perf_counter()
     sol = solve_ivp(rhs, (0.0, sc.settings.duration), np.zeros(4), method=method,
-                    rtol=rtol, atol=atol, t_eval=t_eval, max_step=sc.settings.max_step)
+                    rtol=rtol, atol=atol, t_eval=t_eval, max_step=PEER_MAX_STEP)
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "simulated_s": sc.settings.duration,
             "derivative_evaluations": int(sol.nfev), "steps": None,
@@ -197,7 +203,7 @@ def run_control(sc, rtol, atol, t_eval):
     t0 = time.perf_counter()
     resp = ct.input_output_response(sys_, t_eval, 0, np.zeros(4), solve_ivp_method="LSODA",
                                     solve_ivp_kwargs={"rtol": rtol, "atol": atol,
-                                                      "max_step": sc.settings.max_step})
+                                                      "max_step": PEER_MAX_STEP})
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "simulated_s": sc.settings.duration,
             "derivative_evaluations": None, "steps": None, "status": "ok",
@@ -296,11 +302,14 @@ def matched_rows(cands, ref) -> dict:
     return rows
 
 
-def paper_hybrid(duration):
-    """The ``paper`` scenario as built (hybrid friction)."""
+def paper_hybrid(duration, default_settings=False):
+    """The ``paper`` scenario as built (hybrid friction); error-controlled
+    (``runge_kutta3``, steps up to 1 ms) unless ``default_settings``."""
     sc = scenario("paper")
     sc.settings.duration = duration
     sc.settings.max_wall_seconds = 3600.0
+    if not default_settings:
+        sc.settings.fixed_step, sc.settings.max_step = False, 1e-3
     return sc
 
 
@@ -310,18 +319,26 @@ def hybrid_rows(T, t_eval) -> dict:
     loop beside the Python reversal memory) against the flat model under
     ``solve_ivp`` with a terminal event at each reversal and a restart,
     against a tight plain-path reference (runge_kutta3 at 1e-10)."""
-    def ours_at(integrator, accuracy):
-        sc = paper_hybrid(T)
-        sc.settings.integrator, sc.settings.accuracy = integrator, accuracy
+    def ours_at(integrator, accuracy, fixed_step=None):
+        sc = paper_hybrid(T, default_settings=integrator is None)
+        if integrator is not None:          # None: the scenario's default settings
+            sc.settings.integrator = integrator
+            sc.settings.fixed_step = accuracy is None
+            if accuracy is not None:
+                sc.settings.accuracy, sc.settings.max_step = accuracy, 1e-3
+            else:
+                sc.settings.max_step = fixed_step
         return run_ours(sc, True)
 
     ref_sc = paper_hybrid(T)
     ref_sc.settings.accuracy = 1e-10
     ref = run_ours(ref_sc, False)
     cands = {"hybrid: ours, fast path (paper as built)": [
+        ("default: runge_kutta3 fixed 5e-4 s", lambda: ours_at(None, None))] + [
+        (f"{i} fixed {h:g} s", lambda i=i, h=h: ours_at(i, None, h))
+        for i, h in (("runge_kutta2", 5e-4), ("runge_kutta3", 2.5e-4), ("runge_kutta5", 1e-3))] + [
         (f"{i} {a:g}", lambda i=i, a=a: ours_at(i, a))
-        for i, a in (("runge_kutta3", 1e-7), ("runge_kutta3", 1e-6), ("runge_kutta3", 1e-5),
-                     ("bogacki_shampine3", 3e-5), ("radau3", 1e-5))]}
+        for i, a in (("runge_kutta3", 1e-5), ("bogacki_shampine3", 3e-5))]}
     try:
         import scipy  # noqa: F401
     except ImportError:

@@ -4,8 +4,8 @@ Issue 12's figures, measured in this one process and written to
 ``benchmarks/hybrid.json``:
 
 - ``paper`` as built, ``--duration`` (default 10) simulated seconds, the fast
-  path (the compiled loop beside the Python reversal memory) at the default
-  settings and at ``accuracy`` 1e-5, and the plain Python blocks;
+  path (the loop in C++, the hybrid friction as its continuous form) at the
+  default settings and at ``runge_kutta3`` 1e-5, and the plain Python blocks;
 - the hybrid case at matched accuracy (``--matched-duration``, default 2 s):
   ours against the same equations flat in numpy under ``solve_ivp`` with a
   terminal event at each reversal and a restart (:func:`bench.run_scipy_hybrid`),
@@ -16,8 +16,8 @@ Issue 12's figures, measured in this one process and written to
 python-control has no events, so it has no hybrid row.
 
 The physical limit (``--limit-only`` measures just this and adds it to the
-JSON): one evaluation of the compiled loop's right-hand side (the monolithic
-``SymbolicVectorSystem``'s derivatives at random states), times the
+JSON): one evaluation of the compiled loop's right-hand side (the fast path's
+core ``SymbolicVectorSystem``'s derivatives at random states), times the
 derivative evaluations the paper run needed, against that run's wall time.
 """
 from __future__ import annotations
@@ -47,17 +47,19 @@ def _row(name, v):
 
 def rhs_limit(run_row: dict, n: int = 3000) -> dict:
     """The compiled right-hand side's cost and what the run's evaluations
-    would take at that cost alone."""
+    would take at that cost alone: the fast path's core
+    (:func:`gree_drake.diagram.compile.loop_core` of the paper scenario's loop
+    in its continuous form) evaluated at random states, inputs fixed."""
     import time
     from gree_drake.diagram.build import build_gree_diagram
+    from gree_drake.diagram.compile import loop_core
     sc = bench.paper_hybrid(1.0)
     p = sc.params.copy()
-    d = build_gree_diagram(p, sc.controller.design(p), sc.model, fast="monolithic")
-    core = d.GetSubsystemByName("gree_continuous")
+    p.friction.material_factor = 1.0
+    d = build_gree_diagram(p, sc.controller.design(p), sc.model.with_changes(friction="dahl"))
+    core = loop_core(d, ["elevation_error"]).core
     ctx = core.CreateDefaultContext()
-    for i in range(core.num_input_ports()):
-        port = core.get_input_port(i)
-        port.FixValue(ctx, np.full(port.size(), 0.1))
+    core.get_input_port().FixValue(ctx, np.full(core.get_input_port().size(), 0.1))
     xs = 1e-3 * np.random.default_rng(0).standard_normal((n, ctx.num_continuous_states()))
     best = float("inf")
     for _ in range(3):
@@ -89,11 +91,12 @@ def main(argv=None) -> int:
         return 0
     rows = []
     for label, fast, acc in (("paper as built, fast path (default settings)", True, None),
-                             ("paper as built, fast path, accuracy 1e-5", True, 1e-5),
+                             ("paper as built, fast path, runge_kutta3 1e-5", True, 1e-5),
                              ("paper as built, plain path (default settings)", False, None)):
         sc = bench.paper_hybrid(a.duration)
         if acc:
-            sc.settings.accuracy = acc
+            sc.settings.fixed_step, sc.settings.accuracy, sc.settings.max_step = (
+                False, acc, 1e-3)
         rows.append(_row(label, bench.run_ours(sc, fast)))
     T = a.matched_duration
     t_eval = np.arange(0.0, T + 1e-12, 1e-3)

@@ -55,6 +55,7 @@ def test_a_wall_budget_stop_says_so_and_how_far_it_got():
     from gree_drake.simulation.scenarios import run_scenario, scenario
     from gree_drake.simulation.settings import SimulationDivergedError
     sc = scenario("realistic")
+    sc.settings.duration = 600.0            # far more than half a second of work
     sc.settings.max_wall_seconds = 0.5
     with pytest.raises(SimulationDivergedError) as e:
         run_scenario(sc)
