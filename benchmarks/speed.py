@@ -1,10 +1,11 @@
 """Real-time factors of the built-in scenarios on the fast path: ``python benchmarks/speed.py``.
 
 Each row: a scenario run through :func:`gree_drake.simulation.scenarios.run_scenario`
-for ``--duration`` simulated seconds (default 10), at its default settings and
-at the cheapest setting that ``benchmarks/accuracy.py`` found within its
-accuracy criterion; writes ``benchmarks/speed.json``. Wall times are of this
-machine and this run; the ratios carry over.
+for ``--duration`` simulated seconds (default 10), start-up included, the best
+of ``--repeats`` runs (a shared machine's runs vary by tens of per cent), at
+its default settings and at others for comparison; writes
+``benchmarks/speed.json``. Wall times are of this machine and this run; the
+ratios carry over.
 """
 from __future__ import annotations
 
@@ -20,30 +21,36 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 #: (scenario, label, settings changes).
 ROWS = [
-    ("paper", "default settings", {}),
-    ("paper", "runge_kutta2 fixed 2.5e-4 s", dict(integrator="runge_kutta2", max_step=2.5e-4)),
-    ("realistic", "default settings", {}),
-    ("realistic", "runge_kutta2 fixed 1.25e-4 s",
-     dict(integrator="runge_kutta2", max_step=1.25e-4)),
+    ("paper", "default (runge_kutta3 fixed 5e-4 s)", {}),
+    ("paper", "runge_kutta3 1e-7 (error-controlled)",
+     dict(integrator="runge_kutta3", fixed_step=False, accuracy=1e-7, max_step=1e-3)),
+    ("realistic", "default (runge_kutta2 fixed 5e-4 s, sensor sampled)", {}),
+    ("realistic", "runge_kutta2 fixed 1.25e-4 s, sensor integrated",
+     dict(integrator="runge_kutta2", max_step=1.25e-4, sensor_substeps=0)),
+    ("realistic", "runge_kutta3 1e-4 (error-controlled, sensor integrated)",
+     dict(integrator="runge_kutta3", accuracy=1e-4, max_step=1e-3, sensor_substeps=0)),
 ]
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", default=os.path.join(HERE, "speed.json"))
     a = ap.parse_args(argv)
     rows = []
     for name, label, changes in ROWS:
-        sc = scenario(name)
-        sc.settings.duration = a.duration
-        sc.settings.max_wall_seconds = 3600.0
-        for k, v in changes.items():
-            setattr(sc.settings, k, v)
-        sc.validate()
-        t0 = time.perf_counter()
-        r = run_scenario(sc)
-        wall = time.perf_counter() - t0
+        wall = float("inf")
+        for _ in range(a.repeats if "1e-4" not in label else 1):   # the best of the repeats
+            sc = scenario(name)
+            sc.settings.duration = a.duration
+            sc.settings.max_wall_seconds = 3600.0
+            for k, v in changes.items():
+                setattr(sc.settings, k, v)
+            sc.validate()
+            t0 = time.perf_counter()
+            r = run_scenario(sc)
+            wall = min(wall, time.perf_counter() - t0)
         s = r.summary
         row = {"scenario": name, "setting": label, "simulated_s": s["simulated_s"],
                "wall_s": wall, "real_time_factor": s["simulated_s"] / wall,
