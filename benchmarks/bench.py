@@ -176,6 +176,7 @@ def run_ours(sc, fast=True):
     wall = time.perf_counter() - t0
     s = r.summary
     return {"wall_s": wall, "simulated_s": float(r.t[-1]),
+            "simulation_wall_s": s.get("wall_time_s"),        # without building the diagram
             "derivative_evaluations": s.get("derivative_evaluations"),
             "steps": s.get("integrator_steps"), "status": status,
             "friction_reversals": s.get("friction_reversals"),
@@ -277,15 +278,20 @@ def candidates(T, t_eval) -> dict:
     return out
 
 
-def matched_rows(cands, ref) -> dict:
+def matched_rows(cands, ref, repeats: int = 1) -> dict:
     """Each tool at the fastest of its tolerances whose error history stays
     within 1e-3 mdeg of the reference ("matched accuracy"); a tool that never
-    matches has no row."""
+    matches has no row. Each setting's wall time is the best of ``repeats``
+    runs (a shared machine's runs vary by tens of per cent)."""
     rows = {}
     for case, tries in cands.items():
         best, tried = None, []
         for label, fn in tries:
             v = fn()
+            for _ in range(repeats - 1):
+                again = fn()
+                if again["wall_s"] < v["wall_s"]:
+                    v = again
             v["setting"] = label
             if ref is not None:
                 v["max_error_vs_reference_mdeg"] = _err_vs(ref["t"], ref["error"], v["t"],
@@ -348,7 +354,7 @@ def hybrid_rows(T, t_eval) -> dict:
             (f"rtol {r:g}", lambda m=method, r=r: run_scipy_hybrid(paper_hybrid(T), m, r,
                                                                   r * 1e-4, t_eval))
             for r in (1e-3, 1e-4, 1e-5, 1e-6)]
-    rows = matched_rows(cands, ref)
+    rows = matched_rows(cands, ref, repeats=3)
     for row in rows.values():
         row["reference_reversals"] = ref["friction_reversals"]
     return rows

@@ -93,15 +93,15 @@ def main(argv=None) -> int:
     for label, fast, acc in (("paper as built, fast path (default settings)", True, None),
                              ("paper as built, fast path, runge_kutta3 1e-5", True, 1e-5),
                              ("paper as built, plain path (default settings)", False, None)):
-        sc = bench.paper_hybrid(a.duration)
+        sc = bench.paper_hybrid(a.duration, default_settings=acc is None)
         if acc:
             sc.settings.fixed_step, sc.settings.accuracy, sc.settings.max_step = (
                 False, acc, 1e-3)
         rows.append(_row(label, bench.run_ours(sc, fast)))
-    T = a.matched_duration
-    t_eval = np.arange(0.0, T + 1e-12, 1e-3)
-    for name, v in bench.hybrid_rows(T, t_eval).items():
-        rows.append(_row(name, v))
+    for T in (a.matched_duration, a.duration):     # the hybrid case over 2 s and 10 s
+        t_eval = np.arange(0.0, T + 1e-12, 1e-3)
+        for name, v in bench.hybrid_rows(T, t_eval).items():
+            rows.append(_row(f"{name}, {T:g} s", v))
     for name, duration, wall in (("realistic", 1.0, 60.0), ("physical", 0.5, 60.0)):
         sc = bench.scenario(name)
         sc.settings.duration, sc.settings.max_wall_seconds = duration, wall

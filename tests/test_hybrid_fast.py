@@ -39,16 +39,22 @@ def test_compiled_hybrid_matches_the_python_rotor(opts, controller, duration):
     elev = ElevationInput(eps0=0.7, jitter_amplitude=2e-5, jitter_hz=40.0)
     runs = {}
     for fast in (False, True):
-        st = SimulationSettings(duration=duration, accuracy=1e-8, fast_path=fast)
+        st = SimulationSettings(duration=duration, accuracy=1e-9, fast_path=fast)
         runs[fast] = simulate(_params(opts), controller,
                               ModelOptions(friction="hybrid", **opts), elev, st)
     plain, fast = runs[False], runs[True]
     assert plain.summary["friction_reversals"] >= 3       # the memory is exercised
     assert fast.summary["friction_reversals"] == plain.summary["friction_reversals"]
+    assert plain.summary["friction_form"] == "hybrid"
+    assert fast.summary["friction_form"].startswith("dahl (i = 1)")   # says what ran
+    assert fast.summary["realization"] == "lean"
     assert np.array_equal(fast.t, plain.t)
     for port in ("elevation_error", "encoder_angle"):
         gap = np.max(np.abs(fast.signals[port] - plain.signals[port]))
         assert gap < 1e-9, (port, gap)
+    torque_gap = np.max(np.abs(fast.signals["friction_torque"]
+                               - plain.signals["friction_torque"]))
+    assert torque_gap < 1e-6 * GreeParams().friction.Tc, torque_gap
 
 
 @pytest.mark.parametrize("fast", [True, "monolithic"])

@@ -87,7 +87,7 @@ class SimulationSettings:
     max_log_bytes: float = 8e9
     fast_path: bool = True
     monitor: str = "periodic"
-    monitor_period: float = 0.01
+    monitor_period: float = 0.02
     sensor_substeps: int = 0
     fixed_step: bool = False
 
