@@ -17,11 +17,11 @@ from gree_drake.simulation.settings import SimulationSettings
 
 #: (model options, controller, duration s): every rotor and sensor option.
 CASES = [
-    (dict(fidelity="reduced"), "pid", 0.3),
-    (dict(fidelity="full"), "lead_pid", 0.1),
-    (dict(fidelity="full", back_emf="absolute"), "lead_pid", 0.1),
-    (dict(fidelity="full", sensor="physical", compensation="lever_arm"), "lead_pid", 0.04),
-    (dict(fidelity="full", sensor="physical", rotor="two_body"), "pid", 0.04),
+    (dict(fidelity="reduced"), "pid", 0.15),
+    (dict(fidelity="full"), "lead_pid", 0.05),
+    (dict(fidelity="full", back_emf="absolute"), "lead_pid", 0.05),
+    (dict(fidelity="full", sensor="physical", compensation="lever_arm"), "lead_pid", 0.021),
+    (dict(fidelity="full", sensor="physical", rotor="two_body"), "pid", 0.021),
 ]
 
 
@@ -36,7 +36,8 @@ def _params(opts):
 @pytest.mark.parametrize("opts, controller, duration", CASES,
                          ids=[f"{c[1]}-" + "-".join(c[0].values()) for c in CASES])
 def test_compiled_hybrid_matches_the_python_rotor(opts, controller, duration):
-    elev = ElevationInput(eps0=0.7, jitter_amplitude=2e-5, jitter_hz=40.0)
+    # reversals every 6.25 ms: three or more in every case's run
+    elev = ElevationInput(eps0=0.7, jitter_amplitude=2e-5, jitter_hz=80.0)
     runs = {}
     for fast in (False, True):
         st = SimulationSettings(duration=duration, accuracy=1e-9, fast_path=fast)
