@@ -7,7 +7,7 @@ Quick start::
     gains = design_pid(p, f_hz=(0.01, 500.0, 500.0))   # Eq. 12
     diagram = build_gree_diagram(p, gains, ModelOptions(fidelity="full"))
 
-The package is laid out by layer (README, "Layout"): ``blocks`` (Fig. 7's
+The package is laid out by layer (docs/layout.md): ``blocks`` (Fig. 7's
 boxes), ``controllers``, ``diagram``, ``analysis``, ``simulation``,
 ``errors``, ``plots``, ``examples``; each imports only those before it.
 """

@@ -2,7 +2,7 @@
 
 Prints, in Markdown, the report's design and the full-model design side by
 side on every fidelity, the lever-arm study and the mounting-offset study.
-The README's design summary is this output (``tests/test_design_report.py``
+The design summary of docs/findings.md (and the LQG block of docs/lqg.md) is this output (``tests/test_design_report.py``
 checks that they agree); ``--plots DIR`` also writes the figures.
 """
 from __future__ import annotations
@@ -308,7 +308,7 @@ def _largest(factors, n: int = 3) -> str:
 
 
 def lqg_markdown() -> str:
-    """The sampled LQG's design block of the README (generated)."""
+    """The sampled LQG's design block of docs/lqg.md (generated)."""
     from .analysis import sampled
     from .errors.budget import noise_term
     from .simulation.vibration import SyntheticVibration

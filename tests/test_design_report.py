@@ -1,4 +1,4 @@
-"""The design summary: the README's copy is the generator's output; figures; studies."""
+"""The design summary: the docs' copies are the generator's output; figures; studies."""
 import math
 import os
 
@@ -12,17 +12,17 @@ from gree_drake.analysis import sampled, studies
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-@pytest.mark.parametrize("begin, end, generate", [
-    (design_report.BEGIN, design_report.END, design_report.summary_markdown),
-    (design_report.LQG_BEGIN, design_report.LQG_END, design_report.lqg_markdown),
+@pytest.mark.parametrize("page, begin, end, generate", [
+    ("findings.md", design_report.BEGIN, design_report.END, design_report.summary_markdown),
+    ("lqg.md", design_report.LQG_BEGIN, design_report.LQG_END, design_report.lqg_markdown),
 ], ids=["design summary", "sampled LQG"])
-def test_readme_blocks_are_the_generated_ones(begin, end, generate):
-    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+def test_readme_blocks_are_the_generated_ones(page, begin, end, generate):
+    with open(os.path.join(ROOT, "docs", page), encoding="utf-8") as f:
         readme = f.read()
     start = readme.index(begin)
     stop = readme.index(end) + len(end)
     assert readme[start:stop] == generate(), (
-        "a README block is stale: paste `python -m gree_drake.design_report`")
+        f"a block of docs/{page} is stale: paste `python -m gree_drake.design_report`")
 
 
 def test_mounting_offset_floor_is_l0_w2_over_g():

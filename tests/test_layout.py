@@ -1,7 +1,7 @@
 """The package's house rules, read from its source with ``ast`` (issue 11).
 
 - Layers: each module imports only modules of its own layer or below
-  (README, "Layout"); imports inside functions count too.
+  (docs/layout.md); imports inside functions count too.
 - No import cycles between the package's modules.
 - No function over 80 lines of code, docstrings, comments and nested
   definitions aside.

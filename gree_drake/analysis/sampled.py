@@ -52,7 +52,7 @@ REPORT_NOISE_DENSITY = math.radians(0.32e-3) / math.sqrt(250.0)
 @dataclass
 class LqgWeights:
     """The design's knobs and noise models (SI); the defaults are the design
-    point (README, "A GREE that could be built").
+    point (docs/lqg.md).
 
     ``sample_hz``: the controller's rate. ``rho`` (rad^2/V^2): the regulator's
     cost of drive voltage against ``theta1``. ``torque_noise`` (N^2 m^2/s):
@@ -74,7 +74,7 @@ class LqgWeights:
     regimes. Without it the spring is the model, and a sliding bearing
     (a slewing or tracking antenna) is a growing torque error for ``d``.
 
-    Why these defaults (README, "A GREE that could be built"): the
+    Why these defaults (docs/lqg.md): the
     accelerometer reads ``theta1 + L theta1''/g`` and the encoder ``eps -
     theta1``, so near the sensor's blind frequency ``sqrt(g/L)`` (4.1 Hz at
     15 mm) a rotor motion that ``d`` could explain and an elevation motion
