@@ -1,20 +1,24 @@
-"""Every figure of the package (matplotlib, headless Agg backend): the design
+"""Every figure of the package (matplotlib ``Figure`` objects, no pyplot: no backend is
+chosen, none is needed to save them): the design
 studies, a run's response (Fig. 13 style), the noise spectrum and the drift."""
 from __future__ import annotations
 
 import math
 import os
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .analysis import studies
+from .errors import budget, drift as dr, sensor_noise as sn
+from .simulation import scenarios
+from .units import RAD_TO_MDEG
 
-from .analysis import studies  # noqa: E402
-from .errors import budget, drift as dr, sensor_noise as sn  # noqa: E402
-from .simulation import scenarios  # noqa: E402
-from .units import RAD_TO_MDEG  # noqa: E402
+
+def _subplots(*args, figsize, **kw):
+    """``(Figure, axes)``: pyplot's ``subplots`` without pyplot (no backend, no global figure list)."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kw)
 
 
 def _db(h):
@@ -30,7 +34,7 @@ def fig11(path: str, data: dict | None = None) -> str:
     """
     d = studies.fig11_data() if data is None else data
     f = d["f_hz"]
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    fig, (ax1, ax2) = _subplots(2, 1, sharex=True, figsize=(8, 7))
     for key, label, style in (
             ("report_reduced", "report PID, reduced model (the report's Fig. 11)", "-"),
             ("report_full", "report PID, full model (unstable)", ":"),
@@ -51,7 +55,7 @@ def fig11(path: str, data: dict | None = None) -> str:
 def lever_arm(path: str, data: dict | None = None) -> str:
     """Worst error over 0.01-100 Hz against the accelerometer's lever arm."""
     d = studies.lever_arm_sweep(np.logspace(-6, -1, 21)) if data is None else data
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = _subplots(figsize=(8, 4.5))
     L = d["lever_arm_m"]
     ax.semilogx(L, d["none"], "o-", label="physical sensor")
     ax.semilogx(L, d["lever_arm"], "s--", label="with lever-arm compensation")
@@ -68,7 +72,7 @@ def mounting_offset(path: str, data: dict | None = None) -> str:
         data = studies.mounting_offset_floor([0.0, 0.01, 0.1, 1.0],
                                              studies.log_grid(0.01, 100.0, 300))
     d = data
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = _subplots(figsize=(8, 4.5))
     for k, l0 in enumerate(d["l0_m"]):
         line, = ax.semilogx(d["f_hz"], d["response_db"][k], label=f"l0 = {l0:g} m")
         if l0 > 0:
@@ -90,7 +94,7 @@ def noise_spectrum(path: str, tilt=None, fs: float = 1e4, scenario=None) -> str:
     H = budget.noise_path(sc).response(f[1:])
     D = sn.density_from_rms()
     k = RAD_TO_MDEG
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = _subplots(figsize=(8, 4.5))
     ax.loglog(f[1:], np.sqrt(P[1:]) * k, lw=0.8,
               label=f"simulated sensor noise (Welch); {rms * k:.3f} mdeg rms over 0-250 Hz")
     ax.loglog(f[1:], D * np.abs(H) * k, "--",
@@ -109,7 +113,7 @@ def allan(path: str, seed: int = 0) -> str:
     taus = 60.0 * np.unique(np.logspace(0, math.log10(len(b) / 2.5), 30).astype(int))
     adev = dr.allan_deviation(dr.detrended(t, b), 60.0, taus)
     k = RAD_TO_MDEG
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = _subplots(figsize=(8, 4.5))
     ax.loglog(taus / 3600, adev * k, "o-", ms=3, label=f"simulated drift (seed {seed}), detrended")
     ax.loglog(taus / 3600, d.q * np.sqrt(taus / 3) * k, "--",
               label="random walk q sqrt(tau/3)")
@@ -121,7 +125,7 @@ def response(result, path: str) -> str:
     """Fig. 13 style: the disturbance above, the elevation error (mdeg) below,
     of a :class:`gree_drake.simulation.settings.SimulationResult`."""
     t = result.t
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, (ax1, ax2) = _subplots(2, 1, sharex=True, figsize=(9, 6))
     if len(t):
         ax1.plot(t, (result.eps - result.eps[0]) * 1e3, lw=0.8,
                  label="elevation eps - eps(0), mrad")
@@ -155,7 +159,7 @@ def lqg_tradeoff(path: str, rows=None, params=None) -> str:
     from .analysis import sampled
     rows = sampled.tradeoff(params) if rows is None else rows
     point = sampled.LqgWeights()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig, axes = _subplots(1, 2, figsize=(11, 4.5))
     panels = ((axes[0], lambda e: e["readout_error_db"][1], "at 1 Hz"),
               (axes[1], lambda e: e["peak_readout_error_db"], "worst over 0.1-20 Hz"))
     for ax, value, label in panels:
@@ -190,7 +194,7 @@ def sweep_figure(path: str, rows, metric: str, threshold: float, sensitivity: di
     beside the bar)."""
     ok = [r for r in rows if r["status"] == "ok" and r.get(metric) is not None]
     y = np.array([r[metric] for r in ok], float)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig, axes = _subplots(1, 3, figsize=(15, 4.2))
     if y.size:
         axes[0].hist(y, bins=max(5, min(40, y.size // 3)))
         axes[1].plot(np.sort(y), np.arange(1, y.size + 1) / y.size, drawstyle="steps-post")
@@ -236,5 +240,4 @@ def _save(fig, path: str, dpi: int = 110) -> str:
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path

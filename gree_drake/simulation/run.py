@@ -207,12 +207,7 @@ class _LeanAssembly:
     symbolic form (a user's controller); :class:`_Assembly` then runs."""
 
     def __init__(self, p, opts, elev, st, ctrl, vibration, design=None):
-        self.dahl_form = opts.friction == "hybrid"
-        run_p, run_opts = p, opts
-        if self.dahl_form:
-            run_p = p.copy()
-            run_p.friction.material_factor = 1.0
-            run_opts = opts.with_changes(friction="dahl")
+        self.dahl_form, run_p, run_opts = continuous_form(p, opts)
         self.deadband = p.friction.reversal_rate_deadband
         self.vibration = vibration
         sampled = is_sampled(ctrl)
@@ -387,6 +382,17 @@ class _Probes:
         self.probes = probes
 
 
+def continuous_form(p, opts):
+    """``(replaced, params, options)``: with hybrid friction, the model the fast
+    path runs in its place, Eq. 8's continuous form (Dahl, ``i = 1``;
+    :data:`DAHL_FORM`); else the model as it is."""
+    if opts.friction != "hybrid":
+        return False, p, opts
+    q = p.copy()
+    q.friction.material_factor = 1.0
+    return True, q, opts.with_changes(friction="dahl")
+
+
 #: What ran in place of the hybrid friction on the fast path.
 DAHL_FORM = ("dahl (i = 1): Eq. 8's continuous form, in place of the hybrid "
              "memory; reversals counted from the logged bearing rate")
@@ -404,12 +410,8 @@ class _Assembly:
 
     def __init__(self, p, opts, elev, st, ctrl, vibration):
         b = DiagramBuilder()
-        self.dahl_form = st.fast_path and opts.friction == "hybrid"
-        run_p, run_opts = p, opts
-        if self.dahl_form:
-            run_p = p.copy()
-            run_p.friction.material_factor = 1.0
-            run_opts = opts.with_changes(friction="dahl")
+        self.dahl_form, run_p, run_opts = (continuous_form(p, opts) if st.fast_path
+                                           else (False, p, opts))
         self.deadband = p.friction.reversal_rate_deadband
         # The fast path: the whole continuous loop one C++ SymbolicVectorSystem,
         # a sampled controller one discrete C++ system beside it.
