@@ -417,12 +417,22 @@ def main(argv=None) -> int:
     scale = scaling(a.quick)
     table = report(rows)
     print("scaling, wall s:", json.dumps(scale))
-    with open(a.out, "w", encoding="utf-8") as f:
-        json.dump({"duration_s": T, "rows": table, "scaling_wall_s": scale,
-                   "accuracy_reference": "scipy Radau rtol 1e-11 atol 1e-14"}, f, indent=2)
+    _write_json(a.out, {"duration_s": T, "rows": table, "scaling_wall_s": scale,
+                   "accuracy_reference": "scipy Radau rtol 1e-11 atol 1e-14"})
     print(f"wrote {a.out}")
     return 0
 
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _write_json(path, data):
+    """``data`` as JSON at ``path``, atomically (a temporary file beside it, then a rename)."""
+    import tempfile
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)

@@ -85,8 +85,7 @@ def main(argv=None) -> int:
         with open(a.out, encoding="utf-8") as f:
             data = json.load(f)
         data["limit"] = [rhs_limit(r) for r in data["rows"][:2]]
-        with open(a.out, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=2)
+        _write_json(a.out, data)
         print(json.dumps(data["limit"], indent=2))
         return 0
     rows = []
@@ -106,11 +105,21 @@ def main(argv=None) -> int:
         sc = bench.scenario(name)
         sc.settings.duration, sc.settings.max_wall_seconds = duration, wall
         rows.append(_row(f"{name} as built", bench.run_ours(sc, True)))
-    with open(a.out, "w", encoding="utf-8") as f:
-        json.dump({"rows": rows, "limit": [rhs_limit(r) for r in rows[:2]]}, f, indent=2)
+    _write_json(a.out, {"rows": rows, "limit": [rhs_limit(r) for r in rows[:2]]})
     print(f"wrote {a.out}")
     return 0
 
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _write_json(path, data):
+    """``data`` as JSON at ``path``, atomically (a temporary file beside it, then a rename)."""
+    import tempfile
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)

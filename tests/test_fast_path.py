@@ -152,3 +152,63 @@ def test_no_python_runs_at_every_step_of_a_default_run(monkeypatch):
     python = [type(s).__name__ for s in leaves(built[0].diagram)
               if not type(s).__module__.startswith("pydrake")]
     assert python == []
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("sensor_substeps", -1, "settings.sensor_substeps: must be an integer from 0 to 64"),
+    ("sensor_substeps", 1.5, "settings.sensor_substeps: must be an integer"),
+    ("sensor_substeps", True, "settings.sensor_substeps: must be an integer"),
+    ("fixed_step", "yes", "settings.fixed_step: must be true or false"),
+    ("monitor", "sometimes", "settings.monitor: unknown 'sometimes'"),
+    ("monitor_period", 0.0, "settings.monitor_period"),
+])
+def test_the_new_settings_refuse_bad_values_naming_the_field(field, value, message):
+    st = SimulationSettings()
+    setattr(st, field, value)
+    with pytest.raises(ValueError, match=message):
+        st.validate()
+
+
+@pytest.mark.parametrize("substeps", [0, 1, 2])
+@pytest.mark.parametrize("fixed, integrator, step", [
+    (False, "runge_kutta3", 1e-3), (True, "runge_kutta3", 5e-4), (False, "runge_kutta2", 5e-4)])
+def test_every_combination_of_the_new_settings_runs_the_gree_as_built(substeps, fixed,
+                                                                      integrator, step):
+    """realistic under each integration setting and sensor realization: it runs,
+    the summary says what was applied, and the readout agrees with the default
+    run's to a few per cent (the settings change the numerics, not the model)."""
+    from gree_drake.simulation.scenarios import run_scenario, scenario
+    sc = scenario("realistic")
+    sc.settings.duration = 0.05
+    sc.settings.accuracy = 1e-4
+    sc.settings.sensor_substeps, sc.settings.fixed_step = substeps, fixed
+    sc.settings.integrator, sc.settings.max_step = integrator, step
+    sc.validate()
+    if substeps == 0 and (fixed or integrator == "runge_kutta2"):
+        # the integrated sensor's -1.26e4 rad/s poles grow under a 0.5 ms fixed step:
+        # refused before anything runs, naming the field
+        with pytest.raises(ValueError, match="settings.max_step: 0.0005 s with"):
+            run_scenario(sc)
+        return
+    r = run_scenario(sc)
+    assert r.summary["status"] == "ok"
+    assert r.summary["sensor_substeps"] == (substeps or None)
+    assert r.summary["error_controlled"] == (integrator == "runge_kutta3" and not fixed)
+    ref = run_scenario(_short_realistic())
+    assert r.summary["readout_error_rms_mdeg"] == pytest.approx(
+        ref.summary["readout_error_rms_mdeg"], rel=0.05)
+
+
+def _short_realistic():
+    from gree_drake.simulation.scenarios import scenario
+    sc = scenario("realistic")
+    sc.settings.duration = 0.05
+    return sc
+
+
+def test_sensor_substeps_beside_a_continuous_controller_is_not_applied_and_says_so():
+    from gree_drake.simulation.scenarios import run_scenario, scenario
+    sc = scenario("paper")
+    sc.settings.duration, sc.settings.sensor_substeps = 0.05, 2
+    r = run_scenario(sc)
+    assert r.summary["sensor_substeps"] is None         # the PID reads the sensor continuously

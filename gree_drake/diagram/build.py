@@ -67,6 +67,7 @@ from ..blocks.mount import MountKinematics
 from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
 from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
+from ..controllers.lqg import SampledLqg, sampled_lqg_system
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_option, check_value
 from .compile import PythonFallbackWarning, compiled, discrete_monolithic, monolithic
@@ -212,10 +213,11 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     if fast not in FAST_MODES:
         raise ValueError(f"fast: unknown option {fast!r} (one of False, True, 'monolithic')")
     hybrid = opts.friction == "hybrid"
-    ctrl = make_controller(p, gains if controller is None else controller)
+    spec = gains if controller is None else controller
+    ctrl = make_controller(p, spec)
     if is_sampled(ctrl):        # the continuous plant as built, the controller beside it
-        if fast:                # one discrete C++ system, checked against the realization
-            ctrl = discrete_monolithic(ctrl)
+        if fast:                # in C++, checked against the realization
+            ctrl = compiled_controller(ctrl, spec)
         plant = build_gree_diagram(p, options=opts, controller=_NO_CONTROLLER,
                                    estimator_params=estimator_params,
                                    noise_input=noise_input, fast=fast, name=name + "_plant")
@@ -244,6 +246,17 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
 #: ``controller=NO_CONTROLLER``: the plant alone, its drive an input
 #: ``motor_voltage_command`` (for a sampled controller closed around it).
 NO_CONTROLLER = _NO_CONTROLLER = object()
+
+
+def compiled_controller(ctrl, design=None):
+    """A sampled controller in C++: a sampled LQG (``design`` a
+    :class:`~gree_drake.controllers.lqg.SampledLqg`) realized with its friction
+    observer compiled alone (its estimator is a dense ``LinearSystem``
+    already: one expression for the whole update would cost more per sample),
+    any other one compiled whole (:func:`~gree_drake.diagram.compile.discrete_monolithic`)."""
+    if isinstance(design, SampledLqg):
+        return sampled_lqg_system(design, observer_form=discrete_monolithic)
+    return discrete_monolithic(ctrl)
 
 
 def is_sampled(controller) -> bool:

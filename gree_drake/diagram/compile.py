@@ -644,12 +644,16 @@ class LoopCore:
     slice)``: ``"core"`` or ``"affine"`` and the rows of that output.
     """
 
-    def __init__(self, core, affine, input_sizes, rows, n):
+    def __init__(self, core, affine, input_sizes, rows, n, D, y0):
         self.core, self.affine, self.input_sizes, self.rows, self.n = (
             core, affine, input_sizes, rows, n)
+        self._D, self._y0 = D, y0
 
     def affine_rows(self, names):
         """An ``AffineSystem`` of ``[x; u]`` giving the affine outputs ``names`` stacked."""
+        for n in names:
+            if self.rows[n][0] != "affine":
+                raise ValueError(f"{n}: not an affine output of the loop (it is the core's)")
         idx = np.concatenate([np.arange(self.rows[n][1].start, self.rows[n][1].stop)
                               for n in names])
         return AffineSystem(D=self._D[idx], y0=self._y0[idx])
@@ -687,8 +691,7 @@ def loop_core(diagram, outputs, rtol: float = 1e-9) -> LoopCore:
     D = np.vstack(lin_D) if lin_D else np.zeros((0, len(xu)))
     y0 = np.concatenate(lin_y0) if lin_y0 else np.zeros(0)
     affine = AffineSystem(D=D, y0=y0) if len(y0) else None
-    lc = LoopCore(core, affine, [len(u) for u in us], rows, len(x))
-    lc._D, lc._y0 = D, y0
+    lc = LoopCore(core, affine, [len(u) for u in us], rows, len(x), D, y0)
     _check_core(diagram, lc, outputs, rtol)
     return lc
 

@@ -28,11 +28,11 @@ from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, Lin
 from ..blocks.friction import count_reversals
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.factory import describe, make_controller
-from ..controllers.lqg import SampledLqg, sampled_lqg_system
+from ..controllers.lqg import SampledLqg
 from ..analysis.linear import closed_loop_poles
 from ..analysis.sampled import foh
-from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram, is_sampled,
-                             plant_without_sensor)
+from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram,
+                             compiled_controller, is_sampled, plant_without_sensor)
 from ..diagram.compile import (PythonFallbackWarning, discrete_monolithic,
                                elevation_source, is_linear, linear_model, loop_core)
 from ..params import GreeParams, resolve_params, to_dict
@@ -238,7 +238,7 @@ class _LeanAssembly:
         vib = vib.get_output_port()
         sources = {"elevation": eps, "base_vibration": vib}
         if sampled:
-            ctrl = b.AddNamedSystem("controller", _compiled_controller(ctrl, design))
+            ctrl = b.AddNamedSystem("controller", compiled_controller(ctrl, design))
             sources["motor_voltage_command"] = ctrl.GetOutputPort("voltage_command")
         in_mux = b.AddNamedSystem("inputs", Multiplexer(lc.input_sizes))
         self.xu = b.AddNamedSystem("state_and_inputs", Multiplexer([lc.n] + lc.input_sizes))
@@ -334,16 +334,7 @@ class _LeanAssembly:
                      if self.dahl_form else None)
         return _result(sim, failure, wall, p, opts, elev, st, label, log.sample_times(),
                        data[r["eps"]], signals, reversals, self.vibration,
-                       self.dahl_form, "lean")
-
-
-def _compiled_controller(ctrl, design):
-    """A sampled controller in C++: a sampled LQG realized with its friction
-    observer compiled alone (the estimator is a dense ``LinearSystem``
-    already), any other one compiled whole."""
-    if isinstance(design, SampledLqg):
-        return sampled_lqg_system(design, observer_form=discrete_monolithic)
-    return discrete_monolithic(ctrl)
+                       self.dahl_form, "lean", self.sensor_substeps)
 
 
 def _period(system) -> float:
@@ -456,7 +447,7 @@ class _Assembly:
 
 
 def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, reversals,
-            vibration, dahl_form, realization) -> SimulationResult:
+            vibration, dahl_form, realization, sensor_substeps=0) -> SimulationResult:
     """The run's result: its logged signals and summary (the log up to its
     first non-finite row: a run that diverged between two checks of the
     monitor keeps what it computed before)."""
@@ -483,7 +474,7 @@ def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, rever
         "integrator": st.integrator,
         "error_controlled": st.error_controlled,
         "accuracy": st.accuracy if st.error_controlled else None,
-        "sensor_substeps": st.sensor_substeps or None,
+        "sensor_substeps": sensor_substeps or None,       # as applied
         "event_accuracy": st.event_accuracy,
         "max_step_s": st.max_step,
         "duration_s": st.duration,
