@@ -13,9 +13,11 @@ boxes), ``controllers``, ``diagram``, ``analysis``, ``simulation``,
 """
 from .controllers.lead_pid import LeadPid, LeadPidDesign, design_lead_pid
 from .controllers.pid import Pid, PidGains, design_pid
-from .diagram.build import ModelOptions, build_gree_diagram
+from .diagram.build import (ModelOptions, UnstableLoopWarning, build_gree_diagram,
+                            connect_elevation)
 from .params import GreeParams
 
 __all__ = ["GreeParams", "PidGains", "Pid", "design_pid", "LeadPid", "LeadPidDesign",
-           "design_lead_pid", "ModelOptions", "build_gree_diagram"]
+           "design_lead_pid", "ModelOptions", "build_gree_diagram", "connect_elevation",
+           "UnstableLoopWarning"]
 __version__ = "0.1.0"

@@ -10,6 +10,7 @@ import os
 import sys
 
 from . import plots
+from .figures import save
 from .errors.budget import error_budget
 from .simulation.scenarios import SCENARIOS, from_yaml, scenario
 from .cli import readable_file, run_command, writable_dir, writable_file
@@ -64,9 +65,9 @@ def _run(a) -> int:
         with open(a.json, "w", encoding="utf-8") as f:
             json.dump(b.to_dict(), f, indent=2)
     if a.plots:
-        for p in (plots.noise_spectrum(os.path.join(a.plots, "noise_spectrum.png"),
-                                       scenario=sc),
-                  plots.allan(os.path.join(a.plots, "allan.png"))):
+        for p in (save(plots.noise_spectrum(scenario=sc),
+                       os.path.join(a.plots, "noise_spectrum.png")),
+                  save(plots.allan(), os.path.join(a.plots, "allan.png"))):
             print(f"wrote {p}")
     return 0
 

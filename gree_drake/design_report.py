@@ -14,6 +14,7 @@ import sys
 
 
 from . import plots
+from .figures import save
 from .analysis import studies
 from .controllers.lead_pid import design_lead_pid
 from .diagram.build import build_gree_diagram
@@ -383,14 +384,15 @@ def lqg_markdown() -> str:
 def write_figures(out_dir: str) -> list:
     """The design figures, Fig. 13 again (the paper scenario, 1 s) and, with
     Graphviz, the diagram; returns the paths written."""
-    written = [fn(os.path.join(out_dir, name)) for name, fn in (
+    written = [save(fn(), os.path.join(out_dir, name)) for name, fn in (
         ("fig11.png", plots.fig11), ("lever_arm.png", plots.lever_arm),
         ("mounting_offset.png", plots.mounting_offset))]
-    written.append(plots.lqg_tradeoff(os.path.join(out_dir, "lqg_tradeoff.png"),
-                                      params=lqg_params()))
+    written.append(save(plots.lqg_tradeoff(params=lqg_params()),
+                        os.path.join(out_dir, "lqg_tradeoff.png")))
     sc = scenario("paper")
     sc.settings.duration = 1.0
-    written.append(plots.response(run_scenario(sc), os.path.join(out_dir, "fig13_paper.png")))
+    written.append(save(run_scenario(sc).plot(), os.path.join(out_dir, "fig13_paper.png"),
+                        dpi=100))
     try:
         written.append(render_png(build_gree_diagram(), os.path.join(out_dir, "diagram.png")))
     except RuntimeError as e:

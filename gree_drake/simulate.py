@@ -18,7 +18,7 @@ import argparse
 import os
 import sys
 
-from . import plots
+from .figures import save
 from .cli import exit_code, readable_file, run_command, writable_dir
 from .simulation.outputs import summary_table, write_outputs
 from .simulation.scenarios import SCENARIOS, from_yaml_string, run_scenario, scenario
@@ -97,7 +97,7 @@ def _run(a) -> int:
 
 def _write(result, out, sc):
     written = write_outputs(result, out, sc)
-    written.append(plots.response(result, os.path.join(out, "response.png")))
+    written.append(save(result.plot(), os.path.join(out, "response.png"), dpi=100))
     print(summary_table(result.summary))
     print("wrote " + ", ".join(written))
 

@@ -21,7 +21,7 @@ import argparse
 import os
 import sys
 
-from . import plots
+from .figures import save
 from .cli import exit_code, readable_file, run_command, writable_dir
 from .simulation.outputs import write_outputs
 from .sweeps.engine import run_sweep, simulate_sample
@@ -69,7 +69,7 @@ def _run(a) -> int:
         if result is not None:                 # what was simulated, as the simulate command writes it
             out = os.path.join(a.out, f"sample_{a.only}")
             written = write_outputs(result, out, spec.scenario_for(a.only))
-            written.append(plots.response(result, os.path.join(out, "response.png")))
+            written.append(save(result.plot(), os.path.join(out, "response.png"), dpi=100))
             print("wrote " + ", ".join(written))
             if spec.design == "nominal" and any(k.startswith("params.") and "grid" not in v
                                                 for k, v in spec.vary.items()):

@@ -315,6 +315,7 @@ def test_linearize_refuses_discrete_state_instead_of_aborting():
     b.Connect(zoh.get_output_port(), gree.GetInputPort("base_vibration"))
     b.ExportInput(zoh.get_input_port(), "vibration")
     b.ExportInput(gree.GetInputPort("elevation"), "elevation")
+    b.ExportInput(gree.GetInputPort("elevation_acceleration"), "elevation_acceleration")
     b.ExportOutput(gree.GetOutputPort("elevation_error"), "elevation_error")
     d = b.Build()
     with pytest.raises(ValueError, match="discrete or abstract state"):

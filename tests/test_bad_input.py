@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from gree_drake.diagram.build import connect_elevation
 from gree_drake import build_gree_diagram
 from gree_drake.analysis import frequency_response, log_grid
 from gree_drake.simulation.settings import SimulationSettings
@@ -120,9 +121,10 @@ def test_an_embedded_diverging_gree_is_stopped_by_the_attached_monitor():
     from gree_drake.simulation.run import attach_monitor
 
     b = DiagramBuilder()
-    gree = b.AddNamedSystem("gree", build_gree_diagram(fidelity="full"))
-    b.Connect(b.AddSystem(ConstantVectorSource([0.7, 0.0, 0.0])).get_output_port(),
-              gree.GetInputPort("elevation"))
+    with pytest.warns(UserWarning, match="unstable"):
+        gree = b.AddNamedSystem("gree", build_gree_diagram(fidelity="full", controller="pid"))
+    connect_elevation(b, b.AddSystem(ConstantVectorSource([0.7, 0.0, 0.0])).get_output_port(),
+                      gree)
     b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0.0])).get_output_port(),
               gree.GetInputPort("base_vibration"))
     sim = Simulator(b.Build())

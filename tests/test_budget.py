@@ -133,10 +133,11 @@ def test_budget_cli(tmp_path, capsys):
 
 def test_noise_and_allan_plots(tmp_path):
     from gree_drake import plots
+    from gree_drake.figures import save
     rng = np.random.default_rng(0)
     tilt = rng.normal(scale=density_from_rms() * math.sqrt(1e4 / 2), size=8192)
-    for path in (plots.noise_spectrum(str(tmp_path / "n.png"), tilt=tilt),
-                 plots.allan(str(tmp_path / "a.png"))):
+    for path in (save(plots.noise_spectrum(tilt=tilt), str(tmp_path / "n.png")),
+                 save(plots.allan(), str(tmp_path / "a.png"))):
         with open(path, "rb") as f:
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
 

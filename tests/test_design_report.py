@@ -5,6 +5,9 @@ import os
 import numpy as np
 import pytest
 
+from matplotlib.figure import Figure
+
+from gree_drake.figures import save
 from gree_drake import GreeParams
 from gree_drake import design_report, plots
 from gree_drake.analysis import sampled, studies
@@ -57,7 +60,9 @@ def test_figures_are_written(tmp_path):
                           {"rows": sampled.tradeoff(design_report.lqg_params(),
                                                     torque_noise=(1e-2, 1.0),
                                                     rho=(1e-6, 1e-4))})):
-        path = fn(str(tmp_path / name), **kw)
+        fig = fn(**kw)
+        assert isinstance(fig, Figure) and fig.axes
+        path = save(fig, str(tmp_path / name))
         with open(path, "rb") as f:
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
         assert os.path.getsize(path) > 10_000

@@ -9,11 +9,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (LinearSystem, Multiplexer, Sine,
                                         ConstantVectorSource, VectorLogSink)
 
+from gree_drake.diagram.build import connect_elevation
 from gree_drake import GreeParams, build_gree_diagram, design_pid
 from gree_drake.analysis import linearize
 from gree_drake.controllers.pid import Pid
 
-INPUTS = {"elevation": 3, "base_vibration": 2}
+INPUTS = {"elevation": 2, "elevation_acceleration": 1, "base_vibration": 2}
 OUTPUTS = {"encoder_angle": 1, "readout": 1, "elevation_error": 1, "motor_voltage": 1,
            "motor_current": 1, "accelerometer_voltage": 1, "motor_torque": 1,
            "friction_torque": 1, "sensed_tilt": 1, "rotor_state": 2,
@@ -32,7 +33,7 @@ def test_ports_and_scalar_conversion(fidelity, sensor, back_emf):
         assert d.GetOutputPort(name).size() == n
     assert d.num_input_ports() == len(INPUTS)
     assert d.num_output_ports() == len(OUTPUTS)
-    n_states = {"reduced": 3, "full": 6}[fidelity]
+    n_states = {"reduced": 3, "full": 9}[fidelity]     # full: the lead PID's 3 more
     assert d.CreateDefaultContext().num_continuous_states() == n_states
     ad = d.ToAutoDiffXd()
     sym = d.ToSymbolic()
@@ -99,7 +100,7 @@ def test_nonlinear_simulation_agrees_with_its_linearization(fidelity):
     gree = b.AddSystem(gree_float)
     linsys = b.AddSystem(LinearSystem(lin.A, lin.B, lin.C, lin.D))
     eps = _elevation_sine(b, 1e-4, 7.0)
-    b.Connect(eps, gree.GetInputPort("elevation"))
+    connect_elevation(b, eps, gree)
     b.Connect(eps, linsys.get_input_port())
     zero = b.AddSystem(ConstantVectorSource(np.zeros(2)))
     b.Connect(zero.get_output_port(), gree.GetInputPort("base_vibration"))

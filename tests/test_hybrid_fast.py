@@ -10,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
+from gree_drake.diagram.build import connect_elevation
 from gree_drake import GreeParams, ModelOptions, build_gree_diagram
 from gree_drake.blocks.sources import ElevationInput, ElevationSource
 from gree_drake.simulation.run import simulate
@@ -76,7 +77,7 @@ def _embedded(accuracy=None, duration=0.2):
         GreeParams(), fidelity="reduced", friction="hybrid", fast=True))
     elev = b.AddSystem(ElevationSource(ElevationInput(eps0=0.7, jitter_amplitude=1e-4)))
     vib = b.AddSystem(ConstantVectorSource([0.0, 0.0]))
-    b.Connect(elev.get_output_port(), gree.GetInputPort("elevation"))
+    connect_elevation(b, elev.get_output_port(), gree)
     b.Connect(vib.get_output_port(), gree.GetInputPort("base_vibration"))
     log = b.AddSystem(VectorLogSink(1, 1e-3))
     b.Connect(gree.GetOutputPort("elevation_error"), log.get_input_port())
@@ -99,21 +100,6 @@ def test_embedded_hybrid_gree_runs_once_the_accuracy_is_set():
     reversals, err = _embedded(accuracy=1e-4)
     assert reversals >= 4 and np.all(np.isfinite(err))
     assert np.max(np.abs(err)) < math.radians(1e-3)      # under 1 mdeg
-
-
-def test_the_readme_embedding_example_runs():
-    import os
-    import re
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    text = open(os.path.join(root, "README.md"), encoding="utf-8").read()
-    section = text[text.index("### A GREE in your own diagram"):]
-    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    env = {}
-    exec(compile(code, "README.md", "exec"), env)
-    sim, gree = env["sim"], env["gree"]
-    assert sim.get_context().get_time() == pytest.approx(0.2)
-    ctx = gree.GetMyContextFromRoot(sim.get_context())
-    assert gree.GetOutputPort("friction_reversals").Eval(ctx)[0] >= 4
 
 
 def test_memory_homes_and_fast_modes_are_checked():

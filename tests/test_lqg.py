@@ -10,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
+from gree_drake.diagram.build import connect_elevation
 from gree_drake import build_gree_diagram
 from gree_drake.analysis.plant import plant_model
 from gree_drake.analysis.sampled import (LOOP_INPUTS, TOLERANCED, LqgWeights, design_lqg,
@@ -65,8 +66,7 @@ def _closed_loop_run(params, design, options, inputs, duration, noise=None, fast
                                                     fast=fast, noise_input=noise is not None))
     eps = [inputs.get(k, 0.0) for k in ("eps", "eps_dot", "eps_ddot")]
     vib = [inputs.get(k, 0.0) for k in ("vib_x", "vib_y")]
-    b.Connect(b.AddSystem(ConstantVectorSource(eps)).get_output_port(),
-              g.GetInputPort("elevation"))
+    connect_elevation(b, b.AddSystem(ConstantVectorSource(eps)).get_output_port(), g)
     b.Connect(b.AddSystem(ConstantVectorSource(vib)).get_output_port(),
               g.GetInputPort("base_vibration"))
     if noise is not None:

@@ -50,6 +50,7 @@ def test_a_diagram_with_noise_is_never_handed_to_linearize():
     b.Connect(zero.get_output_port(), mux.get_input_port(1))
     b.Connect(mux.get_output_port(), gree.GetInputPort("base_vibration"))
     b.ExportInput(gree.GetInputPort("elevation"), "elevation")
+    b.ExportInput(gree.GetInputPort("elevation_acceleration"), "elevation_acceleration")
     b.ExportOutput(gree.GetOutputPort("elevation_error"), "elevation_error")
     with pytest.raises(ValueError, match="discrete or abstract state"):
         linearize(b.Build())

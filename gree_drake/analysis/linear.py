@@ -2,8 +2,9 @@
 
 - :func:`linearize`: Drake's ``Linearize`` of any exported input -> output
   pair, as a :class:`LinearModel` ``(A, B, C, D)``.
-- :func:`frequency_response`: the response over a grid of Hz. The
-  ``elevation`` input carries ``[eps, eps', eps'']``, so its transfer
+- :func:`frequency_response`: the response over a grid of Hz. From
+  ``elevation`` the GREE's two elevation inputs (``[eps, eps']`` and
+  ``eps''``) are taken as one ``[eps, eps', eps'']``, so the transfer
   function to an output is ``G0(s) + s G1(s) + s^2 G2(s)``: the response to
   the elevation signal itself (pass ``input_index`` for one raw column).
 - :func:`closed_loop_poles`, :func:`damping_ratios`.
@@ -19,6 +20,7 @@ the process, so :func:`linearize` refuses it with a ``ValueError`` first.
 """
 from __future__ import annotations
 
+import html
 import math
 from dataclasses import dataclass, field
 
@@ -28,6 +30,7 @@ from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
 from ..controllers.pid import PidGains, design_pid
+from ..figures import panels
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_option, check_value
 
@@ -95,6 +98,13 @@ class LinearModel:
     output_port: str = ""
     _balanced: tuple | None = field(default=None, repr=False, compare=False)
 
+    def __repr__(self) -> str:
+        p = self.poles()
+        worst = f"; largest real part of a pole {p.real.max():.4g} rad/s" if p.size else ""
+        ports = f" {self.input_port} -> {self.output_port}" if self.input_port else ""
+        return (f"<LinearModel{ports}: {self.A.shape[0]} states, {self.B.shape[1]} inputs, "
+                f"{self.C.shape[0]} outputs{worst}>")
+
     def poles(self) -> np.ndarray:
         """Eigenvalues of ``A`` (rad/s), sorted by real part then imaginary."""
         return np.sort_complex(np.linalg.eigvals(self.A)) if self.A.size else \
@@ -143,21 +153,88 @@ class LinearModel:
         return out
 
 
-@dataclass
+@dataclass(repr=False)
 class FrequencyResponse:
-    """A frequency response: ``f_hz`` (Hz) and the complex ``response``."""
+    """A frequency response: ``f_hz`` (Hz) and the complex ``response``.
+
+    Attributes
+    ----------
+    f_hz : ndarray
+        Frequencies, Hz.
+    response : ndarray
+        The complex response at each (output units per input unit).
+    label : str
+        What it is the response of (``"elevation -> elevation_error"``).
+    """
 
     f_hz: np.ndarray
     response: np.ndarray
+    label: str = ""
 
     @property
     def magnitude_db(self) -> np.ndarray:
+        """``20 log10 |response|``, dB."""
         return 20.0 * np.log10(np.abs(self.response))
 
     @property
     def phase_deg(self) -> np.ndarray:
         """Unwrapped phase, degrees."""
         return np.degrees(np.unwrap(np.angle(self.response)))
+
+    def peak(self) -> tuple:
+        """``(f_hz, magnitude_db)`` where the magnitude is largest."""
+        k = int(np.argmax(np.abs(self.response)))
+        return float(self.f_hz[k]), float(self.magnitude_db[k])
+
+    def plot(self, axes=None, label: str | None = None, **line_kw):
+        """Bode plot over Hz: magnitude (dB) above, phase (deg) below.
+
+        Parameters
+        ----------
+        axes : sequence of two Axes, optional
+            Magnitude and phase panels to draw on (to overlay responses);
+            by default a new figure.
+        label : str, optional
+            The legend entry (default ``self.label``).
+        **line_kw
+            Passed to ``Axes.semilogx``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        fig, (mag, phase) = panels(2, axes, figsize=(8, 6), sharex=True)
+        text = self.label if label is None else label
+        mag.semilogx(self.f_hz, self.magnitude_db, label=text or None, **line_kw)
+        phase.semilogx(self.f_hz, self.phase_deg, **line_kw)
+        mag.set_ylabel("magnitude, dB")
+        phase.set_ylabel("phase, deg")
+        phase.set_xlabel("frequency, Hz")
+        for ax in (mag, phase):
+            ax.grid(True, which="both", alpha=0.3)
+        if text:
+            mag.legend(fontsize=8)
+        return fig
+
+    def __repr__(self) -> str:
+        if not len(self.f_hz):
+            return f"<FrequencyResponse {self.label}: no points>"
+        f, db = self.peak()
+        return (f"<FrequencyResponse {self.label + ': ' if self.label else ''}"
+                f"{len(self.f_hz)} points, {self.f_hz[0]:.4g}-{self.f_hz[-1]:.4g} Hz; "
+                f"peak {db:.4g} dB at {f:.4g} Hz>")
+
+    def _repr_html_(self) -> str:
+        if not len(self.f_hz):
+            return html.escape(repr(self))
+        f, db = self.peak()
+        rows = [("points", str(len(self.f_hz))),
+                ("range", f"{self.f_hz[0]:.4g} - {self.f_hz[-1]:.4g} Hz"),
+                ("peak", f"{db:.4g} dB at {f:.4g} Hz"),
+                ("first", f"{self.magnitude_db[0]:.4g} dB, {self.phase_deg[0]:.4g} deg"),
+                ("last", f"{self.magnitude_db[-1]:.4g} dB, {self.phase_deg[-1]:.4g} deg")]
+        body = "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in rows)
+        return (f"<b>FrequencyResponse</b> {html.escape(self.label)}<table>{body}</table>")
 
 
 def _operating_context(diagram, context=None, elevation: float = 0.0):
@@ -217,12 +294,23 @@ def linearize(diagram, input_port: str = "elevation",
             "(noise sources, hybrid friction memory); Drake's Linearize would "
             "abort the process. Linearize the noise-free, continuous-state "
             "variant (friction='dahl' or 'linear').")
-    u_index = diagram.GetInputPort(input_port).get_index()
+    # from the elevation signal: both elevation inputs, as one [eps, eps', eps'']
+    names = (("elevation", "elevation_acceleration") if input_port == "elevation"
+             and diagram.HasInputPort("elevation_acceleration") else (input_port,))
     y_port = diagram.GetOutputPort(output_port)
+    parts = [_linearize_pair(diagram, context, diagram.GetInputPort(n).get_index(),
+                             y_port, equilibrium_check_tolerance) for n in names]
+    return LinearModel(A=parts[0][0], B=np.hstack([q[1] for q in parts]), C=parts[0][2],
+                       D=np.hstack([q[3] for q in parts]),
+                       input_port=input_port, output_port=output_port)
+
+
+def _linearize_pair(diagram, context, u_index, y_port, tolerance):
+    """``(A, B, C, D)`` of Drake's ``Linearize`` from input ``u_index`` to ``y_port``."""
     if _depends(diagram, context, u_index, y_port):
         lin = _linearize(diagram, context, input_port_index=u_index,
                          output_port_index=y_port.get_index(),
-                         equilibrium_check_tolerance=equilibrium_check_tolerance)
+                         equilibrium_check_tolerance=tolerance)
         C, D = np.array(lin.C()), np.array(lin.D())
     else:
         # Drake's Linearize crashes the process (drake 1.51.1) on an output
@@ -230,11 +318,10 @@ def linearize(diagram, input_port: str = "elevation",
         # block's AutoDiff output then has no derivatives): C = 0, D = 0.
         lin = _linearize(diagram, context, input_port_index=u_index,
                          output_port_index=OutputPortSelection.kNoOutput,
-                         equilibrium_check_tolerance=equilibrium_check_tolerance)
+                         equilibrium_check_tolerance=tolerance)
         C = np.zeros((y_port.size(), lin.A().shape[0]))
         D = np.zeros((y_port.size(), lin.B().shape[1]))
-    return LinearModel(A=np.array(lin.A()), B=np.array(lin.B()), C=C, D=D,
-                       input_port=input_port, output_port=output_port)
+    return np.array(lin.A()), np.array(lin.B()), C, D
 
 
 def _depends(diagram, context, u_index, y_port) -> bool:
@@ -264,8 +351,8 @@ def frequency_response(diagram, f_hz, input_port: str = "elevation",
     f = frequencies(f_hz)
     lin = linearize(diagram, input_port, output_port, context=context,
                     elevation=elevation)
-    return FrequencyResponse(f, lin.frequency_response(f, input_index,
-                                                       output_index))
+    return FrequencyResponse(f, lin.frequency_response(f, input_index, output_index),
+                             label=f"{input_port} -> {output_port}")
 
 
 def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarray:

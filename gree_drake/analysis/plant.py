@@ -22,7 +22,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
-from ..diagram.build import ModelOptions, build_gree_diagram
+from ..diagram.build import ModelOptions, build_gree_diagram, stacked_elevation
 from ..params import GreeParams, resolve_params
 from .linear import LinearModel, _linearize, _operating_context
 
@@ -100,6 +100,7 @@ def plant_model(params: GreeParams | None = None,
                          "be linearized; use 'linear' (its slope at a reversal) or 'none'")
     d = build_gree_diagram(p, options=opts, break_loop=True, noise_input=True)
     keep, names = _plant_states(d)
+    d = stacked_elevation(d)        # the same state, in its order
     lin = _linearize_all(d)
     cols = np.cumsum([0] + [d.GetInputPort(u).size() for u in PLANT_INPUTS])
     block = {u: slice(cols[k], cols[k + 1]) for k, u in enumerate(PLANT_INPUTS)}

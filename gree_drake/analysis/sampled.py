@@ -487,7 +487,7 @@ class InputMargins:
     """Margins at the plant input: classical (:class:`Margins`: its crossovers
     and gain margins), ``phase_margin_deg`` the least distance of the phase
     from -180 deg (mod 360, either way round: a loop with integrators and a
-    lightly damped mode crosses |L| = 1 with phase lead as well as lag) at
+    lightly damped mode crosses ``|L| = 1`` with phase lead as well as lag) at
     ``phase_margin_hz``, and the balanced disk margin ``alpha`` with the
     gain (dB) and phase (deg) it guarantees together."""
 

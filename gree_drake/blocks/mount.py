@@ -31,12 +31,13 @@ def MountKinematics_(T):
             name: MountKinematics
             input_ports:
             - elevation
+            - elevation_acceleration
             - vibration
             output_ports:
             - base_acceleration
 
-        Ports (SI): ``elevation`` ``[eps, eps', eps'']`` (rad, rad/s,
-        rad/s^2); ``vibration`` ``[x0v'', y0v'']`` (m/s^2);
+        Ports (SI): ``elevation`` ``[eps, eps']`` (rad, rad/s);
+        ``elevation_acceleration`` ``eps''`` (rad/s^2); ``vibration`` ``[x0v'', y0v'']`` (m/s^2);
         ``base_acceleration`` ``[x0'', y0'']`` (m/s^2).
 
         Parameter: ``params.mass.l0`` (m).
@@ -46,7 +47,8 @@ def MountKinematics_(T):
             LeafSystem_[T].__init__(self, converter)
             self._params = resolve_params(params)
             self._l0 = self._params.mass.l0
-            self._eps_in = self.DeclareVectorInputPort("elevation", 3)
+            self._eps_in = self.DeclareVectorInputPort("elevation", 2)
+            self._acc_in = self.DeclareVectorInputPort("elevation_acceleration", 1)
             self._vib_in = self.DeclareVectorInputPort("vibration", 2)
             self.DeclareVectorOutputPort("base_acceleration", 2, self._calc)
 
@@ -59,7 +61,8 @@ def MountKinematics_(T):
             return self._params.copy()
 
         def _calc(self, context, output):
-            e, ed, edd = self._eps_in.Eval(context)
+            e, ed = self._eps_in.Eval(context)
+            edd = self._acc_in.Eval(context)[0]
             v = self._vib_in.Eval(context)
             s, c = sin(e), cos(e)
             l0 = self._l0

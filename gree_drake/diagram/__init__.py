@@ -1,7 +1,9 @@
 """The GREE diagram: its build (``ModelOptions``), its compiled fast path, its drawing."""
-from .build import OPTION_VALUES, ModelOptions, build_gree_diagram
+from .build import (OPTION_VALUES, ModelOptions, build_gree_diagram, connect_elevation,
+                    stacked_elevation)
 from .compile import compiled, elevation_source, monolithic
 from .render import render_png
 
-__all__ = ["OPTION_VALUES", "ModelOptions", "build_gree_diagram", "compiled",
+__all__ = ["OPTION_VALUES", "ModelOptions", "build_gree_diagram", "connect_elevation",
+           "stacked_elevation", "compiled",
            "elevation_source", "monolithic", "render_png"]

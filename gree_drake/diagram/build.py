@@ -5,6 +5,7 @@
     name: GREE
     input_ports:
     - elevation
+    - elevation_acceleration
     - base_vibration
     - sensor_noise (noise_input=True only)
     output_ports:
@@ -22,8 +23,13 @@
     - relative_speed
     - friction_reversals (hybrid friction only)
 
-Inputs (SI): ``elevation`` ``[eps, eps', eps'']`` (rad, rad/s, rad/s^2; the
-layout of ``TrajectorySource(traj, output_derivative_order=2)``), and
+Inputs (SI): ``elevation`` ``[eps, eps']`` (rad, rad/s), the reflector's
+elevation and rate; ``elevation_acceleration`` ``eps''`` (rad/s^2), apart so
+that no output but ``base_acceleration`` and ``sensed_tilt`` is direct
+feedthrough from an acceleration (a servo whose plant computes ``eps''`` from
+its torque can close its loop on ``readout``); :func:`connect_elevation` feeds
+both from one ``[eps, eps', eps'']`` signal (the layout of
+``TrajectorySource(traj, output_derivative_order=2)``); and
 ``base_vibration`` ``[x0v'', y0v'']``, the antenna's vibration acceleration at
 the GREE in report axes (x down along gravity, y horizontal; m/s^2). The
 mount kinematics (Eq. 5, :class:`gree_drake.blocks.mount.MountKinematics`) add
@@ -41,8 +47,8 @@ negated), ``friction_reversals`` (count).
 
 Internal wiring::
 
-    elevation ─┬─> [eps, eps'] ──────────────> Rotor ── sensed_tilt ──> Accelerometer
-               └─> MountKinematics <─ base_vibration  ^ │                    │ voltage,
+    elevation ─┬─────────────────────────────> Rotor ── sensed_tilt ──> Accelerometer
+    eps'' ─────┴─> MountKinematics <─ base_vibration  ^ │                    │ voltage,
                          └── base_acceleration ───────┘ │ relative_speed     │ rate
                                                 torque  │                    v
                                                      Motor <── voltage_command ── Pid
@@ -53,12 +59,14 @@ options are documented).
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
+from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
+from pydrake.systems.primitives import Linearize
+from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer, PassThrough
 
 from ..blocks.accelerometer import Accelerometer
 from ..blocks.friction import FRICTION_MODELS, BearingFriction
@@ -68,6 +76,7 @@ from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
 from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
 from ..controllers.lqg import SampledLqg, sampled_lqg_system
+from ..controllers.pid import Pid
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_option, check_value
 from .compile import PythonFallbackWarning, compiled, discrete_monolithic, monolithic
@@ -174,9 +183,14 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     keywords (``fidelity="reduced"``), which override it. ``controller``:
     anything :func:`gree_drake.controllers.factory.make_controller` takes, a
     System with inputs ``accelerometer_voltage`` and
-    ``accelerometer_voltage_rate`` and output ``voltage_command`` among them;
-    by default the report's PID with ``gains`` (default Eq. 12 at
-    0.01/500/500 Hz).
+    ``accelerometer_voltage_rate`` and output ``voltage_command`` among them.
+    ``gains``: the report's PID (``PidGains``, Eq. 12). With neither, a loop
+    that is stable: the lead PID (:func:`gree_drake.controllers.lead_pid.design_lead_pid`,
+    Eq. 12 at 0.01/500/500 Hz with leads on the motor and sensor poles) at
+    full fidelity, the report's PID at reduced fidelity (its own model). The
+    report's PID on the full model is unstable; a closed loop whose poles at
+    rest are in the right half plane is built but warns
+    (:class:`UnstableLoopWarning`, its poles attached).
 
     ``estimator_params``: the parameters the lever-arm compensator believes
     (default ``params``). ``break_loop=True`` opens the loop at the
@@ -214,6 +228,8 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
         raise ValueError(f"fast: unknown option {fast!r} (one of False, True, 'monolithic')")
     hybrid = opts.friction == "hybrid"
     spec = gains if controller is None else controller
+    if spec is None:            # a loop that works: see the docstring
+        spec = "lead_pid" if opts.fidelity == "full" else "pid"
     ctrl = make_controller(p, spec)
     if is_sampled(ctrl):        # the continuous plant as built, the controller beside it
         if fast:                # in C++, checked against the realization
@@ -240,7 +256,71 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
         diagram = _build(p, compile_blocks=bool(fast),
                          memory="block" if fast and hybrid else "state", **wiring)
     diagram.set_name(name)
+    if not break_loop:      # the loop's poles from its plain blocks (5 ms)
+        twin = diagram if not (fast or hybrid) else _plain_twin(p, spec, ctrl, opts, wiring)
+        hint = ("the report's PID destabilizes the full model; the default "
+                "controller (the lead PID) does not" if opts.fidelity == "full"
+                and opts.compensation == "none" and isinstance(ctrl, Pid) else "")
+        _warn_if_unstable(twin, name, "with the bearing stuck (its linear spring)"
+                          if hybrid else "", hint)
     return diagram
+
+
+def _plain_twin(p, spec, ctrl, opts, wiring):
+    """The loop of a compiled or hybrid build on its plain blocks, the bearing
+    as its linear spring: what can be linearized of it. ``None`` when the
+    controller is a System of the user's (it cannot sit in two diagrams)."""
+    again = make_controller(p, spec)
+    if again is ctrl:
+        return None
+    twin_opts = opts.with_changes(friction="linear") if opts.friction == "hybrid" else opts
+    return _build(p, **dict(wiring, opts=twin_opts, controller=again),
+                  compile_blocks=False, memory="state")
+
+
+class UnstableLoopWarning(UserWarning):
+    """A GREE diagram was built whose closed loop is unstable at rest: its
+    linearization has poles in the right half plane (``poles``, rad/s)."""
+
+    def __init__(self, message, poles=()):
+        super().__init__(message)
+        self.poles = np.asarray(poles)
+
+
+def loop_poles(diagram) -> np.ndarray | None:
+    """The closed-loop poles (rad/s) of a continuous GREE diagram at rest
+    (state and inputs zero), from Drake's ``Linearize``; ``None`` when it
+    has discrete or abstract state or a block without AutoDiff."""
+    ctx = diagram.CreateDefaultContext()
+    if not ctx.has_only_continuous_state() or ctx.num_continuous_states() == 0:
+        return None
+    for i in range(diagram.num_input_ports()):
+        diagram.get_input_port(i).FixValue(ctx, np.zeros(diagram.get_input_port(i).size()))
+    try:
+        lin = Linearize(diagram, ctx, InputPortSelection.kNoInput,
+                        OutputPortSelection.kNoOutput, equilibrium_check_tolerance=math.inf)
+    except RuntimeError:
+        return None
+    return np.linalg.eigvals(np.array(lin.A()))
+
+
+def _warn_if_unstable(diagram, name, regime="", hint=""):
+    poles = None if diagram is None else loop_poles(diagram)
+    if poles is None:
+        return
+    # a real part under 1e-6 of the pole's size is zero to rounding: marginal
+    # (the physical sensor's blind mode at sqrt(g/L)), not unstable
+    unstable = poles.real > 1e-6 * np.maximum(1.0, np.abs(poles))
+    if not np.any(unstable):
+        return
+    bad = sorted({complex(float(f"{q.real:.3g}"), round(abs(q.imag), 1)) for q in poles[unstable]},
+                 key=lambda q: -q.real)
+    text = ", ".join(f"{q.real:+.3g}" + (f" +/- {q.imag:.4g}j" if q.imag else "")
+                     for q in bad)
+    warnings.warn(UnstableLoopWarning(
+        f"{name}: this closed loop is unstable{' ' + regime if regime else ''}: "
+        f"poles at {text} rad/s" + (f" ({hint})" if hint else ""),
+        poles=poles), stacklevel=3)
 
 
 #: ``controller=NO_CONTROLLER``: the plant alone, its drive an input
@@ -415,19 +495,80 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, memory,
 
 
 def _wire_elevation(b, blk):
-    """``elevation`` to the rotor (``[eps, eps']``) and the mount (all three)."""
-    # an identity gain, not a PassThrough (which reads an unconnected input as
-    # zero): left unconnected, the first evaluation names the `elevation` port
-    elevation = b.AddNamedSystem("elevation", MatrixGain(np.eye(3)))
-    select = b.AddNamedSystem("elevation_to_rotor", MatrixGain(
-        np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])))
-    b.Connect(elevation.get_output_port(), select.get_input_port())
-    b.Connect(select.get_output_port(), blk["rotor"].GetInputPort("elevation"))
-    b.Connect(elevation.get_output_port(), blk["mount"].GetInputPort("elevation"))
+    """``elevation`` ``[eps, eps']`` to the rotor and the mount,
+    ``elevation_acceleration`` ``eps''`` to the mount only: nothing but the
+    base acceleration and what senses it depends at once on ``eps''``."""
+    # identity gains, not PassThroughs (which read an unconnected input as
+    # zero): left unconnected, the first evaluation names the public port
+    ports = {}
+    for name, n in (("elevation", 2), ("elevation_acceleration", 1),
+                    ("base_vibration", 2)):
+        gain = b.AddNamedSystem(name, MatrixGain(np.eye(n)))
+        b.ExportInput(gain.get_input_port(), name)
+        ports[name] = gain.get_output_port()
+    b.Connect(ports["elevation"], blk["rotor"].GetInputPort("elevation"))
+    b.Connect(ports["elevation"], blk["mount"].GetInputPort("elevation"))
+    b.Connect(ports["elevation_acceleration"],
+              blk["mount"].GetInputPort("elevation_acceleration"))
+    b.Connect(ports["base_vibration"], blk["mount"].GetInputPort("vibration"))
     b.Connect(blk["mount"].GetOutputPort("base_acceleration"),
               blk["rotor"].GetInputPort("base_acceleration"))
-    b.ExportInput(elevation.get_input_port(), "elevation")
-    b.ExportInput(blk["mount"].GetInputPort("vibration"), "base_vibration")
+
+
+#: The elevation inputs of a GREE diagram, and their sizes: ``[eps, eps']``
+#: and ``eps''``; :func:`connect_elevation` feeds both from one stacked
+#: ``[eps, eps', eps'']`` signal.
+ELEVATION_PORTS = (("elevation", 2), ("elevation_acceleration", 1))
+
+
+def connect_elevation(builder, source, gree) -> None:
+    """Feed a GREE's ``elevation`` and ``elevation_acceleration`` inputs from
+    ``source``, an output port carrying ``[eps, eps', eps'']`` (rad, rad/s,
+    rad/s^2; ``TrajectorySource(traj, output_derivative_order=2)``'s layout).
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        The builder holding both systems.
+    source : OutputPort
+        The stacked elevation signal (3 elements).
+    gree : System
+        A GREE diagram in ``builder``.
+    """
+    if source.size() != 3:
+        raise ValueError(f"source: must carry [eps, eps', eps''] (3 elements; "
+                         f"got {source.size()})")
+    split = builder.AddSystem(Demultiplexer([2, 1]))
+    split.set_name(f"{gree.get_name()}_elevation_split")
+    builder.Connect(source, split.get_input_port())
+    for k, (name, _) in enumerate(ELEVATION_PORTS):
+        builder.Connect(split.get_output_port(k), gree.GetInputPort(name))
+
+
+def stacked_elevation(diagram):
+    """``diagram`` with its two elevation inputs as one, ``elevation``
+    ``[eps, eps', eps'']``: the same state (in its order), the same other
+    ports. For a linearization from the elevation signal itself, whose
+    transfer function is then ``G0 + s G1 + s^2 G2``; a diagram without an
+    ``elevation_acceleration`` input is returned as it is."""
+    if not diagram.HasInputPort("elevation_acceleration"):
+        return diagram
+    b = DiagramBuilder()
+    inner = b.AddNamedSystem("gree", diagram)
+    split = b.AddNamedSystem("elevation_split", Demultiplexer([2, 1]))
+    for k, (name, _) in enumerate(ELEVATION_PORTS):
+        b.Connect(split.get_output_port(k), inner.GetInputPort(name))
+    for i in range(diagram.num_input_ports()):
+        port = inner.get_input_port(i)
+        if port.get_name() == "elevation":
+            b.ExportInput(split.get_input_port(), "elevation")
+        elif port.get_name() != "elevation_acceleration":
+            b.ExportInput(port, port.get_name())
+    for i in range(diagram.num_output_ports()):
+        b.ExportOutput(inner.get_output_port(i), inner.get_output_port(i).get_name())
+    w = b.Build()
+    w.set_name(diagram.get_name())
+    return w
 
 
 def _wire_drive(b, blk, opts, break_loop):

@@ -54,7 +54,7 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 from ..analysis.linear import LinearModel, balance, linearize
 from ..analysis.sampled import sampled_loop
 from ..controllers.factory import make_controller
-from ..diagram.build import ModelOptions, build_gree_diagram
+from ..diagram.build import ModelOptions, build_gree_diagram, connect_elevation
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from ..units import RAD_TO_MDEG
@@ -233,7 +233,7 @@ def noisy_run(sc, duration: float = 1.0, seed: int = 0, dt: float = 1e-4,
     noise = tilt_noise_source(b, D, dt)
     b.Connect(noise, g.GetInputPort("sensor_noise"))
     eps = b.AddNamedSystem("elevation", ConstantVectorSource([eps0, 0.0, 0.0]))
-    b.Connect(eps.get_output_port(), g.GetInputPort("elevation"))
+    connect_elevation(b, eps.get_output_port(), g)
     vib = b.AddNamedSystem("no_vibration", ConstantVectorSource([0.0, 0.0]))
     b.Connect(vib.get_output_port(), g.GetInputPort("base_vibration"))
     logs = []

@@ -81,10 +81,13 @@ def AntennaElevation_(T):
             output_ports:
             - gimbal_angle
             - boresight
+            - boresight_acceleration
 
         Ports (SI): ``torque`` (N m); ``gimbal_angle`` q (rad);
-        ``boresight`` ``[eps_b, eps_b', eps_b'']`` (rad, rad/s, rad/s^2), the
-        layout of the GREE's ``elevation`` input.
+        ``boresight`` ``[eps_b, eps_b']`` (rad, rad/s), from the state alone
+        (the GREE's ``elevation`` input); ``boresight_acceleration``
+        ``eps_b''`` (rad/s^2), which the torque drives at once (the GREE's
+        ``elevation_acceleration`` input).
         """
 
         def _construct(self, antenna: AntennaParams | None = None, q0: float = 0.0,
@@ -98,7 +101,10 @@ def AntennaElevation_(T):
                                         1, 1, 2)
             self.DeclareVectorOutputPort("gimbal_angle", 1, self._calc_q,
                                          prerequisites_of_calc={self.xc_ticket()})
-            self.DeclareVectorOutputPort("boresight", 3, self._calc_boresight)
+            self.DeclareVectorOutputPort("boresight", 2, self._calc_boresight,
+                                         prerequisites_of_calc={self.xc_ticket()})
+            self.DeclareVectorOutputPort("boresight_acceleration", 1,
+                                         self._calc_boresight_acceleration)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._a, other._q0, converter=converter)
@@ -119,13 +125,15 @@ def AntennaElevation_(T):
             output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
 
         def _calc_boresight(self, context, output):
+            x = AntennaState(context.get_continuous_state_vector().CopyToVector())
+            S, q, qd = self._a.sag_amplitude, x.q, x.qdot
+            output.SetFromVector(np.array([q + S * cos(q) + x.eta,
+                                           qd - S * sin(q) * qd + x.etadot]))
+
+        def _calc_boresight_acceleration(self, context, output):
             x, qdd, etadd = self._accels(context)
-            S = self._a.sag_amplitude
-            q, qd = x.q, x.qdot
-            e = q + S * cos(q) + x.eta
-            ed = qd - S * sin(q) * qd + x.etadot
-            edd = qdd - S * (cos(q) * qd * qd + sin(q) * qdd) + etadd
-            output.SetFromVector(np.array([e, ed, edd]))
+            S, q, qd = self._a.sag_amplitude, x.q, x.qdot
+            output.SetAtIndex(0, qdd - S * (cos(q) * qd * qd + sin(q) * qdd) + etadd)
 
     return Impl
 
@@ -218,7 +226,7 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
 
     Outputs: ``pointing_error`` ``eps_b - eps_cmd`` (rad), ``gimbal_angle``
     (rad), ``gree_reading`` (rad), ``gree_reading_error`` (the reading less the
-    boresight, rad), ``boresight`` ``[eps_b, eps_b', eps_b'']``. The run
+    boresight, rad), ``boresight`` ``[eps_b, eps_b']`` (rad, rad/s). The run
     starts at rest, pointed by the fed-back sensor.
     """
     check_option("feedback", feedback, ("gree", "gimbal"))
@@ -251,6 +259,8 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
         eps0=eps0, rate=track_rate, jitter_amplitude=0.0)))
     vib = b.AddNamedSystem("no_vibration", ConstantVectorSource(np.zeros(2)))
     b.Connect(ant.GetOutputPort("boresight"), gree.GetInputPort("elevation"))
+    b.Connect(ant.GetOutputPort("boresight_acceleration"),
+              gree.GetInputPort("elevation_acceleration"))
     b.Connect(vib.get_output_port(), gree.GetInputPort("base_vibration"))
     b.Connect(cmd.get_output_port(), servo.GetInputPort("command"))
     b.Connect(servo.GetOutputPort("torque"), ant.GetInputPort("torque"))
@@ -258,13 +268,13 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
                 else gree.GetOutputPort(reading))
     b.Connect(measured, servo.GetInputPort("measured"))
     # pointing error = boresight - command; reading error = reading - boresight
-    err = b.AddNamedSystem("pointing", MatrixGain(np.array([[1.0, 0, 0, -1.0, 0, 0]])))
-    both = b.AddNamedSystem("boresight_and_command", Multiplexer([3, 3]))
+    err = b.AddNamedSystem("pointing", MatrixGain(np.array([[1.0, 0, -1.0, 0, 0]])))
+    both = b.AddNamedSystem("boresight_and_command", Multiplexer([2, 3]))
     b.Connect(ant.GetOutputPort("boresight"), both.get_input_port(0))
     b.Connect(cmd.get_output_port(), both.get_input_port(1))
     b.Connect(both.get_output_port(), err.get_input_port())
-    r_err = b.AddNamedSystem("reading_error", MatrixGain(np.array([[1.0, -1.0, 0, 0]])))
-    r_in = b.AddNamedSystem("reading_and_boresight", Multiplexer([1, 3]))
+    r_err = b.AddNamedSystem("reading_error", MatrixGain(np.array([[1.0, -1.0, 0]])))
+    r_in = b.AddNamedSystem("reading_and_boresight", Multiplexer([1, 2]))
     b.Connect(gree.GetOutputPort(reading), r_in.get_input_port(0))
     b.Connect(ant.GetOutputPort("boresight"), r_in.get_input_port(1))
     b.Connect(r_in.get_output_port(), r_err.get_input_port())

@@ -13,7 +13,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from ..controllers.lqg import sampled_lqg_system, start_from_reading
-from ..diagram.build import ModelOptions, build_gree_diagram
+from ..diagram.build import ModelOptions, build_gree_diagram, connect_elevation
 
 #: How the estimator starts: from the reading at rest
 #: (:func:`~gree_drake.controllers.lqg.start_from_reading`) or at zero.
@@ -35,8 +35,7 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
     g = b.AddNamedSystem("gree", build_gree_diagram(
         params, options=ModelOptions(fidelity="full", sensor="physical", friction="hybrid"),
         controller=ctrl, fast="monolithic"))
-    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0, 0])).get_output_port(),
-              g.GetInputPort("elevation"))
+    connect_elevation(b, b.AddSystem(ConstantVectorSource([0.0, 0, 0])).get_output_port(), g)
     b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0])).get_output_port(),
               g.GetInputPort("base_vibration"))
     logs = [b.AddSystem(VectorLogSink(1, 1e-3)) for _ in range(2)]

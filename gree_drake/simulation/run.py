@@ -32,7 +32,7 @@ from ..controllers.lqg import SampledLqg
 from ..analysis.linear import closed_loop_poles
 from ..analysis.sampled import foh
 from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram,
-                             compiled_controller, is_sampled, plant_without_sensor)
+                             compiled_controller, connect_elevation, is_sampled, plant_without_sensor)
 from ..diagram.compile import (PythonFallbackWarning, discrete_monolithic,
                                elevation_source, is_linear, linear_model, loop_core)
 from ..params import GreeParams, resolve_params, to_dict
@@ -233,10 +233,13 @@ class _LeanAssembly:
             b.Connect(core.get_output_port(), parts.get_input_port())
             x_port, self.nonlinear_port = parts.get_output_port(0), parts.get_output_port(1)
         eps = b.AddNamedSystem("elevation_source", elevation_source(elev)).get_output_port()
+        split = b.AddNamedSystem("elevation_split", Demultiplexer([2, 1]))
+        b.Connect(eps, split.get_input_port())
         vib = b.AddNamedSystem("vibration", ConstantVectorSource(np.zeros(2))
                                if vibration is None else vibration_source(vibration))
         vib = vib.get_output_port()
-        sources = {"elevation": eps, "base_vibration": vib}
+        sources = {"elevation": split.get_output_port(0),
+                   "elevation_acceleration": split.get_output_port(1), "base_vibration": vib}
         if sampled:
             ctrl = b.AddNamedSystem("controller", compiled_controller(ctrl, design))
             sources["motor_voltage_command"] = ctrl.GetOutputPort("voltage_command")
@@ -411,7 +414,7 @@ class _Assembly:
         self.gree = gree = b.AddNamedSystem("gree", gree_sys)
         eps = b.AddNamedSystem("elevation_source", elevation_source(elev) if st.fast_path
                                else ElevationSource(elev)).get_output_port()
-        b.Connect(eps, gree.GetInputPort("elevation"))
+        connect_elevation(b, eps, gree)
         self.vibration = vibration
         vib = (ConstantVectorSource(np.zeros(2)) if vibration is None
                else vibration_source(vibration))

@@ -1,11 +1,13 @@
 """What a closed-loop run is told (integration settings) and what it gives back."""
 from __future__ import annotations
 
+import html
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..validation import POSITIVE, POSITIVE_OR_INF, check_value
+from .figure import response_figure
 
 #: Logged diagram outputs and their CSV column names (SI units).
 LOGGED = (("encoder_angle", "encoder_rad"),
@@ -141,14 +143,62 @@ class SimulationSettings:
         return self.integrator not in FIXED_STEP_SCHEMES and not self.fixed_step
 
 
-@dataclass
+#: What a result's short repr and table show first: (summary key, label, unit).
+RESULT_FIGURES = (("status", "status", ""), ("simulated_s", "simulated", "s"),
+                  ("peak_error_mdeg", "peak error", "mdeg"),
+                  ("rms_error_mdeg", "rms error", "mdeg"),
+                  ("readout_error_rms_mdeg", "readout error rms", "mdeg"),
+                  ("peak_motor_voltage_V", "peak motor voltage", "V"),
+                  ("friction_reversals", "friction reversals", ""),
+                  ("wall_time_s", "wall time", "s"))
+
+
+@dataclass(repr=False)
 class SimulationResult:
-    """Logged signals (SI) and summary figures of one run."""
+    """Logged signals (SI) and summary figures of one run.
+
+    Attributes
+    ----------
+    t : ndarray
+        Log times, s.
+    eps : ndarray
+        The elevation input eps at those times, rad.
+    signals : dict
+        Each logged output (:data:`LOGGED`'s ports and the vibration), SI.
+    summary : dict
+        The run's figures (what ``summary.json`` holds).
+    """
 
     t: np.ndarray
     eps: np.ndarray
     signals: dict
     summary: dict = field(default_factory=dict)
+
+    def plot(self, axes=None):
+        """The disturbance and the elevation error (the report's Fig. 13
+        style); ``axes``: two Axes to draw on. Returns the Figure."""
+        return response_figure(self, axes)
+
+    def _figures(self):
+        s = self.summary
+        return [(label, s[key], unit) for key, label, unit in RESULT_FIGURES if key in s]
+
+    def __repr__(self) -> str:
+        head = ", ".join(f"{label}={_fmt(v)}{' ' + unit if unit else ''}"
+                         for label, v, unit in self._figures()[:5])
+        return (f"<SimulationResult {self.summary.get('scenario', '')!s}: {len(self.t)} rows, "
+                f"{len(self.signals)} signals; {head}>")
+
+    def _repr_html_(self) -> str:
+        rows = "".join(f"<tr><td>{html.escape(label)}</td><td>{html.escape(_fmt(v))}</td>"
+                       f"<td>{unit}</td></tr>" for label, v, unit in self._figures())
+        return (f"<b>SimulationResult</b> {html.escape(str(self.summary.get('scenario', '')))}"
+                f": {len(self.t)} rows of {len(self.signals)} signals"
+                f"<table>{rows}</table>")
+
+
+def _fmt(v) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
 class SimulationDivergedError(RuntimeError):

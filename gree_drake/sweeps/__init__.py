@@ -5,6 +5,7 @@
 rows as they finish; :mod:`.results` reads the rows back and summarizes them.
 """
 from .engine import run_sample, run_sweep
+from .results import SweepResults
 from .spec import SweepSpec, load_spec, spec_from_mapping
 
-__all__ = ["SweepSpec", "load_spec", "spec_from_mapping", "run_sample", "run_sweep"]
+__all__ = ["SweepResults", "SweepSpec", "load_spec", "spec_from_mapping", "run_sample", "run_sweep"]

@@ -16,6 +16,8 @@ import os
 import sys
 import time
 
+from ..figures import save
+from ..files import atomic_write
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from . import results
@@ -137,10 +139,11 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
 
 def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
               scheduler: str | None = None, resume: bool = False, progress=None,
-              retries: int = 2, client=None) -> dict:
+              retries: int = 2, client=None) -> results.SweepResults:
     """Run ``spec``'s samples (the missing ones with ``resume``), writing
     ``results.csv`` as they finish, then ``results.parquet``,
-    ``summary.json`` and ``sweep.png``; returns the summary. Every sample's
+    ``summary.json`` and ``sweep.png``; returns the summary with its rows
+    (:class:`~gree_drake.sweeps.results.SweepResults`: a dict, ``.plot()``). Every sample's
     draw is checked first (:meth:`SweepSpec.check_draws`). ``progress``:
     ``callable(done, failed, running, queued, eta_s)`` or None. ``client``:
     an existing dask client (checked by :func:`ready`; else :func:`connect`)."""
@@ -185,7 +188,7 @@ def _check_resume(out_dir: str, plain: dict, resume: bool) -> None:
 
 def _claim(out_dir: str, plain: dict) -> None:
     """``DIR/spec.json``: the spec whose rows the folder holds."""
-    with open(os.path.join(out_dir, "spec.json"), "w", encoding="utf-8") as f:
+    with atomic_write(os.path.join(out_dir, "spec.json"), encoding="utf-8") as f:
         json.dump(plain, f, indent=2)
 
 
@@ -225,19 +228,19 @@ def _gather(client, spec, todo, rows, writer, progress, retries):
 
 
 def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
-    """``results.parquet``, ``summary.json`` and ``sweep.png`` of ``rows``."""
+    """``results.parquet``, ``summary.json`` and ``sweep.png`` of ``rows``;
+    returns them as :class:`~gree_drake.sweeps.results.SweepResults`."""
     rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
     results.write_parquet(out_dir, rows, list(spec.vary))
     grids = [k for k, v in spec.vary.items() if "grid" in v]
     sens = results.sensitivity(rows, spec.metric, list(spec.vary), grids)
     summary = results.summarize(rows, spec.to_plain(), spec.samples, spec.metric,
                                 spec.threshold_mdeg, versions(), sens)
-    with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
+    with atomic_write(os.path.join(out_dir, "summary.json"), encoding="utf-8") as f:
         json.dump(summary, f, indent=2, default=str)
-    from .. import plots
-    plots.sweep_figure(os.path.join(out_dir, "sweep.png"), rows, spec.metric,
-                       spec.threshold_mdeg, sens)
-    return summary
+    out = results.SweepResults(summary, rows)
+    save(out.plot(), os.path.join(out_dir, "sweep.png"))
+    return out
 
 
 def _close(client):

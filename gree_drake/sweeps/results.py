@@ -16,6 +16,9 @@ import os
 
 import numpy as np
 
+from ..figures import panels, subplots
+from ..files import atomic_write
+
 #: The columns of a row, before the drawn values.
 COLUMNS = ("index", "status", "message", "peak_error_mdeg", "rms_error_mdeg",
            "readout_error_peak_mdeg", "readout_error_rms_mdeg", "peak_motor_voltage_V",
@@ -210,3 +213,111 @@ def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
                       "of": len(rows), "fraction": passed / len(rows) if rows else None,
                       "ci95": ci},
             "sensitivity": sensitivities, "spec": spec_plain, "versions": versions}
+
+
+class SweepResults(dict):
+    """A sweep's summary (the dict ``summary.json`` holds) with its rows.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One a finished sample, sorted by index (``results.csv``'s columns).
+    """
+
+    def __init__(self, summary: dict, rows: list):
+        super().__init__(summary)
+        self.rows = list(rows)
+
+    @classmethod
+    def from_dir(cls, out_dir: str) -> "SweepResults":
+        """The results a sweep wrote to ``out_dir`` (``summary.json`` and
+        ``results.csv``)."""
+        path = os.path.join(out_dir, "summary.json")
+        if not os.path.isfile(path):
+            raise ValueError(f"out_dir: {out_dir} holds no summary.json (not a finished "
+                             "sweep's folder)")
+        with open(path, encoding="utf-8") as f:
+            summary = json.load(f)
+        fields = list(summary["spec"]["vary"])
+        return cls(summary, read_rows(out_dir, fields))
+
+    def plot(self, axes=None):
+        """Histogram and CDF of the metric with the yield's threshold, and
+        each varied field's rank correlation with it (:func:`sweep_figure`);
+        ``axes``: three Axes. Returns the Figure."""
+        y = self["yield"]
+        return sweep_figure(self.rows, y["metric"], y["threshold_mdeg"],
+                            self.get("sensitivity") or {}, axes)
+
+    def __repr__(self) -> str:
+        y = self["yield"]
+        frac = "-" if y["fraction"] is None else f"{y['fraction']:.3g}"
+        return (f"<SweepResults {self['finished']} of {self['samples']} samples; yield "
+                f"({y['metric']} <= {y['threshold_mdeg']:g} mdeg) {y['passed']}/{y['of']}"
+                f" = {frac}>")
+
+    def _repr_html_(self) -> str:
+        y = self["yield"]
+        rows = [("finished", f"{self['finished']} of {self['samples']}"),
+                ("by status", ", ".join(f"{k} {v}" for k, v in
+                                        self["count_by_status"].items() if v) or "-"),
+                ("yield", f"{y['passed']}/{y['of']} with {y['metric']} <= "
+                          f"{y['threshold_mdeg']:g} mdeg"
+                          + ("" if y["ci95"] is None else
+                             f" (95 % {y['ci95'][0]:.3f}-{y['ci95'][1]:.3f})"))]
+        pct = (self.get("percentiles") or {}).get(y["metric"])
+        if pct:
+            rows.append((f"{y['metric']} p50 / p95 / p99",
+                         " / ".join(f"{pct[k]:.4g}" for k in ("p50", "p95", "p99"))))
+        body = "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in rows)
+        return f"<b>SweepResults</b><table>{body}</table>"
+
+
+def sweep_figure(rows, metric: str, threshold: float, sensitivity: dict, axes=None):
+    """A sweep's ``metric`` (mdeg) over its ``ok`` rows: histogram, CDF with
+    the yield's threshold, and ``sensitivity`` (:func:`sensitivity`: each
+    varied field's rank correlation with the metric, its effect in mdeg
+    beside the bar).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    ok = [r for r in rows if r["status"] == "ok" and r.get(metric) is not None]
+    y = np.array([r[metric] for r in ok], float)
+    if axes is None:
+        fig, axes = subplots(1, 3, figsize=(15, 4.2))
+    else:
+        fig, axes = panels(3, axes, figsize=None)
+    if y.size:
+        axes[0].hist(y, bins=max(5, min(40, y.size // 3)))
+        axes[1].plot(np.sort(y), np.arange(1, y.size + 1) / y.size, drawstyle="steps-post")
+    axes[1].axvline(threshold, color="k", ls="--", label=f"threshold {threshold:g} mdeg")
+    axes[0].set_xlabel(f"{metric}")
+    axes[0].set_ylabel("samples")
+    axes[0].set_title(f"{len(ok)} ok of {len(rows)} finished")
+    axes[1].set_xlabel(f"{metric}")
+    axes[1].set_ylabel("fraction at or below")
+    axes[1].legend(fontsize=8)
+    _sensitivity_bars(axes[2], sensitivity)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return fig
+
+
+def _sensitivity_bars(ax, sensitivity: dict) -> None:
+    names = [f + (" (entry)" if s["by"] == "entry" else "") + (" *" if s["within_grid"] else "")
+             for f, s in sensitivity.items()]
+    rho = [s["rank_correlation"] for s in sensitivity.values()]
+    rho = [math.nan if r is None else r for r in rho]
+    if names:
+        ax.barh(names, np.nan_to_num(rho))
+        for k, (r, s) in enumerate(zip(rho, sensitivity.values())):
+            e = s["effect_mdeg"]
+            text = "constant" if not np.isfinite(r) else f"{r:+.2f}, {e:+.2g} mdeg"
+            ax.annotate(text, (0, k), xytext=(4 if not r < 0 else -4, 0),
+                        textcoords="offset points", ha="left" if not r < 0 else "right",
+                        va="center", fontsize=8)
+    ax.set_xlim(-1, 1)
+    ax.set_xlabel("rank correlation (* within each grid combination)")
+    ax.set_title("sensitivity: correlation, and effect (upper half less lower)", fontsize=10)

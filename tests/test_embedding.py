@@ -1,0 +1,135 @@
+"""A GREE in one's own loop: the default build works, an unstable one warns,
+a servo closes its loop on ``readout`` with nothing between, and an
+unconnected input is named by its public port."""
+import warnings
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import (ConstantVectorSource, LinearSystem, MatrixGain,
+                                        Multiplexer, VectorLogSink)
+
+from gree_drake import GreeParams, UnstableLoopWarning, build_gree_diagram, design_pid
+from gree_drake.analysis import closed_loop_poles
+from gree_drake.diagram.build import loop_poles
+
+
+def test_the_default_build_is_a_stable_loop_and_warns_of_nothing():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnstableLoopWarning)
+        d = build_gree_diagram()
+    poles = closed_loop_poles(d)
+    assert poles.size >= 6 and np.all(poles.real < 0)
+
+
+@pytest.mark.parametrize("options", [{}, {"friction": "hybrid"}, {"fast": True},
+                                     {"fast": "monolithic", "friction": "hybrid"}])
+def test_the_reports_pid_on_the_full_model_warns_with_its_poles(options):
+    with pytest.warns(UnstableLoopWarning, match=r"poles at \+589\.7 \+/- 1920j") as rec:
+        build_gree_diagram(gains=design_pid(), **options)
+    poles = rec[0].message.poles
+    assert np.any(poles.real > 500) and np.all(np.isfinite(poles))
+
+
+def test_the_reports_pid_on_its_own_reduced_model_is_stable_and_silent():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnstableLoopWarning)
+        d = build_gree_diagram(gains=design_pid(), fidelity="reduced")
+    assert np.all(loop_poles(d).real < 0)
+
+
+def test_the_physical_sensors_blind_mode_is_marginal_and_not_warned_of():
+    """At sqrt(g/L) the physical sensor cannot see the rotor: the default loop
+    leaves that pair undamped (real part zero to rounding); no warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnstableLoopWarning)
+        d = build_gree_diagram(sensor="physical")
+    p, gp = loop_poles(d), GreeParams()
+    w_blind = np.sqrt(gp.g / gp.sensor_lever_arm)
+    blind = p[np.argmin(np.abs(np.abs(p) - w_blind))]
+    assert abs(blind.real) < 1e-6 * abs(blind)
+    assert abs(blind) == pytest.approx(w_blind, rel=1e-3)
+
+
+def test_no_output_is_direct_feedthrough_from_the_elevation_acceleration():
+    d = build_gree_diagram(sensor="physical")
+    acc = d.GetInputPort("elevation_acceleration").get_index()
+    through = {d.get_output_port(k).get_name() for k in range(d.num_output_ports())
+               if d.HasDirectFeedthrough(acc, k)}
+    assert through == {"base_acceleration", "sensed_tilt"}
+
+
+def _servo_on_readout(kp_hz=1.0, step=1e-3):
+    """An axis ``J q'' = tau`` carrying the GREE (boresight = q), and a PD
+    servo ``tau = J (w^2 (cmd - readout) - 2 w q')`` on the GREE's readout,
+    nothing between: the axis's acceleration is the GREE's
+    ``elevation_acceleration``, a direct function of the servo's torque."""
+    J, w = 1.0e6, 2 * np.pi * kp_hz
+    b = DiagramBuilder()
+    gree = b.AddNamedSystem("gree", build_gree_diagram())
+    axis = b.AddNamedSystem("axis", LinearSystem(
+        A=[[0, 1], [0, 0]], B=[[0], [1 / J]], C=np.eye(2), D=np.zeros((2, 1))))
+    accel = b.AddNamedSystem("axis_acceleration", MatrixGain(np.array([[1 / J]])))
+    cmd = b.AddNamedSystem("command", ConstantVectorSource([step]))
+    servo_in = b.AddNamedSystem("servo_inputs", Multiplexer([1, 1, 2]))
+    servo = b.AddNamedSystem("servo", MatrixGain(J * np.array([[w * w, -w * w, 0, -2 * w]])))
+    b.Connect(axis.get_output_port(), gree.GetInputPort("elevation"))
+    b.Connect(accel.get_output_port(), gree.GetInputPort("elevation_acceleration"))
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0.0])).get_output_port(),
+              gree.GetInputPort("base_vibration"))
+    b.Connect(cmd.get_output_port(), servo_in.get_input_port(0))
+    b.Connect(gree.GetOutputPort("readout"), servo_in.get_input_port(1))
+    b.Connect(axis.get_output_port(), servo_in.get_input_port(2))
+    b.Connect(servo_in.get_output_port(), servo.get_input_port())
+    b.Connect(servo.get_output_port(), axis.get_input_port())
+    b.Connect(servo.get_output_port(), accel.get_input_port())
+    log = b.AddSystem(VectorLogSink(2, 0.01))
+    b.Connect(axis.get_output_port(), log.get_input_port())
+    return b.Build(), log
+
+
+def test_a_proportional_servo_closes_its_loop_on_the_readout():
+    """It builds (no algebraic loop) and points: a critically damped 1 Hz PD
+    loop reaches 1 - (1 + wt) e^-wt of its step; the GREE's own error
+    (theta1) costs it little."""
+    d, log = _servo_on_readout()
+    sim = Simulator(d)
+    sim.AdvanceTo(0.8)
+    data = log.FindLog(sim.get_context())
+    t, q = data.sample_times(), data.data()[0]
+    w = 2 * np.pi
+    ideal = 1e-3 * (1 - (1 + w * t) * np.exp(-w * t))
+    assert q[-1] == pytest.approx(ideal[-1], rel=0.02)
+    assert np.max(np.abs(q - ideal)) < 0.02 * 1e-3
+
+
+def test_an_unconnected_base_vibration_is_named_by_its_public_port():
+    b = DiagramBuilder()
+    gree = b.AddNamedSystem("gree", build_gree_diagram())
+    b.ExportInput(gree.GetInputPort("elevation"), "elevation")
+    b.ExportInput(gree.GetInputPort("elevation_acceleration"), "elevation_acceleration")
+    b.ExportOutput(gree.GetOutputPort("readout"), "readout")
+    d = b.Build()
+    ctx = d.CreateDefaultContext()
+    d.GetInputPort("elevation").FixValue(ctx, [0.5, 0.0])
+    d.GetInputPort("elevation_acceleration").FixValue(ctx, [0.0])
+    with pytest.raises(RuntimeError, match="base_vibration"):
+        d.EvalTimeDerivatives(ctx)
+
+
+def test_the_readme_embedding_example_runs():
+    """The README's servo on ``readout`` runs as printed and points the axis."""
+    import os
+    import re
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    text = open(os.path.join(root, "README.md"), encoding="utf-8").read()
+    section = text[text.index("### A GREE in your own diagram"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    env = {}
+    exec(compile(code, "README.md", "exec"), env)
+    sim, axis = env["sim"], env["axis"]
+    assert sim.get_context().get_time() == pytest.approx(0.2)
+    q = axis.GetMyContextFromRoot(sim.get_context()).get_continuous_state_vector()[0]
+    w, t = 2 * np.pi, 0.2
+    assert q == pytest.approx(1e-3 * (1 - (1 + w * t) * np.exp(-w * t)), rel=0.02)
