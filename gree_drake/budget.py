@@ -11,6 +11,7 @@ import sys
 
 from . import plots
 from .figures import save
+from .files import atomic_write
 from .errors.budget import error_budget
 from .simulation.scenarios import SCENARIOS, from_yaml, scenario
 from .cli import readable_file, run_command, writable_dir, writable_file
@@ -62,7 +63,7 @@ def _run(a) -> int:
     b = error_budget(sc, a.horizon_days, a.readout_hz or None, k_sigma=a.k_sigma)
     print(b.table())
     if a.json:
-        with open(a.json, "w", encoding="utf-8") as f:
+        with atomic_write(a.json, encoding="utf-8") as f:
             json.dump(b.to_dict(), f, indent=2)
     if a.plots:
         for p in (save(plots.noise_spectrum(scenario=sc),

@@ -7,6 +7,7 @@ import os
 
 import numpy as np
 
+from ..files import atomic_write
 from .settings import LOGGED, SimulationResult
 
 NPZ_ROWS = 200_000
@@ -15,28 +16,32 @@ NPZ_ROWS = 200_000
 
 def write_outputs(result: SimulationResult, out_dir: str, scenario=None) -> list:
     """``summary.json``, ``timeseries.csv`` (``.npz`` past :data:`NPZ_ROWS`
-    rows) and, with a scenario, ``config.yaml`` into ``out_dir``; returns the
-    paths. The response figure is :func:`gree_drake.plots.response`."""
+    rows) and, with a scenario, ``config.yaml`` into ``out_dir``, each
+    atomically (:func:`gree_drake.files.atomic_write`), the summary last;
+    returns the paths. The response figure is ``result.plot()``."""
     os.makedirs(out_dir, exist_ok=True)
-    written = [os.path.join(out_dir, "summary.json")]
-    with open(written[-1], "w", encoding="utf-8") as f:
-        json.dump(result.summary, f, indent=2)
     cols = {"time_s": result.t, "eps_rad": result.eps}
     cols.update({col: result.signals[port] for port, col in LOGGED})
+    written = []
     if len(result.t) > NPZ_ROWS:
         written.append(os.path.join(out_dir, "timeseries.npz"))
-        np.savez_compressed(written[-1], **cols)
+        with atomic_write(written[-1], "wb") as f:
+            np.savez_compressed(f, **cols)
     else:
         written.append(os.path.join(out_dir, "timeseries.csv"))
-        with open(written[-1], "w", newline="", encoding="utf-8") as f:
+        with atomic_write(written[-1], newline="", encoding="utf-8") as f:
             w = csv.writer(f)
             w.writerow(list(cols))
             for k in range(len(result.t)):
                 w.writerow([repr(float(c[k])) for c in cols.values()])
     if scenario is not None:
         written.append(os.path.join(out_dir, "config.yaml"))
-        with open(written[-1], "w", encoding="utf-8") as f:
+        with atomic_write(written[-1], encoding="utf-8") as f:
             f.write(scenario.to_yaml())
+    # the summary last: it never claims a time series that was not written
+    written.insert(0, os.path.join(out_dir, "summary.json"))
+    with atomic_write(written[0], encoding="utf-8") as f:
+        json.dump(result.summary, f, indent=2)
     return written
 
 
