@@ -1,9 +1,12 @@
-"""The design summary: ``python -m gree_drake.design_report [--plots DIR]``.
+"""The design summary: ``python -m gree_drake.design_report [--full] [--plots DIR]``.
 
 Prints, in Markdown, the report's design and the full-model design side by
-side on every fidelity, the lever-arm study and the mounting-offset study.
-The design summary of docs/findings.md (and the LQG block of docs/lqg.md) is this output (``tests/test_design_report.py``
-checks that they agree); ``--plots DIR`` also writes the figures.
+side on every fidelity, the lever-arm study, the mounting-offset study and
+the sampled LQG's design. The design summary of docs/findings.md and the LQG
+block of docs/lqg.md are the ``--full`` output (``tests/test_design_report.py``
+checks that they agree); without ``--full`` the two long studies are left
+out. ``--plots DIR`` also writes the docs' figures (``DOCS_FIGURES``; the
+tests check that ``docs/figures`` holds what they draw now).
 """
 from __future__ import annotations
 
@@ -11,14 +14,13 @@ import argparse
 import math
 import os
 import sys
+import time
 
 
 from . import plots
 from .figures import save
 from .analysis import studies
 from .controllers.lead_pid import design_lead_pid
-from .diagram.build import build_gree_diagram
-from .diagram.render import render_png
 from .params import GreeParams
 from .cli import run_command, writable_dir
 from .simulation.scenarios import run_scenario, scenario
@@ -308,8 +310,26 @@ def _largest(factors, n: int = 3) -> str:
     return ", ".join(f"{k} x {v:.3f}" for k, v in top)
 
 
-def lqg_markdown() -> str:
-    """The sampled LQG's design block of docs/lqg.md (generated)."""
+#: What the default report leaves to ``--full``: the two long studies.
+LONG_STUDIES = (
+    f"The robustness study ({ROBUSTNESS_DRAWS} random draws of the parameters, about 35 s "
+    "and 1.5 GB) and the lever-arm study's weight search (about 25 s) run with `--full`; "
+    "docs/lqg.md holds their output.")
+
+
+def _step(progress, text):
+    if progress:
+        print(f"design_report: {text} ({time.perf_counter() - _T0:.1f} s)", file=sys.stderr,
+              flush=True)
+
+
+_T0 = time.perf_counter()
+
+
+def lqg_markdown(full: bool = True, progress: bool = False) -> str:
+    """The sampled LQG's design block of docs/lqg.md (generated). ``full``:
+    with the robustness study and the lever-arm weight search
+    (:data:`LONG_STUDIES`); ``progress``: each step on stderr."""
     from .analysis import sampled
     from .errors.budget import noise_term
     from .simulation.vibration import SyntheticVibration
@@ -318,6 +338,7 @@ def lqg_markdown() -> str:
     design = sampled.design_lqg(p, w)
     stuck, sliding = sampled.design_plants(p)
     point = sampled.evaluate(design, stuck, sliding)
+    _step(progress, "the LQG's trade-off over its weights")
     rows = sampled.tradeoff(p)
     rates = sampled.sample_rate_study(p)
     loop = sampled.sampled_loop(design, plant=stuck)
@@ -325,7 +346,7 @@ def lqg_markdown() -> str:
     scale = {b: (v / 3.0) / _mdeg(vib) for b, v in BANDS_MDEG.items()}
     from .simulation.scenarios import scenario
     lead_drive = noise_term(scenario("physical")).inputs["drive_voltage_rms_V"]
-    arms = sampled.lever_arm_study(p, psd=SyntheticVibration().psd, search=sampled.WEIGHT_GRID)
+    long = _long_studies(design, p, progress) if full else [LONG_STUDIES]
     lines = [
         LQG_BEGIN,
         f"Design point (`analysis.sampled.LqgWeights()`): {w.sample_hz:g} Hz, torque noise "
@@ -360,17 +381,7 @@ def lqg_markdown() -> str:
         "",
         rate_table(rates),
         "",
-        lqg_robustness_table(design, p),
-        "",
-        "The accelerometer toward the rotor axis (`analysis.sampled.lever_arm_study`: "
-        "`k1` moved, the design point's weights, the LQG redesigned for each distance; "
-        "the last column the design of the most margin, min(PM / 45 deg, GM / 10 dB), "
-        f"over the {math.prod(len(v) for v in sampled.WEIGHT_GRID.values())} weight sets "
-        "of `analysis.sampled.WEIGHT_GRID`):",
-        "",
-        lever_arm_table(arms),
-        "",
-        lever_arm_text(arms),
+        *long,
         "",
         f"Vibration: the synthetic spectrum puts {_mdeg(vib):.1f} mdeg rms on the readout "
         "(the loop's response integrated over its PSD, both axes). Its 3 sigma meets "
@@ -381,34 +392,70 @@ def lqg_markdown() -> str:
     return "\n".join(lines)
 
 
-def write_figures(out_dir: str) -> list:
-    """The design figures, Fig. 13 again (the paper scenario, 1 s) and, with
-    Graphviz, the diagram; returns the paths written."""
-    written = [save(fn(), os.path.join(out_dir, name)) for name, fn in (
-        ("fig11.png", plots.fig11), ("lever_arm.png", plots.lever_arm),
-        ("mounting_offset.png", plots.mounting_offset))]
-    written.append(save(plots.lqg_tradeoff(params=lqg_params()),
-                        os.path.join(out_dir, "lqg_tradeoff.png")))
+def _long_studies(design, p, progress) -> list:
+    """The robustness table and the lever-arm study, as lines of the block."""
+    from .analysis import sampled
+    from .simulation.vibration import SyntheticVibration
+    _step(progress, f"robustness: {ROBUSTNESS_DRAWS} draws")
+    robust = lqg_robustness_table(design, p)
+    _step(progress, "the lever-arm study and its weight search")
+    arms = sampled.lever_arm_study(p, psd=SyntheticVibration().psd, search=sampled.WEIGHT_GRID)
+    return [
+        robust,
+        "",
+        "The accelerometer toward the rotor axis (`analysis.sampled.lever_arm_study`: "
+        "`k1` moved, the design point's weights, the LQG redesigned for each distance; "
+        "the last column the design of the most margin, min(PM / 45 deg, GM / 10 dB), "
+        f"over the {math.prod(len(v) for v in sampled.WEIGHT_GRID.values())} weight sets "
+        "of `analysis.sampled.WEIGHT_GRID`):",
+        "",
+        lever_arm_table(arms),
+        "",
+        lever_arm_text(arms)]
+
+
+def _fig13():
     sc = scenario("paper")
     sc.settings.duration = 1.0
-    written.append(save(run_scenario(sc).plot(), os.path.join(out_dir, "fig13_paper.png"),
-                        dpi=100))
-    try:
-        written.append(render_png(build_gree_diagram(), os.path.join(out_dir, "diagram.png")))
-    except RuntimeError as e:
-        print(f"skipped diagram.png: {e}", file=sys.stderr)
+    return run_scenario(sc).plot()
+
+
+def _noise_spectrum():
+    return plots.noise_spectrum()
+
+
+#: Every figure the docs show that this command writes: file name, the
+#: function that draws it, dpi. ``docs/figures/sweep.png`` is the sweep
+#: command's (``python -m gree_drake.sweep docs/sweep_example.yaml``).
+DOCS_FIGURES = (("fig11.png", plots.fig11, 110), ("lever_arm.png", plots.lever_arm, 110),
+                ("mounting_offset.png", plots.mounting_offset, 110),
+                ("lqg_tradeoff.png", lambda: plots.lqg_tradeoff(params=lqg_params()), 110),
+                ("fig13_paper.png", _fig13, 100),
+                ("noise_spectrum.png", _noise_spectrum, 110), ("allan.png", plots.allan, 110))
+
+
+def write_figures(out_dir: str, progress: bool = False) -> list:
+    """Every figure of :data:`DOCS_FIGURES` into ``out_dir``; returns the paths."""
+    written = []
+    for name, draw, dpi in DOCS_FIGURES:
+        _step(progress, f"figure {name}")
+        written.append(save(draw(), os.path.join(out_dir, name), dpi=dpi))
     return written
 
 
 def _run(a) -> int:
     if a.plots:
         writable_dir("--plots", a.plots)
+    progress = not a.quiet
+    _step(progress, "the design summary")
     print(summary_markdown())
     print()
-    print(lqg_markdown())
+    _step(progress, "the sampled LQG")
+    print(lqg_markdown(full=a.full, progress=progress))
     if a.plots:
-        for path in write_figures(a.plots):
+        for path in write_figures(a.plots, progress):
             print("wrote", path, file=sys.stderr)
+    _step(progress, "done")
     return 0
 
 
@@ -416,9 +463,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.design_report",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--plots", metavar="DIR",
-                    help="also write fig11.png, lever_arm.png, mounting_offset.png, "
-                         "lqg_tradeoff.png, fig13_paper.png and (with Graphviz) "
-                         "diagram.png")
+                    help="also write the docs' figures into DIR: "
+                         + ", ".join(n for n, _, _ in DOCS_FIGURES) + " (default: none)")
+    ap.add_argument("--full", action="store_true",
+                    help="also run the long studies (the LQG's robustness over "
+                         f"{ROBUSTNESS_DRAWS} draws, the lever-arm weight search: about "
+                         "60 s more, 1.5 GB); docs/lqg.md is the --full output "
+                         "(default: off)")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress lines on stderr (default: progress shown)")
     return run_command(_run, ap.parse_args(argv))
 
 

@@ -4,7 +4,9 @@ them."""
 from __future__ import annotations
 
 import io
+import json
 
+import numpy as np
 from matplotlib.figure import Figure as _MplFigure
 
 from .files import atomic_write
@@ -44,11 +46,60 @@ def panels(n: int, axes=None, *, figsize, **kw):
     return axes[0].figure, axes
 
 
+#: The PNG text key under which :func:`save` stores a figure's fingerprint.
+FINGERPRINT_KEY = "gree_drake:fingerprint"
+
+
+def fingerprint(fig) -> list:
+    """What a figure shows, in numbers: for each Axes its title and, for each
+    line, its length and nine of its y values (evenly spaced by index), and
+    its bars' heights' count and sum. Two figures drawn from the same data
+    have the same fingerprint, whatever the renderer; see :func:`same_data`."""
+    out = []
+    for ax in fig.axes:
+        lines = []
+        for line in ax.lines:
+            y = np.asarray(line.get_ydata(), float).ravel()
+            k = np.linspace(0, max(len(y) - 1, 0), 9).round().astype(int) if len(y) else []
+            lines.append([len(y)] + [float(f"{v:.8g}") for v in y[k]])
+        heights = [p.get_height() for p in ax.patches if hasattr(p, "get_height")]
+        out.append({"title": ax.get_title(), "lines": lines,
+                    "bars": [len(heights), float(f"{np.sum(heights):.8g}")]})
+    return out
+
+
+def same_data(a: list, b: list, rtol: float = 1e-5) -> bool:
+    """Whether fingerprints ``a`` and ``b`` agree: the same titles and sizes,
+    every value within ``rtol`` of its line's largest magnitude."""
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if x["title"] != y["title"] or len(x["lines"]) != len(y["lines"]):
+            return False
+        for la, lb in zip(x["lines"] + [x["bars"]], y["lines"] + [y["bars"]]):
+            if len(la) != len(lb) or la[0] != lb[0]:
+                return False
+            va, vb = np.array(la[1:], float), np.array(lb[1:], float)
+            scale = max(np.max(np.abs(va), initial=0.0), 1e-300)
+            if not np.allclose(va, vb, rtol=0.0, atol=rtol * scale, equal_nan=True):
+                return False
+    return True
+
+
+def saved_fingerprint(path: str) -> list | None:
+    """The fingerprint :func:`save` stored in the PNG at ``path`` (None if none)."""
+    from PIL import Image
+    with Image.open(path) as im:
+        text = im.info.get(FINGERPRINT_KEY)
+    return None if text is None else json.loads(text)
+
+
 def save(fig: Figure, path: str, dpi: int = 110) -> str:
     """Lay out ``fig`` and write it to ``path`` (the format from its suffix)
-    atomically; returns ``path``."""
+    atomically, a PNG with its :func:`fingerprint` in its text; returns ``path``."""
     fig.tight_layout()
-    fmt = path.rsplit(".", 1)[-1] if "." in path else "png"
+    fmt = path.rsplit(".", 1)[-1].lower() if "." in path else "png"
+    meta = {FINGERPRINT_KEY: json.dumps(fingerprint(fig))} if fmt == "png" else None
     with atomic_write(path, "wb") as f:
-        fig.savefig(f, dpi=dpi, format=fmt)
+        fig.savefig(f, dpi=dpi, format=fmt, metadata=meta)
     return path

@@ -25,7 +25,7 @@ def test_readme_blocks_are_the_generated_ones(page, begin, end, generate):
     start = readme.index(begin)
     stop = readme.index(end) + len(end)
     assert readme[start:stop] == generate(), (
-        f"a block of docs/{page} is stale: paste `python -m gree_drake.design_report`")
+        f"a block of docs/{page} is stale: paste `python -m gree_drake.design_report --full`")
 
 
 def test_mounting_offset_floor_is_l0_w2_over_g():
@@ -67,3 +67,38 @@ def test_figures_are_written(tmp_path):
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
         assert os.path.getsize(path) > 10_000
 
+
+
+@pytest.mark.parametrize("name, draw, dpi", design_report.DOCS_FIGURES,
+                         ids=[n for n, _, _ in design_report.DOCS_FIGURES])
+def test_the_docs_figures_are_current(name, draw, dpi):
+    """Each figure in docs/figures is what the code draws now: its saved
+    fingerprint (the data it shows) against a fresh drawing."""
+    from gree_drake.figures import fingerprint, same_data, saved_fingerprint
+    saved = saved_fingerprint(os.path.join(ROOT, "docs", "figures", name))
+    assert saved is not None, f"docs/figures/{name}: not written by figures.save"
+    assert same_data(saved, fingerprint(draw())), (
+        f"docs/figures/{name} is stale: python -m gree_drake.design_report --plots docs/figures")
+
+
+def test_every_figure_the_docs_show_is_generated():
+    import re
+    shown = set()
+    for page in ["README.md"] + [os.path.join("docs", f) for f in os.listdir(
+            os.path.join(ROOT, "docs")) if f.endswith(".md")]:
+        text = open(os.path.join(ROOT, page), encoding="utf-8").read()
+        shown |= set(re.findall(r"figures/([\w.]+\.png)", text))
+    generated = {n for n, _, _ in design_report.DOCS_FIGURES} | {"sweep.png"}
+    assert shown <= generated, shown - generated
+    assert set(os.listdir(os.path.join(ROOT, "docs", "figures"))) == generated
+
+
+def test_the_default_report_is_quick_and_says_what_it_leaves_out():
+    """No --full: the long studies are named, not run; progress goes to stderr."""
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "gree_drake.design_report"],
+                         capture_output=True, text=True, check=True)
+    assert design_report.LONG_STUDIES in out.stdout
+    assert "Robustness:" not in out.stdout
+    assert "design_report: done" in out.stderr

@@ -453,6 +453,13 @@ def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
     assert tc["within_grid"] and tc["rank_correlation"] < -0.9
     assert abs(tc["effect_mdeg"]) < 1e-3
     assert max(sens, key=lambda f: abs(sens[f]["effect_mdeg"])) == "controller.f_hz"
+    # docs/figures/sweep.png is this sweep's figure, current
+    from gree_drake.figures import fingerprint, same_data, saved_fingerprint
+    shown = saved_fingerprint(os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
+                                           "sweep.png"))
+    assert shown is not None and same_data(shown, fingerprint(s.plot())), (
+        "docs/figures/sweep.png is stale: python -m gree_drake.sweep docs/sweep_example.yaml "
+        "--out sweep_out, then copy sweep_out/sweep.png")
 
 
 #: The README's figures for docs/sweep_example.yaml (mdeg).

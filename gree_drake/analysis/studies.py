@@ -93,6 +93,7 @@ def worst_error(lin, poles, band=BAND_HZ, n=400):
 def evaluate(case: Case, params: GreeParams | None = None) -> CaseResult:
     p = on_axis_params(params)
     d = build_gree_diagram(p, controller=make_controller(p, case.controller),
+                           check_stability=False,
                            **case.options())
     poles = closed_loop_poles(d)
     zeta = damping_ratios(poles)
@@ -124,7 +125,8 @@ def fig11_data(f_hz=None, params: GreeParams | None = None) -> dict:
     for key, ctrl, fid in (("report_reduced", "pid", "reduced"),
                            ("report_full", "pid", "full"),
                            ("lead_full", "lead_pid", "full")):
-        d = build_gree_diagram(p, controller=make_controller(p, ctrl), fidelity=fid)
+        d = build_gree_diagram(p, controller=make_controller(p, ctrl),
+                               check_stability=False, fidelity=fid)
         out[key] = frequency_response(d, f).response
     return out
 
@@ -139,6 +141,7 @@ def lever_arm_sweep(lever_arms_m, params: GreeParams | None = None) -> dict:
         p.mass.k1 = float(L) - p.mass.l1
         for comp in ("none", "lever_arm"):
             d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
+                                   check_stability=False,
                                    sensor="physical", compensation=comp)
             out[comp].append(worst_error(linearize(d), closed_loop_poles(d))[0])
     out["none"], out["lever_arm"] = np.array(out["none"]), np.array(out["lever_arm"])
@@ -159,6 +162,7 @@ def mounting_offset_floor(offsets_m, f_hz, params: GreeParams | None = None,
         p.mass.l0 = float(l0)
         p.friction.spring_rest_angle = elevation       # at rest, relaxed, there
         d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
+                               check_stability=False,
                                sensor="physical", compensation="lever_arm")
         out["response_db"].append(frequency_response(d, f, elevation=elevation)
                                   .magnitude_db)
@@ -202,6 +206,7 @@ def compensation_robustness(lever_arms_m=ROBUSTNESS_LEVER_ARMS_M,
                 pe = p.copy()
                 pe.mass.I1 *= 1.0 + delta
                 d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
+                                       check_stability=False,
                                        sensor="physical", compensation="lever_arm",
                                        compensation_gain=kappa, estimator_params=pe)
                 poles = closed_loop_poles(d)

@@ -175,7 +175,7 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
                        break_loop: bool = False,
                        estimator_params: GreeParams | None = None,
                        noise_input: bool = False, fast: bool | str = False,
-                       name: str = "GREE", **model_options):
+                       name: str = "GREE", check_stability: bool = True, **model_options):
     """Wire the GREE blocks into a Drake ``Diagram`` (ports: the module docstring).
 
     ``params`` default to Tables 1-2; ``options`` a :class:`ModelOptions`
@@ -190,7 +190,8 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     full fidelity, the report's PID at reduced fidelity (its own model). The
     report's PID on the full model is unstable; a closed loop whose poles at
     rest are in the right half plane is built but warns
-    (:class:`UnstableLoopWarning`, its poles attached).
+    (:class:`UnstableLoopWarning`, its poles attached) unless
+    ``check_stability=False`` (a study of unstable designs).
 
     ``estimator_params``: the parameters the lever-arm compensator believes
     (default ``params``). ``break_loop=True`` opens the loop at the
@@ -256,7 +257,7 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
         diagram = _build(p, compile_blocks=bool(fast),
                          memory="block" if fast and hybrid else "state", **wiring)
     diagram.set_name(name)
-    if not break_loop:      # the loop's poles from its plain blocks (5 ms)
+    if check_stability and not break_loop:    # the poles from its plain blocks (5 ms)
         twin = diagram if not (fast or hybrid) else _plain_twin(p, spec, ctrl, opts, wiring)
         hint = ("the report's PID destabilizes the full model; the default "
                 "controller (the lead PID) does not" if opts.fidelity == "full"

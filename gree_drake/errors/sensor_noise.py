@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ..blocks.accelerometer import Accelerometer
+from ..diagram.compile import compiled
 from ..params import resolve_params
 from ..validation import check_value
 
@@ -87,7 +88,7 @@ def sensor_noise_run(duration: float = 1.0, seed: int = 11, dt: float = 1e-4,
     p = resolve_params(params)
     b = DiagramBuilder()
     noise = tilt_noise_source(b, density_from_rms() if density is None else density, dt)
-    acc = b.AddSystem(Accelerometer(p))
+    acc = b.AddSystem(compiled(Accelerometer(p)))      # C++, checked against the block
     b.Connect(noise, acc.GetInputPort("tilt"))
     log = b.AddSystem(VectorLogSink(1, dt))
     b.Connect(acc.GetOutputPort("voltage"), log.get_input_port())

@@ -143,7 +143,8 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
         elif hasattr(spec, "num_input_ports"):
             return None     # a System given: the run builds it in; nothing to copy
         else:           # a fresh controller from the spec: the run builds the one made
-            d = build_gree_diagram(q, options=lin, controller=make_controller(q, spec))
+            d = build_gree_diagram(q, options=lin, controller=make_controller(q, spec),
+                                       check_stability=False)   # its own check, below
         poles = closed_loop_poles(d, elevation=elev.eps0)
     except (RuntimeError, ValueError, TypeError):
         return None
