@@ -2,22 +2,40 @@
 
 Quick start::
 
-    from gree_drake import GreeParams, ModelOptions, design_pid, build_gree_diagram
+    from gree_drake import GreeParams, build_gree_diagram, design_pid
     p = GreeParams()                                   # Tables 1-2
+    diagram = build_gree_diagram(p)                    # Fig. 7, the lead PID: stable
     gains = design_pid(p, f_hz=(0.01, 500.0, 500.0))   # Eq. 12
-    diagram = build_gree_diagram(p, gains, ModelOptions(fidelity="full"))
+    reduced = build_gree_diagram(p, gains, fidelity="reduced")   # Fig. 10
 
 The package is laid out by layer (docs/layout.md): ``blocks`` (Fig. 7's
 boxes), ``controllers``, ``diagram``, ``analysis``, ``simulation``,
-``errors``, ``plots``, ``examples``; each imports only those before it.
+``errors``, ``plots``, ``examples``; each imports only those before it. The
+names below are imported on first use, so that a command's ``--help`` does
+not load Drake.
 """
-from .controllers.lead_pid import LeadPid, LeadPidDesign, design_lead_pid
-from .controllers.pid import Pid, PidGains, design_pid
-from .diagram.build import (ModelOptions, UnstableLoopWarning, build_gree_diagram,
-                            connect_elevation)
-from .params import GreeParams
+import importlib
 
-__all__ = ["GreeParams", "PidGains", "Pid", "design_pid", "LeadPid", "LeadPidDesign",
-           "design_lead_pid", "ModelOptions", "build_gree_diagram", "connect_elevation",
-           "UnstableLoopWarning"]
+#: Each public name and the module it comes from.
+_EXPORTS = {
+    "GreeParams": "params",
+    "PidGains": "controllers.pid", "Pid": "controllers.pid", "design_pid": "controllers.pid",
+    "LeadPid": "controllers.lead_pid", "LeadPidDesign": "controllers.lead_pid",
+    "design_lead_pid": "controllers.lead_pid",
+    "ModelOptions": "diagram.build", "build_gree_diagram": "diagram.build",
+    "connect_elevation": "diagram.build", "UnstableLoopWarning": "diagram.build",
+}
+__all__ = list(_EXPORTS)
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    return importlib.import_module(f".{name}", __name__)     # a subpackage or module
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

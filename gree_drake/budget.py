@@ -9,12 +9,9 @@ import json
 import os
 import sys
 
-from . import plots
-from .figures import save
-from .files import atomic_write
-from .errors.budget import error_budget
-from .simulation.scenarios import SCENARIOS, from_yaml, scenario
 from .cli import readable_file, run_command, writable_dir, writable_file
+from .files import atomic_write
+from .simulation.names import SCENARIO_NAMES
 from .validation import NONNEGATIVE, POSITIVE, check_value
 
 
@@ -25,22 +22,30 @@ def _parser() -> argparse.ArgumentParser:
                     "calibration residual (1 sigma each, mdeg), their RSS, against the "
                     "DSN requirements (28/8/2 mdeg S/X/Ka). Exit codes as for "
                     "gree_drake.simulate.")
-    ap.add_argument("--scenario", choices=tuple(SCENARIOS), default=None,
+    ap.add_argument("--scenario", choices=SCENARIO_NAMES, default=None,
                     help="built-in scenario (default paper, or the config's name)")
-    ap.add_argument("--config", help="a scenario YAML (as for gree_drake.simulate)")
-    ap.add_argument("--duration", type=float, help="simulated s of the dynamic run")
-    ap.add_argument("--horizon-days", type=float, default=27.0,
+    ap.add_argument("--config", metavar="FILE.yaml",
+                    help="a scenario YAML, as for gree_drake.simulate (default: none)")
+    ap.add_argument("--duration", type=float, metavar="S",
+                    help="simulated s of the dynamic run (default: the scenario's)")
+    ap.add_argument("--horizon-days", type=float, default=27.0, metavar="DAYS",
                     help="days since calibration for the drift (default 27)")
-    ap.add_argument("--readout-hz", type=float, default=10.0,
+    ap.add_argument("--readout-hz", type=float, default=10.0, metavar="HZ",
                     help="encoder readout bandwidth, Hz (default 10; 0: raw)")
-    ap.add_argument("--k-sigma", type=float, default=3.0)
-    ap.add_argument("--json", help="write the budget as JSON here")
-    ap.add_argument("--plots", help="write noise_spectrum.png and allan.png here")
+    ap.add_argument("--k-sigma", type=float, default=3.0, metavar="K",
+                    help="the budget's coverage: K sigma of each term and of their "
+                         "RSS (default 3)")
+    ap.add_argument("--json", metavar="FILE.json",
+                    help="also write the budget as JSON to FILE.json (default: none)")
+    ap.add_argument("--plots", metavar="DIR",
+                    help="also write noise_spectrum.png and allan.png into DIR "
+                         "(default: none)")
     return ap
 
 
 def _checked(a):
     """The scenario, every argument and path checked before anything runs."""
+    from .simulation.scenarios import from_yaml, scenario
     if a.config:
         sc = from_yaml(readable_file("--config", a.config), base=a.scenario)
     else:
@@ -59,6 +64,9 @@ def _checked(a):
 
 
 def _run(a) -> int:
+    from . import plots
+    from .errors.budget import error_budget
+    from .figures import save
     sc = _checked(a)
     b = error_budget(sc, a.horizon_days, a.readout_hz or None, k_sigma=a.k_sigma)
     print(b.table())

@@ -17,13 +17,9 @@ import sys
 import time
 
 
-from . import plots
-from .figures import save
-from .analysis import studies
-from .controllers.lead_pid import design_lead_pid
-from .params import GreeParams
 from .cli import run_command, writable_dir
-from .simulation.scenarios import run_scenario, scenario
+
+# Drake and matplotlib load when a function needs them (--help stays quick).
 
 BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
 END = "<!-- design-summary:end -->"
@@ -87,7 +83,12 @@ def robustness_table(rob: dict) -> str:
     return "\n".join(rows)
 
 
-def summary_markdown(params: GreeParams | None = None) -> str:
+def summary_markdown(params=None) -> str:
+    """The design summary block of docs/findings.md (generated): the designs on
+    every fidelity, the lever-arm and mounting-offset studies; ``params`` a
+    ``GreeParams`` (default Tables 1-2), moved onto the elevation axis."""
+    from .analysis import studies
+    from .controllers.lead_pid import design_lead_pid
     p = studies.on_axis_params(params)
     results = [studies.evaluate(c, p) for c in studies.CASES]
     des = design_lead_pid(p)
@@ -161,9 +162,10 @@ def summary_markdown(params: GreeParams | None = None) -> str:
     return "\n".join(lines)
 
 
-def lqg_params() -> GreeParams:
+def lqg_params():
     """Tables 1-2 as the sampled LQG assumes them: the GREE 1 cm from the
     elevation axis, the 48 V drive."""
+    from .params import GreeParams
     p = GreeParams()
     p.mass.l0 = 0.01
     p.motor.voltage_limit = 48.0
@@ -415,27 +417,34 @@ def _long_studies(design, p, progress) -> list:
 
 
 def _fig13():
+    from .simulation.scenarios import run_scenario, scenario
     sc = scenario("paper")
     sc.settings.duration = 1.0
     return run_scenario(sc).plot()
 
 
-def _noise_spectrum():
-    return plots.noise_spectrum()
+def _plot(name, **kw):
+    """A drawing of :mod:`gree_drake.plots` by name (imported when drawn)."""
+    def draw():
+        from . import plots
+        return getattr(plots, name)(**{k: v() for k, v in kw.items()})
+    return draw
 
 
 #: Every figure the docs show that this command writes: file name, the
 #: function that draws it, dpi. ``docs/figures/sweep.png`` is the sweep
 #: command's (``python -m gree_drake.sweep docs/sweep_example.yaml``).
-DOCS_FIGURES = (("fig11.png", plots.fig11, 110), ("lever_arm.png", plots.lever_arm, 110),
-                ("mounting_offset.png", plots.mounting_offset, 110),
-                ("lqg_tradeoff.png", lambda: plots.lqg_tradeoff(params=lqg_params()), 110),
+DOCS_FIGURES = (("fig11.png", _plot("fig11"), 110), ("lever_arm.png", _plot("lever_arm"), 110),
+                ("mounting_offset.png", _plot("mounting_offset"), 110),
+                ("lqg_tradeoff.png", _plot("lqg_tradeoff", params=lqg_params), 110),
                 ("fig13_paper.png", _fig13, 100),
-                ("noise_spectrum.png", _noise_spectrum, 110), ("allan.png", plots.allan, 110))
+                ("noise_spectrum.png", _plot("noise_spectrum"), 110),
+                ("allan.png", _plot("allan"), 110))
 
 
 def write_figures(out_dir: str, progress: bool = False) -> list:
     """Every figure of :data:`DOCS_FIGURES` into ``out_dir``; returns the paths."""
+    from .figures import save
     written = []
     for name, draw, dpi in DOCS_FIGURES:
         _step(progress, f"figure {name}")
@@ -460,6 +469,10 @@ def _run(a) -> int:
 
 
 def main(argv=None) -> int:
+    return run_command(_run, _parser().parse_args(argv))
+
+
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.design_report",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--plots", metavar="DIR",
@@ -472,7 +485,7 @@ def main(argv=None) -> int:
                          "(default: off)")
     ap.add_argument("--quiet", action="store_true",
                     help="no progress lines on stderr (default: progress shown)")
-    return run_command(_run, ap.parse_args(argv))
+    return ap
 
 
 if __name__ == "__main__":

@@ -18,12 +18,11 @@ import argparse
 import os
 import sys
 
-from .figures import save
 from .cli import exit_code, readable_file, run_command, writable_dir
-from .simulation.outputs import summary_table, write_outputs
-from .simulation.scenarios import SCENARIOS, from_yaml_string, run_scenario, scenario
+from .simulation.names import EXTEND_MODES, SCENARIO_NAMES, UNITS
 from .simulation.settings import SimulationDivergedError
-from .simulation.vibration import EXTEND_MODES, UNITS
+
+# Drake and matplotlib load once the command line is read (--help stays quick).
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
@@ -33,30 +32,35 @@ def _parser() -> argparse.ArgumentParser:
                     "input, 3 diverged or saturated (the drive chattering at its "
                     "limit), 4 wall-clock budget exceeded, 130 interrupted (3, 4 and "
                     "130 still write what was simulated).")
-    ap.add_argument("--scenario", choices=tuple(SCENARIOS), default=None,
+    ap.add_argument("--scenario", choices=SCENARIO_NAMES, default=None,
                     help="built-in scenario (default: paper, or the config's name)")
     ap.add_argument("--config", metavar="FILE.yaml",
                     help="scenario YAML: any subset of the keys of config.yaml, on "
-                         "top of the scenario it names or --scenario")
-    ap.add_argument("--duration", type=float, metavar="S", help="simulated seconds")
+                         "top of the scenario it names or --scenario (default: none)")
+    ap.add_argument("--duration", type=float, metavar="S",
+                    help="simulated seconds (default: the scenario's; paper 3 s)")
     ap.add_argument("--vibration", metavar="FILE",
-                    help="vibration record (CSV or NPZ: time, ax, ay)")
+                    help="vibration record (CSV or NPZ: time s, ax, ay; default: the "
+                         "scenario's synthetic vibration)")
     ap.add_argument("--vibration-unit", choices=tuple(UNITS), default=None,
                     help="unit of the record's ax, ay (default m/s^2)")
     ap.add_argument("--vibration-extend", choices=EXTEND_MODES, default=None,
                     help="a record shorter than the run: 'refuse' (default), 'zero' "
                          "(no vibration past its end) or 'hold' (its last sample); "
                          "the summary reports the rms actually applied")
-    ap.add_argument("--seed", type=int, metavar="N", help="synthetic vibration seed")
+    ap.add_argument("--seed", type=int, metavar="N",
+                    help="synthetic vibration seed (default: the scenario's)")
     ap.add_argument("--out", default="gree_out", metavar="DIR",
                     help="output folder (default ./gree_out)")
-    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress bar (default: one on stderr when it is a terminal)")
     return ap
 
 
 def scenario_from_args(a):
     """The scenario the command line names, validated (``ValueError``
     otherwise), its vibration record checked before anything runs."""
+    from .simulation.scenarios import from_yaml_string, scenario
     if a.config:
         readable_file("--config", a.config)
         with open(a.config, encoding="utf-8") as f:
@@ -85,6 +89,7 @@ def scenario_from_args(a):
 
 def _run(a) -> int:
     """Check everything, run, write the outputs (a stopped run's too)."""
+    from .simulation.scenarios import run_scenario
     sc = scenario_from_args(a)
     try:
         result = run_scenario(sc, progress=not a.quiet and sys.stderr.isatty())
@@ -96,6 +101,8 @@ def _run(a) -> int:
 
 
 def _write(result, out, sc):
+    from .figures import save
+    from .simulation.outputs import summary_table, write_outputs
     written = write_outputs(result, out, sc)
     written.append(save(result.plot(), os.path.join(out, "response.png"), dpi=100))
     print(summary_table(result.summary))

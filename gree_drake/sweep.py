@@ -21,11 +21,9 @@ import argparse
 import os
 import sys
 
-from .figures import save
 from .cli import exit_code, readable_file, run_command, writable_dir
-from .simulation.outputs import write_outputs
-from .sweeps.engine import run_sweep, simulate_sample
-from .sweeps.spec import load_spec
+
+# Drake, dask and matplotlib load once the command line is read (--help stays quick).
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -37,13 +35,17 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--workers", type=int, metavar="N",
                     help="local worker processes (default: the machine's cores)")
     ap.add_argument("--scheduler", metavar="ADDRESS",
-                    help="an existing dask scheduler, tcp://host:port")
+                    help="an existing dask scheduler, tcp://host:port (default: a local "
+                         "cluster of --workers processes)")
     ap.add_argument("--resume", action="store_true",
-                    help="run only the samples missing from DIR/results.csv")
+                    help="run only the samples missing from DIR/results.csv; the same "
+                         "spec with more samples extends the sweep (default: off)")
     ap.add_argument("--only", type=int, metavar="I",
                     help="print sample I's scenario, run it here (no cluster) and write "
-                         "its outputs to DIR/sample_I/ as the simulate command does")
-    ap.add_argument("--quiet", action="store_true", help="no progress line")
+                         "its outputs to DIR/sample_I/ as the simulate command does "
+                         "(default: run the whole sweep)")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress line (default: one on stderr when it is a terminal)")
     return ap
 
 
@@ -53,6 +55,10 @@ def _progress(done, failed, running, queued, eta):
 
 
 def _run(a) -> int:
+    from .figures import save
+    from .simulation.outputs import write_outputs
+    from .sweeps.engine import run_sweep, simulate_sample
+    from .sweeps.spec import load_spec
     readable_file("spec", a.spec)
     spec = load_spec(a.spec)
     if a.only is not None:
@@ -78,6 +84,13 @@ def _run(a) -> int:
                       "was designed on the nominal ones (design: nominal)")
         return exit_code("interrupted") if row["status"] == "interrupted" else 0
     writable_dir("--out", a.out)
+    if a.resume:
+        from .sweeps.results import read_rows
+        have = {r["index"] for r in read_rows(a.out, list(spec.vary))}
+        missing = len(set(range(spec.samples)) - have)
+        print(f"resume: {len(have)} of {spec.samples} samples finished in {a.out}; "
+              + (f"running the {missing} missing" if missing else
+                 "nothing to run, rebuilding the summary and figure"), file=sys.stderr)
     show = None if a.quiet or not sys.stderr.isatty() else _progress
     s = run_sweep(spec, a.out, workers=a.workers, scheduler=a.scheduler, resume=a.resume,
                   progress=show)

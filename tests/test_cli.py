@@ -11,6 +11,7 @@ import pytest
 
 from gree_drake.cli import EXIT_CODES, run_command
 from gree_drake.simulation.settings import SimulationDivergedError
+from gree_drake.simulate import main as simulate_main
 
 BAD, STOPPED = EXIT_CODES["bad_input"], EXIT_CODES["saturated"]
 
@@ -154,3 +155,55 @@ def test_an_unconnected_elevation_is_named_on_first_use():
         sim.get_mutable_context().SetAccuracy(1e-4)
         with pytest.raises(RuntimeError, match=r"gree::(in_)?elevation .* is not connected"):
             sim.AdvanceTo(1e-3)
+
+
+COMMANDS = ("simulate", "budget", "design_report", "sweep")
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_help_loads_no_drake_and_every_option_says_its_default(command):
+    """``--help`` reads the command line before anything heavy is imported
+    (no pydrake, matplotlib or dask), and each option's help gives its default."""
+    import subprocess
+    import sys
+    code = (f"import sys, contextlib, io\n"
+            f"from gree_drake import {command} as m\n"
+            f"buf = io.StringIO()\n"
+            f"with contextlib.redirect_stdout(buf):\n"
+            f"    try:\n"
+            f"        m.main(['--help'])\n"
+            f"    except SystemExit:\n"
+            f"        pass\n"
+            f"print(sorted(k for k in ('pydrake', 'matplotlib', 'distributed') if k in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"
+    import importlib
+    mod = importlib.import_module(f"gree_drake.{command}")
+    parser = mod._parser() if hasattr(mod, "_parser") else None
+    if parser is None:
+        return
+    for action in parser._actions:
+        if action.option_strings and action.dest != "help":
+            assert action.help and "default" in action.help, (command, action.option_strings)
+
+
+def test_a_record_run_states_its_record_and_stores_a_path_that_works_anywhere(tmp_path,
+                                                                               monkeypatch):
+    import json
+    (tmp_path / "rec").mkdir()
+    (tmp_path / "rec" / "vib.csv").write_text("time,ax,ay\n0,0,0\n1,0.001,0\n")
+    monkeypatch.chdir(tmp_path / "rec")
+    assert simulate_main(["--duration", "0.02", "--vibration", "vib.csv", "--out",
+                          str(tmp_path / "o"), "--quiet"]) == 0
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert not any("synthetic" in a for a in summary["assumptions"])
+    assert any(a.startswith("vibration from the record vib.csv") for a in summary["assumptions"])
+    monkeypatch.chdir(tmp_path)                         # elsewhere: the config still runs
+    assert simulate_main(["--config", str(tmp_path / "o" / "config.yaml"), "--out",
+                          str(tmp_path / "o2"), "--quiet"]) == 0
+
+
+def test_the_table_says_when_the_drive_has_no_limit(capsys, tmp_path):
+    assert simulate_main(["--duration", "0.02", "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    assert "(no drive limit: the report's model has none)" in capsys.readouterr().out

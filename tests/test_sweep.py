@@ -136,6 +136,25 @@ def test_resume_runs_only_the_missing_samples(tmp_path, cluster):
         run_sweep(spec_from_mapping(_spec(seed=12)), out, resume=True, client=cluster)
 
 
+def test_a_resume_with_nothing_missing_runs_nothing_and_more_samples_extend(tmp_path):
+    """No cluster is needed when every sample is there (a client of None and
+    no workers: nothing is started); raising ``samples`` runs only the new
+    ones, whose draws are those the larger spec would have made."""
+    out = str(tmp_path / "x")
+    spec = spec_from_mapping(_spec())
+    run_sweep(spec, out, workers=1)
+    first = read_rows(out, list(spec.vary))
+    s = run_sweep(spec, out, resume=True, scheduler="tcp://127.0.0.1:9")   # never contacted
+    assert s["finished"] == 4 and read_rows(out, list(spec.vary)) == first
+    bigger = spec_from_mapping(_spec(samples=6))
+    s = run_sweep(bigger, out, resume=True, workers=1)
+    rows = read_rows(out, list(spec.vary))
+    assert s["finished"] == s["samples"] == 6 and rows[:4] == first
+    assert all(rows[i][f"vary.{k}"] == v for i in (4, 5) for k, v in bigger.draw(i).items())
+    with pytest.raises(ValueError, match=r"^samples: 3 is fewer than the 6"):
+        run_sweep(spec_from_mapping(_spec(samples=3)), out, resume=True, workers=1)
+
+
 def test_a_failing_sample_is_a_row_not_a_crashed_sweep(tmp_path, cluster):
     """The report's PID on the full model diverges: a ``diverged`` row with
     the monitor's message; a wall budget is a ``wall_budget`` row; the rest

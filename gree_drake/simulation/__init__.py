@@ -1,9 +1,24 @@
-"""Closed-loop runs: settings, the simulator and its monitor, vibration, scenarios, outputs."""
-from .run import Monitor, simulate
-from .scenarios import SCENARIOS, Scenario, from_yaml, from_yaml_string, run_scenario, scenario
-from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
-from .vibration import SyntheticVibration, VibrationRecord, load_vibration
+"""Closed-loop runs: settings, the simulator and its monitor, vibration, scenarios, outputs.
 
-__all__ = ["Monitor", "simulate", "SCENARIOS", "Scenario", "from_yaml", "from_yaml_string",
-           "run_scenario", "scenario", "SimulationDivergedError", "SimulationResult",
-           "SimulationSettings", "SyntheticVibration", "VibrationRecord", "load_vibration"]
+The names below are imported on first use (a command's ``--help`` loads no Drake)."""
+import importlib
+
+_EXPORTS = {"Monitor": "run", "simulate": "run", "SCENARIOS": "scenarios",
+            "Scenario": "scenarios", "from_yaml": "scenarios", "from_yaml_string": "scenarios",
+            "run_scenario": "scenarios", "scenario": "scenarios",
+            "SimulationDivergedError": "settings", "SimulationResult": "settings",
+            "SimulationSettings": "settings", "SyntheticVibration": "vibration",
+            "VibrationRecord": "vibration", "load_vibration": "vibration"}
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    return importlib.import_module(f".{name}", __name__)
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -45,6 +45,14 @@ def write_outputs(result: SimulationResult, out_dir: str, scenario=None) -> list
     return written
 
 
+def _drive_limit(summary: dict) -> str:
+    """What bounds the drive: its limit, or that the model has none."""
+    limit = summary.get("params", {}).get("motor", {}).get("voltage_limit")
+    if limit is None or limit == float("inf"):
+        return " (no drive limit: the report's model has none)"
+    return f" (limit +/-{limit:g} V)"
+
+
 def summary_table(summary: dict) -> str:
     """The run's summary as an aligned text table, with its assumptions."""
     rows = [("scenario", summary.get("scenario", "")),
@@ -56,7 +64,8 @@ def summary_table(summary: dict) -> str:
             ("rms error", f"{summary['rms_error_mdeg']:.4g} mdeg"),
             ("readout error", f"peak {summary['readout_error_peak_mdeg']:.4g}, rms "
                               f"{summary['readout_error_rms_mdeg']:.4g} mdeg"),
-            ("peak motor voltage", f"{summary['peak_motor_voltage_V']:.4g} V"),
+            ("peak motor voltage", f"{summary['peak_motor_voltage_V']:.4g} V"
+                                   + _drive_limit(summary)),
             ("peak motor current", f"{summary['peak_motor_current_A']:.4g} A"),
             ("friction reversals", str(summary["friction_reversals"])),
             ("integrator", f"{summary['integrator']}, accuracy {summary['accuracy']}, "

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,6 +23,7 @@ from ..controllers.factory import CONTROLLER_KINDS, DEFAULT_F_HZ, controller_des
 from ..diagram.build import ModelOptions
 from ..params import GreeParams
 from ..validation import POSITIVE, check_option, check_value
+from .names import SCENARIO_NAMES
 from .run import simulate
 from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
 from .vibration import (EXTEND_MODES, UNITS, SyntheticVibration, VibrationRecord, extended,
@@ -141,9 +143,28 @@ class Scenario:
         self.vibration.synthetic.validate()
         self.settings.validate()
 
+    def stated_assumptions(self) -> list:
+        """What the run rests on: :attr:`assumptions`, the synthetic
+        vibration's only when that is the vibration it runs with, and what
+        the vibration is otherwise."""
+        v = self.vibration
+        out = [a for a in self.assumptions
+               if v.kind == "synthetic" or not a.startswith(SYNTHETIC_VIBRATION)]
+        if v.kind == "file":
+            out.append(f"vibration from the record {v.file} ({v.unit}, past its ends: "
+                       f"{v.extend})")
+        elif v.kind == "none":
+            out.append("no vibration")
+        return out
+
     def to_yaml(self) -> str:
+        """The resolved scenario as YAML (``--config`` repeats the run); a
+        vibration record's path made absolute, so the file works from anywhere."""
         from pydrake.common.yaml import yaml_dump
-        return yaml_dump(to_plain(self))
+        plain = to_plain(self)
+        if self.vibration.file:
+            plain["vibration"]["file"] = os.path.abspath(self.vibration.file)
+        return yaml_dump(plain)
 
     def vibration_record(self) -> VibrationRecord | None:
         """The vibration record this runs with (None for ``kind: none``): the
@@ -165,6 +186,11 @@ class Scenario:
 
 
 # ---------------------------------------------------------------- built-ins
+#: How a built-in scenario's assumptions name its synthetic vibration (left
+#: out of a run with a record or none: :meth:`Scenario.stated_assumptions`).
+SYNTHETIC_VIBRATION = "vibration is the synthetic default"
+
+
 def _paper() -> Scenario:
     return Scenario(
         name="paper",
@@ -178,7 +204,7 @@ def _paper() -> Scenario:
             "the reduced model (Fig. 10): static motor and accelerometer; on the full "
             "model the same PID is unstable",
             "acceleration enters only through the rotor's imbalance k_x",
-            "vibration is the synthetic default (Fig. 12's record is not published)",
+            SYNTHETIC_VIBRATION + " (Fig. 12's record is not published)",
         ],
         model=ModelOptions(fidelity="reduced", sensor="ideal", friction="hybrid"),
         controller=ControllerConfig("pid"),
@@ -202,7 +228,7 @@ def _physical() -> Scenario:
         "the lead PID with lever-arm compensation",
         "the drive amplifier saturates at +/-48 V (the report gives no limit; an "
         "assumption: a common servo rail)",
-        "vibration is the synthetic default (Fig. 12's record is not published)",
+        SYNTHETIC_VIBRATION + " (Fig. 12's record is not published)",
         "the 48 V drive cannot follow this jitter: it sits at its limit and "
         "chatters, and the run stops after one saturation window, saying so",
     ]
@@ -233,7 +259,7 @@ def _realistic() -> Scenario:
         "elevation jitter 1.41 mdeg amplitude (1 mdeg rms) at 2 Hz: an assumed "
         "figure of a mdeg rms at a few Hz, near the 1-3 Hz structural modes assumed "
         "for the vibration; not a measurement",
-        "vibration is the synthetic default, 0.5-1 mg rms per mode and 0.5 mg of "
+        SYNTHETIC_VIBRATION + ", 0.5-1 mg rms per mode and 0.5 mg of "
         "wind sway below 0.1 Hz (an assumption); a gravity reference reads "
         "horizontal acceleration as tilt, 1 mg as 57 mdeg",
         "the accelerometer senses the specific force at l1 + k1 = 15 mm (one-body "
@@ -268,6 +294,8 @@ def _realistic() -> Scenario:
 
 
 SCENARIOS = {"paper": _paper, "physical": _physical, "realistic": _realistic}
+if tuple(SCENARIOS) != SCENARIO_NAMES:
+    raise ImportError("simulation.names.SCENARIO_NAMES: not the scenarios defined here")
 
 
 def scenario(name: str) -> Scenario:
@@ -343,4 +371,4 @@ def run_scenario(sc: Scenario, progress: bool = False,
 def with_scenario(summary: dict, sc: Scenario) -> dict:
     """``summary`` headed by the scenario's name, description and assumptions."""
     return {"scenario": sc.name, "description": sc.description,
-            "assumptions": list(sc.assumptions), **summary}
+            "assumptions": sc.stated_assumptions(), **summary}

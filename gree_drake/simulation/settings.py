@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..validation import POSITIVE, POSITIVE_OR_INF, check_value
-from .figure import response_figure
 
 #: Logged diagram outputs and their CSV column names (SI units).
 LOGGED = (("encoder_angle", "encoder_rad"),
@@ -177,6 +176,7 @@ class SimulationResult:
     def plot(self, axes=None):
         """The disturbance and the elevation error (the report's Fig. 13
         style); ``axes``: two Axes to draw on. Returns the Figure."""
+        from .figure import response_figure      # matplotlib on first use
         return response_figure(self, axes)
 
     def _figures(self):

@@ -30,17 +30,11 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from ..units import STANDARD_GRAVITY
 from ..validation import NONNEGATIVE, POSITIVE, check_value
 
-UNITS = {"m/s^2": 1.0, "g": STANDARD_GRAVITY}
+from .names import EXTEND_MODES, UNITS
+
 COLUMNS = ("time", "ax", "ay")
-
-
-#: How a record shorter than the run is played past its ends: ``refuse`` (an
-#: error before the run), ``zero`` (no vibration outside the record: a step if
-#: it does not start and end at zero) or ``hold`` (its first and last samples).
-EXTEND_MODES = ("refuse", "zero", "hold")
 
 
 class VibrationFileError(ValueError):

@@ -155,6 +155,9 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     done_rows = results.read_rows(out_dir, fields) if resume else []
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
     spec.check_draws(todo)
+    if not todo:                # nothing to run: no cluster, the outputs rebuilt
+        _claim(out_dir, spec.to_plain())
+        return finish(spec, out_dir, done_rows)
     own = client is None
     if own:
         client = connect(scheduler, workers)
@@ -177,13 +180,21 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
 
 def _check_resume(out_dir: str, plain: dict, resume: bool) -> None:
     """``--resume`` into a folder whose ``spec.json`` is another spec would
-    mix two sweeps' rows: refused."""
+    mix two sweeps' rows: refused. The same spec with more ``samples``
+    extends the sweep (each sample is drawn from its own seed, so the rows
+    already there are the new spec's first ones); fewer is refused."""
     path = os.path.join(out_dir, "spec.json")
     if resume and os.path.exists(path):
         with open(path, encoding="utf-8") as f:
-            if json.load(f) != json.loads(json.dumps(plain)):
-                raise ValueError(f"--resume: {out_dir} holds the rows of another spec "
-                                 f"({path}); resume with that spec or use another --out")
+            old = json.load(f)
+        new = json.loads(json.dumps(plain))
+        if {**old, "samples": None} != {**new, "samples": None}:
+            raise ValueError(f"--resume: {out_dir} holds the rows of another spec "
+                             f"({path}); resume with that spec or use another --out")
+        if new["samples"] < old["samples"]:
+            raise ValueError(f"samples: {new['samples']} is fewer than the {old['samples']} "
+                             f"of the sweep in {out_dir}; resume with samples >= "
+                             f"{old['samples']} (more extends it)")
 
 
 def _claim(out_dir: str, plain: dict) -> None:

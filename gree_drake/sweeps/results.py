@@ -17,7 +17,6 @@ import os
 import numpy as np
 
 from ..figures import panels, subplots
-from ..files import atomic_write
 
 #: The columns of a row, before the drawn values.
 COLUMNS = ("index", "status", "message", "peak_error_mdeg", "rms_error_mdeg",
