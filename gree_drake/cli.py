@@ -18,7 +18,13 @@ TRACEBACK_ENV = "GREE_DRAKE_TRACEBACK"
 
 
 def exit_code(status: str) -> int:
-    """The exit code of a run that ended with ``status``."""
+    """The exit code of a run that ended with ``status``.
+
+    Parameters
+    ----------
+    status : str
+        A run's status (:data:`EXIT_CODES`).
+    """
     return EXIT_CODES[status]
 
 
@@ -31,7 +37,17 @@ def run_command(body, args, *, stopped="") -> int:
     4 wall budget, 130 interrupted); Ctrl-C -> 130; anything else is a bug ->
     1, with the traceback when ``GREE_DRAKE_TRACEBACK=1``. ``stopped`` prefixes
     the message of a stopped run (for a command whose run is only a part).
-    Outputs of a stopped run are the body's to write before it re-raises."""
+    Outputs of a stopped run are the body's to write before it re-raises.
+
+    Parameters
+    ----------
+    body : callable
+        ``body(args)``, the command.
+    args : argparse.Namespace
+        Its parsed arguments.
+    stopped : str
+        Prefix of a stopped run's message.
+    """
     try:
         code = body(args)
         return exit_code("ok") if code is None else code
@@ -62,7 +78,15 @@ def _plain(e: Exception) -> str:
 
 def writable_dir(option: str, path: str) -> str:
     """``path`` as a folder that exists (made if need be) and can be written,
-    else a ``ValueError`` naming ``option``: checked before anything runs."""
+    else a ``ValueError`` naming ``option``: checked before anything runs.
+
+    Parameters
+    ----------
+    option : str
+        The command-line option named in the error.
+    path : str
+        The path.
+    """
     if not path:
         raise ValueError(f"{option}: needs a folder name (got an empty one)")
     if os.path.exists(path) and not os.path.isdir(path):
@@ -78,7 +102,15 @@ def writable_dir(option: str, path: str) -> str:
 
 def writable_file(option: str, path: str) -> str:
     """``path`` as a file name whose folder exists and which is not a folder,
-    else a ``ValueError`` naming ``option``."""
+    else a ``ValueError`` naming ``option``.
+
+    Parameters
+    ----------
+    option : str
+        The command-line option named in the error.
+    path : str
+        The path.
+    """
     if not path:
         raise ValueError(f"{option}: needs a file name (got an empty one)")
     if os.path.isdir(path):
@@ -92,7 +124,15 @@ def writable_file(option: str, path: str) -> str:
 
 
 def readable_file(option: str, path: str) -> str:
-    """``path`` as a file that exists, else a ``ValueError`` naming ``option``."""
+    """``path`` as a file that exists, else a ``ValueError`` naming ``option``.
+
+    Parameters
+    ----------
+    option : str
+        The command-line option named in the error.
+    path : str
+        The path.
+    """
     if not os.path.isfile(path):
         what = "a folder" if os.path.isdir(path) else "not found"
         raise ValueError(f"{option}: {path!r} is {what}, not a readable file")

@@ -23,6 +23,11 @@ def yaml_number(value):
 
     Only strings that are plain decimal literals are converted, so ``abc``,
     ``nan`` or ``inf`` spelled out still fail validation.
+
+    Parameters
+    ----------
+    value : object
+        What YAML read.
     """
     if isinstance(value, str):
         text = value.strip()
@@ -52,7 +57,15 @@ class _DuplicateKeyCheck(yaml.SafeLoader):
 def load_yaml_mapping(text: str, where: str) -> dict:
     """The YAML document ``text`` as a dict ({} when empty); ``where`` names
     it in the error for malformed YAML, a key given twice, or a document that
-    is not a mapping."""
+    is not a mapping.
+
+    Parameters
+    ----------
+    text : str
+        YAML.
+    where : str
+        What the errors name (a file, an option).
+    """
     from pydrake.common.yaml import yaml_load
 
     try:
@@ -73,7 +86,13 @@ def load_yaml_mapping(text: str, where: str) -> dict:
 
 
 def to_plain(obj):
-    """Dataclasses as nested dicts and lists of plain values (YAML-ready)."""
+    """Dataclasses as nested dicts and lists of plain values (YAML-ready).
+
+    Parameters
+    ----------
+    obj : object
+        A dataclass, list, dict or plain value.
+    """
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return dataclasses.asdict(obj)
     if isinstance(obj, list):
@@ -83,7 +102,17 @@ def to_plain(obj):
 
 def from_mapping(cls, data, prefix: str = ""):
     """An instance of dataclass ``cls`` from the mapping ``data``; keys left
-    out keep their defaults. ``prefix`` is the dotted path of ``data``."""
+    out keep their defaults. ``prefix`` is the dotted path of ``data``.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass.
+    data : dict
+        Its fields by name.
+    prefix : str
+        The dotted path of ``data``, for the errors.
+    """
     where = prefix.rstrip(".") or cls.__name__
     if not isinstance(data, dict):
         raise ValueError(f"{where}: must be a mapping of keys to values "

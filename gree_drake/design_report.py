@@ -49,6 +49,13 @@ def _pole(q: complex) -> str:
 
 
 def case_table(results) -> str:
+    """The design cases as a Markdown table.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        From :func:`gree_drake.analysis.studies.evaluate`.
+    """
     rows = ["| design, model | stable | least damped pole (rad/s), zeta | PM (deg) "
             "at crossover (Hz) | GM (dB) | Ms (dB) | error at 1 Hz (dB) | worst "
             "error 0.01-100 Hz (dB) at (Hz) | error at sqrt(g/L) (dB) |",
@@ -67,6 +74,13 @@ def case_table(results) -> str:
 
 
 def robustness_table(rob: dict) -> str:
+    """The lever-arm compensation's robustness as a Markdown table.
+
+    Parameters
+    ----------
+    rob : dict
+        From :func:`gree_drake.analysis.studies.compensation_robustness`.
+    """
     gains = sorted({k[0] for k in rob}, reverse=True)
     arms = sorted({k[1] for k in rob}, reverse=True)
     errs = sorted({k[2] for k in rob})
@@ -86,7 +100,13 @@ def robustness_table(rob: dict) -> str:
 def summary_markdown(params=None) -> str:
     """The design summary block of docs/findings.md (generated): the designs on
     every fidelity, the lever-arm and mounting-offset studies; ``params`` a
-    ``GreeParams`` (default Tables 1-2), moved onto the elevation axis."""
+    ``GreeParams`` (default Tables 1-2), moved onto the elevation axis.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default.
+    """
     from .analysis import studies
     from .controllers.lead_pid import design_lead_pid
     p = studies.on_axis_params(params)
@@ -181,6 +201,13 @@ def _fig(e, key):
 
 
 def tradeoff_table(rows) -> str:
+    """The LQG's weight trade-off as a Markdown table.
+
+    Parameters
+    ----------
+    rows : list
+        From :func:`gree_drake.analysis.sampled.tradeoff`.
+    """
     out = ["| torque noise (N^2 m^2/s) | rho (rad^2/V^2) | drive from noise (V rms) | "
            "theta1 noise (mdeg rms) | readout noise (mdeg rms) | rejection 0.01 / 1 / 20 Hz "
            "(dB) | readout error 0.01 / 1 / 20 Hz (dB) | worst rejection, readout error "
@@ -210,6 +237,13 @@ def _peaks(e) -> str:
 
 
 def rate_table(rates) -> str:
+    """The sample-rate study as a Markdown table.
+
+    Parameters
+    ----------
+    rates : list
+        From :func:`gree_drake.analysis.sampled.sample_rate_study`.
+    """
     rows = ["| sample rate (Hz) | drive from noise (V rms) | readout noise (mdeg rms) "
             "| readout error 0.01 / 1 / 20 Hz (dB) | PM / GM stuck | PM / GM sliding |",
             "| --- | --- | --- | --- | --- | --- |"]
@@ -221,6 +255,13 @@ def rate_table(rates) -> str:
 
 
 def lever_arm_table(rows) -> str:
+    """The LQG's lever-arm study as a Markdown table.
+
+    Parameters
+    ----------
+    rows : list
+        From :func:`gree_drake.analysis.sampled.lever_arm_study`.
+    """
     out = ["| l1 + k1 (mm) | drive from noise (V rms) | readout noise (mdeg rms) | worst "
            "rejection, readout error 0.1-20 Hz (dB at Hz) | PM / GM stuck (deg, dB) | "
            "PM / GM sliding | readout under the synthetic vibration (mdeg rms) | best least "
@@ -242,7 +283,13 @@ def lever_arm_table(rows) -> str:
 
 
 def lever_arm_text(rows) -> str:
-    """What :func:`lever_arm_table`'s rows say, in figures from them."""
+    """What :func:`lever_arm_table`'s rows say, in figures from them.
+
+    Parameters
+    ----------
+    rows : list
+        As :func:`lever_arm_table`.
+    """
     (a0, e0), (a1, e1) = rows[0], rows[-1]
     gm = [min(e["stuck_gm_db"], e["sliding_gm_db"]) for _, e in rows[1:]
           if e.get("stuck_stable") and e.get("sliding_stable")]
@@ -271,7 +318,15 @@ def _search_text(rows) -> str:
 
 def lqg_robustness_table(design, p) -> str:
     """The random draws' and the one-at-a-time robustness of ``design``:
-    a sentence and the table of the worst cases."""
+    a sentence and the table of the worst cases.
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The design point.
+    p : GreeParams
+        Its parameters.
+    """
     from .analysis import sampled
     rob = sampled.robustness(design, p, draws=ROBUSTNESS_DRAWS)
     held = [r for r in rob if r["stable"]]
@@ -331,7 +386,15 @@ _T0 = time.perf_counter()
 def lqg_markdown(full: bool = True, progress: bool = False) -> str:
     """The sampled LQG's design block of docs/lqg.md (generated). ``full``:
     with the robustness study and the lever-arm weight search
-    (:data:`LONG_STUDIES`); ``progress``: each step on stderr."""
+    (:data:`LONG_STUDIES`); ``progress``: each step on stderr.
+
+    Parameters
+    ----------
+    full : bool
+        With the two long studies.
+    progress : bool
+        Each step on stderr.
+    """
     from .analysis import sampled
     from .errors.budget import noise_term
     from .simulation.vibration import SyntheticVibration
@@ -443,7 +506,15 @@ DOCS_FIGURES = (("fig11.png", _plot("fig11"), 110), ("lever_arm.png", _plot("lev
 
 
 def write_figures(out_dir: str, progress: bool = False) -> list:
-    """Every figure of :data:`DOCS_FIGURES` into ``out_dir``; returns the paths."""
+    """Every figure of :data:`DOCS_FIGURES` into ``out_dir``; returns the paths.
+
+    Parameters
+    ----------
+    out_dir : str
+        The folder.
+    progress : bool
+        Each figure's step on stderr.
+    """
     from .figures import save
     written = []
     for name, draw, dpi in DOCS_FIGURES:

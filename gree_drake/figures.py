@@ -24,7 +24,19 @@ class Figure(_MplFigure):
 
 def subplots(nrows: int = 1, ncols: int = 1, *, figsize=(8, 4.5), ax=None, **kw):
     """``(Figure, axes)``, pyplot's ``subplots`` without pyplot (no backend,
-    no global figure list); with ``ax`` (one panel only) its figure and ``ax``."""
+    no global figure list); with ``ax`` (one panel only) its figure and ``ax``.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        The grid of panels.
+    figsize : (float, float)
+        Inches.
+    ax : Axes, optional
+        Draw here instead (one panel only).
+    **kw
+        Passed to ``Figure.subplots``.
+    """
     if ax is not None:
         if nrows * ncols != 1:
             raise ValueError(f"ax: this figure has {nrows * ncols} panels; pass axes= "
@@ -36,7 +48,19 @@ def subplots(nrows: int = 1, ncols: int = 1, *, figsize=(8, 4.5), ax=None, **kw)
 
 def panels(n: int, axes=None, *, figsize, **kw):
     """``(Figure, [Axes] * n)``: new panels stacked in one column, or the
-    ``n`` Axes given (``axes``), which must share one figure."""
+    ``n`` Axes given (``axes``), which must share one figure.
+
+    Parameters
+    ----------
+    n : int
+        How many panels.
+    axes : sequence of Axes, optional
+        The panels to use.
+    figsize : (float, float)
+        Inches, for a new figure.
+    **kw
+        Passed to ``Figure.subplots``.
+    """
     if axes is None:
         fig, ax = subplots(n, 1, figsize=figsize, **kw)
         return fig, list(ax) if n > 1 else [ax]
@@ -54,7 +78,13 @@ def fingerprint(fig) -> list:
     """What a figure shows, in numbers: for each Axes its title and, for each
     line, its length and nine of its y values (evenly spaced by index), and
     its bars' heights' count and sum. Two figures drawn from the same data
-    have the same fingerprint, whatever the renderer; see :func:`same_data`."""
+    have the same fingerprint, whatever the renderer; see :func:`same_data`.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    """
     out = []
     for ax in fig.axes:
         lines = []
@@ -70,7 +100,15 @@ def fingerprint(fig) -> list:
 
 def same_data(a: list, b: list, rtol: float = 1e-5) -> bool:
     """Whether fingerprints ``a`` and ``b`` agree: the same titles and sizes,
-    every value within ``rtol`` of its line's largest magnitude."""
+    every value within ``rtol`` of its line's largest magnitude.
+
+    Parameters
+    ----------
+    a, b : list
+        Fingerprints.
+    rtol : float
+        Relative to each line's largest magnitude.
+    """
     if len(a) != len(b):
         return False
     for x, y in zip(a, b):
@@ -87,7 +125,13 @@ def same_data(a: list, b: list, rtol: float = 1e-5) -> bool:
 
 
 def saved_fingerprint(path: str) -> list | None:
-    """The fingerprint :func:`save` stored in the PNG at ``path`` (None if none)."""
+    """The fingerprint :func:`save` stored in the PNG at ``path`` (None if none).
+
+    Parameters
+    ----------
+    path : str
+        A PNG.
+    """
     from PIL import Image
     with Image.open(path) as im:
         text = im.info.get(FINGERPRINT_KEY)
@@ -96,7 +140,17 @@ def saved_fingerprint(path: str) -> list | None:
 
 def save(fig: Figure, path: str, dpi: int = 110) -> str:
     """Lay out ``fig`` and write it to ``path`` (the format from its suffix)
-    atomically, a PNG with its :func:`fingerprint` in its text; returns ``path``."""
+    atomically, a PNG with its :func:`fingerprint` in its text; returns ``path``.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    path : str
+        Where; the format from its suffix.
+    dpi : int
+        Dots per inch.
+    """
     fig.tight_layout()
     fmt = path.rsplit(".", 1)[-1].lower() if "." in path else "png"
     meta = {FINGERPRINT_KEY: json.dumps(fingerprint(fig))} if fmt == "png" else None

@@ -20,6 +20,15 @@ def atomic_write(path: str, mode: str = "w", **open_kw):
     ------
     file
         The temporary file, open in ``mode``.
+
+    Parameters
+    ----------
+    path : str
+        The file to write.
+    mode : {'w', 'wb'}
+        Text or bytes.
+    **open_kw
+        Passed to ``open`` (``encoding``, ``newline``).
     """
     if mode not in ("w", "wb"):
         raise ValueError(f"mode: 'w' or 'wb' (got {mode!r})")

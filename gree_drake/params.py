@@ -33,9 +33,32 @@ from .validation import (AT_LEAST_ONE as _AT_LEAST_ONE, NONNEGATIVE as _NONNEGAT
                          REAL as _REAL, check_value)
 
 
-def _rule(rule: str, doc: str):
-    """A dataclass field metadata entry: the validation rule and the unit doc."""
-    return {"rule": rule, "doc": doc}
+def _rule(rule: str, doc: str, symbol: str | None = None):
+    """A dataclass field metadata entry: the validation rule, the unit doc and
+    the report's symbol (``None``: a parameter the tables do not give)."""
+    return {"rule": rule, "doc": doc, "symbol": symbol}
+
+
+def _attributes(table: str):
+    """Class decorator: append a numpydoc ``Attributes`` section, built from
+    each field's metadata (its symbol in ``table``, meaning, unit, rule and
+    default), to the class docstring: the fields documented in one place."""
+    def decorate(cls):
+        lines = ["", "Attributes", "----------"]
+        for f in dataclasses.fields(cls):
+            if dataclasses.is_dataclass(f.default_factory if f.default_factory
+                                        is not dataclasses.MISSING else None):
+                sub = f.default_factory
+                lines += [f"{f.name} : {sub.__name__}", f"    {sub.__doc__.splitlines()[0]}"]
+                continue
+            m = f.metadata
+            where, _, symbol = (m.get("symbol") or "").rpartition(": ")
+            sym = (f"{where or table} ``{symbol}``: " if symbol else "Not in the tables: ")
+            lines += [f"{f.name} : float",
+                      f"    {sym}{m['doc']}. Rule: {m['rule']}; default {f.default!r}."]
+        cls.__doc__ = (cls.__doc__ or "").rstrip() + "\n" + "\n".join(lines) + "\n"
+        return cls
+    return decorate
 
 
 class _Validated:
@@ -56,73 +79,77 @@ class _Validated:
                                    check_value(path, value, f.metadata["rule"]))
 
 
+@_attributes('Table 1')
 @dataclass
 class MassProperties(_Validated):
     """Table 1, mass properties (report's Fig. 6 notation)."""
 
     I1: float = field(default=1.28e-2, metadata=_rule(
-        _POSITIVE, "rotor inertia about its COM, kg m^2"))
+        _POSITIVE, "rotor inertia about its COM, kg m^2", 'I1'))
     I2: float = field(default=5.65e-4, metadata=_rule(
         _POSITIVE, "accelerometer pendulum inertia about its COM, kg m^2 "
-        "(docs/errata.md: the printed value is implausible; 1e-9..1e-8 is plausible)"))
-    m1: float = field(default=1.02, metadata=_rule(_POSITIVE, "rotor mass, kg"))
+        "(docs/errata.md: the printed value is implausible; 1e-9..1e-8 is plausible)", 'I2'))
+    m1: float = field(default=1.02, metadata=_rule(_POSITIVE, "rotor mass, kg", 'm1'))
     m2: float = field(default=1.20e-4, metadata=_rule(
-        _POSITIVE, "accelerometer pendulous mass, kg"))
+        _POSITIVE, "accelerometer pendulous mass, kg", 'm2'))
     l1: float = field(default=5.00e-3, metadata=_rule(
-        _NONNEGATIVE, "rotor COM offset from the rotor axis (imbalance), m"))
+        _NONNEGATIVE, "rotor COM offset from the rotor axis (imbalance), m", 'l1'))
     l2: float = field(default=8.89e-3, metadata=_rule(
-        _POSITIVE, "pendulum COM offset from the accelerometer axis, m"))
+        _POSITIVE, "pendulum COM offset from the accelerometer axis, m", 'l2'))
     k1: float = field(default=1.00e-2, metadata=_rule(
         _REAL, "accelerometer axis distance from the rotor COM along the "
         "rotor's radial line, m (signed: l1 + k1 is the accelerometer's "
-        "distance from the rotor axis, negative past the axis)"))
+        "distance from the rotor axis, negative past the axis)", 'k1'))
     l0: float = field(default=1.00, metadata=_rule(
-        _NONNEGATIVE, "GREE distance from the elevation axis, m"))
+        _NONNEGATIVE, "GREE distance from the elevation axis, m", 'l0'))
 
 
+@_attributes('Table 2')
 @dataclass
 class MotorParams(_Validated):
     """Table 2, brushless DC motor."""
 
     k_tau: float = field(default=1.91e-1, metadata=_rule(
-        _POSITIVE, "torque constant, N m/A"))
+        _POSITIVE, "torque constant, N m/A", 'k_tau'))
     L: float = field(default=4.32e-2, metadata=_rule(
-        _POSITIVE, "coil inductance, H"))
+        _POSITIVE, "coil inductance, H", 'L'))
     R: float = field(default=2.40e1, metadata=_rule(
-        _POSITIVE, "coil resistance, ohm"))
+        _POSITIVE, "coil resistance, ohm", 'R'))
     k_v: float = field(default=1.91e-1, metadata=_rule(
-        _NONNEGATIVE, "back-EMF constant, V s/rad"))
+        _NONNEGATIVE, "back-EMF constant, V s/rad", 'k_v'))
     voltage_limit: float = field(default=math.inf, metadata=_rule(
-        _POSITIVE_OR_INF, "drive-voltage limit |v| <= voltage_limit, V "
+        _POSITIVE_OR_INF, "drive-voltage limit abs(v) <= voltage_limit, V "
         "(.inf: no limit; the report gives none)"))
 
 
+@_attributes('Table 2')
 @dataclass
 class AccelerometerParams(_Validated):
     """Table 2, accelerometer (critically damped second order)."""
 
     SF: float = field(default=2.87e2, metadata=_rule(
-        _POSITIVE, "scale factor, V/rad"))
+        _POSITIVE, "scale factor, V/rad", 'SF'))
     f_break_hz: float = field(default=2.00e3, metadata=_rule(
-        _POSITIVE, "break frequency of the double pole p1 = p2, Hz"))
+        _POSITIVE, "break frequency of the double pole p1 = p2, Hz", 'p1 = p2 (as a frequency)'))
 
 
+@_attributes('Table 2')
 @dataclass
 class FrictionParams(_Validated):
     """Table 2, optical-encoder bearing friction (Eqs. 8, 9)."""
 
     Tc: float = field(default=5.30e-3, metadata=_rule(
-        _POSITIVE, "Coulomb torque, N m"))
+        _POSITIVE, "Coulomb torque, N m", 'Tc'))
     tau_c: float = field(default=4.00e-4, metadata=_rule(
-        _POSITIVE, "spatial constant, rad"))
+        _POSITIVE, "spatial constant, rad", 'tau_c'))
     spring_rest_angle: float = field(default=0.0, metadata=_rule(
         _REAL, "encoder angle beta at which the linear spring (Eq. 9) is "
         "relaxed, rad"))
     material_factor: float = field(default=1.0, metadata=_rule(
         _AT_LEAST_ONE, "Dahl exponent i of Fig. 8 (i = 1 is Eq. 8), "
-        "dimensionless (rad/rad)"))
+        "dimensionless (rad/rad)", 'Fig. 8: i'))
     initial_torque: float = field(default=0.0, metadata=_rule(
-        _REAL, "starting torque T(0) of Eq. 8, |T(0)| <= Tc, N m"))
+        _REAL, "starting torque T(0) of Eq. 8, abs(T(0)) <= Tc, N m", 'Eq. 8: T(0)'))
     reversal_rate_deadband: float = field(default=1e-7, metadata=_rule(
         _NONNEGATIVE, "hybrid model: a reversal is declared once the "
         "relative rate has turned past this value, rad/s"))
@@ -135,6 +162,7 @@ class FrictionParams(_Validated):
                 f"(got {self.initial_torque!r} with Tc = {self.Tc!r})")
 
 
+@_attributes('Tables 1-2')
 @dataclass
 class GreeParams(_Validated):
     """All GREE parameters: Tables 1-2 plus gravity.
@@ -147,7 +175,7 @@ class GreeParams(_Validated):
     accelerometer: AccelerometerParams = field(default_factory=AccelerometerParams)
     friction: FrictionParams = field(default_factory=FrictionParams)
     g: float = field(default=STANDARD_GRAVITY, metadata=_rule(
-        _POSITIVE, "gravitational acceleration, m/s^2"))
+        _POSITIVE, "gravitational acceleration, m/s^2", 'Eq. 4: g'))
 
     # ----- derived quantities (Tables 1-2, Eqs. 7, 9, 11) -----
     @property
@@ -272,24 +300,60 @@ class GreeParams(_Validated):
 
 
 def from_dict(data: dict) -> GreeParams:
-    """Build ``GreeParams`` from nested dicts (as YAML gives), with validation."""
+    """Build ``GreeParams`` from nested dicts (as YAML gives), with validation.
+
+    Parameters
+    ----------
+    data : dict
+        Nested ``{group: {field: value}}`` (as ``to_dict`` gives).
+
+    Returns
+    -------
+    GreeParams
+        Validated; an unknown key is refused.
+    """
     return from_mapping(GreeParams, data, "")
 
 
 def to_dict(p: GreeParams) -> dict:
-    """Nested dicts of the base values (no derived quantities)."""
+    """Nested dicts of the base values (no derived quantities).
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters.
+
+    Returns
+    -------
+    dict
+        Nested plain data (``inf`` as ``None``).
+    """
     return to_plain(p)
 
 
 def resolve_params(params: GreeParams | None) -> GreeParams:
-    """A validated private copy of ``params`` (Tables 1-2 when None)."""
+    """A validated private copy of ``params`` (Tables 1-2 when None).
+
+    Parameters
+    ----------
+    params : GreeParams or None
+        The parameters.
+    """
     p = GreeParams() if params is None else params
     p.validate()
     return p.copy()
 
 
 def field_docs(cls=GreeParams, prefix: str = "") -> dict:
-    """``{"motor.R": "coil resistance, ohm", ...}``: every field's unit doc."""
+    """``{"motor.R": "coil resistance, ohm", ...}``: every field's unit doc.
+
+    Parameters
+    ----------
+    cls : type
+        A parameter class (default :class:`GreeParams`).
+    prefix : str
+        Prepended to each dotted name.
+    """
     out = {}
     for f in dataclasses.fields(cls):
         sub = f.default_factory if f.default_factory is not dataclasses.MISSING else None

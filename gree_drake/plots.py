@@ -28,6 +28,17 @@ def fig11(data: dict | None = None, axes=None):
     The report's PID on the reduced model (its Fig. 11) and on the full
     model (unstable: its curve is the formal transfer function, not a
     steady state), and the lead PID on the full model.
+
+    Parameters
+    ----------
+    data : dict, optional
+        From :func:`gree_drake.analysis.studies.fig11_data` (computed if not given).
+    axes : sequence of two Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     d = studies.fig11_data() if data is None else data
     f = d["f_hz"]
@@ -50,7 +61,19 @@ def fig11(data: dict | None = None, axes=None):
 
 
 def lever_arm(data: dict | None = None, ax=None):
-    """Worst error over 0.01-100 Hz against the accelerometer's lever arm."""
+    """Worst error over 0.01-100 Hz against the accelerometer's lever arm.
+
+    Parameters
+    ----------
+    data : dict, optional
+        From :func:`gree_drake.analysis.studies.lever_arm_sweep`.
+    ax : Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     d = studies.lever_arm_sweep(np.logspace(-6, -1, 21)) if data is None else data
     fig, ax = _subplots(ax=ax)
     L = d["lever_arm_m"]
@@ -64,7 +87,19 @@ def lever_arm(data: dict | None = None, ax=None):
 
 
 def mounting_offset(data: dict | None = None, ax=None):
-    """Error against frequency for a GREE ``l0`` from the elevation axis."""
+    """Error against frequency for a GREE ``l0`` from the elevation axis.
+
+    Parameters
+    ----------
+    data : dict, optional
+        From :func:`gree_drake.analysis.studies.mounting_offset_floor`.
+    ax : Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     if data is None:
         data = studies.mounting_offset_floor([0.0, 0.01, 0.1, 1.0],
                                              studies.log_grid(0.01, 100.0, 300))
@@ -83,7 +118,23 @@ def noise_spectrum(tilt=None, fs: float = 1e4, scenario=None, ax=None):
     """Fig. 4a's kind of plot: the Welch spectrum of a simulated noise-only
     run of the accelerometer (:func:`gree_drake.errors.sensor_noise.sensor_noise_run`),
     its rms over 250 Hz, and what the closed loop of ``scenario`` (default
-    ``paper``) passes of it to the encoder reading (from the linearization)."""
+    ``paper``) passes of it to the encoder reading (from the linearization).
+
+    Parameters
+    ----------
+    tilt : ndarray, optional
+        A noise-only sensed tilt, rad (default a simulated run).
+    fs : float
+        Its sample rate, Hz.
+    scenario : Scenario, optional
+        The loop whose noise path is drawn (default ``paper``).
+    ax : Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     x = sn.sensor_noise_run() if tilt is None else tilt
     f, P = sn.welch_psd(x, fs, nperseg=2048)
     rms = sn.band_rms(f, P, 250.0)
@@ -104,7 +155,19 @@ def noise_spectrum(tilt=None, fs: float = 1e4, scenario=None, ax=None):
 
 def allan(seed: int = 0, ax=None):
     """Allan deviation of the simulated bias drift (fitted to the 27-day
-    figure), sampled every 60 s over 27 days, against ``q sqrt(tau/3)``."""
+    figure), sampled every 60 s over 27 days, against ``q sqrt(tau/3)``.
+
+    Parameters
+    ----------
+    seed : int
+        The drift's random seed.
+    ax : Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     d = dr.BiasDrift.fit_to_report()
     t, b = d.sample(dr.REPORT_RECORD_S, 60.0, seed=seed)
     taus = 60.0 * np.unique(np.logspace(0, math.log10(len(b) / 2.5), 30).astype(int))
@@ -123,7 +186,21 @@ def lqg_tradeoff(rows=None, params=None, axes=None):
     (:func:`gree_drake.analysis.sampled.tradeoff`): the readout's noise against
     its error at 1 Hz and its worst error over 0.1-20 Hz, one marker a design,
     its least phase margin (both bearing regimes) written beside it, the
-    design point starred; unstable designs left out."""
+    design point starred; unstable designs left out.
+
+    Parameters
+    ----------
+    rows : list, optional
+        From :func:`gree_drake.analysis.sampled.tradeoff` (computed if not given).
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    axes : sequence of two Axes, optional
+        Where to draw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     from .analysis import sampled
     rows = sampled.tradeoff(params) if rows is None else rows
     point = sampled.LqgWeights()

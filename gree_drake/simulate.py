@@ -59,7 +59,13 @@ def _parser() -> argparse.ArgumentParser:
 
 def scenario_from_args(a):
     """The scenario the command line names, validated (``ValueError``
-    otherwise), its vibration record checked before anything runs."""
+    otherwise), its vibration record checked before anything runs.
+
+    Parameters
+    ----------
+    a : argparse.Namespace
+        The parsed command line.
+    """
     from .simulation.scenarios import from_yaml_string, scenario
     if a.config:
         readable_file("--config", a.config)

@@ -21,7 +21,16 @@ RULES = (POSITIVE, NONNEGATIVE, REAL, POSITIVE_OR_INF, AT_LEAST_ONE)
 
 def check_value(field: str, value: Any, rule: str) -> float:
     """``value`` as a float if it is a number obeying ``rule``, else a
-    ``ValueError`` naming ``field`` and the rule."""
+    ``ValueError`` naming ``field`` and the rule.
+
+    Parameters
+    ----------
+    field : str
+        The field named in the error.
+    value : object
+    rule : str
+        A rule name (``positive``, ``nonnegative``, ...).
+    """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{field}: must be a number (got {value!r})")
     v = float(value)
@@ -45,7 +54,16 @@ def check_value(field: str, value: Any, rule: str) -> float:
 
 
 def check_option(field: str, value, allowed) -> str:
-    """``value`` if it is one of ``allowed``, else a ValueError naming ``field``."""
+    """``value`` if it is one of ``allowed``, else a ValueError naming ``field``.
+
+    Parameters
+    ----------
+    field : str
+        The field named in the error.
+    value : object
+    allowed : sequence
+        The values allowed.
+    """
     if value not in allowed:
         raise ValueError(f"{field}: unknown option {value!r} "
                          f"(one of {', '.join(allowed)})")

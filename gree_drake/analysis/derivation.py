@@ -24,7 +24,17 @@ from ..params import GreeParams
 
 
 def com_positions(p: GreeParams, theta, base=(0.0, 0.0)):
-    """COM positions ``(x1, y1, x2, y2)`` (m), the kinematics above Eq. (1)."""
+    """COM positions ``(x1, y1, x2, y2)`` (m), the kinematics above Eq. (1).
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters (SI).
+    theta : (float, float)
+        Angles of members 1 (rotor) and 2 (pendulum), rad.
+    base : (float, float)
+        The rotor axis' position ``(x0, y0)``, m.
+    """
     m = p.mass
     s1, c1, s2, c2 = sin(theta[0]), cos(theta[0]), sin(theta[1]), cos(theta[1])
     x1 = base[0] + m.l1 * c1
@@ -37,6 +47,19 @@ def com_accelerations(p: GreeParams, theta, omega, alpha, accel):
 
     ``theta``, ``omega``, ``alpha``: angles (rad), rates (rad/s) and angular
     accelerations (rad/s^2) of members 1 and 2; ``accel = [x0'', y0'']``.
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters (SI).
+    theta : (float, float)
+        Angles of members 1 (rotor) and 2 (pendulum), rad.
+    omega : (float, float)
+        Their rates, rad/s.
+    alpha : (float, float)
+        Their angular accelerations, rad/s^2.
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
     """
     m = p.mass
     s1, c1, s2, c2 = sin(theta[0]), cos(theta[0]), sin(theta[1]), cos(theta[1])
@@ -51,7 +74,21 @@ def com_accelerations(p: GreeParams, theta, omega, alpha, accel):
 
 
 def printed_eq1(p: GreeParams, theta, omega, alpha, accel):
-    """Eq. (1) as the report prints it (the typos kept), for comparison."""
+    """Eq. (1) as the report prints it (the typos kept), for comparison.
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters (SI).
+    theta : (float, float)
+        Angles of members 1 (rotor) and 2 (pendulum), rad.
+    omega : (float, float)
+        Their rates, rad/s.
+    alpha : (float, float)
+        Their angular accelerations, rad/s^2.
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
+    """
     m = p.mass
     s1, c1, s2, c2 = sin(theta[0]), cos(theta[0]), sin(theta[1]), cos(theta[1])
     w1, w2, a1, a2 = omega[0], omega[1], alpha[0], alpha[1]
@@ -70,6 +107,19 @@ def coupling_forces(p: GreeParams, theta, omega, alpha, accel):
     ``f_1`` is the force of the axis on the rotor, ``f_2`` the force of the
     rotor on the pendulum at the accelerometer axis (Eq. 2:
     ``m1 a1 = f1 - f2 + m1 g``, ``m2 a2 = f2 + m2 g``).
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters (SI).
+    theta : (float, float)
+        Angles of members 1 (rotor) and 2 (pendulum), rad.
+    omega : (float, float)
+        Their rates, rad/s.
+    alpha : (float, float)
+        Their angular accelerations, rad/s^2.
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
     """
     m = p.mass
     x1, y1, x2, y2 = com_accelerations(p, theta, omega, alpha, accel)
@@ -81,7 +131,21 @@ def coupling_forces(p: GreeParams, theta, omega, alpha, accel):
 
 
 def printed_f_y2(p: GreeParams, theta, omega, alpha, accel):
-    """Eq. (3)'s ``f_y2`` as printed (``s2`` in the l1 term, ``m1 l2`` last)."""
+    """Eq. (3)'s ``f_y2`` as printed (``s2`` in the l1 term, ``m1 l2`` last).
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters (SI).
+    theta : (float, float)
+        Angles of members 1 (rotor) and 2 (pendulum), rad.
+    omega : (float, float)
+        Their rates, rad/s.
+    alpha : (float, float)
+        Their angular accelerations, rad/s^2.
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
+    """
     m = p.mass
     s1, c1, s2, c2 = sin(theta[0]), cos(theta[0]), sin(theta[1]), cos(theta[1])
     w1, w2, a1, a2 = omega[0], omega[1], alpha[0], alpha[1]
@@ -97,6 +161,21 @@ def newton_euler_residuals(p: GreeParams, theta, omega, alpha, accel, tau1, tau2
     pendulum's reaction ``-f2`` at ``k1 (c1, s1)``, plus ``tau1 - tau2``.
     Pendulum: ``f2`` acts at ``-l2 (c2, s2)`` from COM2, plus ``tau2``. Zero
     for motions that obey Eqs. (4a)-(4b).
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters (SI).
+    theta : (float, float)
+        Angles of members 1 (rotor) and 2 (pendulum), rad.
+    omega : (float, float)
+        Their rates, rad/s.
+    alpha : (float, float)
+        Their angular accelerations, rad/s^2.
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
+    tau1, tau2 : float
+        The motor's torque on the rotor and the rebalance torque on the pendulum, N m.
     """
     m = p.mass
     s1, c1, s2, c2 = sin(theta[0]), cos(theta[0]), sin(theta[1]), cos(theta[1])

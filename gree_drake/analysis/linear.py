@@ -45,6 +45,13 @@ def balance(A: np.ndarray, max_sweeps: int = 100):
     1969): each state is scaled until its row and column norms (off the
     diagonal) are within a factor of 2. Written here on numpy; returns
     ``(d, Ab)``.
+
+    Parameters
+    ----------
+    A : ndarray
+        Square state matrix.
+    max_sweeps : int
+        Iteration limit.
     """
     Ab = np.array(A, dtype=float)
     n = Ab.shape[0]
@@ -73,7 +80,13 @@ def balance(A: np.ndarray, max_sweeps: int = 100):
 
 def frequencies(f_hz) -> np.ndarray:
     """``f_hz`` as a 1-D float array of frequencies (Hz), each finite and
-    >= 0, else a ``ValueError`` naming ``f_hz`` and the first bad one."""
+    >= 0, else a ``ValueError`` naming ``f_hz`` and the first bad one.
+
+    Parameters
+    ----------
+    f_hz : array_like
+        Frequencies, Hz.
+    """
     try:
         f = np.atleast_1d(np.asarray(f_hz, dtype=float))
     except (TypeError, ValueError):
@@ -88,7 +101,15 @@ def frequencies(f_hz) -> np.ndarray:
 
 @dataclass
 class LinearModel:
-    """``x' = A x + B u``, ``y = C x + D u`` about an operating point."""
+    """``x' = A x + B u``, ``y = C x + D u`` about an operating point.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        The state-space matrices (SI).
+    input_port, output_port : str
+        The ports it was linearized between (``''`` if none).
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -276,6 +297,24 @@ def linearize(diagram, input_port: str = "elevation",
     spring that is an equilibrium only where the spring is relaxed
     (``params.friction.spring_rest_angle == elevation``). Inputs other than
     ``input_port`` stay at their values in the context.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        A diagram with continuous state only.
+    input_port, output_port : str
+        Exported port names.
+    context : Context, optional
+        The operating point (default: at rest).
+    elevation : float
+        The operating elevation when ``context`` is not given, rad.
+    equilibrium_check_tolerance : float
+        Drake's check that the operating point is an equilibrium.
+
+    Returns
+    -------
+    LinearModel
+        ``(A, B, C, D)`` with the port names.
     """
     for kind, has, names in (
             ("input", diagram.HasInputPort, input_port),
@@ -347,7 +386,31 @@ def frequency_response(diagram, f_hz, input_port: str = "elevation",
                        output_port: str = "elevation_error",
                        input_index=None, output_index: int = 0,
                        context=None, elevation: float = 0.0) -> FrequencyResponse:
-    """Frequency response of a diagram from Drake's linearization."""
+    """Frequency response of a diagram from Drake's linearization.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        A diagram with continuous state only.
+    f_hz : array_like
+        Frequencies, Hz (finite, >= 0).
+    input_port, output_port : str
+        Exported port names; from ``elevation`` the two elevation inputs act as one
+        ``[eps, eps', eps'']``.
+    input_index : int, optional
+        One raw column of the input instead of the combined response.
+    output_index : int
+        The output element.
+    context : Context, optional
+        The operating point (default: at rest).
+    elevation : float
+        The operating elevation when ``context`` is not given, rad.
+
+    Returns
+    -------
+    FrequencyResponse
+        ``f_hz`` and the complex response; ``.plot()`` draws its Bode plot.
+    """
     f = frequencies(f_hz)
     lin = linearize(diagram, input_port, output_port, context=context,
                     elevation=elevation)
@@ -356,7 +419,22 @@ def frequency_response(diagram, f_hz, input_port: str = "elevation",
 
 
 def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarray:
-    """Eigenvalues (rad/s) of a closed-loop diagram's linearization."""
+    """Eigenvalues (rad/s) of a closed-loop diagram's linearization.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        A closed-loop diagram with continuous state only.
+    context : Context, optional
+        The operating point (default: at rest, see :func:`linearize`).
+    elevation : float
+        The operating elevation when ``context`` is not given, rad.
+
+    Returns
+    -------
+    ndarray
+        Closed-loop poles, rad/s, sorted.
+    """
     context = _operating_context(diagram, context, elevation)
     if not context.has_only_continuous_state():
         raise ValueError(
@@ -371,7 +449,13 @@ def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarr
 
 
 def damping_ratios(poles) -> np.ndarray:
-    """``zeta = -Re(p) / |p|`` for each pole (1 for a pole at 0)."""
+    """``zeta = -Re(p) / |p|`` for each pole (1 for a pole at 0).
+
+    Parameters
+    ----------
+    poles : array_like
+        Poles, rad/s.
+    """
     p = np.asarray(poles, dtype=complex)
     mag = np.abs(p)
     return np.where(mag > 0, -p.real / np.where(mag > 0, mag, 1.0), 1.0)
@@ -404,6 +488,29 @@ def analytic_error_response(params: GreeParams | None = None,
     the elevation axis the tangential acceleration ``l0 cos(eps0) eps''``
     drives the rotor's imbalance, adding ``k_x l0 cos(eps0) s^2`` to
     ``k + ...`` in the numerator (ideal tilt sensor; ``elevation`` eps0 rad).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    gains : PidGains or 3-tuple, optional
+        The PID's ``b1, b0, b_minus1`` (default Eq. 12 at 0.01/500/500 Hz).
+    f_hz : array_like
+        Frequencies, Hz.
+    back_emf : {'absolute', 'relative'}
+        Where the back EMF comes from (as ``ModelOptions.back_emf``).
+    rotor : {'eq7', 'one_body'}
+        ``eq7`` the report's Eq. 7 rotor (the accelerometer mass dropped), ``one_body``
+        with it kept.
+    mount : bool
+        Include the mount kinematics' ``l0 eps''`` term.
+    elevation : float
+        Operating elevation, rad.
+
+    Returns
+    -------
+    ndarray
+        Complex ``theta1/eps`` at each frequency.
     """
     check_option("back_emf", back_emf, ("absolute", "relative"))
     check_option("rotor", rotor, ("eq7", "one_body"))
@@ -427,7 +534,15 @@ def analytic_error_response(params: GreeParams | None = None,
 
 
 def log_grid(f_min: float = 1e-3, f_max: float = 5e3, n: int = 400) -> np.ndarray:
-    """A logarithmic grid of ``n`` frequencies from ``f_min`` to ``f_max`` Hz."""
+    """A logarithmic grid of ``n`` frequencies from ``f_min`` to ``f_max`` Hz.
+
+    Parameters
+    ----------
+    f_min, f_max : float
+        The ends, Hz (> 0).
+    n : int
+        Points.
+    """
     lo = check_value("f_min", f_min, POSITIVE)
     hi = check_value("f_max", f_max, POSITIVE)
     if hi <= lo:

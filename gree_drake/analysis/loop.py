@@ -19,6 +19,25 @@ class Margins:
     *fall* (phase crossovers with ``|L| > 1``, the conditionally stable
     ones at the friction resonance; ``inf`` if none); ``sensitivity_peak_db``
     ``max |1/(1 + L)|`` and its frequency. All crossovers are listed too.
+
+    Attributes
+    ----------
+    phase_margin_deg : float
+        At the worst gain crossover, deg.
+    gain_crossover_hz : float
+        Where, Hz.
+    gain_margin_db : float
+        The gain rise to instability, dB (inf: none).
+    phase_crossover_hz : float
+        Where, Hz.
+    gain_reduction_margin_db : float
+        The gain fall to instability, dB.
+    sensitivity_peak_db : float
+        ``max |1/(1 + L)|``, dB.
+    sensitivity_peak_hz : float
+        Where, Hz.
+    gain_crossovers_hz, phase_crossovers_hz : tuple of float
+        Every crossover found, Hz.
     """
 
     phase_margin_deg: float
@@ -38,6 +57,16 @@ def loop_transfer(diagram) -> LinearModel:
 
     With the controller's own minus sign (``v = -H y``), ``L`` is the usual
     negative-feedback loop gain: the loop closes stably around ``1 + L``.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        Built with ``break_loop=True``.
+
+    Returns
+    -------
+    LinearModel
+        From ``motor_voltage_command`` to ``controller_output``.
     """
     if not (diagram.HasInputPort("motor_voltage_command")
             and diagram.HasOutputPort("controller_output")):
@@ -69,7 +98,22 @@ def margins(loop: LinearModel, f_min: float = 1e-4, f_max: float = 1e6,
             n: int = 6000) -> Margins:
     """Gain and phase margins and the sensitivity peak of a loop (see
     :class:`Margins`). A log grid of ``n`` points finds each crossover; 60
-    bisections on the exact ``L(j 2 pi f)`` refine it."""
+    bisections on the exact ``L(j 2 pi f)`` refine it.
+
+    Parameters
+    ----------
+    loop : LinearModel
+        The loop transfer (:func:`loop_transfer`).
+    f_min, f_max : float
+        The frequency range searched, Hz.
+    n : int
+        Grid points (log spaced) before the crossovers are refined.
+
+    Returns
+    -------
+    Margins
+        Phase and gain margins with their crossovers, and the sensitivity peak.
+    """
     f = log_grid(f_min, f_max, n)
 
     def L(fr):

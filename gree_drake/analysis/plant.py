@@ -32,7 +32,27 @@ PLANT_OUTPUTS = ("accelerometer_voltage", "encoder_angle", "elevation_error")
 
 @dataclass
 class PlantModel:
-    """The linear open-loop GREE (see the module docstring); SI units."""
+    """The linear open-loop GREE (see the module docstring); SI units.
+
+    Attributes
+    ----------
+    A : ndarray
+        The plant's state matrix on ``state_names``.
+    B_u, B_eps, B_vib, B_noise, B_torque : ndarray
+        Input matrices of the drive voltage (V), the elevation ``[eps, eps', eps'']``,
+        the base vibration (m/s^2), the sensor noise (rad) and a torque on the rotor (N
+        m).
+    C : ndarray
+        Output matrix of :data:`PLANT_OUTPUTS`.
+    D_eps : ndarray
+        Their feedthrough from the elevation.
+    state_names : tuple of str
+        ``block.state`` names.
+    params : GreeParams
+        What it was built with.
+    options : ModelOptions
+        How it was modelled.
+    """
 
     A: np.ndarray
     B_u: np.ndarray
@@ -88,6 +108,18 @@ def plant_model(params: GreeParams | None = None,
     linear bearing spring (Eq. 9, the Dahl model's slope at a reversal); the
     hybrid friction cannot be linearized. Needs ``fidelity="full"`` and the
     one-body rotor, with no compensation (a controller's business).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    options : ModelOptions, optional
+        Default the full model, physical sensor, linear bearing spring.
+
+    Returns
+    -------
+    PlantModel
+        The open-loop plant's matrices and state names.
     """
     p = resolve_params(params)
     opts = options or ModelOptions(fidelity="full", sensor="physical", friction="linear")

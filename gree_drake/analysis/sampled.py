@@ -86,6 +86,29 @@ class LqgWeights:
     1e-4 (which underrated it below 15 Hz) the estimator leans on the
     sensor's scale factor, and a 10 % error in it, or in the lever arm,
     destabilizes the loop.
+
+    Attributes
+    ----------
+    sample_hz : float
+        Controller rate, Hz.
+    rho : float
+        Drive cost against theta1, rad^2/V^2.
+    torque_noise : float
+        Intensity of the torque disturbance's random walk, N^2 m^2/s.
+    elevation_accel_noise : float
+        Intensity of the elevation's jerk, rad^2/s^5.
+    vibration_density : float
+        The base vibration as white process noise, m/s^2/sqrt(Hz).
+    noise_density : float
+        The sensor's tilt noise, rad/sqrt(Hz).
+    adc_noise_V : float
+        The accelerometer converter's noise, V rms per sample.
+    encoder_noise_rad : float
+        The encoder's noise, rad rms per sample.
+    friction_observer : bool
+        Compute the bearing's Dahl torque from the encoder.
+    observer_deadband : float
+        The friction observer's reversal deadband, rad/s.
     """
 
     sample_hz: float = 2000.0
@@ -110,7 +133,15 @@ class LqgWeights:
 
 def zoh(A, B, h: float):
     """``(Phi, Gamma)`` of ``x' = A x + B u`` with ``u`` held over ``h``
-    (Drake's ``DiscreteTimeApproximation``)."""
+    (Drake's ``DiscreteTimeApproximation``).
+
+    Parameters
+    ----------
+    A, B : ndarray
+        The continuous system.
+    h : float
+        The sample period, s.
+    """
     sys = DiscreteTimeApproximation(
         LinearSystem(A, B, np.zeros((0, A.shape[0])), np.zeros((0, B.shape[1]))), h)
     return np.array(sys.A()), np.array(sys.B())
@@ -120,7 +151,15 @@ def foh(A, B, h: float):
     """``(Phi, Gamma0, Gamma1)``: the exact map ``x(h) = Phi x(0) + Gamma0 u(0)
     + Gamma1 u(h)`` of ``x' = A x + B u`` with ``u`` linear over ``h`` (a
     first-order hold): :func:`zoh` of the system with ``u`` a state and its
-    constant rate ``(u(h) - u(0)) / h`` the held input."""
+    constant rate ``(u(h) - u(0)) / h`` the held input.
+
+    Parameters
+    ----------
+    A, B : ndarray
+        The continuous system.
+    h : float
+        The sample period, s.
+    """
     n, m = A.shape[0], B.shape[1]
     Aw = np.block([[A, B], [np.zeros((m, n)), np.zeros((m, m))]])
     Bw = np.vstack([np.zeros((n, m)), np.eye(m)])
@@ -147,7 +186,15 @@ def design_model(plant: PlantModel, w: LqgWeights):
     white ``w`` of intensities ``S`` (the torque's rate, the elevation's jerk),
     measurements ``y = Cy x + v`` (accelerometer voltage, encoder angle) with
     the white part ``Rv`` of the voltage's noise (two-sided V^2 s: the sensor
-    noise and the base vibration, through the static sensor)."""
+    noise and the base vibration, through the static sensor).
+
+    Parameters
+    ----------
+    plant : PlantModel
+        The plant it runs on.
+    w : LqgWeights
+        The noise models.
+    """
     r = plant.residualized()
     ns = r["A"].shape[0]
     N = ns + 4
@@ -176,7 +223,21 @@ def design_model(plant: PlantModel, w: LqgWeights):
 
 def design_lqg(params: GreeParams | None = None, weights: LqgWeights | None = None,
                plant: PlantModel | None = None) -> SampledLqg:
-    """The sampled LQG controller (see the module docstring)."""
+    """The sampled LQG controller (see the module docstring).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    weights : LqgWeights, optional
+        Default the design point.
+    plant : PlantModel, optional
+        Default the stuck-bearing plant of ``params``.
+
+    Returns
+    -------
+    SampledLqg
+    """
     w = weights or LqgWeights()
     w.validate()
     p = resolve_params(params)
@@ -280,7 +341,23 @@ class SampledLoop:
     """The discretized plant in closed loop with the controller, unsaturated:
     ``s[k+1] = F s[k] + E u[k]`` on ``s = [x, q, r]``, inputs
     :data:`LOOP_INPUTS` held over the sample; rows that read the applied
-    voltage (``drive``), ``theta1`` and the estimate of ``eps`` (``readout``)."""
+    voltage (``drive``), ``theta1`` and the estimate of ``eps`` (``readout``).
+
+    Attributes
+    ----------
+    F, E : ndarray
+        ``s[k+1] = F s[k] + E u[k]``.
+    drive, theta1, readout : ndarray
+        Rows reading the applied voltage, theta1 and the readout.
+    readout_feedthrough : ndarray
+        The readout's feedthrough from the inputs.
+    period : float
+        The sample period, s.
+    design : SampledLqg
+        The controller's design.
+    plant : PlantModel
+        The plant.
+    """
 
     F: np.ndarray
     E: np.ndarray
@@ -375,7 +452,15 @@ class SampledLoop:
 def observer_slope(design: SampledLqg, sliding: bool = False) -> float:
     """The slope (N m/rad) of the torque correction the controller is told,
     linearized: the Dahl torque's slope (``Tc / tau_c`` just after a reversal,
-    0 once sliding) less the design's spring. 0 without an observer."""
+    0 once sliding) less the design's spring. 0 without an observer.
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The controller's design.
+    sliding : bool
+        Once sliding (0) or just after a reversal.
+    """
     p = design.observer_params
     if p is None:
         return 0.0
@@ -422,7 +507,21 @@ def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
     """``design`` on the plant of ``params`` / ``options`` (default: the full
     model, physical sensor, the bearing's linear spring), its friction
     observer linearized at ``observer_slope_Nm_per_rad`` (default
-    :func:`observer_slope`: just after a reversal)."""
+    :func:`observer_slope`: just after a reversal).
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The controller's design.
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    options : ModelOptions, optional
+        The plant's options.
+    plant : PlantModel, optional
+        The plant itself.
+    observer_slope_Nm_per_rad : float, optional
+        As :func:`input_loop`.
+    """
     plant = plant or plant_model(params, options)
     slope = observer_slope(design) if observer_slope_Nm_per_rad is None \
         else observer_slope_Nm_per_rad
@@ -470,7 +569,17 @@ def input_loop(design: SampledLqg, plant: PlantModel,
     """The loop broken at the plant input: ``L = -(command reaching the
     drive) / (voltage applied)``, with the hold, the computation delay, the
     controller as realized and its friction observer linearized (as
-    :func:`sampled_loop`)."""
+    :func:`sampled_loop`).
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The controller's design.
+    plant : PlantModel
+        The plant it runs on.
+    observer_slope_Nm_per_rad : float, optional
+        The observer's linearized slope (default :func:`observer_slope`), N m/rad.
+    """
     slope = observer_slope(design) if observer_slope_Nm_per_rad is None \
         else observer_slope_Nm_per_rad
     F, E, Phi, Gam, Cy, Dy, m, nc = _closed_loop_blocks(design, plant, slope)
@@ -489,7 +598,21 @@ class InputMargins:
     from -180 deg (mod 360, either way round: a loop with integrators and a
     lightly damped mode crosses ``|L| = 1`` with phase lead as well as lag) at
     ``phase_margin_hz``, and the balanced disk margin ``alpha`` with the
-    gain (dB) and phase (deg) it guarantees together."""
+    gain (dB) and phase (deg) it guarantees together.
+
+    Attributes
+    ----------
+    classical : Margins
+        Crossovers and gain margins.
+    phase_margin_deg : float
+        Least phase distance from -180 deg, deg.
+    phase_margin_hz : float
+        Where, Hz.
+    disk_alpha : float
+        The balanced disk margin.
+    disk_gain_db, disk_phase_deg : float
+        The gain (dB) and phase (deg) variation it guarantees together.
+    """
 
     classical: Margins
     phase_margin_deg: float
@@ -501,7 +624,19 @@ class InputMargins:
 
 def input_margins(design: SampledLqg, plant: PlantModel, n: int = 4000,
                   observer_slope_Nm_per_rad: float | None = None) -> InputMargins:
-    """:class:`InputMargins` of :func:`input_loop`, up to just below Nyquist."""
+    """:class:`InputMargins` of :func:`input_loop`, up to just below Nyquist.
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The controller's design.
+    plant : PlantModel
+        The plant it runs on.
+    n : int
+        Frequency grid points.
+    observer_slope_Nm_per_rad : float, optional
+        As :func:`input_loop`.
+    """
     loop = input_loop(design, plant, observer_slope_Nm_per_rad)
     f_nyq = 0.5 / design.period
     m = margins(loop, f_min=1e-4, f_max=0.999 * f_nyq, n=n)
@@ -537,7 +672,19 @@ def peak_response(loop: SampledLoop, row: str = "theta1", band=PEAK_BAND_HZ,
                   n: int = 400) -> tuple:
     """``(peak, f_hz)``: the largest ``|theta1/eps|`` (``row="theta1"``) or
     ``|readout/eps - 1|`` (``"readout"``) over ``band`` on a log grid, and
-    where. The three figure frequencies can miss a resonance between them."""
+    where. The three figure frequencies can miss a resonance between them.
+
+    Parameters
+    ----------
+    loop : SampledLoop
+        The closed loop.
+    row : {'theta1', 'readout'}
+        Which response.
+    band : (float, float)
+        Hz.
+    n : int
+        Log grid points.
+    """
     f = np.geomspace(band[0], band[1], n)
     h = loop.elevation_response(f, row)
     mag = np.abs(h - 1.0) if row == "readout" else np.abs(h)
@@ -547,7 +694,18 @@ def peak_response(loop: SampledLoop, row: str = "theta1", band=PEAK_BAND_HZ,
 
 def design_plants(params: GreeParams | None = None):
     """The plant with the bearing stuck (its small-motion spring) and sliding
-    (none): the two regimes a design must hold in."""
+    (none): the two regimes a design must hold in.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+
+    Returns
+    -------
+    (PlantModel, PlantModel)
+        Stuck, sliding.
+    """
     p = resolve_params(params)
     return (plant_model(p, ModelOptions(fidelity="full", sensor="physical", friction="linear")),
             plant_model(p, ModelOptions(fidelity="full", sensor="physical", friction="none")))
@@ -559,7 +717,17 @@ def evaluate(design: SampledLqg, stuck: PlantModel, sliding: PlantModel,
     drive, ``theta1`` and readout rms; the rejection ``|theta1/eps|`` and the
     readout error ``|readout/eps - 1|`` at :data:`FIGURE_HZ` and their peaks
     over :data:`PEAK_BAND_HZ` (:func:`peak_response`; stuck bearing);
-    the margins at the plant input in both regimes."""
+    the margins at the plant input in both regimes.
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The controller's design.
+    stuck, sliding : PlantModel
+        The two bearing regimes.
+    density : float
+        The sensor's tilt noise, rad/sqrt(Hz).
+    """
     out = {}
     for regime, plant in (("stuck", stuck), ("sliding", sliding)):
         slope = observer_slope(design, sliding=regime == "sliding")
@@ -585,7 +753,19 @@ def evaluate(design: SampledLqg, stuck: PlantModel, sliding: PlantModel,
 
 def tradeoff(params: GreeParams | None = None, torque_noise=TRADEOFF_TORQUE_NOISE,
              rho=TRADEOFF_RHO, base: LqgWeights | None = None) -> list:
-    """:func:`evaluate` over the grid of design weights: ``[(weights, figures)]``."""
+    """:func:`evaluate` over the grid of design weights: ``[(weights, figures)]``.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    torque_noise : sequence of float
+        Values of ``LqgWeights.torque_noise``.
+    rho : sequence of float
+        Values of ``LqgWeights.rho``.
+    base : LqgWeights, optional
+        The weights not varied (default the design point).
+    """
     stuck, sliding = design_plants(params)
     base = base or LqgWeights()
     rows = []
@@ -599,7 +779,17 @@ def tradeoff(params: GreeParams | None = None, torque_noise=TRADEOFF_TORQUE_NOIS
 def sample_rate_study(params: GreeParams | None = None,
                       rates_hz=(500.0, 1000.0, 2000.0, 5000.0),
                       base: LqgWeights | None = None) -> list:
-    """:func:`evaluate` of the design point at each sample rate."""
+    """:func:`evaluate` of the design point at each sample rate.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    rates_hz : sequence of float
+        Controller rates, Hz.
+    base : LqgWeights, optional
+        The weights not varied (default the design point).
+    """
     stuck, sliding = design_plants(params)
     base = base or LqgWeights()
     return [(f, evaluate(design_lqg(params, dataclasses.replace(base, sample_hz=f),
@@ -624,7 +814,19 @@ def best_margins(params: GreeParams | None = None, grid=None,
     of :class:`LqgWeights` and its values) whose design has the most margin,
     ``min(PM / 45 deg, GM / 10 dB)`` (the design targets) over both bearing
     regimes: ``{"weights", "pm_deg", "gm_db", "designs", "stable"}`` (the
-    number tried and how many were stable), ``weights`` None if none was."""
+    number tried and how many were stable), ``weights`` None if none was.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    grid : dict, optional
+        ``{LqgWeights field: values}`` (default :data:`WEIGHT_GRID`).
+    base : LqgWeights, optional
+        The weights not varied (default the design point).
+    plants : (PlantModel, PlantModel), optional
+        The stuck and sliding plants (default from ``params``).
+    """
     grid = WEIGHT_GRID if grid is None else grid
     stuck, sliding = plants or design_plants(params)
     base = base or LqgWeights()
@@ -653,7 +855,21 @@ def lever_arm_study(params: GreeParams | None = None, arms_m=LEVER_ARMS_M,
     base vibration's one-sided PSD, :func:`vibration_readout_rms`) also the
     readout's rms under it, ``vibration_readout_rad_rms``; with ``search`` (a
     weight grid, :func:`best_margins`) also the best margins any of its
-    weights reach there, ``best``. ``[(arm_m, figures)]``."""
+    weights reach there, ``best``. ``[(arm_m, figures)]``.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    arms_m : sequence of float
+        Accelerometer distances ``l1 + k1`` from the rotor axis, m.
+    base : LqgWeights, optional
+        The weights not varied (default the design point).
+    psd : callable, optional
+        A base vibration's one-sided PSD, (m/s^2)^2/Hz.
+    search : dict, optional
+        A weight grid searched for each distance (:func:`best_margins`).
+    """
     p0 = resolve_params(params)
     out = []
     for arm in arms_m:
@@ -684,7 +900,21 @@ def robustness(design: SampledLqg, params: GreeParams | None = None, draws: int 
     """``design`` (its beliefs unchanged) on ``draws`` plants whose every
     :data:`TOLERANCED` parameter is drawn uniformly within ``+/- spread``
     of ``params``; in both bearing regimes. Returns one dict a draw: the
-    factors drawn, ``stable``, and the least PM / GM / disk margin."""
+    factors drawn, ``stable``, and the least PM / GM / disk margin.
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The controller's design.
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    draws : int
+        How many plants.
+    spread : float
+        Relative half-width of the uniform draws.
+    seed : int
+        Random seed.
+    """
     check_value("draws", draws, POSITIVE)
     p0 = resolve_params(params)
     rng = np.random.default_rng(seed)
@@ -703,7 +933,15 @@ def robustness(design: SampledLqg, params: GreeParams | None = None, draws: int 
 
 def evaluate_margins(design: SampledLqg, stuck: PlantModel, sliding: PlantModel) -> dict:
     """``stable``, and the least phase margin (deg), gain margin (dB) and
-    disk margin (deg) over the two bearing regimes (``-inf`` if unstable)."""
+    disk margin (deg) over the two bearing regimes (``-inf`` if unstable).
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The controller's design.
+    stuck, sliding : PlantModel
+        The two bearing regimes.
+    """
     pm = gm = disk = math.inf
     stable = True
     for regime, plant in (("stuck", stuck), ("sliding", sliding)):
@@ -726,7 +964,19 @@ def vibration_readout_rms(loop: SampledLoop, psd, f_min: float = 1e-3,
     ``sqrt(int |H_x|^2 + |H_y|^2) psd df`` over a log grid to just below
     Nyquist, ``H`` the loop's response from each axis to the readout error
     (the readout's share of the vibration is all error: the true elevation
-    does not move)."""
+    does not move).
+
+    Parameters
+    ----------
+    loop : SampledLoop
+        The closed loop.
+    psd : callable
+        One-sided PSD, (m/s^2)^2/Hz.
+    f_min, f_max : float
+        The band, Hz (default up to just below Nyquist).
+    n : int
+        Log grid points.
+    """
     f_max = f_max or 0.45 / loop.period
     f = np.geomspace(f_min, f_max, n)
     S = loop.F.shape[0]

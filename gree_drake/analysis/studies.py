@@ -23,7 +23,13 @@ BAND_HZ = (0.01, 100.0)
 
 
 def on_axis_params(params: GreeParams | None = None) -> GreeParams:
-    """A copy of ``params`` (Tables 1-2) with the GREE on the elevation axis."""
+    """A copy of ``params`` (Tables 1-2) with the GREE on the elevation axis.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default.
+    """
     p = resolve_params(params)
     p.mass.l0 = 0.0
     return p
@@ -31,7 +37,17 @@ def on_axis_params(params: GreeParams | None = None) -> GreeParams:
 
 @dataclass
 class Case:
-    """One controller on one model: the options passed to build_gree_diagram."""
+    """One controller on one model: the options passed to build_gree_diagram.
+
+    Attributes
+    ----------
+    label : str
+        Its row label.
+    controller : str
+        A controller kind.
+    fidelity, sensor, compensation, rotor : str
+        Its ModelOptions.
+    """
 
     label: str
     controller: str          # a kind of controllers.factory.CONTROLLER_KINDS
@@ -58,7 +74,28 @@ CASES = (
 
 @dataclass
 class CaseResult:
-    """What the linearization says of one case (SI; margins in deg and dB)."""
+    """What the linearization says of one case (SI; margins in deg and dB).
+
+    Attributes
+    ----------
+    case : Case
+        The case.
+    stable : bool
+    max_real_pole : float
+        rad/s.
+    min_damping : float
+        Least damping ratio.
+    least_damped_pole : complex
+        rad/s.
+    phase_margin_deg, gain_crossover_hz, gain_margin_db, sensitivity_peak_db : float
+        As :class:`~gree_drake.analysis.loop.Margins`.
+    error_1hz_db : float
+        ``|theta1/eps|`` at 1 Hz, dB.
+    worst_error_band_db, worst_error_hz : float
+        Its worst over :data:`BAND_HZ`, dB, and where, Hz.
+    error_lever_arm_db : float
+        At ``sqrt(g/L)``, dB.
+    """
 
     case: Case
     stable: bool
@@ -80,6 +117,17 @@ def worst_error(lin, poles, band=BAND_HZ, n=400):
 
     A log grid, plus the frequency of every closed-loop pole in the band: a
     lightly damped pole's peak is narrower than any grid.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        From ``elevation`` to ``elevation_error``.
+    poles : ndarray
+        Its closed-loop poles, rad/s.
+    band : (float, float)
+        Hz.
+    n : int
+        Log grid points.
     """
     f = list(log_grid(band[0], band[1], n))
     f += [abs(q.imag) / (2 * math.pi) for q in poles
@@ -91,6 +139,19 @@ def worst_error(lin, poles, band=BAND_HZ, n=400):
 
 
 def evaluate(case: Case, params: GreeParams | None = None) -> CaseResult:
+    """What the linearization says of ``case`` on ``params`` moved onto the elevation axis.
+
+    Parameters
+    ----------
+    case : Case
+        The case.
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+
+    Returns
+    -------
+    CaseResult
+    """
     p = on_axis_params(params)
     d = build_gree_diagram(p, controller=make_controller(p, case.controller),
                            check_stability=False,
@@ -118,7 +179,15 @@ def evaluate(case: Case, params: GreeParams | None = None) -> CaseResult:
 
 def fig11_data(f_hz=None, params: GreeParams | None = None) -> dict:
     """``theta1/eps`` (complex) for Fig. 11: the report's PID on the reduced
-    and the full model, and the lead PID on the full model; ``f_hz`` Hz."""
+    and the full model, and the lead PID on the full model; ``f_hz`` Hz.
+
+    Parameters
+    ----------
+    f_hz : array_like, optional
+        Frequencies, Hz (default 0.001-5000, 500 points).
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    """
     p = on_axis_params(params)
     f = log_grid(1e-3, 5e3, 500) if f_hz is None else np.asarray(f_hz, float)
     out = {"f_hz": f}
@@ -134,7 +203,15 @@ def fig11_data(f_hz=None, params: GreeParams | None = None) -> dict:
 def lever_arm_sweep(lever_arms_m, params: GreeParams | None = None) -> dict:
     """Worst error over :data:`BAND_HZ` (dB) of the lead PID with the physical
     sensor, against the accelerometer's distance ``L = l1 + k1`` from the
-    rotor axis (m), without and with lever-arm compensation."""
+    rotor axis (m), without and with lever-arm compensation.
+
+    Parameters
+    ----------
+    lever_arms_m : sequence of float
+        L, m.
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    """
     out = {"lever_arm_m": np.asarray(lever_arms_m, float), "none": [], "lever_arm": []}
     for L in out["lever_arm_m"]:
         p = on_axis_params(params)
@@ -152,7 +229,19 @@ def mounting_offset_floor(offsets_m, f_hz, params: GreeParams | None = None,
                           elevation: float = 0.0) -> dict:
     """``|theta1/eps|`` (dB) of the lead PID with the physical, compensated
     sensor, the GREE ``l0`` (m) from the elevation axis, at ``elevation``
-    (rad), beside the apparent-tilt floor ``l0 w^2 cos(eps)/g``."""
+    (rad), beside the apparent-tilt floor ``l0 w^2 cos(eps)/g``.
+
+    Parameters
+    ----------
+    offsets_m : sequence of float
+        l0, m.
+    f_hz : array_like
+        Hz.
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    elevation : float
+        rad.
+    """
     f = np.asarray(f_hz, float)
     w = 2 * math.pi * f
     out = {"f_hz": f, "l0_m": np.asarray(offsets_m, float), "response_db": [],
@@ -177,7 +266,21 @@ def mounting_offset_floor(offsets_m, f_hz, params: GreeParams | None = None,
 def largest_mounting_offset(error_rad: float, amplitude_rad: float, f_hz: float,
                             g: float = GreeParams().g, elevation: float = 0.0) -> float:
     """The largest ``l0`` (m) whose apparent tilt ``l0 w^2 cos(eps) A / g`` from
-    elevation jitter of amplitude ``A`` at ``f_hz`` stays below ``error_rad``."""
+    elevation jitter of amplitude ``A`` at ``f_hz`` stays below ``error_rad``.
+
+    Parameters
+    ----------
+    error_rad : float
+        The error allowed, rad.
+    amplitude_rad : float
+        The jitter's amplitude A, rad.
+    f_hz : float
+        Its frequency, Hz.
+    g : float
+        Gravity, m/s^2.
+    elevation : float
+        rad.
+    """
     w = 2 * math.pi * f_hz
     return error_rad * g / (w * w * amplitude_rad * math.cos(elevation))
 
@@ -196,6 +299,17 @@ def compensation_robustness(lever_arms_m=ROBUSTNESS_LEVER_ARMS_M,
     relative error of the estimator's rotor inertia I1 (the estimate divides
     by it), the worst error over :data:`BAND_HZ` in dB, or ``None`` if the
     loop is unstable. Lead PID, full model, one-body rotor.
+
+    Parameters
+    ----------
+    lever_arms_m : sequence of float
+        Lever arms L, m.
+    inertia_errors : sequence of float
+        Relative errors of the estimator's I1.
+    gains : sequence of float
+        Compensation gains kappa.
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
     """
     out = {}
     for kappa in gains:

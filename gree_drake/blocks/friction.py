@@ -92,7 +92,15 @@ class NoFriction(_Model):
 
 @dataclass(frozen=True)
 class LinearSpringFriction(_Model):
-    """Eq. (9): ``T = k (beta - beta_rest)``, k in N m/rad, beta_rest in rad."""
+    """Eq. (9): ``T = k (beta - beta_rest)``, k in N m/rad, beta_rest in rad.
+
+    Attributes
+    ----------
+    k : float
+        Stiffness, N m/rad.
+    beta_rest : float
+        Where it is relaxed, rad.
+    """
 
     k: float
     beta_rest: float = 0.0
@@ -107,6 +115,17 @@ class DahlFriction(_Model):
     """Continuous Dahl model with material factor ``i`` (Fig. 8).
 
     ``Tc`` N m, ``tau_c`` rad, ``i >= 1``, ``T_init`` N m.
+
+    Attributes
+    ----------
+    Tc : float
+        Coulomb torque, N m.
+    tau_c : float
+        Spatial constant, rad.
+    i : float
+        Material factor (Fig. 8), >= 1.
+    T_init : float
+        Starting torque, N m.
     """
 
     Tc: float
@@ -173,6 +192,17 @@ class HybridDahlFriction(_Model):
 
     ``Tc`` N m, ``tau_c`` rad, ``T_init`` N m, ``deadband`` rad/s; the
     memory is a :data:`FrictionMemory`.
+
+    Attributes
+    ----------
+    Tc : float
+        Coulomb torque, N m.
+    tau_c : float
+        Spatial constant, rad.
+    T_init : float
+        Starting torque, N m.
+    deadband : float
+        Reversal deadband of the relative rate, rad/s.
     """
 
     Tc: float
@@ -223,7 +253,15 @@ def count_reversals(rate, deadband: float) -> int:
     model's rule (:meth:`HybridDahlFriction.witness`): motion starts once the
     rate leaves ``+/- deadband`` (not a reversal), and a reversal is counted
     each time the rate then passes ``deadband`` the other way. Exact for
-    reversals further apart than two samples."""
+    reversals further apart than two samples.
+
+    Parameters
+    ----------
+    rate : array_like
+        The logged relative rate ``beta'``, rad/s.
+    deadband : float
+        The hybrid model's reversal deadband, rad/s.
+    """
     s, count = 0.0, 0
     for r in np.asarray(rate, float):
         if s == 0.0:
@@ -244,7 +282,15 @@ def _sign_of(x) -> float:
 
 
 def make_friction(kind: str, params):
-    """The friction model named ``kind`` built from ``params.friction``."""
+    """The friction model named ``kind`` built from ``params.friction``.
+
+    Parameters
+    ----------
+    kind : {'hybrid', 'dahl', 'linear', 'none'}
+        The model.
+    params : GreeParams
+        Its ``friction`` group is used.
+    """
     check_option("friction", kind, FRICTION_MODELS)
     f = params.friction
     if kind == "none":
@@ -261,7 +307,17 @@ def make_friction(kind: str, params):
 def witnesses_with_accuracy(context, witnesses, name: str):
     """``witnesses``, once ``context`` has the accuracy Drake's witness
     isolation needs; else a ``RuntimeError`` saying how to set it (raised at
-    the simulator's first step, before any time is spent)."""
+    the simulator's first step, before any time is spent).
+
+    Parameters
+    ----------
+    context : Context
+        The context Drake asks for witnesses in.
+    witnesses : list
+        The witness functions.
+    name : str
+        The system's name, for the message.
+    """
     if witnesses and context.get_accuracy() is None:
         raise RuntimeError(
             f"{name}: the hybrid friction's reversals are found by witness functions, "
@@ -281,6 +337,19 @@ def declare_friction_events(system, T, model, motion, z_slice):
     Returns ``(memory_index, witnesses)``: the discrete-state group holding
     the memory (None if the model has none) and the list the host returns
     from ``DoGetWitnessFunctions``.
+
+    Parameters
+    ----------
+    system : LeafSystem
+        The host.
+    T : type
+        Its scalar type.
+    model : FrictionModel
+        The friction model.
+    motion : callable
+        ``motion(context) -> (beta, beta_dot)``.
+    z_slice : slice
+        Where the friction states sit in the host's continuous state.
     """
     if not model.num_memory:
         return None, []
@@ -346,6 +415,13 @@ def BearingFriction_(T):
         rotor's continuous part compile to C++ while Python runs only for the
         witness and at reversals
         (:func:`gree_drake.diagram.build.build_gree_diagram`, ``fast=True``).
+
+        Parameters
+        ----------
+        params : GreeParams, optional
+            Tables 1-2 by default (SI).
+        friction : {'hybrid', 'dahl', 'linear', 'none'}
+            The model (as ``ModelOptions.friction``).
         """
 
         def _construct(self, params=None, friction: str = "hybrid",
@@ -421,6 +497,23 @@ def hysteresis_loop(params=None, amplitude: float = 4e-3, friction: str = "hybri
     Returns ``(beta, torque)`` arrays (rad, N m), sampled ``samples_per_cycle``
     times a cycle (the sampling also keeps the simulator's steps short enough
     for the hybrid model's reversals, see :class:`BearingFriction`).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    amplitude : float
+        Of ``beta``, rad.
+    friction : str
+        The model.
+    f_hz : float
+        Hz.
+    cycles : float
+        How many.
+    samples_per_cycle : int
+        Samples a cycle.
+    accuracy : float
+        The integrator's accuracy.
     """
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder

@@ -44,6 +44,23 @@ class RotorConstants:
     ``J = I1 + m1 l1^2 + m2 L^2`` (kg m^2), ``M = (m1 + m2) l1 + m2 k1 =
     k_x`` (kg m), ``L = l1 + k1`` (m), ``J2 = I2 + m2 l2^2`` (kg m^2),
     ``ml2 = m2 l2`` (kg m), ``c = m2 L l2`` (kg m^2), ``g`` (m/s^2).
+
+    Attributes
+    ----------
+    J : float
+        ``I1 + m1 l1^2 + m2 L^2``, kg m^2.
+    M : float
+        ``(m1 + m2) l1 + m2 k1 = k_x``, kg m.
+    L : float
+        ``l1 + k1``, m.
+    J2 : float
+        ``I2 + m2 l2^2``, kg m^2.
+    ml2 : float
+        ``m2 l2``, kg m.
+    c : float
+        ``m2 L l2``, kg m^2.
+    g : float
+        m/s^2.
     """
 
     J: float
@@ -72,6 +89,15 @@ def one_body_terms(p, theta1, accel):
     acceleration ``accel = [x0'', y0'']`` (N m)::
 
         G = -M (g - x0'') sin(theta1) - M y0'' cos(theta1)
+
+    Parameters
+    ----------
+    p : RotorConstants or GreeParams
+        The rotor's constants (SI).
+    theta1 : float
+        rad.
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
     """
     k = RotorConstants.of(p)
     return k.J, -k.M * (k.g - accel[0]) * sin(theta1) - k.M * accel[1] * cos(theta1)
@@ -92,6 +118,15 @@ def two_body_terms(p, q, v, accel):
     ``G2 = -m2 l2 (g - x0'') s2 - m2 l2 y0'' c2``. The torques are
     ``tau = [tau1 - tau2, tau2]``, ``tau1`` motor plus friction, ``tau2`` the
     accelerometer's rebalance torque on its pendulum.
+
+    Parameters
+    ----------
+    p : RotorConstants or GreeParams
+        The rotor's constants (SI).
+    q, v : array_like
+        ``[theta1, theta2]`` (rad) and their rates (rad/s).
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
     """
     k = RotorConstants.of(p)
     d = q[1] - q[0]
@@ -108,6 +143,15 @@ def rotor_energy(p, q, v) -> float:
 
     One body: ``q = [theta1]``; two bodies: ``q = [theta1, theta2]`` (the
     report's absolute angles).
+
+    Parameters
+    ----------
+    p : RotorConstants or GreeParams
+        The rotor's constants (SI).
+    q : array_like
+        Angles, rad.
+    v : array_like
+        Rates, rad/s.
     """
     k = RotorConstants.of(p)
     if len(q) == 1:
@@ -126,6 +170,17 @@ def two_body_accelerations(p, q, v, accel, tau1, tau2):
     ``tau2`` cancels analytically (an internal torque). Solving for the
     deflection directly keeps its digits: the rebalance servo holds it near
     1e-10 of theta1 with the tabled I2, which ``theta2 - theta1`` would lose.
+
+    Parameters
+    ----------
+    p : RotorConstants or GreeParams
+        The rotor's constants (SI).
+    q, v : array_like
+        ``[theta1, thetaI]`` (rad) and their rates (rad/s).
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
+    tau1, tau2 : float
+        The motor's and the rebalance torque, N m.
     """
     theta = [q[0], q[0] + q[1]]
     omega = [v[0], v[0] + v[1]]
@@ -156,6 +211,17 @@ def sensed_tilt(p, q, v, qdd, accel):
     theta1''``) over ``m2 l2 g``; the same with ``theta2`` for ``theta1`` in
     the first terms and ``L_eff = L + J2/(m2 l2)`` for ``L``, plus the
     pendulum's centripetal term.
+
+    Parameters
+    ----------
+    p : RotorConstants or GreeParams
+        The rotor's constants (SI).
+    q, v : array_like
+        Angles (rad) and rates (rad/s).
+    qdd : array_like
+        Angular accelerations, rad/s^2.
+    accel : (float, float)
+        The rotor axis' acceleration ``[x0'', y0'']``, m/s^2.
     """
     k = RotorConstants.of(p)
     if len(q) == 1:
@@ -168,7 +234,15 @@ def sensed_tilt(p, q, v, qdd, accel):
 
 
 def rotor_state_view(bodies: str, friction_model):
-    """The rotor's state layout as a ``namedview``: angles, rates, friction states."""
+    """The rotor's state layout as a ``namedview``: angles, rates, friction states.
+
+    Parameters
+    ----------
+    bodies : {'one_body', 'two_body'}
+        The rotor model.
+    friction_model : FrictionModel
+        Its bearing's model (its states).
+    """
     q = ["theta1"] if bodies == "one_body" else ["theta1", "thetaI"]
     return namedview("RotorState", q + [f"{n}dot" for n in q]
                      + list(friction_model.state_names))

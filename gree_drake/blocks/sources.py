@@ -22,6 +22,27 @@ class ElevationInput:
     - jitter ``jitter_amplitude`` A rad at ``jitter_hz`` f Hz,
       ``jitter_phase`` rad, faded in over ``fade_in_time`` s by the quintic
       window ``w(t)`` (0: at full amplitude from t = 0, a jump in the rate).
+
+    Attributes
+    ----------
+    eps0 : float
+        Starting elevation, rad.
+    rate : float
+        Track rate, rad/s.
+    step_amplitude : float
+        rad.
+    step_time : float
+        s.
+    step_rise_time : float
+        s.
+    jitter_amplitude : float
+        A, rad.
+    jitter_hz : float
+        f, Hz.
+    jitter_phase : float
+        rad.
+    fade_in_time : float
+        s.
     """
 
     eps0: float = math.radians(45.0)
@@ -90,7 +111,17 @@ def _quintic(u, T: float):
 
 def fade_window(t, T: float, clamp=None):
     """The quintic fade-in ``w(t)`` over ``[0, T]`` and its two derivatives
-    (``w = 1`` for ``T = 0`` or ``t >= T``)."""
+    (``w = 1`` for ``T = 0`` or ``t >= T``).
+
+    Parameters
+    ----------
+    t : float or scalar
+        Time since the fade began, s.
+    T : float
+        Its length, s.
+    clamp : callable, optional
+        ``clamp(x)`` to ``[0, 1]`` for the scalar type (default ``min(max(x, 0), 1)``).
+    """
     if T <= 0:
         return 1.0, 0.0, 0.0
     return _quintic((_clamp01 if clamp is None else clamp)(t / T), T)

@@ -81,6 +81,20 @@ def LeverArmCompensator_(T):
         current i (A); encoder angle beta (rad); ``relative_speed``
         ``theta1' - eps' = -beta'`` (rad/s); ``voltage``, ``voltage_rate``
         the compensated y_c (V) and y_c' (V/s).
+
+        Parameters
+        ----------
+        params : GreeParams, optional
+            Tables 1-2 by default (SI).
+        friction : str
+            The bearing model the estimate assumes.
+        lever_arm : float, optional
+            L, m (default ``params.sensor_lever_arm``).
+        gain : float
+            kappa, > 0.
+        form : {'output', 'input'}
+            Subtract from the accelerometer's voltage, or from the tilt before its
+            filter.
         """
 
         def _construct(self, params: GreeParams | None = None,

@@ -17,7 +17,21 @@ DEFAULT_F_HZ = (0.01, 500.0, 500.0)
 def controller_design(kind: str = "pid", params: GreeParams | None = None,
                       f_hz=DEFAULT_F_HZ):
     """The design of the kind named: the report's PID (Eq. 12, ``PidGains``)
-    or the lead PID (``LeadPidDesign``), at break frequencies ``f_hz`` (Hz)."""
+    or the lead PID (``LeadPidDesign``), at break frequencies ``f_hz`` (Hz).
+
+    Parameters
+    ----------
+    kind : {'pid', 'lead_pid'}
+        The report's PID or the lead PID.
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    f_hz : 3 floats
+        Eq. 12's closed-loop break frequencies, Hz.
+
+    Returns
+    -------
+    PidGains or LeadPidDesign
+    """
     check_option("controller.kind", kind, CONTROLLER_KINDS)
     if kind == "lqg":
         raise ValueError("controller.kind: 'lqg' is designed on the linearized plant, "
@@ -31,7 +45,20 @@ def make_controller(params: GreeParams | None = None, controller=None):
     """A controller System from a spec: ``None`` (the report's PID, Eq. 12),
     a kind of :data:`CONTROLLER_KINDS` (its default design), ``PidGains`` or a
     3-tuple, a :class:`LeadPidDesign`, a :class:`~gree_drake.controllers.lqg.SampledLqg`
-    (its discrete realization), or a System (returned as it is)."""
+    (its discrete realization), or a System (returned as it is).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    controller : optional
+        The spec (see above); default the report's PID.
+
+    Returns
+    -------
+    System
+        The controller.
+    """
     if controller is None:
         controller = "pid"
     if isinstance(controller, str):
@@ -47,7 +74,13 @@ def make_controller(params: GreeParams | None = None, controller=None):
 
 def describe(controller) -> str:
     """One line naming a controller (a System, or a :class:`SampledLqg` design)
-    and its gains."""
+    and its gains.
+
+    Parameters
+    ----------
+    controller : System or SampledLqg
+        A controller or its design.
+    """
     if isinstance(controller, Pid):
         return "PID " + ", ".join(f"{k}={v:.6g}"
                                   for k, v in controller.gains._asdict().items())

@@ -73,7 +73,21 @@ _BP, _BR, _T0, _DIR, _CNT, _TQ, _ST = range(_N)
 def FrictionObserver_(T):
 
     class Impl(LeafSystem_[T]):
-        """The sampled Dahl friction observer (see the module docstring)."""
+        """The sampled Dahl friction observer (see the module docstring).
+
+        Parameters
+        ----------
+        params : GreeParams, optional
+            Tables 1-2 by default (SI).
+        period : float
+            Sample period, s.
+        deadband : float
+            Reversal deadband of the bearing's rate, rad/s.
+        spring_stiffness : float
+            The design model's spring, N m/rad, subtracted.
+        spring_zero : float
+            Where that spring is relaxed, rad.
+        """
 
         def _construct(self, params: GreeParams | None = None, period: float = 5e-4,
                        deadband: float = 3e-7, spring_stiffness: float = 0.0,

@@ -58,6 +58,21 @@ def design_lead_pid(params: GreeParams | None = None,
     break frequencies (Hz). The defaults meet the design targets on the full
     linear model (see ``tests/test_lead_pid.py`` and the README's design
     summary for what they give).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    f_hz : 3 floats
+        Eq. 12's closed-loop break frequencies, Hz.
+    motor_lead_ratio : float
+        Pole over zero of the motor section, >= 1.
+    accel_lead_ratio : float
+        Pole over zero of each accelerometer section, >= 1.
+
+    Returns
+    -------
+    LeadPidDesign
     """
     p = resolve_params(params)
     rm = check_value("motor_lead_ratio", motor_lead_ratio, POSITIVE)

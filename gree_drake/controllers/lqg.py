@@ -68,7 +68,33 @@ class SampledLqg:
     """A sampled LQG design (see the module docstring): ``period`` s; ``A``,
     ``B``, ``C`` the design model (M states, the last the applied command);
     ``M`` the filter's measurement-update gain (M x 2), ``K`` the gain (1 x M),
-    ``voltage_limit`` V; ``state_names`` the layout; ``description`` one line."""
+    ``voltage_limit`` V; ``state_names`` the layout; ``description`` one line.
+
+    Attributes
+    ----------
+    period : float
+        Sample period, s.
+    A, B, C : ndarray
+        The design model.
+    M : ndarray
+        The filter's gain.
+    K : ndarray
+        The regulator's gain.
+    voltage_limit : float
+        V.
+    state_names : tuple of str
+        The design model's states.
+    description : str
+        One line naming it.
+    encoder_zero : float
+        The encoder reading the estimator starts from, rad.
+    observer_params : GreeParams, optional
+        What the friction observer believes.
+    observer_deadband : float
+        Its reversal deadband, rad/s.
+    design_spring : (float, float)
+        The design model's spring (N m/rad) and rest angle (rad).
+    """
 
     period: float
     A: np.ndarray
@@ -164,7 +190,25 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
     ``observer_form``: a function given the friction observer block that
     returns the system to run in its place, with its ports (the fast path's
     compiled form, :func:`gree_drake.diagram.compile.discrete_monolithic`);
-    default the block itself."""
+    default the block itself.
+
+    Parameters
+    ----------
+    design : SampledLqg
+        The design.
+    name : str
+        The diagram's name.
+    anti_windup : bool
+        Hold the estimator's drive at the voltage limit.
+    observer_form : callable, optional
+        Turns the friction observer block into another realization (the compiled one).
+
+    Returns
+    -------
+    Diagram
+        Inputs ``accelerometer_voltage``, ``encoder_angle``; outputs
+        ``voltage_command``, ``readout``, ``estimate``.
+    """
     design.validate()
     Ad, Bd, G = design.update_matrices()
     ns = Ad.shape[0]
@@ -230,7 +274,17 @@ def start_from_reading(controller, root_context, design: SampledLqg) -> np.ndarr
     elevation, and the loop drives the rotor through it
     (``benchmarks/acquisition.py`` measures both). Call it after the plant's
     state is set (its sensor settled: the reading is what the start uses).
-    Returns the static state."""
+    Returns the static state.
+
+    Parameters
+    ----------
+    controller : System
+        The realized controller.
+    root_context : Context
+        The whole diagram's context.
+    design : SampledLqg
+        Its design.
+    """
     ctx = controller.GetMyContextFromRoot(root_context)
     y = [controller.GetInputPort("accelerometer_voltage").Eval(ctx)[0],
          controller.GetInputPort("encoder_angle").Eval(ctx)[0] - design.encoder_zero]

@@ -37,6 +37,18 @@ def design_pid(params: GreeParams | None = None,
     This designs on the reduced model of Fig. 10 (static motor, ideal
     accelerometer, back-EMF damping ``2 zeta omega_N = k_tau k_v k_r / R``).
     ``f_hz`` are the three closed-loop break frequencies in Hz.
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    f_hz : 3 floats
+        Eq. 12's closed-loop break frequencies ``f1, f2, f3``, Hz.
+
+    Returns
+    -------
+    PidGains
+        ``b1`` (V per V/s: s), ``b0`` (V/V), ``b_minus1`` (V per V s: 1/s).
     """
     p = resolve_params(params)
     f = tuple(f_hz)
@@ -54,7 +66,15 @@ def design_pid(params: GreeParams | None = None,
 def declare_controller_ports(system, calc_command):
     """The controllers' common ports: inputs ``accelerometer_voltage`` and
     ``accelerometer_voltage_rate``, output ``voltage_command`` (computed by
-    ``calc_command`` from the state and both inputs). Returns the inputs."""
+    ``calc_command`` from the state and both inputs). Returns the inputs.
+
+    Parameters
+    ----------
+    system : LeafSystem
+        The controller being declared.
+    calc_command : callable
+        ``calc_command(context, output)`` of ``voltage_command``.
+    """
     y = system.DeclareVectorInputPort("accelerometer_voltage", 1)
     ydot = system.DeclareVectorInputPort("accelerometer_voltage_rate", 1)
     system.DeclareVectorOutputPort(
@@ -64,7 +84,13 @@ def declare_controller_ports(system, calc_command):
 
 
 def as_gains(gains) -> PidGains:
-    """``gains`` (a PidGains or a 3-sequence) checked and as floats."""
+    """``gains`` (a PidGains or a 3-sequence) checked and as floats.
+
+    Parameters
+    ----------
+    gains : PidGains or 3-sequence
+        ``b1, b0, b_minus1``.
+    """
     g = PidGains(*gains)
     for name, v in zip(PidGains._fields, g):
         check_value(f"gains.{name}", v, REAL)

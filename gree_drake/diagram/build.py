@@ -132,6 +132,23 @@ class ModelOptions:
         needs ``sensor="physical"``. ``compensation_gain`` (kappa, > 0,
         default 1) scales the estimate: kappa < 1 under-subtracts on purpose,
         so that a model error cannot flip the sign of what remains.
+
+    Attributes
+    ----------
+    fidelity : {'full', 'reduced'}
+        Fig. 7 or Fig. 10 (above).
+    sensor : {'ideal', 'physical'}
+        What the accelerometer senses.
+    back_emf : {'relative', 'absolute'}
+        Where the back EMF comes from.
+    friction : {'linear', 'dahl', 'hybrid', 'none'}
+        The bearing.
+    rotor : {'one_body', 'two_body'}
+        The rotor's bodies.
+    compensation : {'none', 'lever_arm'}
+        Lever-arm compensation.
+    compensation_gain : float
+        kappa, > 0.
     """
 
     fidelity: str = "full"
@@ -178,46 +195,64 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
                        name: str = "GREE", check_stability: bool = True, **model_options):
     """Wire the GREE blocks into a Drake ``Diagram`` (ports: the module docstring).
 
-    ``params`` default to Tables 1-2; ``options`` a :class:`ModelOptions`
-    (default ``ModelOptions()``), any of whose fields may also be passed as
-    keywords (``fidelity="reduced"``), which override it. ``controller``:
-    anything :func:`gree_drake.controllers.factory.make_controller` takes, a
-    System with inputs ``accelerometer_voltage`` and
-    ``accelerometer_voltage_rate`` and output ``voltage_command`` among them.
-    ``gains``: the report's PID (``PidGains``, Eq. 12). With neither, a loop
-    that is stable: the lead PID (:func:`gree_drake.controllers.lead_pid.design_lead_pid`,
-    Eq. 12 at 0.01/500/500 Hz with leads on the motor and sensor poles) at
-    full fidelity, the report's PID at reduced fidelity (its own model). The
+    With no controller named, a loop that is stable: the lead PID
+    (:func:`gree_drake.controllers.lead_pid.design_lead_pid`, Eq. 12 at
+    0.01/500/500 Hz with leads on the motor and sensor poles) at full
+    fidelity, the report's PID at reduced fidelity (its own model). The
     report's PID on the full model is unstable; a closed loop whose poles at
     rest are in the right half plane is built but warns
-    (:class:`UnstableLoopWarning`, its poles attached) unless
-    ``check_stability=False`` (a study of unstable designs).
+    (:class:`UnstableLoopWarning`, its poles attached).
 
-    ``estimator_params``: the parameters the lever-arm compensator believes
-    (default ``params``). ``break_loop=True`` opens the loop at the
-    controller output for loop analysis: input ``motor_voltage_command``,
-    output ``controller_output``. ``noise_input=True`` adds the input
-    ``sensor_noise`` (rad) added to the sensed tilt: one element ``n`` at
-    full fidelity, ``[n, n']`` at reduced (the static sensor's rate); not
-    offered for the two-body rotor, whose pendulum senses the tilt itself.
-    ``fast``: ``False`` (default) runs the Python blocks; ``True`` compiles
-    every block to Drake C++ primitives from the Python block itself
-    (:func:`gree_drake.diagram.compile.compiled`), the hybrid friction's
-    rotor with its reversal memory moved to a
-    :class:`gree_drake.blocks.friction.BearingFriction` (Python, run only for
-    its witness and at reversals); ``"monolithic"`` makes the whole
-    continuous loop one C++ ``SymbolicVectorSystem``
-    (:func:`gree_drake.diagram.compile.monolithic`) beside that memory. Either
-    compiles a sampled controller to one discrete C++ system
-    (:func:`gree_drake.diagram.compile.discrete_monolithic`). The
-    monolithic GREE declares every output to depend on every input: close no
-    loop around it from an output to an input without a state between (the
-    antenna servo's filter is one); if a block has no symbolic form (a
-    user's controller), it warns and runs the blocks as they are, still
-    beside the memory. Simulation only: linearize the plain blocks.
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 (the default) or the parameters to build with (SI).
+    gains : PidGains or 3-tuple, optional
+        The report's PID (Eq. 12's ``b1, b0, b_minus1``); the same as
+        ``controller=gains``.
+    options : ModelOptions, optional
+        How each block is modelled (default ``ModelOptions()``).
+    controller : optional
+        Anything :func:`gree_drake.controllers.factory.make_controller`
+        takes: a kind (``"pid"``, ``"lead_pid"``), a design (``PidGains``,
+        ``LeadPidDesign``, ``SampledLqg``) or a System with the PID's ports
+        (inputs ``accelerometer_voltage``, ``accelerometer_voltage_rate``;
+        output ``voltage_command``). A sampled controller (discrete state) is
+        closed around the continuous plant and its ``readout`` is the GREE's.
+    break_loop : bool
+        Open the loop at the controller output for loop analysis: input
+        ``motor_voltage_command``, output ``controller_output``.
+    estimator_params : GreeParams, optional
+        The parameters the lever-arm compensator believes (default ``params``).
+    noise_input : bool
+        Add the input ``sensor_noise`` (rad), added to the sensed tilt: one
+        element ``n`` at full fidelity, ``[n, n']`` at reduced; not offered
+        for the two-body rotor, whose pendulum senses the tilt itself.
+    fast : {False, True, "monolithic"}
+        ``False`` runs the Python blocks; ``True`` compiles every block to
+        Drake C++ primitives from the Python block itself
+        (:func:`gree_drake.diagram.compile.compiled`; the hybrid friction's
+        reversal memory stays a small Python block run only for its witness
+        and at reversals); ``"monolithic"`` makes the whole continuous loop one
+        C++ ``SymbolicVectorSystem``. Either compiles a sampled controller to
+        C++. A compiled block has one input port, so Drake takes each of its
+        outputs to depend on all its inputs: close a loop on a compiled GREE
+        through a state. Simulation only: linearize the plain blocks.
+    name : str
+        The diagram's name.
+    check_stability : bool
+        Warn (:class:`UnstableLoopWarning`) when the closed loop's
+        linearization at rest has a pole in the right half plane; ``False``
+        for a study of unstable designs. About 5 ms.
+    **model_options
+        Any :class:`ModelOptions` field by name (``fidelity="reduced"``),
+        overriding ``options``.
 
-    Subsystems are named ``rotor``, ``motor``, ``accelerometer``,
-    ``controller``, ``mount`` (and ``compensator``).
+    Returns
+    -------
+    pydrake.systems.framework.Diagram
+        Subsystems named ``rotor``, ``motor``, ``accelerometer``,
+        ``controller``, ``mount`` (and ``compensator``).
     """
     p = resolve_params(params)
     opts = (ModelOptions() if options is None else options).with_changes(**model_options)
@@ -281,7 +316,15 @@ def _plain_twin(p, spec, ctrl, opts, wiring):
 
 class UnstableLoopWarning(UserWarning):
     """A GREE diagram was built whose closed loop is unstable at rest: its
-    linearization has poles in the right half plane (``poles``, rad/s)."""
+    linearization has poles in the right half plane (``poles``, rad/s).
+
+    Parameters
+    ----------
+    message : str
+        What was built, and its poles.
+    poles : array_like
+        Its closed-loop poles at rest, rad/s.
+    """
 
     def __init__(self, message, poles=()):
         super().__init__(message)
@@ -291,7 +334,13 @@ class UnstableLoopWarning(UserWarning):
 def loop_poles(diagram) -> np.ndarray | None:
     """The closed-loop poles (rad/s) of a continuous GREE diagram at rest
     (state and inputs zero), from Drake's ``Linearize``; ``None`` when it
-    has discrete or abstract state or a block without AutoDiff."""
+    has discrete or abstract state or a block without AutoDiff.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        A GREE diagram.
+    """
     ctx = diagram.CreateDefaultContext()
     if not ctx.has_only_continuous_state() or ctx.num_continuous_states() == 0:
         return None
@@ -334,7 +383,15 @@ def compiled_controller(ctrl, design=None):
     :class:`~gree_drake.controllers.lqg.SampledLqg`) realized with its friction
     observer compiled alone (its estimator is a dense ``LinearSystem``
     already: one expression for the whole update would cost more per sample),
-    any other one compiled whole (:func:`~gree_drake.diagram.compile.discrete_monolithic`)."""
+    any other one compiled whole (:func:`~gree_drake.diagram.compile.discrete_monolithic`).
+
+    Parameters
+    ----------
+    ctrl : System
+        A sampled controller.
+    design : SampledLqg, optional
+        Its design, when it is a sampled LQG.
+    """
     if isinstance(design, SampledLqg):
         return sampled_lqg_system(design, observer_form=discrete_monolithic)
     return discrete_monolithic(ctrl)
@@ -343,7 +400,13 @@ def compiled_controller(ctrl, design=None):
 def is_sampled(controller) -> bool:
     """Whether ``controller`` has discrete state (a sampled controller): its
     loop is closed outside the continuous plant, which can then be compiled
-    whole while the controller keeps its own update events."""
+    whole while the controller keeps its own update events.
+
+    Parameters
+    ----------
+    controller : System or None
+        A controller.
+    """
     return (controller is not None and controller is not _NO_CONTROLLER
             and hasattr(controller, "num_discrete_state_groups")
             and controller.num_discrete_state_groups() > 0)
@@ -390,7 +453,20 @@ def plant_without_sensor(params: GreeParams | None = None,
     plant has no ``accelerometer_voltage`` output. For a simulation that
     realizes the sensor on its own (:mod:`gree_drake.simulation.run`); the
     one-body rotor at full fidelity without compensation only (elsewhere the
-    sensor feeds back into the plant)."""
+    sensor feeds back into the plant).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    options : ModelOptions, optional
+        One-body rotor, full fidelity, no compensation.
+
+    Returns
+    -------
+    (Diagram, Accelerometer)
+        The plant and its sensor block.
+    """
     p = resolve_params(params)
     opts = ModelOptions() if options is None else options
     opts.validate()
@@ -551,7 +627,13 @@ def stacked_elevation(diagram):
     ``[eps, eps', eps'']``: the same state (in its order), the same other
     ports. For a linearization from the elevation signal itself, whose
     transfer function is then ``G0 + s G1 + s^2 G2``; a diagram without an
-    ``elevation_acceleration`` input is returned as it is."""
+    ``elevation_acceleration`` input is returned as it is.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        A GREE diagram.
+    """
     if not diagram.HasInputPort("elevation_acceleration"):
         return diagram
     b = DiagramBuilder()

@@ -95,7 +95,13 @@ def linear_model(system):
     """``(A, B, C, D)`` of ``system`` over all its input and output ports
     (stacked in port order): the Jacobians at zero state and input, taken
     with AutoDiffXd through the block's own scalar conversion. (Drake's
-    ``Linearize`` on some port pairs of a Python leaf crashes drake 1.51.1.)"""
+    ``Linearize`` on some port pairs of a Python leaf crashes drake 1.51.1.)
+
+    Parameters
+    ----------
+    system : System
+        A block with AutoDiffXd support.
+    """
     c0 = system.CreateDefaultContext()
     if c0.num_discrete_state_groups() or c0.num_abstract_states():
         raise ValueError("not continuous")
@@ -122,7 +128,21 @@ def linear_model(system):
 
 def is_linear(system, model, trials: int = 3, seed: int = 0, rtol: float = 1e-9) -> bool:
     """Whether ``system`` matches ``x' = A x + B u``, ``y = C x + D u`` at
-    random states and inputs (scaled 1e-3 .. 1e1)."""
+    random states and inputs (scaled 1e-3 .. 1e1).
+
+    Parameters
+    ----------
+    system : System
+        The block.
+    model : LinearSystem
+        The candidate ``(A, B, C, D)``.
+    trials : int
+        Random points tried.
+    seed : int
+        Their seed.
+    rtol : float
+        Relative tolerance.
+    """
     A, B, C, D = model
     rng = np.random.default_rng(seed)
     for k in range(trials):
@@ -151,7 +171,17 @@ def compiled(system, name: str | None = None, strict: bool = False):
     (:func:`agrees`, :func:`is_linear`). A block that cannot be compiled is
     returned as it is, with a :class:`PythonFallbackWarning` saying why, or
     with ``strict=True`` a ``ValueError``. A Diagram is returned as it is
-    (compile its leaves before building it)."""
+    (compile its leaves before building it).
+
+    Parameters
+    ----------
+    system : System
+        The block.
+    name : str, optional
+        The compiled system's name (default the block's).
+    strict : bool
+        Refuse (``ValueError``) rather than warn and return the block.
+    """
     if not isinstance(system, LeafSystem):
         return system
     name = name or system.get_name()
@@ -189,7 +219,13 @@ def symbolic_form(system):
     per input port, its derivatives and one expression vector per output
     port, from its own conversion to ``symbolic.Expression``. Raises
     ``ValueError`` for a block with discrete or abstract state (or one whose
-    code branches on its values: Python cannot branch on an Expression)."""
+    code branches on its values: Python cannot branch on an Expression).
+
+    Parameters
+    ----------
+    system : System
+        The block.
+    """
     c0 = system.CreateDefaultContext()
     if c0.num_discrete_state_groups() or c0.num_abstract_states():
         raise ValueError("it has discrete or abstract state")
@@ -276,7 +312,19 @@ def _symbolic_wrap(system, name):
 
 def agrees(system, other, trials: int = 3, seed: int = 1, rtol: float = 1e-9) -> bool:
     """Whether two systems with the same ports give the same outputs and
-    derivatives at random states and inputs (relative ``rtol``)."""
+    derivatives at random states and inputs (relative ``rtol``).
+
+    Parameters
+    ----------
+    system, other : System
+        Two systems with the same ports.
+    trials : int
+        Random points tried.
+    seed : int
+        Their seed.
+    rtol : float
+        Relative tolerance.
+    """
     names = [[p.get_name() for p in input_ports(s)] for s in (system, other)]
     if names[0] != names[1]:
         return False
@@ -375,7 +423,15 @@ def elevation_source(elevation, name: str = "elevation_source"):
     """:class:`gree_drake.blocks.sources.ElevationSource` as a C++
     ``SymbolicVectorSystem`` of time, from ``ElevationInput.terms``
     evaluated on an Expression of time. Checked against the Python source
-    at sample times; returns the Python source if they disagree."""
+    at sample times; returns the Python source if they disagree.
+
+    Parameters
+    ----------
+    elevation : ElevationInput
+        The trajectory.
+    name : str
+        The source's name.
+    """
     el = elevation
     t = Variable("t")
     exprs = [e if isinstance(e, Expression) else Expression(e) for e in el.terms(
@@ -404,7 +460,15 @@ def monolithic(diagram, name: str | None = None):
     depend on every input, so do not close a loop around it from an output
     to an input without a state in between. Returns ``diagram`` itself if
     any block has no symbolic form (discrete state: the hybrid friction's memory) or the two
-    disagree at random points."""
+    disagree at random points.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        Continuous state only, every block with a symbolic form.
+    name : str, optional
+        The result's name.
+    """
     try:
         x, us, f, gs = symbolic_form(diagram)
     except ValueError:
@@ -468,7 +532,15 @@ def discrete_monolithic(system, name: str | None = None):
     and inputs (:func:`agrees_discrete`); returns ``system`` itself if it has
     continuous or abstract state, no unique periodic update, a default state
     other than zero (the held one starts at zero), or, with a
-    :class:`PythonFallbackWarning`, no symbolic form or a disagreement."""
+    :class:`PythonFallbackWarning`, no symbolic form or a disagreement.
+
+    Parameters
+    ----------
+    system : System
+        The block.
+    name : str, optional
+        The compiled system's name.
+    """
     c0 = system.CreateDefaultContext()
     if (c0.num_continuous_states() or c0.num_abstract_states()
             or not c0.num_discrete_state_groups()):
@@ -572,7 +644,13 @@ def _affine_in(exprs, x):
 
 def discrete_layout(system) -> list[int]:
     """The sizes of ``system``'s discrete state groups, in order: the layout of
-    :func:`discrete_monolithic`'s state."""
+    :func:`discrete_monolithic`'s state.
+
+    Parameters
+    ----------
+    system : System
+        A system with discrete state.
+    """
     ctx = system.CreateDefaultContext()
     return [ctx.get_discrete_state(i).size() for i in range(ctx.num_discrete_state_groups())]
 
@@ -600,7 +678,21 @@ def agrees_discrete(system, other, trials: int = 3, seed: int = 2, rtol: float =
     :func:`discrete_monolithic`) give the same next state and outputs at
     random states and inputs (relative ``rtol``); each random state has half
     its elements rounded to small integers, so that flags and counters
-    (0, +/-1) take their branches too."""
+    (0, +/-1) take their branches too.
+
+    Parameters
+    ----------
+    system : System
+        The block.
+    other : System
+        Its compiled form.
+    trials : int
+        Random points tried.
+    seed : int
+        Their seed.
+    rtol : float
+        Relative tolerance.
+    """
     rng = np.random.default_rng(seed)
     sizes = discrete_layout(system)
     inner = other.GetSubsystemByName("sampled")
@@ -642,6 +734,23 @@ class LoopCore:
     of ``[x; u]`` (the core's state output and the inputs, stacked) giving
     the ``linear`` outputs stacked, or None. ``rows[name]`` is ``(which,
     slice)``: ``"core"`` or ``"affine"`` and the rows of that output.
+
+    Parameters
+    ----------
+    core : SymbolicVectorSystem
+        Derivatives and nonlinear outputs.
+    affine : System
+        The affine outputs' gain.
+    input_sizes : list of int
+        The diagram's input sizes, in order.
+    rows : dict
+        Each output's rows.
+    n : int
+        States.
+    D : ndarray
+        The affine outputs' feedthrough.
+    y0 : ndarray
+        Their offsets.
     """
 
     def __init__(self, core, affine, input_sizes, rows, n, D, y0):
@@ -667,7 +776,17 @@ def loop_core(diagram, outputs, rtol: float = 1e-9) -> LoopCore:
     expressions are the diagram's own (its conversion to Expression). Checked
     against ``diagram`` at random states and inputs (``rtol`` relative);
     raises ``ValueError`` saying why if it has no symbolic form or the two
-    disagree."""
+    disagree.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        Continuous state only.
+    outputs : list of str
+        The output ports carried.
+    rtol : float
+        Relative tolerance of the check.
+    """
     x, us, f, gs = symbolic_form(diagram)
     if not len(x):
         raise ValueError("no continuous state")

@@ -10,6 +10,15 @@ def render_png(diagram, path: str, max_depth: int = 1) -> str:
 
     Raises ``RuntimeError`` saying so when ``dot`` is not installed (Debian:
     ``apt-get install graphviz``).
+
+    Parameters
+    ----------
+    diagram : Diagram
+        What to draw.
+    path : str
+        The PNG.
+    max_depth : int
+        Nesting drawn.
     """
     dot = shutil.which("dot")
     if dot is None:

@@ -71,7 +71,19 @@ DAY = 86400.0
 
 @dataclass
 class BudgetTerm:
-    """One term: ``value`` rad (1 sigma), how it was obtained, its inputs."""
+    """One term: ``value`` rad (1 sigma), how it was obtained, its inputs.
+
+    Attributes
+    ----------
+    name : str
+        What it is.
+    value : float
+        1 sigma, rad.
+    source : str
+        How it was obtained.
+    inputs : dict
+        What it was computed from.
+    """
 
     name: str
     value: float
@@ -85,7 +97,19 @@ class BudgetTerm:
 
 @dataclass
 class ErrorBudget:
-    """The terms, their root-sum-square and the comparison with requirements."""
+    """The terms, their root-sum-square and the comparison with requirements.
+
+    Attributes
+    ----------
+    scenario : str
+        Its name.
+    terms : list of BudgetTerm
+        The terms.
+    k_sigma : float
+        Coverage of the comparison.
+    requirements_mdeg : dict
+        ``{band: mdeg}`` (DSN S / X / Ka).
+    """
 
     scenario: str
     terms: list
@@ -162,7 +186,15 @@ def analysis_diagram(sc, noise_input: bool = True):
     """The scenario's GREE, noise-free and linearizable, with its
     ``sensor_noise`` input: hybrid friction replaced by its small-signal
     spring (Eq. 9, relaxed at the operating elevation). Returns
-    ``(diagram, eps0)``."""
+    ``(diagram, eps0)``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    noise_input : bool
+        With the ``sensor_noise`` input.
+    """
     p = sc.params.copy()
     eps0 = sc.track.elevation_input().eps0
     opts = asdict(sc.model)
@@ -221,7 +253,25 @@ def noisy_run(sc, duration: float = 1.0, seed: int = 0, dt: float = 1e-4,
     connected to ``sensor_noise``. Returns ``(t, sensed_noise, error)``: s,
     the noise the sensor added (rad) and the elevation error (rad), sampled
     every ``dt`` s. Full fidelity only (a static sensor has no rate of white
-    noise)."""
+    noise).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    duration : float
+        s.
+    seed : int
+        Noise seed.
+    dt : float
+        The noise's sample-and-hold period, s.
+    density : float, optional
+        rad/sqrt(Hz).
+    accuracy : float
+        The integrator's accuracy.
+    integrator : str
+        Drake's scheme.
+    """
     if sc.model.fidelity != "full":
         raise ValueError("model.fidelity: a noisy run needs 'full' (the reduced "
                          "model's static sensor would need the rate of white noise)")
@@ -254,7 +304,15 @@ def noisy_run(sc, duration: float = 1.0, seed: int = 0, dt: float = 1e-4,
 
 def zoh(A, B, dt: float):
     """``(Phi, Gamma)``: the exact discrete map of ``x' = A x + B u`` with
-    ``u`` held over ``dt`` (matrix exponential by scaling and squaring)."""
+    ``u`` held over ``dt`` (matrix exponential by scaling and squaring).
+
+    Parameters
+    ----------
+    A, B : ndarray
+        The continuous system.
+    dt : float
+        The hold period, s.
+    """
     n, m = A.shape[0], B.shape[1]
     M = np.zeros((n + m, n + m))
     M[:n, :n], M[:n, n:] = A * dt, B * dt
@@ -271,7 +329,15 @@ def zoh(A, B, dt: float):
 
 def lyapunov(A, Q):
     """``P`` with ``A P + P A' + Q = 0`` (Drake's ``RealContinuousLyapunovEquation``,
-    which solves ``A' X + X A + Q = 0``: given ``A'``)."""
+    which solves ``A' X + X A + Q = 0``: given ``A'``).
+
+    Parameters
+    ----------
+    A : ndarray
+        Stable state matrix.
+    Q : ndarray
+        Symmetric source term.
+    """
     P = RealContinuousLyapunovEquation(np.asarray(A).T, np.asarray(Q))
     return 0.5 * (P + P.T)
 
@@ -281,7 +347,17 @@ def noise_path(sc, output_port: str = "elevation_error", diagram=None) -> NoiseP
     noise-free :func:`analysis_diagram` (or ``diagram``, ``(diagram, eps0)``
     from it, to linearize one build to several outputs). With the reduced
     model the sensor is static and its rate input ``n'`` is folded in:
-    ``C (sI - A)^-1 (B0 + s B1) = C B1 + C (sI - A)^-1 (B0 + A B1)``."""
+    ``C (sI - A)^-1 (B0 + s B1) = C B1 + C (sI - A)^-1 (B0 + A B1)``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    output_port : str
+        The output the noise reaches.
+    diagram : (Diagram, float), optional
+        A built analysis diagram and its elevation.
+    """
     d, eps0 = analysis_diagram(sc) if diagram is None else diagram
     lin = linearize(d, "sensor_noise", output_port, elevation=eps0)
     A, B, C, D = lin.A, lin.B, lin.C, lin.D
@@ -294,6 +370,17 @@ def noise_path(sc, output_port: str = "elevation_error", diagram=None) -> NoiseP
 
 def noise_term(sc, density: float | None = None,
                readout_hz: float | None = None) -> BudgetTerm:
+    """The sensor noise's share of the reading (1 sigma), from the linearized noise path.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    density : float, optional
+        Sensor noise, rad/sqrt(Hz) (default the report's 0.32 mdeg over 250 Hz).
+    readout_hz : float, optional
+        The readout bandwidth, Hz (None: raw).
+    """
     D = density_from_rms() if density is None else density
     check_value("density", D, "nonnegative")
     if sc.controller.kind == "lqg":
@@ -353,7 +440,17 @@ def _drive_note(v_rms: float, limit: float) -> str:
 
 # ---------------------------------------------------------------- drift
 def drift_terms(horizon_s: float, drift=None, dc_gain: float = 1.0):
-    """``(drift, trend)`` terms ``horizon_s`` after a calibration."""
+    """``(drift, trend)`` terms ``horizon_s`` after a calibration.
+
+    Parameters
+    ----------
+    horizon_s : float
+        Time since calibration, s.
+    drift : BiasDrift, optional
+        Default fitted to the report's 27-day figure.
+    dc_gain : float
+        The loop's DC gain from the bias to the reading.
+    """
     check_value("horizon_s", horizon_s, "positive")
     d = BiasDrift.fit_to_report() if drift is None else drift
     rw = dc_gain * d.q * math.sqrt(horizon_s)
@@ -373,7 +470,17 @@ def dynamic_term(result, settle_s: float = 0.0, scenario_name: str = "") -> Budg
     """rms readout error of a simulation after ``settle_s`` s: what the GREE
     reports (``readout``) less the true elevation at the same instant (for
     the report's design the readout is the encoder, so this is the
-    elevation error theta1 with its sign turned)."""
+    elevation error theta1 with its sign turned).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run.
+    settle_s : float
+        Start-up left out, s.
+    scenario_name : str
+        For its source line.
+    """
     t = np.asarray(result.t)
     e = np.asarray(result.signals["readout"]) - np.asarray(result.eps)
     sel = t >= settle_s
@@ -393,7 +500,19 @@ def dynamic_term(result, settle_s: float = 0.0, scenario_name: str = "") -> Budg
 @dataclass
 class CalibrationCampaign:
     """Readings at known elevations (deg), seeded; the truth it is run on:
-    ``offset_mdeg`` and ``tilt_deg``."""
+    ``offset_mdeg`` and ``tilt_deg``.
+
+    Attributes
+    ----------
+    elevations_deg : list of float
+        Where readings are taken, deg.
+    offset_mdeg : float
+        The true offset, mdeg.
+    tilt_deg : float
+        The true tilt, deg.
+    seed : int
+        Random seed of the reading errors.
+    """
 
     elevations_deg: list = field(default_factory=lambda: [10.0, 20.0, 30.0, 40.0, 50.0,
                                                           60.0, 70.0, 80.0])
@@ -405,7 +524,17 @@ class CalibrationCampaign:
 def calibration_term(eps0: float, reading_sigma: float,
                      campaign: CalibrationCampaign | None = None) -> BudgetTerm:
     """The calibration fit's uncertainty at ``eps0`` (rad) for readings with
-    ``reading_sigma`` rad of error each."""
+    ``reading_sigma`` rad of error each.
+
+    Parameters
+    ----------
+    eps0 : float
+        The elevation, rad.
+    reading_sigma : float
+        Each reading's error, rad.
+    campaign : CalibrationCampaign, optional
+        Default ``CalibrationCampaign()``.
+    """
     c = CalibrationCampaign() if campaign is None else campaign
     eps = np.radians(np.asarray(c.elevations_deg, float))
     delta, phi = math.radians(c.offset_mdeg * 1e-3), math.radians(c.tilt_deg)
@@ -438,6 +567,29 @@ def error_budget(sc, horizon_days: float = 27.0, readout_hz: float | None = 10.0
     ``result``: a finished :class:`gree_drake.simulation.settings.SimulationResult` of
     ``sc`` for the dynamic term (None: simulate ``sc`` now). ``settle_s``:
     start of the rms window (default: the scenario's fade-in time).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    horizon_days : float
+        Days since calibration.
+    readout_hz : float or None
+        The encoder's readout bandwidth, Hz (None: raw).
+    density : float, optional
+        Sensor noise, rad/sqrt(Hz).
+    result : SimulationResult, optional
+        The dynamic run (simulated if not given).
+    settle_s : float, optional
+        Start-up left out, s.
+    campaign : CalibrationCampaign, optional
+        The calibration.
+    k_sigma : float
+        Coverage.
+
+    Returns
+    -------
+    ErrorBudget
     """
     check_value("horizon_days", horizon_days, "positive")
     check_value("k_sigma", k_sigma, "positive")

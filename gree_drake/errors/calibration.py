@@ -30,7 +30,17 @@ from ..validation import check_value
 
 
 def reading(eps, delta: float = 0.0, phi: float = 0.0):
-    """The GREE's elevation reading (rad) for true elevations ``eps`` (rad)."""
+    """The GREE's elevation reading (rad) for true elevations ``eps`` (rad).
+
+    Parameters
+    ----------
+    eps : array_like
+        True elevations, rad.
+    delta : float
+        Offset, rad.
+    phi : float
+        Tilt, rad.
+    """
     eps = np.asarray(eps, float)
     return np.arctan2(np.sin(eps), np.cos(eps) * math.cos(phi)) + delta
 
@@ -44,7 +54,19 @@ def _jacobian(eps, phi: float, h: float = 1e-7):
 @dataclass
 class Calibration:
     """Estimated ``delta`` and ``phi`` (rad, ``phi >= 0``), their standard
-    errors (rad), and the rms residual of the fit (rad)."""
+    errors (rad), and the rms residual of the fit (rad).
+
+    Attributes
+    ----------
+    delta, phi : float
+        Offset and tilt, rad.
+    delta_std, phi_std : float
+        Their standard errors, rad.
+    residual_rms : float
+        rad.
+    covariance : list, optional
+        2x2, rad^2.
+    """
 
     delta: float
     phi: float
@@ -74,7 +96,19 @@ def calibrate(eps_true, eps_read, phi0: float = math.radians(1.0),
     elevations ``eps_true`` (rad; at least three, not all at 0 or 90 deg).
 
     The covariance uses ``reading_sigma`` (rad, each reading's error) when
-    it is known, else the residual variance of the fit."""
+    it is known, else the residual variance of the fit.
+
+    Parameters
+    ----------
+    eps_true, eps_read : array_like
+        Known elevations and readings, rad.
+    phi0 : float
+        Starting tilt, rad.
+    iterations : int
+        Gauss-Newton iterations.
+    reading_sigma : float, optional
+        Each reading's error, rad.
+    """
     t = np.asarray(eps_true, float)
     y = np.asarray(eps_read, float)
     if t.shape != y.shape or t.ndim != 1 or len(t) < 3:

@@ -30,7 +30,17 @@ REPORT_TREND_RAD = math.radians(0.2e-3)
 
 @dataclass
 class BiasDrift:
-    """``q`` rad/sqrt(s) random walk; ``trend`` rad over ``trend_period`` s."""
+    """``q`` rad/sqrt(s) random walk; ``trend`` rad over ``trend_period`` s.
+
+    Attributes
+    ----------
+    q : float
+        Random walk, rad/sqrt(s).
+    trend : float
+        rad over ``trend_period``.
+    trend_period : float
+        s.
+    """
 
     q: float = 0.0
     trend: float = 0.0
@@ -58,7 +68,13 @@ class BiasDrift:
 
 
 def detrended(t, x):
-    """``x`` less its least-squares line in ``t``."""
+    """``x`` less its least-squares line in ``t``.
+
+    Parameters
+    ----------
+    t, x : array_like
+        Times and samples.
+    """
     A = np.column_stack([np.ones_like(t), t])
     coef, *_ = np.linalg.lstsq(A, x, rcond=None)
     return x - A @ coef
@@ -66,7 +82,17 @@ def detrended(t, x):
 
 def allan_deviation(x, dt_s: float, taus_s):
     """Overlapping Allan deviation of samples ``x`` (every ``dt_s`` s) at the
-    averaging times ``taus_s`` (whole multiples of ``dt_s``)."""
+    averaging times ``taus_s`` (whole multiples of ``dt_s``).
+
+    Parameters
+    ----------
+    x : array_like
+        Samples.
+    dt_s : float
+        Their spacing, s.
+    taus_s : array_like
+        Averaging times, s.
+    """
     x = np.asarray(x, float)
     c = np.concatenate([[0.0], np.cumsum(x)])
     out = []

@@ -30,7 +30,15 @@ REPORT_NOISE_BAND_HZ = 250.0
 
 def density_from_rms(rms: float = REPORT_NOISE_RMS_RAD,
                      bandwidth_hz: float = REPORT_NOISE_BAND_HZ) -> float:
-    """One-sided white-noise density (rad/sqrt(Hz)) with ``rms`` over the band."""
+    """One-sided white-noise density (rad/sqrt(Hz)) with ``rms`` over the band.
+
+    Parameters
+    ----------
+    rms : float
+        rad (default the report's 0.32 mdeg).
+    bandwidth_hz : float
+        Hz.
+    """
     check_value("rms", rms, "nonnegative")
     check_value("bandwidth_hz", bandwidth_hz, "positive")
     return rms / math.sqrt(bandwidth_hz)
@@ -42,6 +50,17 @@ def tilt_noise_source(builder, density: float, dt: float = 1e-4, name: str = "ti
     ``density`` rad/sqrt(Hz) one-sided, ``dt`` s the sample-and-hold period
     (flat to 0.2 % up to ``0.025/dt``). Seed it through the context:
     ``diagram.SetRandomContext(context, RandomGenerator(seed))``.
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Where to add it.
+    density : float
+        rad/sqrt(Hz) one-sided.
+    dt : float
+        Sample-and-hold period, s.
+    name : str
+        The source's name.
     """
     from pydrake.common import RandomDistribution
     from pydrake.systems.primitives import Gain, RandomSource
@@ -61,7 +80,21 @@ def sensor_error_source(builder, density: float, bias: float = 0.0, dt: float = 
     (rad), e.g. a :class:`gree_drake.drift.BiasDrift` sample at the hour of
     interest: the drift is far slower than any run, so within a run it is a
     constant. Returns the output port to connect to the diagram's
-    ``sensor_noise`` input (``build_gree_diagram(..., noise_input=True)``)."""
+    ``sensor_noise`` input (``build_gree_diagram(..., noise_input=True)``).
+
+    Parameters
+    ----------
+    builder : DiagramBuilder
+        Where to add it.
+    density : float
+        rad/sqrt(Hz).
+    bias : float
+        rad.
+    dt : float
+        Sample-and-hold period, s.
+    name : str
+        The source's name.
+    """
     from pydrake.systems.primitives import Adder, ConstantVectorSource
 
     check_value("bias", bias, "real")
@@ -78,7 +111,21 @@ def sensor_noise_run(duration: float = 1.0, seed: int = 11, dt: float = 1e-4,
     """The white tilt noise through the accelerometer block alone (its 2 kHz
     second order), as a spectrum analyser on the breadboard would see it
     (Fig. 4a). Returns the sensed tilt (accelerometer voltage / SF, rad)
-    every ``dt`` s over ``duration`` s."""
+    every ``dt`` s over ``duration`` s.
+
+    Parameters
+    ----------
+    duration : float
+        s.
+    seed : int
+        Noise seed.
+    dt : float
+        Sample period, s.
+    density : float, optional
+        rad/sqrt(Hz).
+    params : GreeParams, optional
+        Tables 1-2 by default.
+    """
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
@@ -104,6 +151,15 @@ def welch_psd(x, fs: float, nperseg: int = 4096):
     """One-sided PSD by Welch's method (Hann window, 50 % overlap).
 
     Returns ``(f, P)``: Hz and units^2/Hz. Written here on numpy.
+
+    Parameters
+    ----------
+    x : array_like
+        The signal.
+    fs : float
+        Its sample rate, Hz.
+    nperseg : int
+        Segment length.
     """
     x = np.asarray(x, float) - np.mean(x)
     if len(x) < nperseg:
@@ -118,7 +174,17 @@ def welch_psd(x, fs: float, nperseg: int = 4096):
 
 
 def band_rms(f, P, f_max: float, f_min: float = 0.0) -> float:
-    """``sqrt`` of the PSD's integral over ``[f_min, f_max]`` (rectangle rule)."""
+    """``sqrt`` of the PSD's integral over ``[f_min, f_max]`` (rectangle rule).
+
+    Parameters
+    ----------
+    f : ndarray
+        Hz, evenly spaced.
+    P : ndarray
+        One-sided PSD, units^2/Hz.
+    f_max, f_min : float
+        The band, Hz.
+    """
     df = f[1] - f[0]
     sel = (f >= f_min) & (f <= f_max)
     return float(math.sqrt(np.sum(P[sel]) * df))

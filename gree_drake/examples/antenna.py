@@ -45,6 +45,21 @@ class AntennaParams:
     and ``mode_zeta`` of the flexible mode; ``servo_hz`` Hz, the servo's
     bandwidth (its PID poles, kept well below the mode); ``filter_ratio``:
     the measurement filter's corner over ``servo_hz``.
+
+    Attributes
+    ----------
+    J : float
+        Axis inertia, kg m^2.
+    sag_amplitude : float
+        S0, rad.
+    mode_hz : float
+        The flexible mode, Hz.
+    mode_zeta : float
+        Its damping ratio.
+    servo_hz : float
+        Servo bandwidth, Hz.
+    filter_ratio : float
+        Measurement filter corner over ``servo_hz``.
     """
 
     J: float = 1.0e6
@@ -88,6 +103,13 @@ def AntennaElevation_(T):
         (the GREE's ``elevation`` input); ``boresight_acceleration``
         ``eps_b''`` (rad/s^2), which the torque drives at once (the GREE's
         ``elevation_acceleration`` input).
+
+        Parameters
+        ----------
+        antenna : AntennaParams, optional
+            The axis and structure (default ``AntennaParams()``).
+        q0 : float
+            The gimbal's starting angle, rad.
         """
 
         def _construct(self, antenna: AntennaParams | None = None, q0: float = 0.0,
@@ -166,6 +188,13 @@ def ElevationServo_(T):
 
         Ports (SI): ``command`` ``[eps, eps', eps'']`` (rad, rad/s, rad/s^2);
         ``measured`` the angle the loop closes on (rad); ``torque`` (N m).
+
+        Parameters
+        ----------
+        antenna : AntennaParams, optional
+            The axis and structure (default ``AntennaParams()``).
+        measured0 : float
+            The measurement filter's starting value, rad.
         """
 
         def _construct(self, antenna: AntennaParams | None = None,
@@ -228,6 +257,23 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
     (rad), ``gree_reading`` (rad), ``gree_reading_error`` (the reading less the
     boresight, rad), ``boresight`` ``[eps_b, eps_b']`` (rad, rad/s). The run
     starts at rest, pointed by the fed-back sensor.
+
+    Parameters
+    ----------
+    feedback : {'gree', 'gimbal'}
+        What the servo reads.
+    antenna : AntennaParams, optional
+        The axis and structure (default ``AntennaParams()``).
+    gree_params : GreeParams, optional
+        The GREE's parameters.
+    eps0 : float
+        The track's start, rad.
+    track_rate : float
+        Its rate, rad/s.
+    gree_options : dict, optional
+        ModelOptions of the default GREE.
+    gree_controller : SampledLqg, optional
+        The GREE as built, with this controller.
     """
     check_option("feedback", feedback, ("gree", "gimbal"))
     a = AntennaParams() if antenna is None else antenna
@@ -292,7 +338,23 @@ def pointing_run(feedback: str = "gree", duration: float = 4.0, settle: float = 
     """Simulate :func:`build_pointing_diagram` for ``duration`` s and return
     the rms and peak (mdeg) of ``pointing_error`` and ``gree_reading_error``
     after ``settle`` s (keys ``pointing_rms_mdeg``, ``pointing_peak_mdeg``,
-    ``reading_rms_mdeg``, ``reading_peak_mdeg``)."""
+    ``reading_rms_mdeg``, ``reading_peak_mdeg``).
+
+    Parameters
+    ----------
+    feedback : {'gree', 'gimbal'}
+        What the servo reads.
+    duration : float
+        s.
+    settle : float
+        Start-up left out, s.
+    gree_params : GreeParams, optional
+        The GREE's parameters.
+    gree_controller : SampledLqg, optional
+        As :func:`build_pointing_diagram`.
+    accuracy : float
+        The integrator's accuracy.
+    """
     check_value("duration", duration, "positive")
     check_value("settle", settle, "nonnegative")
     if settle >= duration:

@@ -27,7 +27,25 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
     the elevation and vibration still, the rotor ``offset_deg`` off level at
     the start, at rest, its sensor settled there; the estimator started as
     ``start`` says (:data:`STARTS`). Returns ``(t, theta1, motor_voltage)``
-    logged every ms."""
+    logged every ms.
+
+    Parameters
+    ----------
+    params : GreeParams
+        The plant's parameters.
+    design : SampledLqg
+        The controller's design.
+    anti_windup : bool
+        As :func:`~gree_drake.controllers.lqg.sampled_lqg_system`.
+    offset_deg : float
+        The rotor's start off level, deg.
+    duration : float
+        Simulated s.
+    accuracy : float
+        The integrator's accuracy.
+    start : str
+        How the estimator starts (:data:`STARTS`).
+    """
     if start not in STARTS:
         raise ValueError(f"start: unknown {start!r} (one of {', '.join(STARTS)})")
     b = DiagramBuilder()

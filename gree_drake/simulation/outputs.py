@@ -18,7 +18,17 @@ def write_outputs(result: SimulationResult, out_dir: str, scenario=None) -> list
     """``summary.json``, ``timeseries.csv`` (``.npz`` past :data:`NPZ_ROWS`
     rows) and, with a scenario, ``config.yaml`` into ``out_dir``, each
     atomically (:func:`gree_drake.files.atomic_write`), the summary last;
-    returns the paths. The response figure is ``result.plot()``."""
+    returns the paths. The response figure is ``result.plot()``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    out_dir : str
+        The folder (made if missing).
+    scenario : Scenario, optional
+        Its scenario, written as ``config.yaml``.
+    """
     os.makedirs(out_dir, exist_ok=True)
     cols = {"time_s": result.t, "eps_rad": result.eps}
     cols.update({col: result.signals[port] for port, col in LOGGED})
@@ -54,7 +64,13 @@ def _drive_limit(summary: dict) -> str:
 
 
 def summary_table(summary: dict) -> str:
-    """The run's summary as an aligned text table, with its assumptions."""
+    """The run's summary as an aligned text table, with its assumptions.
+
+    Parameters
+    ----------
+    summary : dict
+        A run's summary (``SimulationResult.summary``).
+    """
     rows = [("scenario", summary.get("scenario", "")),
             ("model", ", ".join(f"{k}={v}" for k, v in summary["model"].items())),
             ("controller", summary["controller"]),

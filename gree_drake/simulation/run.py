@@ -58,6 +58,30 @@ def simulate(params: GreeParams | None = None, controller=None,
     ``friction="linear"`` the spring's rest angle is set to ``eps0``: the
     bearing is relaxed where the run starts (Eq. 9 is a linearization about
     the friction state, not a spring to the housing's zero).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    controller : optional
+        Anything :func:`gree_drake.controllers.factory.make_controller` takes (default
+        the report's PID).
+    options : ModelOptions, optional
+        How each block is modelled.
+    elevation : ElevationInput, optional
+        The elevation trajectory (default a constant 45 deg with the report's jitter).
+    settings : SimulationSettings, optional
+        Integration, logging and the monitor's bounds.
+    vibration : VibrationRecord, optional
+        The ``base_vibration`` input (None: no vibration).
+    progress : bool
+        A progress bar on stderr once the run has taken 2 s.
+
+    Returns
+    -------
+    SimulationResult
+        The logs (SI) and the summary; raises :class:`SimulationDivergedError` with the
+        partial result if the monitor stops the run.
     """
     p = resolve_params(params)
     opts = ModelOptions() if options is None else options
@@ -127,7 +151,23 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
     the largest stable step; returns the poles (None: error-controlled, an
     implicit scheme, a controller given as a System, or a loop that cannot be
     linearized). ``ctrl`` is the controller the run uses, ``spec`` what
-    :func:`~gree_drake.controllers.factory.make_controller` made it from."""
+    :func:`~gree_drake.controllers.factory.make_controller` made it from.
+
+    Parameters
+    ----------
+    p : GreeParams
+        The run's parameters.
+    opts : ModelOptions
+        The run's model options.
+    elev : ElevationInput
+        The elevation input (its operating point).
+    st : SimulationSettings
+        The settings whose fixed step is checked.
+    ctrl : System
+        The controller the run closes the loop with.
+    spec : optional
+        The controller's spec, to rebuild it for the linearization.
+    """
     R = STABILITY.get(st.integrator)
     if st.error_controlled or R is None:
         return None
@@ -356,7 +396,15 @@ def sampled_sensor(block, h: float):
     and at the first when the tilt starts at zero; between samples it is
     the voltage one period after the last sample. Derived from the block's
     own Jacobians (:func:`gree_drake.diagram.compile.linear_model`), which
-    must describe it exactly (:func:`~gree_drake.diagram.compile.is_linear`)."""
+    must describe it exactly (:func:`~gree_drake.diagram.compile.is_linear`).
+
+    Parameters
+    ----------
+    block : Accelerometer
+        The second-order sensor block.
+    h : float
+        The period, s.
+    """
     model = linear_model(block)
     if not is_linear(block, model):
         raise ValueError("the sensor is not linear: it cannot be sampled exactly")
@@ -380,7 +428,20 @@ class _Probes:
 def continuous_form(p, opts):
     """``(replaced, params, options)``: with hybrid friction, the model the fast
     path runs in its place, Eq. 8's continuous form (Dahl, ``i = 1``;
-    :data:`DAHL_FORM`); else the model as it is."""
+    :data:`DAHL_FORM`); else the model as it is.
+
+    Parameters
+    ----------
+    p : GreeParams
+        The run's parameters.
+    opts : ModelOptions
+        The run's model options.
+
+    Returns
+    -------
+    (GreeParams, ModelOptions)
+        The hybrid bearing as Dahl with material factor 1, else both as given.
+    """
     if opts.friction != "hybrid":
         return False, p, opts
     q = p.copy()
@@ -548,6 +609,21 @@ class Monitor:
     loop chattering at its limit (checked at every check in the window). A
     failure returns ``EventStatus.Failed`` with the reason, which stops the
     simulator (per step), or the reason (periodic).
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The simulated diagram.
+    gree : System
+        Its GREE subsystem.
+    settings : SimulationSettings
+        Bounds, wall budget, saturation window.
+    wall0 : float
+        ``time.perf_counter()`` at the start of the run, s.
+    progress : callable, optional
+        Called with the simulated time at each check.
+    voltage_limit : float
+        The drive's limit, V (inf: no chatter check).
     """
 
     SATURATED = "drive chatters at its voltage limit"
@@ -646,7 +722,24 @@ def attach_monitor(simulator, gree, settings: SimulationSettings | None = None,
     subsystem ``gree`` of its diagram with ``settings``' bounds and wall
     budget (the wall clock starts now). A run it stops raises ``RuntimeError``
     from ``AdvanceTo`` with the reason; the logs up to there stay in the
-    context. Returns the monitor."""
+    context. Returns the monitor.
+
+    Parameters
+    ----------
+    simulator : Simulator
+        The user's simulator.
+    gree : System
+        The GREE subsystem of its diagram.
+    settings : SimulationSettings, optional
+        The bounds and the wall budget.
+    voltage_limit : float
+        The drive's limit, V (inf: no chatter check).
+
+    Returns
+    -------
+    Monitor
+        The monitor set on ``simulator``.
+    """
     st = SimulationSettings() if settings is None else settings
     st.validate()
     monitor = Monitor(simulator.get_system(), gree, st, time.monotonic(),

@@ -38,7 +38,17 @@ class ControllerConfig:
     """``kind``: ``"pid"`` (the report's, Eq. 12), ``"lead_pid"`` (the
     full-model design, :mod:`gree_drake.controllers.lead_pid`) or ``"lqg"``
     (the sampled LQG, :func:`gree_drake.analysis.sampled.design_lqg`, with
-    the weights ``lqg``); ``f_hz``: Eq. 12's break frequencies, Hz (the PIDs)."""
+    the weights ``lqg``); ``f_hz``: Eq. 12's break frequencies, Hz (the PIDs).
+
+    Attributes
+    ----------
+    kind : {'pid', 'lead_pid', 'lqg'}
+        The controller.
+    f_hz : list of float
+        Eq. 12's break frequencies, Hz.
+    lqg : LqgWeights
+        The sampled LQG's weights.
+    """
 
     kind: str = "pid"
     f_hz: list[float] = field(default_factory=lambda: list(DEFAULT_F_HZ))
@@ -55,7 +65,27 @@ class ControllerConfig:
 @dataclass
 class TrackConfig:
     """``kind``: ``"constant"`` or ``"sidereal"`` (a celestial track rising at
-    :data:`SIDEREAL_RATE`); the rest as :class:`gree_drake.blocks.sources.ElevationInput`."""
+    :data:`SIDEREAL_RATE`); the rest as :class:`gree_drake.blocks.sources.ElevationInput`.
+
+    Attributes
+    ----------
+    kind : {'constant', 'sidereal'}
+        A fixed elevation or a celestial track rising at the sidereal rate.
+    elevation_deg : float
+        The starting elevation, deg.
+    jitter_amplitude : float
+        Sinusoidal elevation jitter amplitude, rad.
+    jitter_hz : float
+        Its frequency, Hz.
+    step_amplitude : float
+        An elevation step, rad.
+    step_time : float
+        When it starts, s.
+    step_rise_time : float
+        Its quintic rise time, s.
+    fade_in_time : float
+        The jitter faded in over this time, s.
+    """
 
     kind: str = "constant"
     elevation_deg: float = 45.0
@@ -83,7 +113,23 @@ class VibrationConfig:
     ``fade_in_time`` s: the record is faded in by the quintic window (0: as
     recorded from t = 0); ``extend``: a record that does not cover the run is
     refused (``refuse``), or played past its ends as ``zero`` or ``hold``
-    (:data:`~gree_drake.simulation.vibration.EXTEND_MODES`)."""
+    (:data:`~gree_drake.simulation.vibration.EXTEND_MODES`).
+
+    Attributes
+    ----------
+    kind : {'synthetic', 'file', 'none'}
+        The source.
+    file : str
+        A record's path.
+    unit : {'m/s^2', 'g'}
+        Its unit.
+    extend : {'refuse', 'zero', 'hold'}
+        Past its ends.
+    fade_in_time : float
+        s.
+    synthetic : SyntheticVibration
+        The synthetic spectrum.
+    """
 
     kind: str = "synthetic"
     file: str = ""
@@ -95,7 +141,29 @@ class VibrationConfig:
 
 @dataclass
 class Scenario:
-    """A complete simulation: see the module docstring."""
+    """A complete simulation: see the module docstring.
+
+    Attributes
+    ----------
+    name : str
+        Its name.
+    description : str
+        One sentence on what it is.
+    assumptions : list of str
+        What its result rests on (the summary's ``assumptions``).
+    params : GreeParams
+        Tables 1-2 or the scenario's own.
+    model : ModelOptions
+        How each block is modelled.
+    controller : ControllerConfig
+        The controller's kind and design settings.
+    track : TrackConfig
+        The elevation input.
+    vibration : VibrationConfig
+        The base vibration.
+    settings : SimulationSettings
+        Integration, logging, the monitor.
+    """
 
     name: str = "custom"
     description: str = ""
@@ -299,7 +367,18 @@ if tuple(SCENARIOS) != SCENARIO_NAMES:
 
 
 def scenario(name: str) -> Scenario:
-    """A built-in scenario by name (a fresh copy)."""
+    """A built-in scenario by name (a fresh copy).
+
+    Parameters
+    ----------
+    name : {'paper', 'physical', 'realistic'}
+        A built-in scenario.
+
+    Returns
+    -------
+    Scenario
+        A fresh, validated copy.
+    """
     if not isinstance(name, str) or name not in SCENARIOS:
         raise ValueError(f"scenario: unknown {name!r} (one of {', '.join(SCENARIOS)})")
     s = SCENARIOS[name]()
@@ -312,7 +391,20 @@ def from_yaml_string(text: str, base: str | None = None) -> Scenario:
     """A scenario from YAML: its keys override those of the built-in scenario
     ``base``, else of the one its ``name`` names, else of ``paper``. A
     ``name`` that is no built-in is refused with the names (a misspelt one
-    would otherwise run the bare defaults)."""
+    would otherwise run the bare defaults).
+
+    Parameters
+    ----------
+    text : str
+        Scenario YAML.
+    base : str, optional
+        The built-in scenario its keys override.
+
+    Returns
+    -------
+    Scenario
+        Validated.
+    """
     data = load_yaml_mapping(text, "config")
     name = data.get("name")
     if name is not None and not isinstance(name, str):
@@ -327,12 +419,33 @@ def from_yaml_string(text: str, base: str | None = None) -> Scenario:
 
 
 def from_yaml(path, base: str | None = None) -> Scenario:
+    """A scenario from a YAML file (see :func:`from_yaml_string`).
+
+    Parameters
+    ----------
+    path : str
+        A scenario YAML file.
+    base : str, optional
+        The built-in scenario its keys override (default: the one it names, else
+        ``paper``).
+
+    Returns
+    -------
+    Scenario
+        Validated.
+    """
     with open(path, encoding="utf-8") as f:
         return from_yaml_string(f.read(), base)
 
 
 def merge_mappings(base: dict, over: dict) -> dict:
-    """``base`` with ``over``'s keys on top, nested mappings merged key by key."""
+    """``base`` with ``over``'s keys on top, nested mappings merged key by key.
+
+    Parameters
+    ----------
+    base, over : dict
+        Mappings.
+    """
     out = dict(base)
     for k, v in over.items():
         if isinstance(v, dict) and isinstance(out.get(k), dict):
@@ -353,6 +466,20 @@ def run_scenario(sc: Scenario, progress: bool = False,
     Raises :class:`gree_drake.simulation.settings.SimulationDivergedError`
     (with the partial result, also named) if the monitor stops the run,
     ``ValueError`` for bad inputs.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+    progress : bool
+        A progress bar on stderr.
+    design_params : GreeParams, optional
+        The parameters the controller is designed on (default ``sc.params``).
+
+    Returns
+    -------
+    SimulationResult
+        Its summary headed by the scenario's name and assumptions.
     """
     p = sc.params.copy()
     dp = p if design_params is None else design_params.copy()
@@ -369,6 +496,14 @@ def run_scenario(sc: Scenario, progress: bool = False,
 
 
 def with_scenario(summary: dict, sc: Scenario) -> dict:
-    """``summary`` headed by the scenario's name, description and assumptions."""
+    """``summary`` headed by the scenario's name, description and assumptions.
+
+    Parameters
+    ----------
+    summary : dict
+        A run's summary.
+    sc : Scenario
+        Its scenario.
+    """
     return {"scenario": sc.name, "description": sc.description,
             "assumptions": sc.stated_assumptions(), **summary}

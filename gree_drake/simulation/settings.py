@@ -72,6 +72,43 @@ class SimulationSettings:
     accelerometer integrated with the rest); ``fixed_step``: run an
     error-controlled scheme (``runge_kutta3``, ...) at ``max_step`` without
     error control (the schemes of :data:`FIXED_STEP_SCHEMES` always are).
+
+    Attributes
+    ----------
+    duration : float
+        Simulated s.
+    accuracy : float
+        Target accuracy of an error-controlled scheme.
+    integrator : str
+        Drake scheme name.
+    event_accuracy : float
+        Context accuracy for witness isolation.
+    max_step : float
+        s (the step of a fixed-step run).
+    log_period : float
+        s.
+    error_bound : float
+        rad.
+    current_bound : float
+        A.
+    max_wall_seconds : float
+        s.
+    saturation_window : float
+        s.
+    saturation_step_rate : float
+        Steps per simulated s.
+    max_log_bytes : float
+        bytes.
+    fast_path : bool
+        Compiled blocks.
+    monitor : {'periodic', 'step'}
+        How the run is checked.
+    monitor_period : float
+        Simulated s between periodic checks.
+    sensor_substeps : int
+        Sub-periods of a sampled sensor (0: integrated).
+    fixed_step : bool
+        Run an error-controlled scheme at ``max_step``.
     """
 
     duration: float = 3.0
@@ -205,7 +242,17 @@ class SimulationDivergedError(RuntimeError):
     """The closed loop left its bounds, produced a non-finite state, or ran
     past its wall-clock budget, or chattered at its drive limit. ``result``
     holds what was simulated until then; ``reason`` is ``"diverged"``,
-    ``"wall_budget"``, ``"saturated"`` or ``"interrupted"`` (Ctrl-C)."""
+    ``"wall_budget"``, ``"saturated"`` or ``"interrupted"`` (Ctrl-C).
+
+    Parameters
+    ----------
+    message : str
+        What stopped the run.
+    result : SimulationResult, optional
+        What was simulated until then.
+    reason : {'diverged', 'wall_budget', 'saturated', 'interrupted'}
+        Why it stopped.
+    """
 
     def __init__(self, message, result=None, reason="diverged"):
         super().__init__(message)

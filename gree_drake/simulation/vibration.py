@@ -43,7 +43,19 @@ class VibrationFileError(ValueError):
 
 @dataclass
 class VibrationRecord:
-    """Samples ``t`` (s) of ``ax``, ``ay`` (m/s^2, report axes)."""
+    """Samples ``t`` (s) of ``ax``, ``ay`` (m/s^2, report axes).
+
+    Attributes
+    ----------
+    t : ndarray
+        Times, s (increasing).
+    ax, ay : ndarray
+        Accelerations in report axes, m/s^2.
+    source : str
+        Where it came from (a path, 'synthetic', 'array').
+    extended : tuple, optional
+        How it was played past its ends, if it was.
+    """
 
     t: np.ndarray
     ax: np.ndarray
@@ -67,7 +79,17 @@ class VibrationRecord:
 
 def validate_record(t, ax, ay, where="vibration record", lines=None):
     """Refuse a record that cannot be used, naming ``where`` and the sample:
-    its file line when ``lines`` (one per sample) is given, else its row."""
+    its file line when ``lines`` (one per sample) is given, else its row.
+
+    Parameters
+    ----------
+    t, ax, ay : array_like
+        Times (s) and accelerations.
+    where : str
+        What the error messages name.
+    lines : sequence, optional
+        The file's line number of each row, for the messages.
+    """
     def at(k):
         return f"line {int(lines[k])}" if lines is not None else f"row {k}"
 
@@ -100,7 +122,20 @@ def _scale(unit: str, where: str) -> float:
 
 
 def load_vibration(path, unit: str = "m/s^2") -> VibrationRecord:
-    """Load a CSV or NPZ record (see the module docstring); ``unit`` of ax, ay."""
+    """Load a CSV or NPZ record (see the module docstring); ``unit`` of ax, ay.
+
+    Parameters
+    ----------
+    path : str
+        A CSV (``time,ax,ay``) or NPZ (arrays ``time``, ``ax``, ``ay``) file.
+    unit : {'m/s^2', 'g'}
+        The unit of ``ax``, ``ay``.
+
+    Returns
+    -------
+    VibrationRecord
+        In m/s^2, checked.
+    """
     path = os.fspath(path)
     scale = _scale(unit, path)
     if not os.path.exists(path):
@@ -170,7 +205,17 @@ def _parse_csv(path):
 
 
 def write_vibration_csv(record: VibrationRecord, path, unit: str = "m/s^2") -> None:
-    """Write ``record`` as CSV (``time,ax,ay``) in ``unit``; floats to 17 digits."""
+    """Write ``record`` as CSV (``time,ax,ay``) in ``unit``; floats to 17 digits.
+
+    Parameters
+    ----------
+    record : VibrationRecord
+        The record.
+    path : str
+        Where to write (atomically).
+    unit : {'m/s^2', 'g'}
+        The unit of the written ``ax``, ``ay``.
+    """
     scale = _scale(unit, os.fspath(path))
     with open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
@@ -181,7 +226,17 @@ def write_vibration_csv(record: VibrationRecord, path, unit: str = "m/s^2") -> N
 
 @dataclass
 class Mode:
-    """A lightly damped structural mode: ``f_hz`` Hz, ``zeta``, ``rms`` m/s^2."""
+    """A lightly damped structural mode: ``f_hz`` Hz, ``zeta``, ``rms`` m/s^2.
+
+    Attributes
+    ----------
+    f_hz : float
+        Hz.
+    zeta : float
+        Damping ratio.
+    rms : float
+        m/s^2.
+    """
 
     f_hz: float = 1.0
     zeta: float = 0.02
@@ -210,6 +265,21 @@ class SyntheticVibration:
     Synthesis: the one-sided PSD on the grid ``k / T`` is given random phases
     from ``numpy.random.default_rng(seed)`` and inverted with ``irfft``: the
     same seed gives the same samples bit for bit.
+
+    Attributes
+    ----------
+    seed : int
+        The random seed of the record.
+    sample_rate_hz : float
+        Samples per second of the record, Hz.
+    wind_rms : float
+        The wind part's rms, m/s^2.
+    wind_corner_hz : float
+        Its first-order corner, Hz.
+    modes : list of Mode
+        The structural modes (frequency Hz, damping, rms m/s^2).
+    x_scale, y_scale : float
+        Scale of each axis (x along gravity, y horizontal).
     """
 
     seed: int = 0
@@ -272,7 +342,17 @@ class SyntheticVibration:
 
 def extended(record: VibrationRecord, t0: float, t1: float, mode: str) -> VibrationRecord:
     """``record`` played over ``[t0, t1]``, outside its samples as ``mode``
-    (:data:`EXTEND_MODES`; ``refuse`` raises if the samples do not cover it)."""
+    (:data:`EXTEND_MODES`; ``refuse`` raises if the samples do not cover it).
+
+    Parameters
+    ----------
+    record : VibrationRecord
+        The record.
+    t0, t1 : float
+        The run's span, s.
+    mode : {'refuse', 'zero', 'hold'}
+        How to play it outside its own span.
+    """
     if mode not in EXTEND_MODES:
         raise ValueError(f"vibration.extend: unknown option {mode!r} (one of "
                          f"{', '.join(EXTEND_MODES)})")
@@ -298,12 +378,32 @@ def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
     hold). The spline matters to a high-gain loop: a first-order hold's slope
     jumps at every sample, and the physical sensor passes those jumps to the
     controller's derivative.
+
+    Parameters
+    ----------
+    record : VibrationRecord
+        The record.
+    interpolation : {'cubic', 'linear'}
+        How it is played between samples.
+
+    Returns
+    -------
+    TrajectorySource
+        ``[ax, ay]``, m/s^2.
     """
     return TrajectorySource(vibration_trajectory(record, interpolation))
 
 
 def vibration_trajectory(record: VibrationRecord, interpolation: str = "cubic"):
-    """The ``PiecewisePolynomial`` of ``[ax, ay]`` :func:`vibration_source` plays."""
+    """The ``PiecewisePolynomial`` of ``[ax, ay]`` :func:`vibration_source` plays.
+
+    Parameters
+    ----------
+    record : VibrationRecord
+        The record.
+    interpolation : {'cubic', 'linear'}
+        How it is played between samples.
+    """
     values = np.vstack([record.ax, record.ay])
     if interpolation == "cubic" and len(record.t) >= 3:
         traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(

@@ -32,14 +32,40 @@ ROW_KEYS = ("peak_error_mdeg", "rms_error_mdeg", "readout_error_peak_mdeg",
 def run_sample(spec_plain: dict, index: int) -> dict:
     """Sample ``index`` of the spec (plain data), simulated here: its row.
     Never raises for the sample's own failure (status ``diverged``,
-    ``wall_budget``, ``interrupted`` or ``error``, with the message)."""
+    ``wall_budget``, ``interrupted`` or ``error``, with the message).
+
+    Parameters
+    ----------
+    spec_plain : dict
+        The spec as plain data (what a worker is sent).
+    index : int
+        The sample.
+
+    Returns
+    -------
+    dict
+        Its row.
+    """
     return simulate_sample(spec_from_mapping(spec_plain), index)[0]
 
 
 def simulate_sample(spec: SweepSpec, index: int) -> tuple:
     """``(row, result)``: sample ``index``'s row (:func:`run_sample`) and its
     :class:`~gree_drake.simulation.settings.SimulationResult`, what was
-    simulated (None if nothing was: an ``error`` row)."""
+    simulated (None if nothing was: an ``error`` row).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    index : int
+        The sample.
+
+    Returns
+    -------
+    (dict, SimulationResult or None)
+        Its row and what was simulated.
+    """
     drawn = spec.draw(index)
     row = {"index": index, **{f"vary.{k}": v for k, v in drawn.items()}}
     t0 = time.perf_counter()
@@ -61,6 +87,8 @@ def simulate_sample(spec: SweepSpec, index: int) -> tuple:
 
 
 def versions() -> dict:
+    """``{package: version}`` of drake, numpy, dask and this package, here.
+    """
     from importlib import metadata
     out = {"python": sys.version.split()[0]}
     for name in ("gree-drake", "drake", "numpy", "dask", "distributed"):
@@ -81,7 +109,15 @@ def check_workers(client, where: str = "--scheduler") -> None:
     :data:`SAME_VERSIONS` this process has: else ``ValueError`` naming the
     worker, prefixed ``where`` (a worker without the package would fail
     every sample; one with another version would write rows this spec does
-    not reproduce)."""
+    not reproduce).
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The client.
+    where : str
+        What the errors are prefixed with.
+    """
     here = {k: versions()[k] for k in SAME_VERSIONS}
     for worker, got in client.run(versions, on_error="return").items():
         if isinstance(got, BaseException):
@@ -97,7 +133,17 @@ def ready(client, timeout: float = 10.0, where: str = "--scheduler") -> None:
     """``client``'s cluster can run a sweep: a worker within ``timeout`` s
     (else the sweep would wait forever) and every worker as
     :func:`check_workers` wants it; ``ValueError`` prefixed ``where`` (the
-    command's ``--scheduler``, or ``client`` for a client passed in)."""
+    command's ``--scheduler``, or ``client`` for a client passed in).
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The client.
+    timeout : float
+        s.
+    where : str
+        What the errors are prefixed with.
+    """
     try:
         client.wait_for_workers(1, timeout=timeout)
     except TimeoutError:
@@ -111,7 +157,17 @@ def ready(client, timeout: float = 10.0, where: str = "--scheduler") -> None:
 def connect(scheduler: str | None = None, workers: int | None = None, timeout: float = 10.0):
     """A dask ``Client``: on ``scheduler``, or a ``LocalCluster`` of
     ``workers`` one-thread processes (default: the machine's cores).
-    ``ValueError`` naming ``--scheduler`` if none answers within ``timeout`` s."""
+    ``ValueError`` naming ``--scheduler`` if none answers within ``timeout`` s.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        ``tcp://host:port``.
+    workers : int, optional
+        Local processes.
+    timeout : float
+        s.
+    """
     from distributed import Client, LocalCluster
     if scheduler is not None and workers is not None:
         raise ValueError("--workers: sizes a local cluster; with --scheduler the workers "
@@ -146,7 +202,28 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     (:class:`~gree_drake.sweeps.results.SweepResults`: a dict, ``.plot()``). Every sample's
     draw is checked first (:meth:`SweepSpec.check_draws`). ``progress``:
     ``callable(done, failed, running, queued, eta_s)`` or None. ``client``:
-    an existing dask client (checked by :func:`ready`; else :func:`connect`)."""
+    an existing dask client (checked by :func:`ready`; else :func:`connect`).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    out_dir : str
+        The sweep's folder.
+    workers : int, optional
+        Local worker processes (default the machine's cores).
+    scheduler : str, optional
+        An existing dask scheduler's address, ``tcp://host:port``.
+    resume : bool
+        Run only the samples missing from ``results.csv``; more samples extend the
+        sweep.
+    progress : callable, optional
+        ``progress(done, failed, running, queued, eta_s)``.
+    retries : int
+        Retries of a sample whose worker was lost.
+    client : distributed.Client, optional
+        An existing client (checked first).
+    """
     fields = list(spec.vary)
     if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
         raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
@@ -240,7 +317,22 @@ def _gather(client, spec, todo, rows, writer, progress, retries):
 
 def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
     """``results.parquet``, ``summary.json`` and ``sweep.png`` of ``rows``;
-    returns them as :class:`~gree_drake.sweeps.results.SweepResults`."""
+    returns them as :class:`~gree_drake.sweeps.results.SweepResults`.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    out_dir : str
+        The sweep's folder.
+    rows : list of dict
+        Its finished rows.
+
+    Returns
+    -------
+    SweepResults
+        The summary with the rows.
+    """
     rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
     results.write_parquet(out_dir, rows, list(spec.vary))
     grids = [k for k, v in spec.vary.items() if "grid" in v]

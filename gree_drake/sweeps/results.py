@@ -27,6 +27,13 @@ NUMERIC = COLUMNS[3:]
 
 
 def columns(vary_fields) -> list:
+    """The ``results.csv`` columns of a spec varying ``vary_fields``.
+
+    Parameters
+    ----------
+    vary_fields : list of str
+        The spec's varied fields (its ``vary`` keys), in order.
+    """
     return list(COLUMNS) + [f"vary.{k}" for k in vary_fields]
 
 
@@ -50,7 +57,15 @@ def _drawn_value(text: str):
 
 
 class RowWriter:
-    """Appends rows to ``DIR/results.csv`` (the header once), flushed each row."""
+    """Appends rows to ``DIR/results.csv`` (the header once), flushed each row.
+
+    Parameters
+    ----------
+    out_dir : str
+        The sweep's folder.
+    vary_fields : list of str
+        The spec's varied fields (its ``vary`` keys), in order.
+    """
 
     def __init__(self, out_dir: str, vary_fields):
         self.path = os.path.join(out_dir, "results.csv")
@@ -72,7 +87,20 @@ class RowWriter:
 
 
 def read_rows(out_dir: str, vary_fields) -> list:
-    """The rows of ``DIR/results.csv`` (typed back), the last of each index."""
+    """The rows of ``DIR/results.csv`` (typed back), the last of each index.
+
+    Parameters
+    ----------
+    out_dir : str
+        The sweep's folder.
+    vary_fields : list of str
+        The spec's varied fields (its ``vary`` keys), in order.
+
+    Returns
+    -------
+    list of dict
+        Typed rows, sorted by index.
+    """
     path = os.path.join(out_dir, "results.csv")
     if not os.path.exists(path):
         return []
@@ -104,7 +132,22 @@ def _column(values: list) -> list:
 
 
 def write_parquet(out_dir: str, rows: list, vary_fields):
-    """``DIR/results.parquet`` of ``rows`` (by index); None without pyarrow."""
+    """``DIR/results.parquet`` of ``rows`` (by index); None without pyarrow.
+
+    Parameters
+    ----------
+    out_dir : str
+        The sweep's folder.
+    rows : list of dict
+        The rows.
+    vary_fields : list of str
+        The spec's varied fields (its ``vary`` keys), in order.
+
+    Returns
+    -------
+    str or None
+        The path, or None without pyarrow.
+    """
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -119,7 +162,18 @@ def write_parquet(out_dir: str, rows: list, vary_fields):
 
 def rank_correlation(x, y) -> float:
     """Spearman's rank correlation of two samples (ties by order): nan if
-    either is constant or has fewer than 3 values."""
+    either is constant or has fewer than 3 values.
+
+    Parameters
+    ----------
+    x, y : array_like
+        Paired values.
+
+    Returns
+    -------
+    float
+        Spearman's rank correlation (nan if either is constant).
+    """
     x, y = np.asarray(x, float), np.asarray(y, float)
     if len(x) < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
         return math.nan
@@ -150,7 +204,19 @@ def sensitivity(rows: list, metric: str, fields, grid_fields=()) -> dict:
     combination of the grid fields' entries and the figures averaged,
     weighted by the group's size (``within_grid``): a grid's large effect
     would otherwise read as a correlation of every field that happened to
-    differ between its groups."""
+    differ between its groups.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Finished rows.
+    metric : str
+        The column scored.
+    fields : list of str
+        The varied fields.
+    grid_fields : sequence of str
+        Those that are grids (compared within each grid combination).
+    """
     ok = sorted((r for r in rows if r["status"] == "ok" and r.get(metric) is not None),
                 key=lambda r: r["index"])
     grid_fields = list(grid_fields)
@@ -181,7 +247,22 @@ def sensitivity(rows: list, metric: str, fields, grid_fields=()) -> dict:
 
 
 def wilson(successes: int, n: int, z: float = 1.959964) -> tuple:
-    """The Wilson score interval of a proportion (95 % by default)."""
+    """The Wilson score interval of a proportion (95 % by default).
+
+    Parameters
+    ----------
+    successes : int
+        Passes.
+    n : int
+        Trials.
+    z : float
+        The normal quantile (1.96: 95 %).
+
+    Returns
+    -------
+    (float, float)
+        Wilson's score interval.
+    """
     if n == 0:
         return (math.nan, math.nan)
     p = successes / n
@@ -195,7 +276,25 @@ def summarize(rows: list, spec_plain: dict, samples: int, metric: str,
               threshold: float, versions: dict, sensitivities: dict | None = None) -> dict:
     """Counts by status; percentiles 50 / 95 / 99 of each error over the
     ``ok`` rows; the yield (``metric <= threshold`` over every finished row: a
-    failed sample is not a pass) with its 95 % Wilson interval."""
+    failed sample is not a pass) with its 95 % Wilson interval.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Finished rows.
+    spec_plain : dict
+        The spec as plain data.
+    samples : int
+        The spec's sample count.
+    metric : str
+        The yield's column.
+    threshold : float
+        The yield's threshold, mdeg.
+    versions : dict
+        Package versions.
+    sensitivities : dict, optional
+        From :func:`sensitivity`.
+    """
     counts = {s: sum(1 for r in rows if r["status"] == s) for s in STATUSES}
     ok = [r for r in rows if r["status"] == "ok"]
     pct = {}
@@ -221,6 +320,13 @@ class SweepResults(dict):
     ----------
     rows : list of dict
         One a finished sample, sorted by index (``results.csv``'s columns).
+
+    Parameters
+    ----------
+    summary : dict
+        What ``summary.json`` holds.
+    rows : list of dict
+        The finished rows.
     """
 
     def __init__(self, summary: dict, rows: list):
@@ -281,6 +387,19 @@ def sweep_figure(rows, metric: str, threshold: float, sensitivity: dict, axes=No
     Returns
     -------
     matplotlib.figure.Figure
+
+    Parameters
+    ----------
+    rows : list of dict
+        Finished rows.
+    metric : str
+        The column shown, mdeg.
+    threshold : float
+        The yield's threshold, mdeg.
+    sensitivity : dict
+        From :func:`sensitivity`.
+    axes : sequence of three Axes, optional
+        Where to draw.
     """
     ok = [r for r in rows if r["status"] == "ok" and r.get(metric) is not None]
     y = np.array([r[metric] for r in ok], float)

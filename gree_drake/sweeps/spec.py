@@ -57,7 +57,27 @@ METRICS = ("peak_error_mdeg", "rms_error_mdeg", "readout_error_peak_mdeg",
 @dataclass
 class SweepSpec:
     """A checked sweep (see the module docstring); ``overrides`` the scenario
-    keys on top of ``scenario``, ``vary`` ``{dotted field: {kind: args}}``."""
+    keys on top of ``scenario``, ``vary`` ``{dotted field: {kind: args}}``.
+
+    Attributes
+    ----------
+    scenario : str
+        The base scenario's name.
+    samples : int
+        How many.
+    seed : int
+        The sweep's seed (each sample's draw depends on it and its index alone).
+    vary : dict
+        ``{dotted field: {distribution or grid: args}}``.
+    overrides : dict
+        Scenario keys on top of ``scenario``.
+    threshold_mdeg : float
+        The yield's threshold, mdeg.
+    metric : str
+        The summary column the yield scores.
+    design : {'nominal', 'drawn'}
+        The controller designed on the nominal parts or on each sample's own.
+    """
 
     scenario: str = "paper"
     samples: int = 1
@@ -185,7 +205,13 @@ def _leaves(data, prefix=""):
 
 # ------------------------------------------------------------------ checks
 def load_spec(path: str) -> SweepSpec:
-    """The spec in the YAML file ``path``, checked."""
+    """The spec in the YAML file ``path``, checked.
+
+    Parameters
+    ----------
+    path : str
+        A spec YAML file.
+    """
     try:
         with open(path, encoding="utf-8") as f:
             text = f.read()
@@ -196,7 +222,18 @@ def load_spec(path: str) -> SweepSpec:
 
 def spec_from_mapping(data: dict) -> SweepSpec:
     """A :class:`SweepSpec` from plain data, every rule checked before
-    anything runs: ``ValueError("<field>: ...")`` otherwise."""
+    anything runs: ``ValueError("<field>: ...")`` otherwise.
+
+    Parameters
+    ----------
+    data : dict
+        A spec as plain data (a parsed YAML).
+
+    Returns
+    -------
+    SweepSpec
+        Checked.
+    """
     if not isinstance(data, dict):
         raise ValueError("spec: must be a mapping")
     name = data.get("scenario", "paper")
