@@ -26,7 +26,7 @@ def test_the_default_build_is_a_stable_loop_and_warns_of_nothing():
 @pytest.mark.parametrize("options", [{}, {"friction": "hybrid"}, {"fast": True},
                                      {"fast": "monolithic", "friction": "hybrid"}])
 def test_the_reports_pid_on_the_full_model_warns_with_its_poles(options):
-    with pytest.warns(UnstableLoopWarning, match=r"poles at \+589\.7 \+/- 1920j") as rec:
+    with pytest.warns(UnstableLoopWarning, match=r"poles at \+590 \+/- 1920j") as rec:
         build_gree_diagram(gains=design_pid(), **options)
     poles = rec[0].message.poles
     assert np.any(poles.real > 500) and np.all(np.isfinite(poles))

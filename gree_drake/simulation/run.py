@@ -32,9 +32,10 @@ from ..controllers.lqg import SampledLqg
 from ..analysis.linear import closed_loop_poles
 from ..analysis.sampled import foh
 from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram,
-                             compiled_controller, connect_elevation, is_sampled, plant_without_sensor)
-from ..diagram.compile import (PythonFallbackWarning, discrete_monolithic,
-                               elevation_source, is_linear, linear_model, loop_core)
+                             compiled_controller, connect_elevation, is_sampled,
+                             plant_without_sensor)
+from ..diagram.compile import (PythonFallbackWarning, elevation_source, is_linear,
+                               linear_model, loop_core)
 from ..params import GreeParams, resolve_params, to_dict
 from ..units import RAD_TO_MDEG
 from .settings import FIXED_STEP_SCHEMES, LOGGED, SimulationDivergedError, SimulationResult, SimulationSettings
