@@ -23,7 +23,7 @@ from .cli import run_command, writable_dir
 
 BEGIN = "<!-- design-summary:begin (python -m gree_drake.design_report) -->"
 END = "<!-- design-summary:end -->"
-LQG_BEGIN = "<!-- lqg-design:begin (python -m gree_drake.design_report) -->"
+LQG_BEGIN = "<!-- lqg-design:begin (python -m gree_drake.design_report --full) -->"
 LQG_END = "<!-- lqg-design:end -->"
 
 #: Draws of the robustness study in the README (``analysis.sampled.robustness``).
