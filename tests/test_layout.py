@@ -161,3 +161,13 @@ def test_no_long_functions():
                 if n > MAX_FUNCTION_LINES:
                     long.append(f"{m}.{node.name}: {n} lines")
     assert not long, long
+
+
+def test_the_lazy_namespaces_resolve_every_public_name_and_refuse_others():
+    import importlib
+    for name in ("gree_drake", "gree_drake.simulation"):
+        mod = importlib.import_module(name)
+        for public in mod.__all__:
+            assert getattr(mod, public) is not None, (name, public)
+        assert not hasattr(mod, "no_such_name")
+        assert set(mod.__all__) <= set(dir(mod))
