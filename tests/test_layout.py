@@ -171,3 +171,71 @@ def test_the_lazy_namespaces_resolve_every_public_name_and_refuse_others():
             assert getattr(mod, public) is not None, (name, public)
         assert not hasattr(mod, "no_such_name")
         assert set(mod.__all__) <= set(dir(mod))
+
+
+def _defined_classes(folder: str) -> dict:
+    """``{class name: module}`` of every class (and TemplateSystem) defined in
+    the modules of ``folder``, with the names they are bound to (``Motor`` for
+    ``Motor_[None]``)."""
+    out = {}
+    for m, path in MODULES.items():
+        if m.split(".")[1:2] != [folder]:
+            continue
+        tree = ast.parse(open(path, encoding="utf-8").read())
+        for node in tree.body:
+            if isinstance(node, ast.ClassDef):
+                out[node.name] = m
+            elif isinstance(node, ast.FunctionDef) and any(
+                    "TemplateSystem" in ast.unparse(d) for d in node.decorator_list):
+                out[node.name] = m
+            elif isinstance(node, ast.Assign) and isinstance(node.value, ast.Subscript):
+                for t in node.targets:
+                    if isinstance(t, ast.Name):
+                        out[t.id] = m
+    return out
+
+
+CONTROLLER_AND_BLOCK_TYPES = {**_defined_classes("controllers"), **_defined_classes("blocks")}
+
+
+def _isinstance_of_others(module: str, path: str):
+    """``isinstance`` calls in ``module`` on a controller or block type that
+    another module defines: ``[(type name, line)]``."""
+    found = []
+    for node in ast.walk(ast.parse(open(path, encoding="utf-8").read())):
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                and node.func.id == "isinstance" and len(node.args) == 2):
+            types = node.args[1].elts if isinstance(node.args[1], ast.Tuple) else [node.args[1]]
+            for t in types:
+                name = t.id if isinstance(t, ast.Name) else getattr(t, "attr", None)
+                home = CONTROLLER_AND_BLOCK_TYPES.get(name)
+                if home is not None and home != module:
+                    found.append((name, node.lineno))
+    return found
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_isinstance_on_a_controller_or_block_type_outside_its_module(module):
+    """A controller is asked (``realize``, ``describe``, ``kind``), a block
+    offers hooks (``input_limit``): no ladder of types elsewhere."""
+    assert not _isinstance_of_others(module, MODULES[module])
+
+
+def test_the_isinstance_rule_can_fail():
+    src = "from gree_drake.controllers.pid import Pid\nx = isinstance(y, Pid)\n"
+    import tempfile
+    with tempfile.NamedTemporaryFile("w", suffix=".py", delete=False) as f:
+        f.write(src)
+    assert _isinstance_of_others("gree_drake.simulation.run", f.name) == [("Pid", 2)]
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_private_name_is_imported_from_another_module(module):
+    """A name with a leading underscore is its module's own."""
+    tree = ast.parse(open(MODULES[module], encoding="utf-8").read())
+    private = [(a.name, node.lineno) for node in ast.walk(tree)
+               if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "")
+                                                        .startswith("gree_drake"))
+               for a in node.names if a.name.startswith("_") and a.name != "__future__"
+               and node.module != "__future__"]
+    assert not private, private

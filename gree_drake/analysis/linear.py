@@ -258,9 +258,20 @@ class FrequencyResponse:
         return (f"<b>FrequencyResponse</b> {html.escape(self.label)}<table>{body}</table>")
 
 
-def _operating_context(diagram, context=None, elevation: float = 0.0):
-    """Default: zero state, inputs zero, the ``elevation`` input at
-    ``[elevation, 0, 0]`` (rad): the GREE at rest at that elevation."""
+def operating_context(diagram, context=None, elevation: float = 0.0):
+    """The operating point of a linearization: ``context`` when given, else
+    the GREE at rest at ``elevation``: zero state, every input zero but the
+    ``elevation`` input's first element.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The diagram.
+    context : Context, optional
+        Returned as it is when given.
+    elevation : float
+        rad.
+    """
     if context is None:
         context = diagram.CreateDefaultContext()
         for i in range(diagram.num_input_ports()):
@@ -273,7 +284,19 @@ def _operating_context(diagram, context=None, elevation: float = 0.0):
     return context
 
 
-def _linearize(diagram, context, **kw):
+def drake_linearize(diagram, context, **kw):
+    """Drake's ``Linearize``, a point that is not an equilibrium reported as
+    a ``ValueError`` saying what to do.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The diagram.
+    context : Context
+        The operating point.
+    **kw
+        Passed to ``Linearize`` (the ports, the equilibrium tolerance).
+    """
     try:
         return Linearize(diagram, context, **kw)
     except RuntimeError as e:
@@ -326,7 +349,7 @@ def linearize(diagram, input_port: str = "elevation",
                 range(diagram.num_output_ports())]
             raise ValueError(f"{kind}_port: {names!r} is not a port of "
                              f"{diagram.get_name()!r} (ports: {', '.join(ports)})")
-    context = _operating_context(diagram, context, elevation)
+    context = operating_context(diagram, context, elevation)
     if not context.has_only_continuous_state():
         raise ValueError(
             f"diagram {diagram.get_name()!r}: has discrete or abstract state "
@@ -347,7 +370,7 @@ def linearize(diagram, input_port: str = "elevation",
 def _linearize_pair(diagram, context, u_index, y_port, tolerance):
     """``(A, B, C, D)`` of Drake's ``Linearize`` from input ``u_index`` to ``y_port``."""
     if _depends(diagram, context, u_index, y_port):
-        lin = _linearize(diagram, context, input_port_index=u_index,
+        lin = drake_linearize(diagram, context, input_port_index=u_index,
                          output_port_index=y_port.get_index(),
                          equilibrium_check_tolerance=tolerance)
         C, D = np.array(lin.C()), np.array(lin.D())
@@ -355,7 +378,7 @@ def _linearize_pair(diagram, context, u_index, y_port, tolerance):
         # Drake's Linearize crashes the process (drake 1.51.1) on an output
         # that depends on neither the state nor the input chosen (a Python
         # block's AutoDiff output then has no derivatives): C = 0, D = 0.
-        lin = _linearize(diagram, context, input_port_index=u_index,
+        lin = drake_linearize(diagram, context, input_port_index=u_index,
                          output_port_index=OutputPortSelection.kNoOutput,
                          equilibrium_check_tolerance=tolerance)
         C = np.zeros((y_port.size(), lin.A().shape[0]))
@@ -435,12 +458,12 @@ def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarr
     ndarray
         Closed-loop poles, rad/s, sorted.
     """
-    context = _operating_context(diagram, context, elevation)
+    context = operating_context(diagram, context, elevation)
     if not context.has_only_continuous_state():
         raise ValueError(
             f"diagram {diagram.get_name()!r}: has discrete or abstract state; "
             "Drake's Linearize would abort the process")
-    lin = _linearize(diagram, context,
+    lin = drake_linearize(diagram, context,
                     input_port_index=InputPortSelection.kNoInput,
                     output_port_index=OutputPortSelection.kNoOutput)
     return LinearModel(A=np.array(lin.A()), B=np.zeros((lin.A().shape[0], 0)),

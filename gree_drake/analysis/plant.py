@@ -24,7 +24,7 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from ..diagram.build import ModelOptions, build_gree_diagram, stacked_elevation
 from ..params import GreeParams, resolve_params
-from .linear import LinearModel, _linearize, _operating_context
+from .linear import LinearModel, drake_linearize, operating_context
 
 #: The measured and performance outputs of :func:`plant_model`, in order.
 PLANT_OUTPUTS = ("accelerometer_voltage", "encoder_angle", "elevation_error")
@@ -177,7 +177,7 @@ def _linearize_all(d):
     w.set_name(d.get_name())
     ctx = w.CreateDefaultContext()
     w.get_input_port(0).FixValue(ctx, np.zeros(sum(sizes)))
-    lin = _linearize(w, ctx, input_port_index=w.get_input_port(0).get_index(),
+    lin = drake_linearize(w, ctx, input_port_index=w.get_input_port(0).get_index(),
                      output_port_index=w.get_output_port(0).get_index(),
                      equilibrium_check_tolerance=1e-6)
     return LinearModel(np.array(lin.A()), np.array(lin.B()), np.array(lin.C()),
@@ -187,7 +187,7 @@ def _linearize_all(d):
 def _plant_states(d):
     """Indices and names of the continuous states of every subsystem of the
     open-loop diagram but its ``controller``."""
-    ctx = _operating_context(d)
+    ctx = operating_context(d)
     x = ctx.get_mutable_continuous_state_vector()
     owner = np.empty(x.size(), dtype=object)
     for system in d.GetSystems():

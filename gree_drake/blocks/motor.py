@@ -1,6 +1,8 @@
 """The brushless DC torque motor of Fig. 7 (Eq. 6)."""
 from __future__ import annotations
 
+import math
+
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -84,6 +86,17 @@ def Motor_(T):
         def voltage_limit(self) -> float:
             """The drive-voltage limit V (V; ``inf``: none)."""
             return self._vmax
+
+        def input_limit(self):
+            """The compiler's hook for a block whose input is clipped:
+            ``(port, limit, the same block without the clip)``, or None when
+            the drive has no limit. The clip is the only nonlinearity, so the
+            rest compiles to a ``LinearSystem`` behind a ``Saturation``."""
+            if not math.isfinite(self._vmax):
+                return None
+            p = self.params
+            p.motor.voltage_limit = math.inf
+            return "voltage_command", self._vmax, Impl(p, dynamics=self._dynamics)
 
         def _voltage(self, context):
             return saturate(self._v_in.Eval(context)[0], self._vmax)

@@ -1,14 +1,26 @@
-"""The one controller factory: a design or a controller System from what a user names."""
+"""The one controller factory: a design or a controller System from what a user names.
+
+Each controller is one concept with one face: a design object (``PidGains``,
+``LeadPidDesign``, ``SampledLqg``) that can ``realize()`` its Drake system and
+``describe()`` itself, and has a ``kind``; the realized systems describe
+themselves too. Adding a controller is its module plus one line of
+:data:`DESIGNS` (or, for a design that needs the linearized plant, of the
+scenario's designer, as the sampled LQG's).
+"""
 from __future__ import annotations
 
 from ..params import GreeParams
 from ..validation import check_option
-from .lead_pid import LeadPid, LeadPidDesign, design_lead_pid
-from .lqg import SampledLqg, sampled_lqg_system
-from .pid import Pid, PidGains, design_pid
+from .lead_pid import design_lead_pid
+from .pid import PidGains, design_pid
 
-#: The controller kinds a scenario or a study names.
-CONTROLLER_KINDS = ("pid", "lead_pid", "lqg")
+#: The controllers designed from the parameters alone: kind -> ``design(params, f_hz)``.
+DESIGNS = {"pid": design_pid, "lead_pid": design_lead_pid}
+
+#: The controller kinds a scenario or a study names: :data:`DESIGNS`, and the
+#: sampled LQG, designed on the linearized plant
+#: (:func:`gree_drake.analysis.sampled.design_lqg`, a layer above this one).
+CONTROLLER_KINDS = (*DESIGNS, "lqg")
 
 DEFAULT_F_HZ = (0.01, 500.0, 500.0)
 """Eq. 12's closed-loop break frequencies of the report's design, Hz."""
@@ -33,12 +45,10 @@ def controller_design(kind: str = "pid", params: GreeParams | None = None,
     PidGains or LeadPidDesign
     """
     check_option("controller.kind", kind, CONTROLLER_KINDS)
-    if kind == "lqg":
-        raise ValueError("controller.kind: 'lqg' is designed on the linearized plant, "
+    if kind not in DESIGNS:
+        raise ValueError(f"controller.kind: {kind!r} is designed on the linearized plant, "
                          "gree_drake.analysis.sampled.design_lqg (layers above this one)")
-    if kind == "pid":
-        return design_pid(params, f_hz)
-    return design_lead_pid(params, f_hz)
+    return DESIGNS[kind](params, f_hz)
 
 
 def make_controller(params: GreeParams | None = None, controller=None):
@@ -63,32 +73,20 @@ def make_controller(params: GreeParams | None = None, controller=None):
         controller = "pid"
     if isinstance(controller, str):
         controller = controller_design(controller, params)
-    if isinstance(controller, LeadPidDesign):
-        return LeadPid(controller)
-    if isinstance(controller, SampledLqg):
-        return sampled_lqg_system(controller)
-    if isinstance(controller, (PidGains, tuple, list)):
-        return Pid(PidGains(*controller))
-    return controller
+    elif isinstance(controller, (tuple, list)) and not hasattr(controller, "realize"):
+        controller = PidGains(*controller)
+    return controller.realize() if hasattr(controller, "realize") else controller
 
 
 def describe(controller) -> str:
-    """One line naming a controller (a System, or a :class:`SampledLqg` design)
-    and its gains.
+    """One line naming a controller and its gains: its own ``describe()``
+    (every design and realized controller of this package has one), else
+    its type's name (a user's System).
 
     Parameters
     ----------
-    controller : System or SampledLqg
+    controller : System or design
         A controller or its design.
     """
-    if isinstance(controller, Pid):
-        return "PID " + ", ".join(f"{k}={v:.6g}"
-                                  for k, v in controller.gains._asdict().items())
-    if isinstance(controller, LeadPid):
-        g = controller.design.gains
-        leads = "; ".join(f"({z:.6g}, {p:.6g})" for z, p in controller.design.leads)
-        return (f"lead PID b1={g.b1:.6g}, b0={g.b0:.6g}, b_minus1={g.b_minus1:.6g}, "
-                f"lead (zero, pole) rad/s {leads}")
-    if isinstance(controller, SampledLqg):
-        return controller.description
-    return type(controller).__name__
+    own = getattr(controller, "describe", None)
+    return own() if callable(own) else type(controller).__name__

@@ -34,6 +34,20 @@ class LeadPidDesign(NamedTuple):
     gains: PidGains
     leads: tuple
 
+    #: The controller's kind (:data:`gree_drake.controllers.factory.DESIGNS`).
+    kind = "lead_pid"
+
+    def realize(self):
+        """This design as a Drake System (:class:`LeadPid`)."""
+        return LeadPid(self)
+
+    def describe(self) -> str:
+        """One line naming the controller, its gains and its leads."""
+        g = self.gains
+        leads = "; ".join(f"({z:.6g}, {p:.6g})" for z, p in self.leads)
+        return (f"lead PID b1={g.b1:.6g}, b0={g.b0:.6g}, b_minus1={g.b_minus1:.6g}, "
+                f"lead (zero, pole) rad/s {leads}")
+
     def transfer(self, f_hz) -> np.ndarray:
         """``H(s) prod (1 + s/z)/(1 + s/p)`` at ``f_hz`` (the controller
         without its feedback sign), V/V."""
@@ -138,6 +152,13 @@ def LeadPid_(T):
         @property
         def design(self) -> LeadPidDesign:
             return self._design
+
+        #: The controller's kind, as its design's.
+        kind = "lead_pid"
+
+        def describe(self) -> str:
+            """One line naming the controller, its gains and its leads."""
+            return self._design.describe()
 
         @property
         def state_view(self):

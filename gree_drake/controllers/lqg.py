@@ -128,9 +128,42 @@ class SampledLqg:
         if len(self.state_names) != m:
             raise ValueError(f"state_names: {len(self.state_names)} names for {m} states")
 
+    #: The controller's kind (:data:`gree_drake.controllers.factory.CONTROLLER_KINDS`).
+    kind = "lqg"
+
     @property
     def sample_hz(self) -> float:
+        """The controller's rate, Hz."""
         return 1.0 / self.period
+
+    def realize(self, anti_windup: bool = True, observer_form=None):
+        """This design as a Drake Diagram (:func:`sampled_lqg_system`).
+
+        Parameters
+        ----------
+        anti_windup : bool
+            Hold the estimator's drive at the voltage limit.
+        observer_form : callable, optional
+            Turns the friction observer into another realization (the compiled one).
+        """
+        return sampled_lqg_system(self, anti_windup=anti_windup, observer_form=observer_form)
+
+    def realize_compiled(self, compile_part):
+        """This design realized for speed: its friction observer compiled by
+        ``compile_part`` (:func:`gree_drake.diagram.compile.discrete_monolithic`);
+        its estimator is a dense ``LinearSystem`` already, and one expression
+        for the whole update would cost more per sample.
+
+        Parameters
+        ----------
+        compile_part : callable
+            Turns a discrete Python block into its compiled form.
+        """
+        return self.realize(observer_form=compile_part)
+
+    def describe(self) -> str:
+        """One line naming the controller (:attr:`description`)."""
+        return self.description
 
     def torque_update(self) -> np.ndarray:
         """``fT``: the filtered estimate is ``f = (I - M C) q + M y + fT T``;

@@ -22,6 +22,17 @@ class PidGains(NamedTuple):
     b0: float
     b_minus1: float
 
+    #: The controller's kind (:data:`gree_drake.controllers.factory.DESIGNS`).
+    kind = "pid"
+
+    def realize(self):
+        """This design as a Drake System (:class:`Pid`)."""
+        return Pid(self)
+
+    def describe(self) -> str:
+        """One line naming the controller and its gains."""
+        return "PID " + ", ".join(f"{k}={v:.6g}" for k, v in self._asdict().items())
+
 
 def design_pid(params: GreeParams | None = None,
                f_hz: Sequence[float] = (0.01, 500.0, 500.0)) -> PidGains:
@@ -137,6 +148,13 @@ def Pid_(T):
         @property
         def gains(self) -> PidGains:
             return self._gains
+
+        #: The controller's kind, as its design's.
+        kind = "pid"
+
+        def describe(self) -> str:
+            """One line naming the controller and its gains."""
+            return self._gains.describe()
 
         def _calc_command(self, context, output):
             b1, b0, bm1 = self._gains

@@ -75,8 +75,6 @@ from ..blocks.mount import MountKinematics
 from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
 from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
-from ..controllers.lqg import SampledLqg, sampled_lqg_system
-from ..controllers.pid import Pid
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_option, check_value
 from .compile import PythonFallbackWarning, compiled, discrete_monolithic, monolithic
@@ -296,7 +294,8 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
         twin = diagram if not (fast or hybrid) else _plain_twin(p, spec, ctrl, opts, wiring)
         hint = ("the report's PID destabilizes the full model; the default "
                 "controller (the lead PID) does not" if opts.fidelity == "full"
-                and opts.compensation == "none" and isinstance(ctrl, Pid) else "")
+                and opts.compensation == "none" and getattr(ctrl, "kind", "") == "pid"
+                else "")
         _warn_if_unstable(twin, name, "with the bearing stuck (its linear spring)"
                           if hybrid else "", hint)
     return diagram
@@ -392,9 +391,8 @@ def compiled_controller(ctrl, design=None):
     design : SampledLqg, optional
         Its design, when it is a sampled LQG.
     """
-    if isinstance(design, SampledLqg):
-        return sampled_lqg_system(design, observer_form=discrete_monolithic)
-    return discrete_monolithic(ctrl)
+    own = getattr(design, "realize_compiled", None)
+    return own(discrete_monolithic) if own else discrete_monolithic(ctrl)
 
 
 def is_sampled(controller) -> bool:

@@ -33,7 +33,6 @@ NaN (``tests/test_options.py``), where the Python block's AutoDiff
 """
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
@@ -45,7 +44,6 @@ from pydrake.systems.primitives import (AffineSystem, Demultiplexer, LinearSyste
                                         MatrixGain, Multiplexer, PassThrough, Saturation,
                                         SymbolicVectorSystem, ZeroOrderHold)
 
-from ..blocks.motor import Motor
 from ..blocks.sources import ElevationSource
 from ..ports import eval_outputs, fix_inputs, input_ports, input_size, output_ports
 
@@ -185,8 +183,10 @@ def compiled(system, name: str | None = None, strict: bool = False):
     if not isinstance(system, LeafSystem):
         return system
     name = name or system.get_name()
-    if isinstance(system, Motor) and math.isfinite(system.voltage_limit):
-        out, reason = _limited_motor(system, name, strict), None
+    hook = getattr(system, "input_limit", None)
+    limit = hook() if callable(hook) else None
+    if limit is not None:
+        out, reason = _limited(limit, name, strict), None
     else:
         out, reason = _compile_leaf(system, name)
     if out is system and reason is not None:
@@ -363,19 +363,18 @@ def agrees(system, other, trials: int = 3, seed: int = 1, rtol: float = 1e-9) ->
     return True
 
 
-def _limited_motor(motor, name, strict):
-    """The motor's linear part compiled, behind a ``Saturation`` at its limit."""
-    p = motor.params
-    V = p.motor.voltage_limit
-    p.motor.voltage_limit = math.inf
-    lin = compiled(Motor(p, dynamics=motor.dynamics), strict=strict)
+def _limited(limit, name, strict):
+    """A block's unclipped part compiled, behind a ``Saturation`` at its input
+    limit (``limit``: its ``input_limit()``, ``(port, V, unclipped block)``)."""
+    port, V, unclipped = limit
+    lin = compiled(unclipped, strict=strict)
     b = DiagramBuilder()
-    sat = b.AddNamedSystem("voltage_limit", Saturation([-V], [V]))
-    core = b.AddNamedSystem("motor_linear", lin)
-    b.ExportInput(sat.get_input_port(), "voltage_command")
-    b.Connect(sat.get_output_port(), core.GetInputPort("voltage_command"))
+    sat = b.AddNamedSystem(f"{port}_limit", Saturation([-V], [V]))
+    core = b.AddNamedSystem(f"{name}_linear", lin)
+    b.ExportInput(sat.get_input_port(), port)
+    b.Connect(sat.get_output_port(), core.GetInputPort(port))
     for p_ in _ports(core, "in"):
-        if p_.get_name() != "voltage_command":
+        if p_.get_name() != port:
             b.ExportInput(p_, p_.get_name())
     for p_ in _ports(core, "out"):
         b.ExportOutput(p_, p_.get_name())

@@ -28,7 +28,6 @@ from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, Lin
 from ..blocks.friction import count_reversals
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.factory import describe, make_controller
-from ..controllers.lqg import SampledLqg
 from ..analysis.linear import closed_loop_poles
 from ..analysis.sampled import foh
 from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram,
@@ -92,7 +91,7 @@ def simulate(params: GreeParams | None = None, controller=None,
     if opts.friction == "linear":
         p.friction.spring_rest_angle = elev.eps0
     ctrl = make_controller(p, controller)
-    label = describe(controller if isinstance(controller, SampledLqg) else ctrl)
+    label = describe(controller if hasattr(controller, "describe") else ctrl)
     check_fixed_step(p, opts, elev, st, ctrl, controller)
     run = _assembly(p, opts, elev, st, ctrl, vibration, controller)
     sim = _simulator(run.diagram, st)
