@@ -2,12 +2,9 @@
 ``DiscreteTimeApproximation``) and a first-order hold."""
 from __future__ import annotations
 
-
 import numpy as np
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
-
-
 
 
 def zoh(A, B, h: float):

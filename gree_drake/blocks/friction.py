@@ -488,7 +488,6 @@ def BearingFriction_(T):
 BearingFriction = BearingFriction_[None]
 
 
-
 def hysteresis_loop(params=None, amplitude: float = 4e-3, friction: str = "hybrid",
                     f_hz: float = 1.0, cycles: float = 2.0, samples_per_cycle: int = 400,
                     accuracy: float = 1e-10):

@@ -58,131 +58,31 @@ options are documented).
 """
 from __future__ import annotations
 
-import dataclasses
-import math
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
-from pydrake.systems.primitives import Linearize
-from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer, PassThrough
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
 
 from ..blocks.accelerometer import Accelerometer
-from ..blocks.friction import FRICTION_MODELS, BearingFriction
+from ..blocks.friction import BearingFriction
 from ..blocks.motor import Motor
 from ..blocks.mount import MountKinematics
-from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS, Rotor
+from ..blocks.rotor import Rotor
 from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
 from ..params import GreeParams, resolve_params
-from ..validation import POSITIVE, check_option, check_value
-from .compile import PythonFallbackWarning, compiled, discrete_monolithic, monolithic
-
-FIDELITIES = ("reduced", "full")
-BACK_EMF_MODELS = ("relative", "absolute")
-COMPENSATIONS = ("none", "lever_arm")
+from .compile import PythonFallbackWarning, compiled, monolithic
+from .options import (BACK_EMF_MODELS, COMPENSATIONS, FIDELITIES,  # noqa: F401
+                      OPTION_VALUES, ModelOptions)
+# re-exported: each defined in its own module, imported from here as well
+from .elevation import ELEVATION_PORTS, connect_elevation, stacked_elevation  # noqa: F401
+from .stability import UnstableLoopWarning, loop_poles, warn_if_unstable  # noqa: F401
+from .sampled import (NO_CONTROLLER, close_sampled_loop, compiled_controller,  # noqa: F401
+                      is_sampled)
 
 #: How ``build_gree_diagram(fast=...)`` runs the blocks.
 FAST_MODES = (False, True, "monolithic")
-
-#: Every model option with a fixed set of values, and those values.
-OPTION_VALUES = {"fidelity": FIDELITIES, "sensor": SENSOR_MODELS,
-                 "back_emf": BACK_EMF_MODELS, "friction": FRICTION_MODELS,
-                 "rotor": ROTOR_MODELS, "compensation": COMPENSATIONS}
-
-
-@dataclass
-class ModelOptions:
-    """How the GREE is modelled: the diagram's model options, documented here only.
-
-    ``fidelity``
-        ``"full"`` (default): Fig. 7, the motor's L/R pole and back EMF, the
-        accelerometer's double pole at its break frequency. ``"reduced"``:
-        Fig. 10, the motor as the static gain ``k_tau/R`` with its back EMF as
-        damping, the accelerometer as the static gain SF.
-    ``sensor``
-        ``"ideal"`` (default): the report's gravity-only tilt ``sin(theta1)``.
-        ``"physical"``: the specific force at the accelerometer's place,
-        ``L = l1 + k1`` off the rotor axis
-        (:func:`gree_drake.blocks.rotor.sensed_tilt`): it also senses base
-        acceleration and ``L theta1''/g``, so the loop is blind at
-        ``sqrt(g/L)``. Needs ``fidelity="full"`` (with a static motor and
-        sensor the ``theta1''`` term closes an algebraic loop).
-    ``back_emf``
-        ``"relative"`` (default): the stator sits on the GREE housing, so the
-        back EMF comes from the rotor's speed relative to it, ``theta1' -
-        eps'``. ``"absolute"``: the report's Eq. (6) and Fig. 7 (``k_v s
-        theta``), EMF from ``theta1'``; Eq. (11) holds exactly only with it.
-    ``friction``
-        The bearing (:mod:`gree_drake.blocks.friction`): ``"linear"``
-        (default, Eq. 9's spring), ``"dahl"`` (continuous, material factor
-        ``i``), ``"hybrid"`` (Eq. 8 with reversal memory and witness events;
-        not linearizable), ``"none"``.
-    ``rotor``
-        ``"one_body"`` (default): Eq. (4b), the pendulum locked. ``"two_body"``:
-        Eqs. (4a)-(4b) with the accelerometer's pendulum and its rebalance
-        servo; needs ``fidelity="full"`` and ``sensor="physical"``.
-    ``compensation``
-        ``"none"`` (default) or ``"lever_arm"``: subtract the rotor's
-        estimated angular acceleration from the sensed tilt
-        (:class:`gree_drake.controllers.compensator.LeverArmCompensator`);
-        needs ``sensor="physical"``. ``compensation_gain`` (kappa, > 0,
-        default 1) scales the estimate: kappa < 1 under-subtracts on purpose,
-        so that a model error cannot flip the sign of what remains.
-
-    Attributes
-    ----------
-    fidelity : {'full', 'reduced'}
-        Fig. 7 or Fig. 10 (above).
-    sensor : {'ideal', 'physical'}
-        What the accelerometer senses.
-    back_emf : {'relative', 'absolute'}
-        Where the back EMF comes from.
-    friction : {'linear', 'dahl', 'hybrid', 'none'}
-        The bearing.
-    rotor : {'one_body', 'two_body'}
-        The rotor's bodies.
-    compensation : {'none', 'lever_arm'}
-        Lever-arm compensation.
-    compensation_gain : float
-        kappa, > 0.
-    """
-
-    fidelity: str = "full"
-    sensor: str = "ideal"
-    back_emf: str = "relative"
-    friction: str = "linear"
-    rotor: str = "one_body"
-    compensation: str = "none"
-    compensation_gain: float = 1.0
-
-    def validate(self) -> None:
-        for name, allowed in OPTION_VALUES.items():
-            check_option(name, getattr(self, name), allowed)
-        check_value("compensation_gain", self.compensation_gain, POSITIVE)
-        if self.fidelity == "reduced" and self.sensor == "physical":
-            raise ValueError(
-                "sensor: 'physical' needs fidelity='full' (with the reduced "
-                "model's static motor and accelerometer, the sensed "
-                "L theta1''/g term closes an algebraic loop)")
-        if self.rotor == "two_body" and (self.fidelity != "full"
-                                         or self.sensor != "physical"):
-            raise ValueError(
-                "rotor: 'two_body' models the accelerometer's own pendulum and "
-                "servo, so it needs fidelity='full' and sensor='physical'")
-        if self.compensation != "none" and self.sensor != "physical":
-            raise ValueError(
-                "compensation: 'lever_arm' removes what the physical sensor "
-                "senses of the rotor's acceleration; it needs sensor='physical'")
-
-    def with_changes(self, **changes) -> "ModelOptions":
-        """A copy with ``changes``; an unknown name is refused."""
-        names = [f.name for f in dataclasses.fields(self)]
-        for k in changes:
-            if k not in names:
-                raise ValueError(f"{k}: not a model option (one of {', '.join(names)})")
-        return dataclasses.replace(self, **changes)
 
 
 def build_gree_diagram(params: GreeParams | None = None, gains=None,
@@ -268,13 +168,13 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     if is_sampled(ctrl):        # the continuous plant as built, the controller beside it
         if fast:                # in C++, checked against the realization
             ctrl = compiled_controller(ctrl, spec)
-        plant = build_gree_diagram(p, options=opts, controller=_NO_CONTROLLER,
+        plant = build_gree_diagram(p, options=opts, controller=NO_CONTROLLER,
                                    estimator_params=estimator_params,
                                    noise_input=noise_input, fast=fast, name=name + "_plant")
-        diagram = _close_sampled_loop(plant, ctrl, break_loop)
+        diagram = close_sampled_loop(plant, ctrl, break_loop)
         diagram.set_name(name)
         return diagram
-    if ctrl is _NO_CONTROLLER:
+    if ctrl is NO_CONTROLLER:
         ctrl, break_loop = None, True
     wiring = dict(opts=opts, controller=ctrl, estimator_params=estimator_params,
                   break_loop=break_loop, noise_input=noise_input)
@@ -296,7 +196,7 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
                 "controller (the lead PID) does not" if opts.fidelity == "full"
                 and opts.compensation == "none" and getattr(ctrl, "kind", "") == "pid"
                 else "")
-        _warn_if_unstable(twin, name, "with the bearing stuck (its linear spring)"
+        warn_if_unstable(twin, name, "with the bearing stuck (its linear spring)"
                           if hybrid else "", hint)
     return diagram
 
@@ -311,136 +211,6 @@ def _plain_twin(p, spec, ctrl, opts, wiring):
     twin_opts = opts.with_changes(friction="linear") if opts.friction == "hybrid" else opts
     return _build(p, **dict(wiring, opts=twin_opts, controller=again),
                   compile_blocks=False, memory="state")
-
-
-class UnstableLoopWarning(UserWarning):
-    """A GREE diagram was built whose closed loop is unstable at rest: its
-    linearization has poles in the right half plane (``poles``, rad/s).
-
-    Parameters
-    ----------
-    message : str
-        What was built, and its poles.
-    poles : array_like
-        Its closed-loop poles at rest, rad/s.
-    """
-
-    def __init__(self, message, poles=()):
-        super().__init__(message)
-        self.poles = np.asarray(poles)
-
-
-def loop_poles(diagram) -> np.ndarray | None:
-    """The closed-loop poles (rad/s) of a continuous GREE diagram at rest
-    (state and inputs zero), from Drake's ``Linearize``; ``None`` when it
-    has discrete or abstract state or a block without AutoDiff.
-
-    Parameters
-    ----------
-    diagram : Diagram
-        A GREE diagram.
-    """
-    ctx = diagram.CreateDefaultContext()
-    if not ctx.has_only_continuous_state() or ctx.num_continuous_states() == 0:
-        return None
-    for i in range(diagram.num_input_ports()):
-        diagram.get_input_port(i).FixValue(ctx, np.zeros(diagram.get_input_port(i).size()))
-    try:
-        lin = Linearize(diagram, ctx, InputPortSelection.kNoInput,
-                        OutputPortSelection.kNoOutput, equilibrium_check_tolerance=math.inf)
-    except RuntimeError:
-        return None
-    return np.linalg.eigvals(np.array(lin.A()))
-
-
-def _warn_if_unstable(diagram, name, regime="", hint=""):
-    poles = None if diagram is None else loop_poles(diagram)
-    if poles is None:
-        return
-    # a real part under 1e-6 of the pole's size is zero to rounding: marginal
-    # (the physical sensor's blind mode at sqrt(g/L)), not unstable
-    unstable = poles.real > 1e-6 * np.maximum(1.0, np.abs(poles))
-    if not np.any(unstable):
-        return
-    bad = sorted({complex(float(f"{q.real:.3g}"), round(abs(q.imag), 1)) for q in poles[unstable]},
-                 key=lambda q: -q.real)
-    text = ", ".join(f"{q.real:+.3g}" + (f" +/- {q.imag:.4g}j" if q.imag else "")
-                     for q in bad)
-    warnings.warn(UnstableLoopWarning(
-        f"{name}: this closed loop is unstable{' ' + regime if regime else ''}: "
-        f"poles at {text} rad/s" + (f" ({hint})" if hint else ""),
-        poles=poles), stacklevel=3)
-
-
-#: ``controller=NO_CONTROLLER``: the plant alone, its drive an input
-#: ``motor_voltage_command`` (for a sampled controller closed around it).
-NO_CONTROLLER = _NO_CONTROLLER = object()
-
-
-def compiled_controller(ctrl, design=None):
-    """A sampled controller in C++: a sampled LQG (``design`` a
-    :class:`~gree_drake.controllers.lqg.SampledLqg`) realized with its friction
-    observer compiled alone (its estimator is a dense ``LinearSystem``
-    already: one expression for the whole update would cost more per sample),
-    any other one compiled whole (:func:`~gree_drake.diagram.compile.discrete_monolithic`).
-
-    Parameters
-    ----------
-    ctrl : System
-        A sampled controller.
-    design : SampledLqg, optional
-        Its design, when it is a sampled LQG.
-    """
-    own = getattr(design, "realize_compiled", None)
-    return own(discrete_monolithic) if own else discrete_monolithic(ctrl)
-
-
-def is_sampled(controller) -> bool:
-    """Whether ``controller`` has discrete state (a sampled controller): its
-    loop is closed outside the continuous plant, which can then be compiled
-    whole while the controller keeps its own update events.
-
-    Parameters
-    ----------
-    controller : System or None
-        A controller.
-    """
-    return (controller is not None and controller is not _NO_CONTROLLER
-            and hasattr(controller, "num_discrete_state_groups")
-            and controller.num_discrete_state_groups() > 0)
-
-
-def _close_sampled_loop(plant, ctrl, break_loop):
-    """``plant`` (the GREE without controller) and the sampled ``ctrl`` it
-    feeds: the measurements the controller reads, its command to the drive
-    (or, ``break_loop``, both exported), every plant port exported as it is
-    and the controller's ``estimate`` as ``controller_estimate``."""
-    b = DiagramBuilder()
-    g = b.AddNamedSystem("plant", plant)
-    c = b.AddNamedSystem("controller", ctrl)
-    for k in range(c.num_input_ports()):
-        port = c.get_input_port(k)
-        if not g.HasOutputPort(port.get_name()):
-            raise ValueError(f"controller: reads {port.get_name()!r}, which the GREE "
-                             "does not measure")
-        b.Connect(g.GetOutputPort(port.get_name()), port)
-    if break_loop:
-        b.ExportOutput(c.GetOutputPort("voltage_command"), "controller_output")
-        b.ExportInput(g.GetInputPort("motor_voltage_command"), "motor_voltage_command")
-    else:
-        b.Connect(c.GetOutputPort("voltage_command"), g.GetInputPort("motor_voltage_command"))
-    for k in range(g.num_input_ports()):
-        if g.get_input_port(k).get_name() != "motor_voltage_command":
-            b.ExportInput(g.get_input_port(k), g.get_input_port(k).get_name())
-    for k in range(g.num_output_ports()):
-        port = g.get_output_port(k)
-        if not (port.get_name() == "readout" and c.HasOutputPort("readout")):
-            b.ExportOutput(port, port.get_name())
-    if c.HasOutputPort("readout"):              # what the GREE reports: the estimate
-        b.ExportOutput(c.GetOutputPort("readout"), "readout")
-    if c.HasOutputPort("estimate"):
-        b.ExportOutput(c.GetOutputPort("estimate"), "controller_estimate")
-    return b.Build()
 
 
 def plant_without_sensor(params: GreeParams | None = None,
@@ -588,68 +358,6 @@ def _wire_elevation(b, blk):
     b.Connect(ports["base_vibration"], blk["mount"].GetInputPort("vibration"))
     b.Connect(blk["mount"].GetOutputPort("base_acceleration"),
               blk["rotor"].GetInputPort("base_acceleration"))
-
-
-#: The elevation inputs of a GREE diagram, and their sizes: ``[eps, eps']``
-#: and ``eps''``; :func:`connect_elevation` feeds both from one stacked
-#: ``[eps, eps', eps'']`` signal.
-ELEVATION_PORTS = (("elevation", 2), ("elevation_acceleration", 1))
-
-
-def connect_elevation(builder, source, gree) -> None:
-    """Feed a GREE's ``elevation`` and ``elevation_acceleration`` inputs from
-    ``source``, an output port carrying ``[eps, eps', eps'']`` (rad, rad/s,
-    rad/s^2; ``TrajectorySource(traj, output_derivative_order=2)``'s layout).
-
-    Parameters
-    ----------
-    builder : DiagramBuilder
-        The builder holding both systems.
-    source : OutputPort
-        The stacked elevation signal (3 elements).
-    gree : System
-        A GREE diagram in ``builder``.
-    """
-    if source.size() != 3:
-        raise ValueError(f"source: must carry [eps, eps', eps''] (3 elements; "
-                         f"got {source.size()})")
-    split = builder.AddSystem(Demultiplexer([2, 1]))
-    split.set_name(f"{gree.get_name()}_elevation_split")
-    builder.Connect(source, split.get_input_port())
-    for k, (name, _) in enumerate(ELEVATION_PORTS):
-        builder.Connect(split.get_output_port(k), gree.GetInputPort(name))
-
-
-def stacked_elevation(diagram):
-    """``diagram`` with its two elevation inputs as one, ``elevation``
-    ``[eps, eps', eps'']``: the same state (in its order), the same other
-    ports. For a linearization from the elevation signal itself, whose
-    transfer function is then ``G0 + s G1 + s^2 G2``; a diagram without an
-    ``elevation_acceleration`` input is returned as it is.
-
-    Parameters
-    ----------
-    diagram : Diagram
-        A GREE diagram.
-    """
-    if not diagram.HasInputPort("elevation_acceleration"):
-        return diagram
-    b = DiagramBuilder()
-    inner = b.AddNamedSystem("gree", diagram)
-    split = b.AddNamedSystem("elevation_split", Demultiplexer([2, 1]))
-    for k, (name, _) in enumerate(ELEVATION_PORTS):
-        b.Connect(split.get_output_port(k), inner.GetInputPort(name))
-    for i in range(diagram.num_input_ports()):
-        port = inner.get_input_port(i)
-        if port.get_name() == "elevation":
-            b.ExportInput(split.get_input_port(), "elevation")
-        elif port.get_name() != "elevation_acceleration":
-            b.ExportInput(port, port.get_name())
-    for i in range(diagram.num_output_ports()):
-        b.ExportOutput(inner.get_output_port(i), inner.get_output_port(i).get_name())
-    w = b.Build()
-    w.set_name(diagram.get_name())
-    return w
 
 
 def _wire_drive(b, blk, opts, break_loop):

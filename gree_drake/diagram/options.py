@@ -1,0 +1,114 @@
+"""How the GREE is modelled: :class:`ModelOptions`, the one place its options are documented,
+and the values each takes."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+
+from ..blocks.friction import FRICTION_MODELS
+from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS
+from ..validation import POSITIVE, check_option, check_value
+
+
+FIDELITIES = ("reduced", "full")
+BACK_EMF_MODELS = ("relative", "absolute")
+COMPENSATIONS = ("none", "lever_arm")
+
+#: Every model option with a fixed set of values, and those values.
+OPTION_VALUES = {"fidelity": FIDELITIES, "sensor": SENSOR_MODELS,
+                 "back_emf": BACK_EMF_MODELS, "friction": FRICTION_MODELS,
+                 "rotor": ROTOR_MODELS, "compensation": COMPENSATIONS}
+
+
+@dataclass
+class ModelOptions:
+    """How the GREE is modelled: the diagram's model options, documented here only.
+
+    ``fidelity``
+        ``"full"`` (default): Fig. 7, the motor's L/R pole and back EMF, the
+        accelerometer's double pole at its break frequency. ``"reduced"``:
+        Fig. 10, the motor as the static gain ``k_tau/R`` with its back EMF as
+        damping, the accelerometer as the static gain SF.
+    ``sensor``
+        ``"ideal"`` (default): the report's gravity-only tilt ``sin(theta1)``.
+        ``"physical"``: the specific force at the accelerometer's place,
+        ``L = l1 + k1`` off the rotor axis
+        (:func:`gree_drake.blocks.rotor.sensed_tilt`): it also senses base
+        acceleration and ``L theta1''/g``, so the loop is blind at
+        ``sqrt(g/L)``. Needs ``fidelity="full"`` (with a static motor and
+        sensor the ``theta1''`` term closes an algebraic loop).
+    ``back_emf``
+        ``"relative"`` (default): the stator sits on the GREE housing, so the
+        back EMF comes from the rotor's speed relative to it, ``theta1' -
+        eps'``. ``"absolute"``: the report's Eq. (6) and Fig. 7 (``k_v s
+        theta``), EMF from ``theta1'``; Eq. (11) holds exactly only with it.
+    ``friction``
+        The bearing (:mod:`gree_drake.blocks.friction`): ``"linear"``
+        (default, Eq. 9's spring), ``"dahl"`` (continuous, material factor
+        ``i``), ``"hybrid"`` (Eq. 8 with reversal memory and witness events;
+        not linearizable), ``"none"``.
+    ``rotor``
+        ``"one_body"`` (default): Eq. (4b), the pendulum locked. ``"two_body"``:
+        Eqs. (4a)-(4b) with the accelerometer's pendulum and its rebalance
+        servo; needs ``fidelity="full"`` and ``sensor="physical"``.
+    ``compensation``
+        ``"none"`` (default) or ``"lever_arm"``: subtract the rotor's
+        estimated angular acceleration from the sensed tilt
+        (:class:`gree_drake.controllers.compensator.LeverArmCompensator`);
+        needs ``sensor="physical"``. ``compensation_gain`` (kappa, > 0,
+        default 1) scales the estimate: kappa < 1 under-subtracts on purpose,
+        so that a model error cannot flip the sign of what remains.
+
+    Attributes
+    ----------
+    fidelity : {'full', 'reduced'}
+        Fig. 7 or Fig. 10 (above).
+    sensor : {'ideal', 'physical'}
+        What the accelerometer senses.
+    back_emf : {'relative', 'absolute'}
+        Where the back EMF comes from.
+    friction : {'linear', 'dahl', 'hybrid', 'none'}
+        The bearing.
+    rotor : {'one_body', 'two_body'}
+        The rotor's bodies.
+    compensation : {'none', 'lever_arm'}
+        Lever-arm compensation.
+    compensation_gain : float
+        kappa, > 0.
+    """
+
+    fidelity: str = "full"
+    sensor: str = "ideal"
+    back_emf: str = "relative"
+    friction: str = "linear"
+    rotor: str = "one_body"
+    compensation: str = "none"
+    compensation_gain: float = 1.0
+
+    def validate(self) -> None:
+        for name, allowed in OPTION_VALUES.items():
+            check_option(name, getattr(self, name), allowed)
+        check_value("compensation_gain", self.compensation_gain, POSITIVE)
+        if self.fidelity == "reduced" and self.sensor == "physical":
+            raise ValueError(
+                "sensor: 'physical' needs fidelity='full' (with the reduced "
+                "model's static motor and accelerometer, the sensed "
+                "L theta1''/g term closes an algebraic loop)")
+        if self.rotor == "two_body" and (self.fidelity != "full"
+                                         or self.sensor != "physical"):
+            raise ValueError(
+                "rotor: 'two_body' models the accelerometer's own pendulum and "
+                "servo, so it needs fidelity='full' and sensor='physical'")
+        if self.compensation != "none" and self.sensor != "physical":
+            raise ValueError(
+                "compensation: 'lever_arm' removes what the physical sensor "
+                "senses of the rotor's acceleration; it needs sensor='physical'")
+
+    def with_changes(self, **changes) -> "ModelOptions":
+        """A copy with ``changes``; an unknown name is refused."""
+        names = [f.name for f in dataclasses.fields(self)]
+        for k in changes:
+            if k not in names:
+                raise ValueError(f"{k}: not a model option (one of {', '.join(names)})")
+        return dataclasses.replace(self, **changes)
