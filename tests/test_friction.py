@@ -9,8 +9,8 @@ from pydrake.systems.primitives import MatrixGain, Multiplexer, Sine, VectorLogS
 
 from blockcheck import SymbolicBlock, assert_same_expression
 from gree_drake import GreeParams
-from gree_drake.blocks.friction import (BearingFriction, DahlFriction, HybridDahlFriction,
-                                 make_friction)
+from gree_drake.blocks.bearing import BearingFriction
+from gree_drake.blocks.friction import DahlFriction, HybridDahlFriction, make_friction
 
 P = GreeParams()
 TC, TAU = P.friction.Tc, P.friction.tau_c

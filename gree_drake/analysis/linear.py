@@ -29,10 +29,10 @@ from pydrake.autodiffutils import InitializeAutoDiff
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
-from ..controllers.pid import PidGains, design_pid
 from ..figures import panels
-from ..params import GreeParams, resolve_params
-from ..validation import POSITIVE, check_option, check_value
+from ..validation import POSITIVE, check_value
+# re-exported: defined there, imported from here as well
+from .analytic import analytic_error_response  # noqa: F401
 
 #: Inputs whose vector stacks a signal and its time derivatives.
 DERIVATIVE_STACKED_INPUTS = {"elevation": 3}
@@ -482,78 +482,6 @@ def damping_ratios(poles) -> np.ndarray:
     p = np.asarray(poles, dtype=complex)
     mag = np.abs(p)
     return np.where(mag > 0, -p.real / np.where(mag > 0, mag, 1.0), 1.0)
-
-
-def analytic_error_response(params: GreeParams | None = None,
-                            gains: PidGains | tuple | None = None,
-                            f_hz=(1.0,), back_emf: str = "absolute",
-                            rotor: str = "eq7", mount: bool = False,
-                            elevation: float = 0.0) -> np.ndarray:
-    """The reduced-model error response ``theta1/eps`` in closed form.
-
-    ``back_emf="absolute"`` is the report's Eq. (11)::
-
-        theta1/eps = k k_r s / (s^3 + [2 zeta omega_N + K b1] s^2
-                                    + [K b0 + omega_N^2] s + K b_minus1)
-
-    with ``K = k_tau SF k_r / R`` and the Eq. (7) ``k_r``. With
-    ``back_emf="relative"`` (stator on the housing) the back EMF also couples
-    the housing's motion into the rotor and the numerator becomes
-    ``k_r (k + c s) s``, ``c = k_tau k_v / R``.
-
-    ``rotor="eq7"`` uses Eq. (7)'s ``k_r = 1/(I1 + m1 l1^2)`` and
-    ``omega0^2 = m1 l1 g k_r``; ``rotor="one_body"`` uses the rotor block's
-    exact ``k_r = 1/J`` and ``omega0^2 = k_x g / J`` (the accelerometer mass
-    included, see :class:`gree_drake.blocks.rotor.Rotor`). The gains are used as
-    given either way.
-
-    ``mount=True`` adds what Eq. (11) leaves out of Eq. (5): at ``l0`` from
-    the elevation axis the tangential acceleration ``l0 cos(eps0) eps''``
-    drives the rotor's imbalance, adding ``k_x l0 cos(eps0) s^2`` to
-    ``k + ...`` in the numerator (ideal tilt sensor; ``elevation`` eps0 rad).
-
-    Parameters
-    ----------
-    params : GreeParams, optional
-        Tables 1-2 by default (SI).
-    gains : PidGains or 3-tuple, optional
-        The PID's ``b1, b0, b_minus1`` (default Eq. 12 at 0.01/500/500 Hz).
-    f_hz : array_like
-        Frequencies, Hz.
-    back_emf : {'absolute', 'relative'}
-        Where the back EMF comes from (as ``ModelOptions.back_emf``).
-    rotor : {'eq7', 'one_body'}
-        ``eq7`` the report's Eq. 7 rotor (the accelerometer mass dropped), ``one_body``
-        with it kept.
-    mount : bool
-        Include the mount kinematics' ``l0 eps''`` term.
-    elevation : float
-        Operating elevation, rad.
-
-    Returns
-    -------
-    ndarray
-        Complex ``theta1/eps`` at each frequency.
-    """
-    check_option("back_emf", back_emf, ("absolute", "relative"))
-    check_option("rotor", rotor, ("eq7", "one_body"))
-    p = resolve_params(params)
-    b1, b0, bm1 = design_pid(p) if gains is None else PidGains(*gains)
-    s = 2j * math.pi * np.atleast_1d(np.asarray(f_hz, dtype=float))
-    mo = p.motor
-    if rotor == "eq7":
-        k_r, w0sq = p.k_r, p.omega0 ** 2
-    else:
-        k_r, w0sq = 1.0 / p.rotor_inertia, p.k_x * p.g / p.rotor_inertia
-    c = mo.k_tau * mo.k_v / mo.R          # back-EMF damping, N m s/rad
-    K = mo.k_tau * p.accelerometer.SF * k_r / mo.R
-    den = (s ** 3 + (c * k_r + K * b1) * s ** 2
-           + (K * b0 + w0sq + p.k * k_r) * s + K * bm1)
-    spring = p.k + (c * s if back_emf == "relative" else 0.0)
-    if mount:
-        spring = spring + p.k_x * p.mass.l0 * math.cos(elevation) * s ** 2
-    num = k_r * spring * s
-    return num / den
 
 
 def log_grid(f_min: float = 1e-3, f_max: float = 5e3, n: int = 400) -> np.ndarray:

@@ -15,7 +15,8 @@ rate, one sample of computation delay appended, then
 - feedforward of the estimated disturbances (the torque and the elevation)
   from the regulator equations, which cancels them in steady state.
 
-The analysis of the loop it closes is :mod:`.sampled_loop`; the studies over its weights, rates and parts :mod:`.lqg_studies`.
+The analysis of the loop it closes is :mod:`.sampled_loop`; the studies over its
+weights, rates and parts :mod:`.lqg_studies`.
 """
 from __future__ import annotations
 

@@ -295,7 +295,7 @@ def Rotor_(T):
         ``friction_memory`` the hybrid friction's memory
         (:data:`gree_drake.blocks.friction.FrictionMemory`), when
         ``friction_memory="input"`` moves it out of the rotor's discrete state
-        (to a hybrid :class:`gree_drake.blocks.friction.BearingFriction`); ``state``
+        (to a hybrid :class:`gree_drake.blocks.bearing.BearingFriction`); ``state``
         :func:`rotor_state_view`; ``encoder_angle`` beta (rad);
         ``elevation_error`` theta1 (rad); ``sensed_tilt`` u (rad) and its rate
         (rad/s); ``friction_torque`` T_f (N m); ``relative_speed`` ``theta1' -

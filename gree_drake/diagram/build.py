@@ -65,7 +65,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
 
 from ..blocks.accelerometer import Accelerometer
-from ..blocks.friction import BearingFriction
+from ..blocks.bearing import BearingFriction
 from ..blocks.motor import Motor
 from ..blocks.mount import MountKinematics
 from ..blocks.rotor import Rotor

@@ -12,7 +12,7 @@ and the same per-port direct feedthrough:
   from its own conversion to ``symbolic.Expression`` (:func:`symbolic_form`);
 - a block with discrete state stays Python: the hybrid friction's rotor is
   therefore built with its reversal memory as an input, which a small Python
-  hybrid :class:`gree_drake.blocks.friction.BearingFriction` feeds
+  hybrid :class:`gree_drake.blocks.bearing.BearingFriction` feeds
   (:func:`gree_drake.diagram.build.build_gree_diagram`), so only the memory's
   witness and resets run in Python.
 

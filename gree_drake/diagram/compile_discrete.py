@@ -12,7 +12,8 @@ from pydrake.systems.primitives import (AffineSystem, MatrixGain, SymbolicVector
                                         ZeroOrderHold)
 
 from ..ports import fix_inputs, input_size
-from .symbolic import PythonFallbackWarning, affine_in, as_expression, input_feeds, mux_into, ports_of
+from .symbolic import (PythonFallbackWarning, affine_in, as_expression, input_feeds,
+                       mux_into, ports_of)
 
 
 def discrete_monolithic(system, name: str | None = None):

@@ -1,0 +1,207 @@
+"""The sensor noise's path to the reading: the scenario's loop linearized
+(:func:`noise_path`), its stationary covariance by the Lyapunov equation, and a
+noisy run that checks it."""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.math import RealContinuousLyapunovEquation
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+from ..analysis.linear import LinearModel, balance, linearize
+from ..controllers.factory import make_controller
+from ..diagram.build import build_gree_diagram, connect_elevation
+from ..validation import check_value
+from .sensor_noise import density_from_rms, tilt_noise_source
+
+
+# ---------------------------------------------------------------- noise
+def analysis_diagram(sc, noise_input: bool = True):
+    """The scenario's GREE, noise-free and linearizable, with its
+    ``sensor_noise`` input: hybrid friction replaced by its small-signal
+    spring (Eq. 9, relaxed at the operating elevation). Returns
+    ``(diagram, eps0)``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    noise_input : bool
+        With the ``sensor_noise`` input.
+    """
+    p = sc.params.copy()
+    eps0 = sc.track.elevation_input().eps0
+    opts = asdict(sc.model)
+    if opts["friction"] == "hybrid":
+        opts["friction"] = "linear"
+    if opts["friction"] == "linear":
+        p.friction.spring_rest_angle = eps0
+    d = build_gree_diagram(p, controller=make_controller(p, sc.controller.design(p)),
+                           noise_input=noise_input, **opts)
+    return d, eps0
+
+
+class NoisePath(LinearModel):
+    """State space from white tilt noise (rad, one input) to one output
+    (rad or V): ``x' = A x + B n``, ``y = C x + D n``; the frequency
+    response and balancing are :class:`gree_drake.analysis.linear.LinearModel`'s."""
+
+    def response(self, f_hz) -> np.ndarray:
+        return self.frequency_response(f_hz, input_index=0)
+
+    def dc_gain(self) -> float:
+        return float(abs(self.transfer(0.0)[0, 0]))
+
+    def with_readout(self, readout_hz: float | None) -> "NoisePath":
+        """Followed by ``w/(s + w)``, ``w = 2 pi readout_hz``."""
+        if readout_hz is None:
+            return self
+        check_value("readout_hz", readout_hz, "positive")
+        w = 2 * math.pi * readout_hz
+        n = self.A.shape[0]
+        A = np.block([[self.A, np.zeros((n, 1))], [w * self.C, -w * np.ones((1, 1))]])
+        B = np.vstack([self.B, w * self.D])
+        C = np.hstack([np.zeros((1, n)), np.ones((1, 1))])
+        return NoisePath(A, B, C, np.zeros((1, 1)))
+
+    def white_noise_rms(self, density: float) -> float:
+        """rms output for one-sided input density ``density`` rad/sqrt(Hz)."""
+        if abs(self.D.item()) > 0:
+            raise ValueError(
+                "readout_hz: the raw reading passes white noise straight through "
+                "(feedthrough); its rms is unbounded: give a readout bandwidth")
+        if np.max(np.linalg.eigvals(self.A).real) >= 0:
+            raise ValueError("scenario: its closed loop is unstable; no noise "
+                             "variance exists (see gree_drake.analysis.closed_loop_poles)")
+        d, Ab = balance(self.A)           # states span orders of magnitude
+        Bb, Cb = self.B / d[:, None], self.C * d[None, :]
+        P = lyapunov(Ab, Bb @ Bb.T * density ** 2 / 2.0)
+        return float(math.sqrt(max((Cb @ P @ Cb.T).item(), 0.0)))
+
+
+def noisy_run(sc, duration: float = 1.0, seed: int = 0, dt: float = 1e-4,
+              density: float | None = None, accuracy: float = 1e-3,
+              integrator: str = "runge_kutta3"):
+    """Simulate the scenario's loop at rest at its elevation (no vibration,
+    no jitter; the analysis diagram's friction) with the white tilt noise
+    connected to ``sensor_noise``. Returns ``(t, sensed_noise, error)``: s,
+    the noise the sensor added (rad) and the elevation error (rad), sampled
+    every ``dt`` s. Full fidelity only (a static sensor has no rate of white
+    noise).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    duration : float
+        s.
+    seed : int
+        Noise seed.
+    dt : float
+        The noise's sample-and-hold period, s.
+    density : float, optional
+        rad/sqrt(Hz).
+    accuracy : float
+        The integrator's accuracy.
+    integrator : str
+        Drake's scheme.
+    """
+    if sc.model.fidelity != "full":
+        raise ValueError("model.fidelity: a noisy run needs 'full' (the reduced "
+                         "model's static sensor would need the rate of white noise)")
+    check_value("duration", duration, "positive")
+    gree, eps0 = analysis_diagram(sc)
+    b = DiagramBuilder()
+    g = b.AddNamedSystem("gree", gree)
+    D = density_from_rms() if density is None else density
+    noise = tilt_noise_source(b, D, dt)
+    b.Connect(noise, g.GetInputPort("sensor_noise"))
+    eps = b.AddNamedSystem("elevation", ConstantVectorSource([eps0, 0.0, 0.0]))
+    connect_elevation(b, eps.get_output_port(), g)
+    vib = b.AddNamedSystem("no_vibration", ConstantVectorSource([0.0, 0.0]))
+    b.Connect(vib.get_output_port(), g.GetInputPort("base_vibration"))
+    logs = []
+    for port in (noise, g.GetOutputPort("elevation_error")):
+        log = b.AddSystem(VectorLogSink(1, dt))
+        b.Connect(port, log.get_input_port())
+        logs.append(log)
+    d = b.Build()
+    sim = Simulator(d)
+    ctx = sim.get_mutable_context()
+    d.SetRandomContext(ctx, RandomGenerator(seed))
+    ResetIntegratorFromFlags(sim, integrator, dt)
+    sim.get_mutable_integrator().set_target_accuracy(accuracy)
+    sim.AdvanceTo(duration)
+    data = [lg.FindLog(sim.get_context()) for lg in logs]
+    return data[1].sample_times(), data[0].data()[0], data[1].data()[0]
+
+
+def zoh(A, B, dt: float):
+    """``(Phi, Gamma)``: the exact discrete map of ``x' = A x + B u`` with
+    ``u`` held over ``dt`` (matrix exponential by scaling and squaring).
+
+    Parameters
+    ----------
+    A, B : ndarray
+        The continuous system.
+    dt : float
+        The hold period, s.
+    """
+    n, m = A.shape[0], B.shape[1]
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A * dt, B * dt
+    k = max(0, int(math.ceil(math.log2(max(np.linalg.norm(M, 1), 1e-300)))) + 1)
+    Ms = M / 2.0 ** k
+    E, term = np.eye(n + m), np.eye(n + m)
+    for j in range(1, 20):
+        term = term @ Ms / j
+        E = E + term
+    for _ in range(k):
+        E = E @ E
+    return E[:n, :n], E[:n, n:]
+
+
+def lyapunov(A, Q):
+    """``P`` with ``A P + P A' + Q = 0`` (Drake's ``RealContinuousLyapunovEquation``,
+    which solves ``A' X + X A + Q = 0``: given ``A'``).
+
+    Parameters
+    ----------
+    A : ndarray
+        Stable state matrix.
+    Q : ndarray
+        Symmetric source term.
+    """
+    P = RealContinuousLyapunovEquation(np.asarray(A).T, np.asarray(Q))
+    return 0.5 * (P + P.T)
+
+
+def noise_path(sc, output_port: str = "elevation_error", diagram=None) -> NoisePath:
+    """:class:`NoisePath` of a scenario from Drake's linearization of its
+    noise-free :func:`analysis_diagram` (or ``diagram``, ``(diagram, eps0)``
+    from it, to linearize one build to several outputs). With the reduced
+    model the sensor is static and its rate input ``n'`` is folded in:
+    ``C (sI - A)^-1 (B0 + s B1) = C B1 + C (sI - A)^-1 (B0 + A B1)``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    output_port : str
+        The output the noise reaches.
+    diagram : (Diagram, float), optional
+        A built analysis diagram and its elevation.
+    """
+    d, eps0 = analysis_diagram(sc) if diagram is None else diagram
+    lin = linearize(d, "sensor_noise", output_port, elevation=eps0)
+    A, B, C, D = lin.A, lin.B, lin.C, lin.D
+    if B.shape[1] == 2:
+        B0, B1 = B[:, :1], B[:, 1:]
+        D = D[:, :1] + C @ B1
+        B = B0 + A @ B1
+    return NoisePath(A, B, C, np.atleast_2d(D))
