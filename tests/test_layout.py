@@ -25,6 +25,7 @@ LAYERS = {
     "__init__": 9.1,
 }
 MAX_FUNCTION_LINES = 80
+MAX_MODULE_LINES = 500
 
 
 def _modules():
@@ -239,3 +240,12 @@ def test_no_private_name_is_imported_from_another_module(module):
                for a in node.names if a.name.startswith("_") and a.name != "__future__"
                and node.module != "__future__"]
     assert not private, private
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_module_is_over_500_lines(module):
+    """A module holds one concept; past 500 lines (docstrings included) it
+    holds several: split it by job."""
+    with open(MODULES[module], encoding="utf-8") as f:
+        n = sum(1 for _ in f)
+    assert n <= MAX_MODULE_LINES, f"{module}: {n} lines"
