@@ -251,6 +251,19 @@ class GreeParams(_Validated):
         """Distance of the accelerometer from the rotor axis, ``l1 + k1``, m."""
         return self.mass.l1 + self.mass.k1
 
+    def with_sensor_lever_arm(self, arm: float) -> "GreeParams":
+        """A copy with the accelerometer ``arm`` from the rotor axis: ``k1``
+        moved, the rotor as it is (``l1 + k1 = arm``).
+
+        Parameters
+        ----------
+        arm : float
+            The accelerometer's distance from the rotor axis, m.
+        """
+        p = self.copy()
+        p.mass.k1 = float(arm) - p.mass.l1
+        return p
+
     @property
     def effective_lever_arm(self) -> float:
         """Two-body sensor lever arm ``L_eff = l1 + k1 + (I2 + m2 l2^2)/(m2 l2)``, m.

@@ -29,7 +29,7 @@ from pydrake.systems.controllers import DiscreteTimeLinearQuadraticRegulator
 from pydrake.systems.estimators import DiscreteTimeSteadyStateKalmanFilter
 
 from ..controllers.lqg import SampledLqg
-from ..diagram.build import ModelOptions
+from ..diagram.options import as_built
 from ..params import GreeParams, resolve_params
 from ..validation import NONNEGATIVE, POSITIVE, check_value
 from .linear import balance
@@ -197,9 +197,7 @@ def design_lqg(params: GreeParams | None = None, weights: LqgWeights | None = No
     w.validate()
     p = resolve_params(params)
     if plant is None:
-        plant = plant_model(p, ModelOptions(fidelity="full", sensor="physical",
-                                            friction="none" if w.friction_observer
-                                            else "linear"))
+        plant = plant_model(p, as_built(friction="none" if w.friction_observer else "linear"))
     h = 1.0 / w.sample_hz
     Ac, Bc, G, S, Cy, Rv = design_model(plant, w)
     N = Ac.shape[0]
@@ -300,5 +298,5 @@ def design_plants(params: GreeParams | None = None):
         Stuck, sliding.
     """
     p = resolve_params(params)
-    return (plant_model(p, ModelOptions(fidelity="full", sensor="physical", friction="linear")),
-            plant_model(p, ModelOptions(fidelity="full", sensor="physical", friction="none")))
+    return (plant_model(p, as_built(friction="linear")),
+            plant_model(p, as_built(friction="none")))

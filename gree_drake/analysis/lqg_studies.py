@@ -145,8 +145,7 @@ def lever_arm_study(params: GreeParams | None = None, arms_m=LEVER_ARMS_M,
     p0 = resolve_params(params)
     out = []
     for arm in arms_m:
-        p = p0.copy()
-        p.mass.k1 = arm - p.mass.l1
+        p = p0.with_sensor_lever_arm(arm)
         stuck, sliding = design_plants(p)
         design = design_lqg(p, base, plant=sliding)
         e = evaluate(design, stuck, sliding)

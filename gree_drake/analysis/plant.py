@@ -23,6 +23,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from ..diagram.build import ModelOptions, build_gree_diagram, stacked_elevation
+from ..diagram.options import as_built
 from ..params import GreeParams, resolve_params
 from .linear import LinearModel, drake_linearize, operating_context
 
@@ -122,7 +123,7 @@ def plant_model(params: GreeParams | None = None,
         The open-loop plant's matrices and state names.
     """
     p = resolve_params(params)
-    opts = options or ModelOptions(fidelity="full", sensor="physical", friction="linear")
+    opts = options or as_built(friction="linear")
     opts.validate()
     if opts.fidelity != "full" or opts.rotor != "one_body" or opts.compensation != "none":
         raise ValueError("options: the plant model needs fidelity='full', "

@@ -214,8 +214,7 @@ def lever_arm_sweep(lever_arms_m, params: GreeParams | None = None) -> dict:
     """
     out = {"lever_arm_m": np.asarray(lever_arms_m, float), "none": [], "lever_arm": []}
     for L in out["lever_arm_m"]:
-        p = on_axis_params(params)
-        p.mass.k1 = float(L) - p.mass.l1
+        p = on_axis_params(params).with_sensor_lever_arm(L)
         for comp in ("none", "lever_arm"):
             d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
                                    check_stability=False,
@@ -315,8 +314,7 @@ def compensation_robustness(lever_arms_m=ROBUSTNESS_LEVER_ARMS_M,
     for kappa in gains:
         for L in lever_arms_m:
             for delta in inertia_errors:
-                p = on_axis_params(params)
-                p.mass.k1 = float(L) - p.mass.l1
+                p = on_axis_params(params).with_sensor_lever_arm(L)
                 pe = p.copy()
                 pe.mass.I1 *= 1.0 + delta
                 d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),

@@ -12,7 +12,7 @@ from __future__ import annotations
 from ..params import GreeParams
 from ..validation import check_option
 from .lead_pid import design_lead_pid
-from .pid import PidGains, design_pid
+from .pid import DEFAULT_F_HZ, PidGains, design_pid
 
 #: The controllers designed from the parameters alone: kind -> ``design(params, f_hz)``.
 DESIGNS = {"pid": design_pid, "lead_pid": design_lead_pid}
@@ -22,8 +22,6 @@ DESIGNS = {"pid": design_pid, "lead_pid": design_lead_pid}
 #: (:func:`gree_drake.analysis.sampled.design_lqg`, a layer above this one).
 CONTROLLER_KINDS = (*DESIGNS, "lqg")
 
-DEFAULT_F_HZ = (0.01, 500.0, 500.0)
-"""Eq. 12's closed-loop break frequencies of the report's design, Hz."""
 
 
 def controller_design(kind: str = "pid", params: GreeParams | None = None,

@@ -18,7 +18,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_value
-from .pid import PidGains, as_gains, declare_controller_ports, design_pid
+from .pid import DEFAULT_F_HZ, PidGains, as_gains, declare_controller_ports, design_pid
 
 
 class LeadSection(NamedTuple):
@@ -60,7 +60,7 @@ class LeadPidDesign(NamedTuple):
 
 
 def design_lead_pid(params: GreeParams | None = None,
-                    f_hz: Sequence[float] = (0.01, 500.0, 500.0),
+                    f_hz: Sequence[float] = DEFAULT_F_HZ,
                     motor_lead_ratio: float = 100.0,
                     accel_lead_ratio: float = 4.0) -> LeadPidDesign:
     """The full-model design: Eq. 12's PID and three lead sections.

@@ -11,6 +11,10 @@ from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, REAL, check_value
 
 
+#: Eq. 12's closed-loop break frequencies of the report's design, Hz.
+DEFAULT_F_HZ = (0.01, 500.0, 500.0)
+
+
 class PidGains(NamedTuple):
     """Gains of ``H = b1 s + b0 + b_minus1 / s`` (Eq. 10).
 
@@ -35,7 +39,7 @@ class PidGains(NamedTuple):
 
 
 def design_pid(params: GreeParams | None = None,
-               f_hz: Sequence[float] = (0.01, 500.0, 500.0)) -> PidGains:
+               f_hz: Sequence[float] = DEFAULT_F_HZ) -> PidGains:
     """Eq. (12): place the closed-loop poles of Eq. (11) at ``-2 pi f_i``.
 
     With ``K = k_tau SF k_r / R`` (the report's ``k_t``/``k_r`` in Eq. 12 is

@@ -112,3 +112,18 @@ class ModelOptions:
             if k not in names:
                 raise ValueError(f"{k}: not a model option (one of {', '.join(names)})")
         return dataclasses.replace(self, **changes)
+
+
+def as_built(**changes) -> ModelOptions:
+    """The GREE as it would be built: the full model (Fig. 7), the physical
+    sensor and the hybrid bearing, with ``changes`` (a fresh copy each call).
+
+    Parameters
+    ----------
+    **changes
+        Any :class:`ModelOptions` field (``friction="linear"``: the bearing as
+        its small-motion spring, the stuck regime of a linear analysis;
+        ``"none"``: sliding).
+    """
+    return ModelOptions(fidelity="full", sensor="physical", friction="hybrid").with_changes(
+        **changes)

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.sampled import sampled_loop
-from ..diagram.build import ModelOptions
+from ..diagram.options import as_built
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from ..units import RAD_TO_MDEG
@@ -219,8 +219,7 @@ def _sampled_noise_term(sc, D: float, readout_hz: float | None) -> BudgetTerm:
     Lyapunov equation, on the plant with the bearing's small-motion spring."""
     p = sc.params.copy()
     design = sc.controller.design(p)
-    loop = sampled_loop(design, p, ModelOptions(fidelity="full", sensor="physical",
-                                                friction="linear"))
+    loop = sampled_loop(design, p, as_built(friction="linear"))
     rms = loop.noise_rms(D, readout_hz)
     limit = sc.params.motor.voltage_limit
     return BudgetTerm(

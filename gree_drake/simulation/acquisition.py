@@ -13,7 +13,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from ..controllers.lqg import sampled_lqg_system, start_from_reading
-from ..diagram.build import ModelOptions, build_gree_diagram, connect_elevation
+from ..diagram.build import build_gree_diagram, connect_elevation
+from ..diagram.options import as_built
 
 #: How the estimator starts: from the reading at rest
 #: (:func:`~gree_drake.controllers.lqg.start_from_reading`) or at zero.
@@ -51,7 +52,7 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
     b = DiagramBuilder()
     ctrl = sampled_lqg_system(design, anti_windup=anti_windup)
     g = b.AddNamedSystem("gree", build_gree_diagram(
-        params, options=ModelOptions(fidelity="full", sensor="physical", friction="hybrid"),
+        params, options=as_built(),
         controller=ctrl, fast="monolithic"))
     connect_elevation(b, b.AddSystem(ConstantVectorSource([0.0, 0, 0])).get_output_port(), g)
     b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0])).get_output_port(),

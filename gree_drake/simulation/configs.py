@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 from ..blocks.sources import ElevationInput
 from ..analysis.sampled import LqgWeights, design_lqg
-from ..controllers.factory import DEFAULT_F_HZ, controller_design
+from ..controllers.factory import controller_design
+from ..controllers.pid import DEFAULT_F_HZ
 from ..params import GreeParams
 from .vibration import SyntheticVibration
 

@@ -18,7 +18,7 @@ import numpy as np
 from ..blocks.sources import fade_window
 from ..config import from_mapping, load_yaml_mapping, to_plain
 from ..controllers.factory import CONTROLLER_KINDS
-from ..diagram.build import ModelOptions
+from ..diagram.options import ModelOptions, as_built
 from ..params import GreeParams
 from ..validation import POSITIVE, check_option, check_value
 from .names import SCENARIO_NAMES
@@ -195,8 +195,7 @@ def _physical() -> Scenario:
     s.params.motor.voltage_limit = 48.0
     # error-controlled: the chattering drive shows as the steps it forces
     s.settings = SimulationSettings()
-    s.model = ModelOptions(fidelity="full", sensor="physical", friction="hybrid",
-                           compensation="lever_arm")
+    s.model = as_built(compensation="lever_arm")
     s.controller = ControllerConfig("lead_pid")
     s.settings.error_bound = 1.0
     s.settings.duration = 0.5           # past the fade-in; the wall budget may end it
@@ -228,7 +227,7 @@ def _realistic() -> Scenario:
         "the GREE mounted 1 cm from the elevation axis (l0 = 0.01 m): at Table 1's "
         "1 m the mount's tangential acceleration leaves the sampled design no margin",
     ]
-    s.model = ModelOptions(fidelity="full", sensor="physical", friction="hybrid")
+    s.model = as_built()
     s.controller = ControllerConfig("lqg")
     s.params.mass.l0 = 0.01
     s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,
