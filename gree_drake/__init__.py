@@ -22,6 +22,8 @@ _EXPORTS = {
     "PidGains": "controllers.pid", "Pid": "controllers.pid", "design_pid": "controllers.pid",
     "LeadPid": "controllers.lead_pid", "LeadPidDesign": "controllers.lead_pid",
     "design_lead_pid": "controllers.lead_pid",
+    "SampledLqg": "controllers.lqg", "design_lqg": "analysis.lqg_design",
+    "LqgWeights": "analysis.lqg_design",
     "ModelOptions": "diagram.build", "build_gree_diagram": "diagram.build",
     "connect_elevation": "diagram.build", "UnstableLoopWarning": "diagram.build",
 }

@@ -347,8 +347,8 @@ def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, rever
     integ = sim.get_integrator()
     err = signals["elevation_error"]
     summary = {
-        "status": _status(failure),
-        "message": failure,
+        "status": "ok" if failure is None else failure.status,
+        "message": None if failure is None else failure.message,
         "simulated_s": float(ctx.get_time()),
         "model": asdict(opts),
         "friction_form": (DAHL_FORM if dahl_form else opts.friction),
@@ -383,16 +383,6 @@ def _result(sim, failure, wall, p, opts, elev, st, label, t, eps, signals, rever
         "real_time_factor": float(ctx.get_time()) / wall if wall > 0 else None,
     }
     return SimulationResult(t=t, eps=eps, signals=signals, summary=summary)
-
-
-def _status(failure) -> str:
-    if failure is None:
-        return "ok"
-    if "wall-clock" in failure:
-        return "wall_budget"
-    if Monitor.INTERRUPTED in failure:
-        return "interrupted"
-    return "saturated" if Monitor.SATURATED in failure else "diverged"
 
 
 def _peak(x) -> float | None:

@@ -4,6 +4,7 @@ bounds, the wall budget, drive chatter), on a user's own simulator too
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 import sys
 import time
 
@@ -15,6 +16,25 @@ from .settings import SimulationSettings
 
 #: The monitor checks output bounds and wall time every this many steps.
 MONITOR_STRIDE = 8
+
+
+class Failure(NamedTuple):
+    """Why a run stopped: its ``status`` (the summary's: ``"diverged"``,
+    ``"saturated"``, ``"wall_budget"`` or ``"interrupted"``) and a message.
+
+    Attributes
+    ----------
+    status : str
+        The summary's status.
+    message : str
+        What happened, and when.
+    """
+
+    status: str
+    message: str
+
+    def __str__(self) -> str:
+        return self.message
 
 
 class Monitor:
@@ -66,24 +86,29 @@ class Monitor:
         self.limit = voltage_limit
         self.progress, self.calls = progress, 0
         self.window = None                    # (t0, calls0, samples, saturated)
+        #: What the per-step monitor stopped the run for (a :class:`Failure`).
+        self.failure = None
 
     def __call__(self, root_context):
-        """The per-step monitor (``Simulator.set_monitor``)."""
-        message = self._finite(root_context)
+        """The per-step monitor (``Simulator.set_monitor``); what it stopped
+        the run for stays in :attr:`failure`."""
+        failure = self._finite(root_context)
         self.calls += 1
-        if message is None and not (self.calls - 1) % MONITOR_STRIDE:
-            message = self._bounds(root_context)
-        return (EventStatus.Succeeded() if message is None
-                else EventStatus.Failed(self.diagram, message))
+        if failure is None and not (self.calls - 1) % MONITOR_STRIDE:
+            failure = self._bounds(root_context)
+        if failure is None:
+            return EventStatus.Succeeded()
+        self.failure = failure
+        return EventStatus.Failed(self.diagram, failure.message)
 
-    def check(self, root_context, steps: int) -> str | None:
+    def check(self, root_context, steps: int) -> Failure | None:
         """The periodic monitor: every check at once, ``steps`` the
         integrator's steps so far (for the chatter's step rate). Returns the
-        failure, or None."""
+        :class:`Failure`, or None."""
         self.calls = steps
         if time.monotonic() - self.wall0 > self.st.max_wall_seconds:
-            return (f"wall-clock budget of {self.st.max_wall_seconds:g} s exceeded at "
-                    f"t = {root_context.get_time():.6g} s")
+            return Failure("wall_budget", f"wall-clock budget of {self.st.max_wall_seconds:g}"
+                           f" s exceeded at t = {root_context.get_time():.6g} s")
         return self._finite(root_context) or self._bounds(root_context)
 
     def _finite(self, root_context):
@@ -93,7 +118,7 @@ class Monitor:
         x = root_context.get_continuous_state_vector().CopyToVector()
         peak = float(np.max(np.abs(x), initial=0.0))   # (no BLAS call: its threads spin)
         if not peak < 1e154:                   # NaN, inf, or past 1e154: diverged
-            return f"non-finite state at t = {t:.6g} s"
+            return Failure("diverged", f"non-finite state at t = {t:.6g} s")
         return None
 
     def _bounds(self, root_context):
@@ -101,14 +126,14 @@ class Monitor:
         st = self.st
         e, i = self._read("elevation_error", root_context), self._read("motor_current", root_context)
         if not (abs(e) <= st.error_bound):
-            return (f"elevation error {e:.4g} rad exceeds the bound "
-                    f"{st.error_bound:g} rad at t = {t:.6g} s")
+            return Failure("diverged", f"elevation error {e:.4g} rad exceeds the bound "
+                           f"{st.error_bound:g} rad at t = {t:.6g} s")
         if not (abs(i) <= st.current_bound):
-            return (f"motor current {i:.4g} A exceeds the bound "
-                    f"{st.current_bound:g} A at t = {t:.6g} s")
+            return Failure("diverged", f"motor current {i:.4g} A exceeds the bound "
+                           f"{st.current_bound:g} A at t = {t:.6g} s")
         if time.monotonic() - self.wall0 > st.max_wall_seconds:
-            return (f"wall-clock budget of {st.max_wall_seconds:g} s "
-                    f"exceeded at t = {t:.6g} s")
+            return Failure("wall_budget", f"wall-clock budget of {st.max_wall_seconds:g} s "
+                           f"exceeded at t = {t:.6g} s")
         if math.isfinite(self.limit):
             return self._check_saturation(t, abs(self._read("motor_voltage", root_context)))
         return None
@@ -129,7 +154,7 @@ class Monitor:
         self.window = None
         rate = (self.calls - calls0) / span
         if saturated > 0.9 * samples and rate > self.st.saturation_step_rate:
-            return (
+            return Failure("saturated",
                 f"the {self.SATURATED} of +/-{self.limit:g} V: at the limit in "
                 f"{100 * saturated / samples:.1f} % of the {span * 1e3:.3g} ms to "
                 f"t = {t:.6g} s, with {rate:.3g} integrator steps per simulated "

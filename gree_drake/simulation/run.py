@@ -12,7 +12,6 @@ what was simulated, instead of hanging or returning NaN.
 """
 from __future__ import annotations
 
-import re
 import time
 import warnings
 from dataclasses import asdict
@@ -30,7 +29,7 @@ from ..params import GreeParams, resolve_params
 from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationResult,
                        SimulationSettings)
 from .assembly import FlatAssembly, GreeAssembly
-from .monitor import Monitor, ProgressBar
+from .monitor import Failure, Monitor, ProgressBar
 # re-exported: defined in .monitor and .assembly, imported from here as well
 from .assembly import DAHL_FORM, continuous_form, sampled_sensor  # noqa: F401
 from .monitor import MONITOR_STRIDE, attach_monitor  # noqa: F401
@@ -101,11 +100,11 @@ def simulate(params: GreeParams | None = None, controller=None,
             failure = _advance_checked(sim, monitor, st)
         else:
             sim.AdvanceTo(st.duration)
-    except RuntimeError as e:
-        m = re.search(r'failed with message: "(.*)"', str(e), re.S)
-        failure = m.group(1) if m else str(e)
+    except RuntimeError as e:        # the per-step monitor's stop, or Drake's own error
+        failure = monitor.failure or Failure("diverged", str(e))
     except KeyboardInterrupt:        # Ctrl-C: keep what was simulated
-        failure = f"{Monitor.INTERRUPTED} at t = {sim.get_context().get_time():.6g} s"
+        failure = Failure("interrupted", f"{Monitor.INTERRUPTED} at "
+                                         f"t = {sim.get_context().get_time():.6g} s")
     finally:
         monitor.close()
     result = run.result(sim, failure, time.monotonic() - wall0, p, opts, elev, st, label)
@@ -212,10 +211,10 @@ def _assembly(p, opts, elev, st, ctrl, vibration, design=None):
     return GreeAssembly(p, opts, elev, st, ctrl, vibration)
 
 
-def _advance_checked(sim, monitor, st) -> str | None:
+def _advance_checked(sim, monitor, st) -> Failure | None:
     """Advance to ``st.duration`` in pieces of :meth:`SimulationSettings.check_period`,
     the monitor's checks between pieces: no Python on the per-step path.
-    Returns the monitor's failure message, or None."""
+    Returns the monitor's :class:`~gree_drake.simulation.monitor.Failure`, or None."""
     ctx = sim.get_context()
     integ = sim.get_integrator()
     period = st.check_period(monitor.limit)
