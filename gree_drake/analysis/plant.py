@@ -202,9 +202,9 @@ def _plant_states(d):
         for j in np.nonzero(v)[0]:
             owner[j] = (system.get_name(), int(v[j]) - 1)
     keep = [j for j in range(x.size()) if owner[j][0] != "controller"]
-    labels = {"rotor": ("theta1", "theta1_dot"), "motor": ("current",),
-              "accelerometer": ("v", "vdot")}
-    names = [f"{owner[j][0]}.{labels.get(owner[j][0], ())[owner[j][1]]}"
-             if owner[j][1] < len(labels.get(owner[j][0], ())) else
+    # each block names its own state (``state_names``); others by index
+    labels = {s.get_name(): tuple(getattr(s, "state_names", ())) for s in d.GetSystems()}
+    names = [f"{owner[j][0]}.{labels[owner[j][0]][owner[j][1]]}"
+             if owner[j][1] < len(labels[owner[j][0]]) else
              f"{owner[j][0]}.{owner[j][1]}" for j in keep]
     return keep, names

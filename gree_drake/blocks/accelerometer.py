@@ -107,7 +107,14 @@ def Accelerometer_(T):
 
         @property
         def dynamics(self) -> str:
+            """``"second_order"``, ``"ideal"`` or ``"rebalance"``."""
             return self._dynamics
+
+        @property
+        def state_names(self) -> tuple:
+            """The continuous state's names, in order: the second order's
+            voltage and its rate (``v``, V; ``vdot``, V/s), else none."""
+            return ("v", "vdot") if self._has_state else ()
 
         def _state_voltage(self, context, output):
             output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))

@@ -80,7 +80,14 @@ def Motor_(T):
 
         @property
         def dynamics(self) -> str:
+            """``"inductive"`` or ``"static"``."""
             return self._dynamics
+
+        @property
+        def state_names(self) -> tuple:
+            """The continuous state's names: the coil ``current`` (A) when
+            inductive, else none."""
+            return ("current",) if self._has_state else ()
 
         @property
         def voltage_limit(self) -> float:

@@ -228,6 +228,12 @@ def Rotor_(T):
             return self._State
 
         @property
+        def state_names(self) -> tuple:
+            """The continuous state's names, in order (:func:`rotor_state_view`):
+            angles (rad), their rates (rad/s), the friction's states."""
+            return tuple(self._State.get_fields())
+
+        @property
         def friction_memory_index(self):
             """The discrete-state group of the friction memory (or None)."""
             return self._mem

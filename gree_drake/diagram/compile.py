@@ -43,8 +43,9 @@ from pydrake.systems.primitives import (AffineSystem, Demultiplexer, LinearSyste
                                         MatrixGain, Saturation, SymbolicVectorSystem)
 
 from ..blocks.sources import ElevationSource
-from .symbolic import (PythonFallbackWarning, affine_in, agrees, as_expression, input_feeds,
-                       is_linear, linear_model, mux_into, ports_of, symbolic_form)
+from .symbolic import (WRAP_DYNAMICS, PythonFallbackWarning, affine_in, agrees,
+                       as_expression, input_feeds, is_linear, linear_model, mux_into,
+                       ports_of, symbolic_form)
 # re-exported: the compilers by kind, each in its own module, imported from here as well
 from .compile_discrete import agrees_discrete, discrete_layout, discrete_monolithic  # noqa: F401
 from .loop_core import LoopCore, loop_core  # noqa: F401
@@ -135,7 +136,7 @@ def _symbolic_wrap(system, name):
     if n:
         u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
         y = [as_expression(v) for v in x] + [e for k in state_only for e in plan[k][1]]
-        dyn = b.AddNamedSystem("dynamics", SymbolicVectorSystem(
+        dyn = b.AddNamedSystem(WRAP_DYNAMICS, SymbolicVectorSystem(
             state=x, input=u_all, dynamics=f, output=y))
         if us:
             mux_into(b, "inputs", feeds, dyn.get_input_port())

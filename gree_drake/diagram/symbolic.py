@@ -17,6 +17,11 @@ class PythonFallbackWarning(UserWarning):
     """A block :func:`compiled` could not compile runs as its Python self."""
 
 
+#: The name of the subsystem holding a compiled block's state in its wrapper
+#: (:func:`gree_drake.diagram.compile.compiled`): where :func:`agrees` sets it.
+WRAP_DYNAMICS = "dynamics"
+
+
 def ports_of(system, kind):
     """``system``'s input (``kind='in'``) or output ports, in port order.
 
@@ -218,9 +223,9 @@ def agrees(system, other, trials: int = 3, seed: int = 1, rtol: float = 1e-9) ->
         dyn = None
         if cb.num_continuous_states() == n:
             cb.SetContinuousState(x)
-        elif n and other.HasSubsystemNamed("dynamics"):
-            # a symbolic wrap: the block's state is its "dynamics" subsystem's
-            dyn = other.GetSubsystemByName("dynamics")
+        elif n and other.HasSubsystemNamed(WRAP_DYNAMICS):
+            # a symbolic wrap: the block's state is its dynamics subsystem's
+            dyn = other.GetSubsystemByName(WRAP_DYNAMICS)
             other.GetMutableSubsystemContext(dyn, cb).SetContinuousState(x)
         elif n:
             return False
