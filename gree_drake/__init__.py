@@ -10,7 +10,7 @@ Quick start::
 
 The package is laid out by layer (docs/layout.md): ``blocks`` (Fig. 7's
 boxes), ``controllers``, ``diagram``, ``analysis``, ``simulation``,
-``errors``, ``plots``, ``examples``; each imports only those before it. The
+``error_budget``, ``plots``, ``examples``; each imports only those before it. The
 names below are imported on first use, so that a command's ``--help`` does
 not load Drake.
 """

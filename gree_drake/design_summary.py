@@ -397,7 +397,7 @@ def lqg_markdown(full: bool = True, progress: bool = False) -> str:
         Each step on stderr.
     """
     from .analysis import sampled
-    from .errors.budget import noise_term
+    from .error_budget.budget import noise_term
     from .simulation.vibration import SyntheticVibration
     p = lqg_params()
     w = sampled.LqgWeights()

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from .analysis import studies
-from .errors import budget, drift as dr, sensor_noise as sn
+from .error_budget import budget, drift as dr, sensor_noise as sn
 from .figures import panels, subplots as _subplots
 from .simulation import scenarios
 from .units import RAD_TO_MDEG
@@ -116,7 +116,7 @@ def mounting_offset(data: dict | None = None, ax=None):
 
 def noise_spectrum(tilt=None, fs: float = 1e4, scenario=None, ax=None):
     """Fig. 4a's kind of plot: the Welch spectrum of a simulated noise-only
-    run of the accelerometer (:func:`gree_drake.errors.sensor_noise.sensor_noise_run`),
+    run of the accelerometer (:func:`gree_drake.error_budget.sensor_noise.sensor_noise_run`),
     its rms over 250 Hz, and what the closed loop of ``scenario`` (default
     ``paper``) passes of it to the encoder reading (from the linearization).
 

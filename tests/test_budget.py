@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from gree_drake.errors import budget as bd
-from gree_drake.errors.drift import BiasDrift
+from gree_drake.error_budget import budget as bd
+from gree_drake.error_budget.drift import BiasDrift
 from gree_drake.simulation.scenarios import scenario
-from gree_drake.errors.sensor_noise import density_from_rms
+from gree_drake.error_budget.sensor_noise import density_from_rms
 from gree_drake.simulation.scenarios import run_scenario
 
 MDEG = math.radians(1e-3)

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from gree_drake.errors.calibration import calibrate, reading
+from gree_drake.error_budget.calibration import calibrate, reading
 
 MDEG = math.radians(1e-3)
 

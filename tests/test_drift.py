@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from gree_drake.errors.drift import (REPORT_3SIGMA_RAD, REPORT_RECORD_S, BiasDrift,
+from gree_drake.error_budget.drift import (REPORT_3SIGMA_RAD, REPORT_RECORD_S, BiasDrift,
                               allan_deviation, detrended)
 
 

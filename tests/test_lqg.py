@@ -18,7 +18,7 @@ from gree_drake.analysis.sampled import (LOOP_INPUTS, TOLERANCED, LqgWeights, de
                                          observer_slope, peak_response, robustness,
                                          sampled_loop)
 from gree_drake.diagram.build import ModelOptions
-from gree_drake.errors.sensor_noise import density_from_rms, tilt_noise_source
+from gree_drake.error_budget.sensor_noise import density_from_rms, tilt_noise_source
 from gree_drake.params import GreeParams
 from gree_drake.simulation.acquisition import acquisition
 
@@ -289,7 +289,7 @@ def test_the_realistic_scenario_reports_its_readout(tmp_path):
 
 
 def test_the_budget_names_the_drive_the_noise_demands(tmp_path):
-    from gree_drake.errors.budget import noise_term
+    from gree_drake.error_budget.budget import noise_term
     from gree_drake.simulation.scenarios import scenario
     term = noise_term(scenario("realistic"), readout_hz=10.0)
     v = term.inputs["drive_voltage_rms_V"]

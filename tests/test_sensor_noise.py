@@ -10,7 +10,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from gree_drake import build_gree_diagram
 from gree_drake.analysis import linearize
-from gree_drake.errors.sensor_noise import (REPORT_NOISE_RMS_RAD, band_rms, density_from_rms,
+from gree_drake.error_budget.sensor_noise import (REPORT_NOISE_RMS_RAD, band_rms, density_from_rms,
                                      sensor_noise_run, tilt_noise_source, welch_psd)
 
 
@@ -65,8 +65,8 @@ def test_welch_recovers_a_known_sine_power():
 
 
 def test_sensor_error_source_is_noise_plus_the_drift_bias():
-    from gree_drake.errors.drift import BiasDrift
-    from gree_drake.errors.sensor_noise import sensor_error_source
+    from gree_drake.error_budget.drift import BiasDrift
+    from gree_drake.error_budget.sensor_noise import sensor_error_source
     _, b = BiasDrift.fit_to_report().sample(7 * 86400.0, 3600.0, seed=2)
     bias = float(b[-1])                        # the drift a week after calibration
     builder = DiagramBuilder()

@@ -37,7 +37,7 @@ from .plant import PlantModel, plant_model
 from .discrete import zoh
 
 #: The report's sensor noise as a one-sided tilt density, rad/sqrt(Hz):
-#: 0.32 mdeg rms over 250 Hz (Section II; ``errors.sensor_noise``).
+#: 0.32 mdeg rms over 250 Hz (Section II; ``error_budget.sensor_noise``).
 REPORT_NOISE_DENSITY = math.radians(0.32e-3) / math.sqrt(250.0)
 
 

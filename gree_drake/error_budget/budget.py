@@ -5,7 +5,7 @@ analysis or run it came from (:attr:`BudgetTerm.source`, :attr:`BudgetTerm.input
 
 ``noise``
     The accelerometer's white noise (density ``D`` rad/sqrt(Hz) one-sided,
-    default the report's 0.32 mdeg over 250 Hz, :mod:`gree_drake.errors.sensor_noise`)
+    default the report's 0.32 mdeg over 250 Hz, :mod:`gree_drake.error_budget.sensor_noise`)
     through the closed loop to the encoder reading::
 
         sigma^2 = integral_0^inf D^2 |H(j 2 pi f)|^2 |R(j 2 pi f)|^2 df
@@ -19,7 +19,7 @@ analysis or run it came from (:attr:`BudgetTerm.source`, :attr:`BudgetTerm.input
     (checked against the frequency integral in ``tests/test_budget.py``).
     A diagram holding a noise source never reaches ``Linearize``.
 ``drift``
-    The bias random walk (:class:`gree_drake.errors.drift.BiasDrift`, fitted to
+    The bias random walk (:class:`gree_drake.error_budget.drift.BiasDrift`, fitted to
     the report's 27-day figure) ``horizon_s`` after a calibration: ``q
     sqrt(T)``, times the loop's DC gain from sensed tilt to reading (1:
     the loop nulls the bias into the reading).
@@ -30,7 +30,7 @@ analysis or run it came from (:attr:`BudgetTerm.source`, :attr:`BudgetTerm.input
     The rms elevation error of a simulation of the scenario (after its
     fade-in), or of a :class:`gree_drake.simulation.settings.SimulationResult` passed in.
 ``calibration``
-    What the mounting calibration (:mod:`gree_drake.errors.calibration`) leaves at
+    What the mounting calibration (:mod:`gree_drake.error_budget.calibration`) leaves at
     the operating elevation: a seeded campaign of readings at known
     elevations, each with the noise term's error, fitted by least squares;
     the term is the fit's standard error propagated to ``eps0``.

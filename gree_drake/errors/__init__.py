@@ -1,1 +1,0 @@
-"""The GREE's errors: accelerometer noise, bias drift, mounting calibration, the budget."""
