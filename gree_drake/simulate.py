@@ -70,7 +70,8 @@ def scenario_from_args(a):
     if a.config:
         readable_file("--config", a.config)
         with open(a.config, encoding="utf-8") as f:
-            sc = from_yaml_string(f.read(), base=a.scenario)
+            sc = from_yaml_string(f.read(), base=a.scenario,       # a record beside it
+                                  relative_to=os.path.dirname(os.path.abspath(a.config)))
     else:
         sc = scenario(a.scenario or "paper")
     if a.duration is not None:

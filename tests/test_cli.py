@@ -207,3 +207,20 @@ def test_a_record_run_states_its_record_and_stores_a_path_that_works_anywhere(tm
 def test_the_table_says_when_the_drive_has_no_limit(capsys, tmp_path):
     assert simulate_main(["--duration", "0.02", "--out", str(tmp_path / "o"), "--quiet"]) == 0
     assert "(no drive limit: the report's model has none)" in capsys.readouterr().out
+
+
+def test_a_relative_record_in_a_config_is_read_from_the_configs_folder(tmp_path, monkeypatch):
+    """``vibration.file: rec.csv`` in ``cfg/run.yaml`` is ``cfg/rec.csv``,
+    whichever folder the command runs in; a missing one is named by the path read."""
+    (tmp_path / "cfg").mkdir()
+    (tmp_path / "cfg" / "rec.csv").write_text("time,ax,ay\n0,0,0\n1,0.001,0\n")
+    (tmp_path / "cfg" / "run.yaml").write_text(
+        "settings: {duration: 0.02}\nvibration: {kind: file, file: rec.csv}\n")
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    assert simulate_main(["--config", str(tmp_path / "cfg" / "run.yaml"), "--out",
+                          str(tmp_path / "o"), "--quiet"]) == 0
+    (tmp_path / "cfg" / "rec.csv").unlink()
+    from gree_drake.simulation.scenarios import from_yaml
+    sc = from_yaml(str(tmp_path / "cfg" / "run.yaml"))
+    assert sc.vibration.file == str(tmp_path / "cfg" / "rec.csv")

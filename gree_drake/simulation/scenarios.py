@@ -278,7 +278,8 @@ def scenario(name: str) -> Scenario:
 
 
 # ---------------------------------------------------------------- YAML
-def from_yaml_string(text: str, base: str | None = None) -> Scenario:
+def from_yaml_string(text: str, base: str | None = None,
+                     relative_to: str | None = None) -> Scenario:
     """A scenario from YAML: its keys override those of the built-in scenario
     ``base``, else of the one its ``name`` names, else of ``paper``. A
     ``name`` that is no built-in is refused with the names (a misspelt one
@@ -290,6 +291,9 @@ def from_yaml_string(text: str, base: str | None = None) -> Scenario:
         Scenario YAML.
     base : str, optional
         The built-in scenario its keys override.
+    relative_to : str, optional
+        The folder a relative ``vibration.file`` in ``text`` is read from
+        (a config file's own folder); default the working directory.
 
     Returns
     -------
@@ -303,6 +307,10 @@ def from_yaml_string(text: str, base: str | None = None) -> Scenario:
     if name is not None and name not in SCENARIOS and base is None:
         raise ValueError(f"name: unknown scenario {name!r} (one of {', '.join(SCENARIOS)}; "
                          "or give the base with --scenario and any name)")
+    vib = data.get("vibration")
+    if relative_to is not None and isinstance(vib, dict) and isinstance(vib.get("file"), str) \
+            and vib["file"] and not os.path.isabs(vib["file"]):
+        data = {**data, "vibration": {**vib, "file": os.path.join(relative_to, vib["file"])}}
     merged = merge_mappings(to_plain(scenario(base or name or "paper")), data)
     s = from_mapping(Scenario, merged, "")
     s.validate()
@@ -310,7 +318,8 @@ def from_yaml_string(text: str, base: str | None = None) -> Scenario:
 
 
 def from_yaml(path, base: str | None = None) -> Scenario:
-    """A scenario from a YAML file (see :func:`from_yaml_string`).
+    """A scenario from a YAML file (see :func:`from_yaml_string`); a relative
+    ``vibration.file`` in it is read from the file's own folder.
 
     Parameters
     ----------
@@ -326,7 +335,8 @@ def from_yaml(path, base: str | None = None) -> Scenario:
         Validated.
     """
     with open(path, encoding="utf-8") as f:
-        return from_yaml_string(f.read(), base)
+        return from_yaml_string(f.read(), base,
+                                relative_to=os.path.dirname(os.path.abspath(path)))
 
 
 def merge_mappings(base: dict, over: dict) -> dict:
