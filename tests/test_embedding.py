@@ -27,7 +27,7 @@ def test_the_default_build_is_a_stable_loop_and_warns_of_nothing():
                                      {"fast": "monolithic", "friction": "hybrid"}])
 def test_the_reports_pid_on_the_full_model_warns_with_its_poles(options):
     with pytest.warns(UnstableLoopWarning, match=r"poles at \+590 \+/- 1920j") as rec:
-        build_gree_diagram(gains=design_pid(), **options)
+        build_gree_diagram(controller=design_pid(), **options)
     poles = rec[0].message.poles
     assert np.any(poles.real > 500) and np.all(np.isfinite(poles))
 
@@ -35,7 +35,7 @@ def test_the_reports_pid_on_the_full_model_warns_with_its_poles(options):
 def test_the_reports_pid_on_its_own_reduced_model_is_stable_and_silent():
     with warnings.catch_warnings():
         warnings.simplefilter("error", UnstableLoopWarning)
-        d = build_gree_diagram(gains=design_pid(), fidelity="reduced")
+        d = build_gree_diagram(controller=design_pid(), fidelity="reduced")
     assert np.all(loop_poles(d).real < 0)
 
 

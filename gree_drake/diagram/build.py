@@ -85,8 +85,8 @@ from .sampled import (NO_CONTROLLER, close_sampled_loop, compiled_controller,  #
 FAST_MODES = (False, True, "monolithic")
 
 
-def build_gree_diagram(params: GreeParams | None = None, gains=None,
-                       options: ModelOptions | None = None, *, controller=None,
+def build_gree_diagram(params: GreeParams | None = None, controller=None,
+                       options: ModelOptions | None = None, *,
                        break_loop: bool = False,
                        estimator_params: GreeParams | None = None,
                        noise_input: bool = False, fast: bool | str = False,
@@ -105,18 +105,17 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     ----------
     params : GreeParams, optional
         Tables 1-2 (the default) or the parameters to build with (SI).
-    gains : PidGains or 3-tuple, optional
-        The report's PID (Eq. 12's ``b1, b0, b_minus1``); the same as
-        ``controller=gains``.
-    options : ModelOptions, optional
-        How each block is modelled (default ``ModelOptions()``).
     controller : optional
-        Anything :func:`gree_drake.controllers.factory.make_controller`
-        takes: a kind (``"pid"``, ``"lead_pid"``), a design (``PidGains``,
-        ``LeadPidDesign``, ``SampledLqg``) or a System with the PID's ports
+        The one controller argument: anything
+        :func:`gree_drake.controllers.factory.make_controller` takes: a kind
+        (``"pid"``, ``"lead_pid"``), a design (``PidGains`` or a 3-tuple
+        ``b1, b0, b_minus1``: the report's PID, Eq. 12; ``LeadPidDesign``;
+        ``SampledLqg``) or a System with the PID's ports
         (inputs ``accelerometer_voltage``, ``accelerometer_voltage_rate``;
         output ``voltage_command``). A sampled controller (discrete state) is
         closed around the continuous plant and its ``readout`` is the GREE's.
+    options : ModelOptions, optional
+        How each block is modelled (default ``ModelOptions()``).
     break_loop : bool
         Open the loop at the controller output for loop analysis: input
         ``motor_voltage_command``, output ``controller_output``.
@@ -161,7 +160,7 @@ def build_gree_diagram(params: GreeParams | None = None, gains=None,
     if fast not in FAST_MODES:
         raise ValueError(f"fast: unknown option {fast!r} (one of False, True, 'monolithic')")
     hybrid = opts.friction == "hybrid"
-    spec = gains if controller is None else controller
+    spec = controller
     if spec is None:            # a loop that works: see the docstring
         spec = "lead_pid" if opts.fidelity == "full" else "pid"
     ctrl = make_controller(p, spec)
