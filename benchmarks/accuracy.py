@@ -12,13 +12,13 @@ are the cheapest settings that pass. Writes ``benchmarks/accuracy.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 
 import numpy as np
 
 from gree_drake.simulation.scenarios import run_scenario, scenario
+from gree_drake.files import write_json
 from gree_drake.units import RAD_TO_MDEG
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -116,18 +116,7 @@ def main(argv=None):
                   f"readout gap {row['readout_history_gap_mdeg']:.2e} mdeg  "
                   f"passes {row['passes']}", flush=True)
         results[name] = {"duration_s": duration, "rows": rows}
-    write_json(a.out, results)
-
-
-def write_json(path, data):
-    """``data`` as JSON at ``path``, atomically (a temporary file beside it, then a rename)."""
-    import tempfile
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=1)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    write_json(a.out, results, indent=1)
 
 
 if __name__ == "__main__":

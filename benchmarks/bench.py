@@ -38,6 +38,7 @@ from gree_drake.controllers.pid import design_pid  # noqa: E402
 from gree_drake.simulation.scenarios import scenario  # noqa: E402
 from gree_drake.simulation.scenarios import run_scenario  # noqa: E402
 from gree_drake.simulation.settings import SimulationDivergedError  # noqa: E402
+from gree_drake.files import write_json  # noqa: E402
 from gree_drake.units import RAD_TO_MDEG  # noqa: E402
 from gree_drake.simulation.vibration import vibration_trajectory  # noqa: E402
 
@@ -417,7 +418,7 @@ def main(argv=None) -> int:
     scale = scaling(a.quick)
     table = report(rows)
     print("scaling, wall s:", json.dumps(scale))
-    _write_json(a.out, {"duration_s": T, "rows": table, "scaling_wall_s": scale,
+    write_json(a.out, {"duration_s": T, "rows": table, "scaling_wall_s": scale,
                    "accuracy_reference": "scipy Radau rtol 1e-11 atol 1e-14"})
     print(f"wrote {a.out}")
     return 0
@@ -426,13 +427,3 @@ def main(argv=None) -> int:
 if __name__ == "__main__":
     sys.exit(main())
 
-
-def _write_json(path, data):
-    """``data`` as JSON at ``path``, atomically (a temporary file beside it, then a rename)."""
-    import tempfile
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)

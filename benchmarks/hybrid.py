@@ -35,6 +35,8 @@ _spec = importlib.util.spec_from_file_location("bench", os.path.join(HERE, "benc
 bench = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(bench)
 
+from gree_drake.files import write_json  # noqa: E402
+
 
 def _row(name, v):
     keep = {k: x for k, x in v.items() if k not in ("t", "error")}
@@ -85,7 +87,7 @@ def main(argv=None) -> int:
         with open(a.out, encoding="utf-8") as f:
             data = json.load(f)
         data["limit"] = [rhs_limit(r) for r in data["rows"][:2]]
-        _write_json(a.out, data)
+        write_json(a.out, data)
         print(json.dumps(data["limit"], indent=2))
         return 0
     rows = []
@@ -105,7 +107,7 @@ def main(argv=None) -> int:
         sc = bench.scenario(name)
         sc.settings.duration, sc.settings.max_wall_seconds = duration, wall
         rows.append(_row(f"{name} as built", bench.run_ours(sc, True)))
-    _write_json(a.out, {"rows": rows, "limit": [rhs_limit(r) for r in rows[:2]]})
+    write_json(a.out, {"rows": rows, "limit": [rhs_limit(r) for r in rows[:2]]})
     print(f"wrote {a.out}")
     return 0
 
@@ -113,13 +115,3 @@ def main(argv=None) -> int:
 if __name__ == "__main__":
     sys.exit(main())
 
-
-def _write_json(path, data):
-    """``data`` as JSON at ``path``, atomically (a temporary file beside it, then a rename)."""
-    import tempfile
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)

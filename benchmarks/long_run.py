@@ -56,7 +56,7 @@ def main(argv=None) -> int:
             data = {}
     data[a.scenario] = row
     sys.path.insert(0, os.path.dirname(__file__))
-    from accuracy import write_json
+    from gree_drake.files import write_json
     write_json(a.out, data)
     return 0
 

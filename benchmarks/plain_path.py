@@ -134,8 +134,8 @@ def main(argv=None) -> int:
         finally:
             subprocess.run(["git", "-C", ROOT, "worktree", "remove", "--force", base],
                            capture_output=True)
-    with open(a.out, "w", encoding="utf-8") as f:
-        json.dump({"baseline": rev, "repeats": a.repeats, "rows": rows}, f, indent=2)
+    from gree_drake.files import write_json
+    write_json(a.out, {"baseline": rev, "repeats": a.repeats, "rows": rows})
     print(f"wrote {a.out}")
     return 0
 

@@ -240,7 +240,7 @@ def main(argv=None) -> int:
         print(f"peer rtol {rtol:g}", json.dumps(best), flush=True)
     out = {"duration_s": a.duration, "model_check_relative_gap": gap, "rows": rows}
     sys.path.insert(0, HERE)
-    from accuracy import write_json
+    from gree_drake.files import write_json
     write_json(a.out, out)
     return 0
 

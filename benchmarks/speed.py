@@ -10,7 +10,6 @@ ratios carry over.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -61,7 +60,7 @@ def main(argv=None):
         rows.append(row)
         print(f"{name:<10} {label:<30} wall {wall:7.2f} s  RTF {row['real_time_factor']:6.2f}  "
               f"steps {row['steps']}", flush=True)
-    from accuracy import write_json
+    from gree_drake.files import write_json
     write_json(a.out, {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
                        f"{os.cpu_count()} cores", "rows": rows})
 

@@ -26,6 +26,7 @@ import sys
 import tempfile
 import time
 
+from gree_drake.files import write_json
 from gree_drake.sweeps.engine import run_sweep
 from gree_drake.sweeps.spec import spec_from_mapping
 
@@ -79,8 +80,7 @@ def main(argv=None) -> int:
         rows[n] = _rows(out)
     result = measures(a.samples, a.duration, wall, rows)
     result["check_draws_ms_per_sample"] = 1e3 * check_s / a.samples
-    with open(a.out, "w") as f:
-        json.dump(result, f, indent=2)
+    write_json(a.out, result)
     print(json.dumps(result, indent=2))
     return 0
 

@@ -16,6 +16,7 @@ import os
 import sys
 import tempfile
 
+from gree_drake.files import write_json
 from gree_drake.sweeps.engine import run_sweep
 from gree_drake.sweeps.spec import load_spec, spec_from_mapping
 
@@ -43,8 +44,7 @@ def main(argv=None) -> int:
                        "peak_motor_voltage_V": s["percentiles"]["peak_motor_voltage_V"],
                        "yield": s["yield"],
                        "largest_effects": {f: sens[f] for f in top}}
-    with open(a.out, "w") as f:
-        json.dump(out, f, indent=2)
+    write_json(a.out, out)
     print(json.dumps(out, indent=2))
     return 0
 

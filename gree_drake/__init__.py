@@ -14,7 +14,7 @@ boxes), ``controllers``, ``diagram``, ``analysis``, ``simulation``,
 names below are imported on first use, so that a command's ``--help`` does
 not load Drake.
 """
-import importlib
+from .lazy import lazy_namespace
 
 #: Each public name and the module it comes from.
 _EXPORTS = {
@@ -31,16 +31,4 @@ __all__ = list(_EXPORTS)
 __version__ = "0.1.0"
 
 
-def __getattr__(name):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    try:
-        return importlib.import_module(f".{name}", __name__)     # a submodule
-    except ModuleNotFoundError:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)

@@ -5,12 +5,11 @@ The budget itself is :mod:`gree_drake.error_budget.budget`.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 
 from .cli import readable_file, run_command, writable_dir, writable_file
-from .files import atomic_write
+from .files import write_json
 from .simulation.names import SCENARIO_NAMES
 from .validation import NONNEGATIVE, POSITIVE, check_value
 
@@ -71,8 +70,7 @@ def _run(a) -> int:
     b = error_budget(sc, a.horizon_days, a.readout_hz or None, k_sigma=a.k_sigma)
     print(b.table())
     if a.json:
-        with atomic_write(a.json, encoding="utf-8") as f:
-            json.dump(b.to_dict(), f, indent=2)
+        write_json(a.json, b.to_dict())
     if a.plots:
         for p in (save(plots.noise_spectrum(scenario=sc),
                        os.path.join(a.plots, "noise_spectrum.png")),

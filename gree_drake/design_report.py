@@ -94,8 +94,8 @@ def _parser() -> argparse.ArgumentParser:
                          + ", ".join(n for n, _, _ in DOCS_FIGURES) + " (default: none)")
     ap.add_argument("--full", action="store_true",
                     help="also run the long studies (the LQG's robustness over "
-                         f"{ROBUSTNESS_DRAWS} draws, the lever-arm weight search: about "
-                         "60 s more, 1.5 GB); docs/lqg.md is the --full output "
+                         f"{ROBUSTNESS_DRAWS} draws, the lever-arm weight search: most of "
+                         "the full report's time and memory); docs/lqg.md is the --full output "
                          "(default: off)")
     ap.add_argument("--quiet", action="store_true",
                     help="no progress lines on stderr (default: progress shown)")

@@ -361,8 +361,8 @@ def _largest(factors, n: int = 3) -> str:
 
 #: What the default report leaves to ``--full``: the two long studies.
 LONG_STUDIES = (
-    f"The robustness study ({ROBUSTNESS_DRAWS} random draws of the parameters, about 35 s "
-    "and 1.5 GB) and the lever-arm study's weight search (about 25 s) run with `--full`; "
+    f"The robustness study ({ROBUSTNESS_DRAWS} random draws of the parameters) and the "
+    "lever-arm study's weight search run with `--full`; "
     "docs/lqg.md holds their output.")
 
 

@@ -102,3 +102,21 @@ def test_the_default_report_is_quick_and_says_what_it_leaves_out():
     assert design_report.LONG_STUDIES in out.stdout
     assert "Robustness:" not in out.stdout
     assert "design_report: done" in out.stderr
+
+
+def test_the_commands_flags_reach_the_report(monkeypatch, tmp_path, capsys):
+    """--full, --quiet and --plots DIR each do what they say (the generators
+    stubbed: this checks the plumbing, the tests above the output)."""
+    calls = {}
+    monkeypatch.setattr(design_report, "summary_markdown", lambda: "S")
+    monkeypatch.setattr(design_report, "lqg_markdown",
+                        lambda full, progress: calls.update(full=full, progress=progress) or "L")
+    monkeypatch.setattr(design_report, "write_figures",
+                        lambda out, progress: calls.update(out=out) or [out + "/f.png"])
+    assert design_report.main(["--full", "--quiet", "--plots", str(tmp_path / "p")]) == 0
+    assert calls == {"full": True, "progress": False, "out": str(tmp_path / "p")}
+    out = capsys.readouterr()
+    assert out.out == "S\n\nL\n" and "design_report:" not in out.err
+    assert design_report.main([]) == 0
+    assert calls["full"] is False and calls["progress"] is True
+    assert "design_report: done" in capsys.readouterr().err

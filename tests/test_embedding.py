@@ -133,3 +133,12 @@ def test_the_readme_embedding_example_runs():
     q = axis.GetMyContextFromRoot(sim.get_context()).get_continuous_state_vector()[0]
     w, t = 2 * np.pi, 0.2
     assert q == pytest.approx(1e-3 * (1 - (1 + w * t) * np.exp(-w * t)), rel=0.02)
+
+
+def test_connect_elevation_refuses_a_source_that_is_not_eps_and_two_derivatives():
+    from gree_drake import connect_elevation
+    b = DiagramBuilder()
+    gree = b.AddNamedSystem("gree", build_gree_diagram())
+    two = b.AddSystem(ConstantVectorSource([0.5, 0.0]))
+    with pytest.raises(ValueError, match=r"source: must carry \[eps, eps', eps''\] \(3 elements; got 2\)"):
+        connect_elevation(b, two.get_output_port(), gree)

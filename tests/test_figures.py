@@ -111,3 +111,24 @@ def test_the_library_chooses_no_matplotlib_backend():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=env, check=True).stdout.split()
     assert out[-1] == "None"
+
+
+def test_atomic_files_keep_the_usual_permissions_and_refuse_a_bad_mode(tmp_path):
+    """A new file gets 0666 less the umask (not mkstemp's 0600); a rewritten one
+    keeps its own mode; ``mode`` other than w/wb is refused before anything is written."""
+    import stat
+    from gree_drake.files import atomic_write, write_json
+    umask = os.umask(0o022)
+    try:
+        path = write_json(str(tmp_path / "a.json"), {"x": 1})
+        assert stat.S_IMODE(os.stat(path).st_mode) == 0o644
+        os.chmod(path, 0o600)
+        write_json(path, {"x": 2})
+        assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
+        assert open(path).read() == '{\n  "x": 2\n}'
+    finally:
+        os.umask(umask)
+    with pytest.raises(ValueError, match="mode: 'w' or 'wb'"):
+        with atomic_write(str(tmp_path / "b.txt"), "a"):
+            pass
+    assert sorted(os.listdir(tmp_path)) == ["a.json"]

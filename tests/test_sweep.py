@@ -11,7 +11,7 @@ import time
 import pytest
 
 from gree_drake.sweeps.engine import connect, run_sample, run_sweep
-from gree_drake.sweeps.results import read_rows, wilson
+from gree_drake.sweeps.results import SweepResults, read_rows, wilson
 from gree_drake.sweeps.spec import spec_from_mapping
 
 SMALL = {"scenario": "paper", "samples": 4, "seed": 11, "settings": {"duration": 0.05},
@@ -130,6 +130,10 @@ def test_resume_runs_only_the_missing_samples(tmp_path, cluster):
     after = read_rows(out, list(spec.vary))
     assert [r["index"] for r in after] == [0, 1, 2, 3] and s["finished"] == 4
     assert {r["index"]: r["wall_time_s"] for r in after if r["index"] in before} == before
+    loaded = SweepResults.from_dir(out)          # a finished sweep read back, as run_sweep gave it
+    assert loaded == dict(s) and loaded.rows == after
+    with pytest.raises(ValueError, match="holds no summary.json"):
+        SweepResults.from_dir(str(tmp_path / "nothing"))
     with pytest.raises(ValueError, match=r"^--out: .* already holds results\.csv"):
         run_sweep(spec, out, client=cluster)
     with pytest.raises(ValueError, match=r"^--resume: .* holds the rows of another spec"):

@@ -8,7 +8,7 @@
   function to an output is ``G0(s) + s G1(s) + s^2 G2(s)``: the response to
   the elevation signal itself (pass ``input_index`` for one raw column).
 - :func:`closed_loop_poles`, :func:`damping_ratios`.
-- :func:`analytic_error_response`: the report's closed-form Eq. (11).
+- :func:`gree_drake.analysis.analytic.analytic_error_response`: the report's closed-form Eq. (11).
 
 Loop analysis (margins of the loop broken at the controller) is in
 :mod:`gree_drake.analysis.loop`.
@@ -29,8 +29,6 @@ from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
 from ..validation import POSITIVE, check_value
-# re-exported: defined there, imported from here as well
-from .analytic import analytic_error_response  # noqa: F401
 # re-exported: defined there, imported from here as well
 from .response import FrequencyResponse  # noqa: F401
 

@@ -8,8 +8,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..figures import panels
-# re-exported: defined there, imported from here as well
-from .analytic import analytic_error_response  # noqa: F401
 
 
 @dataclass(repr=False)

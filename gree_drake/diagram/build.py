@@ -73,8 +73,7 @@ from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
 from ..params import GreeParams, resolve_params
 from .compile import PythonFallbackWarning, compiled, monolithic
-from .options import (BACK_EMF_MODELS, COMPENSATIONS, FIDELITIES,  # noqa: F401
-                      OPTION_VALUES, ModelOptions)
+from .options import OPTION_VALUES, ModelOptions  # noqa: F401 (OPTION_VALUES re-exported)
 # re-exported: each defined in its own module, imported from here as well
 from .elevation import ELEVATION_PORTS, connect_elevation, stacked_elevation  # noqa: F401
 from .stability import UnstableLoopWarning, loop_poles, warn_if_unstable  # noqa: F401
@@ -139,8 +138,10 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
         The diagram's name.
     check_stability : bool
         Warn (:class:`UnstableLoopWarning`) when the closed loop's
-        linearization at rest has a pole in the right half plane; ``False``
-        for a study of unstable designs. About 5 ms.
+        linearization at rest has a pole in the right half plane (one Drake
+        ``Linearize`` of the plain blocks; a sampled controller's loop and a
+        user's System in a compiled or hybrid build are not checked); ``False``
+        for a study of unstable designs.
     **model_options
         Any :class:`ModelOptions` field by name (``fidelity="reduced"``),
         overriding ``options``.
@@ -189,7 +190,7 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
         diagram = _build(p, compile_blocks=bool(fast),
                          memory="block" if fast and hybrid else "state", **wiring)
     diagram.set_name(name)
-    if check_stability and not break_loop:    # the poles from its plain blocks (5 ms)
+    if check_stability and not break_loop:    # the poles from its plain blocks
         twin = diagram if not (fast or hybrid) else _plain_twin(p, spec, ctrl, opts, wiring)
         hint = ("the report's PID destabilizes the full model; the default "
                 "controller (the lead PID) does not" if opts.fidelity == "full"

@@ -12,7 +12,7 @@ from pydrake.systems.primitives import (AffineSystem, MatrixGain, SymbolicVector
                                         ZeroOrderHold)
 
 from ..ports import fix_inputs, input_size
-from .symbolic import (PythonFallbackWarning, affine_in, as_expression, input_feeds,
+from .symbolic import (PythonFallbackWarning, affine_in, as_expression, input_feeds, outputs_agree,
                        mux_into, ports_of)
 
 
@@ -185,13 +185,6 @@ def agrees_discrete(system, other, trials: int = 3, seed: int = 2, rtol: float =
         ref_next = np.concatenate([na.get_vector(i).CopyToVector() for i in range(na.num_groups())])
         got_next = other.GetSubsystemByName("next_state").get_output_port().Eval(
             other.GetSubsystemContext(other.GetSubsystemByName("next_state"), cb))
-        pairs = [(ref_next, got_next)]
-        for j in range(system.num_output_ports()):
-            p = system.get_output_port(j)
-            pairs.append((p.Eval(ca), other.GetOutputPort(p.get_name()).Eval(cb)))
-        for ref, got in pairs:
-            got, ref = np.asarray(got, float), np.asarray(ref, float)
-            tol = rtol * (1.0 + np.max(np.abs(ref), initial=0.0))
-            if got.shape != ref.shape or not np.all(np.abs(got - ref) <= tol):
-                return False
+        if not outputs_agree(system, ca, other, cb, [(ref_next, got_next)], rtol):
+            return False
     return True

@@ -237,14 +237,35 @@ def agrees(system, other, trials: int = 3, seed: int = 1, rtol: float = 1e-9) ->
             got = (dyn.EvalTimeDerivatives(other.GetSubsystemContext(dyn, cb))
                    if dyn is not None else other.EvalTimeDerivatives(cb)).CopyToVector()
             pairs.append((system.EvalTimeDerivatives(ca).CopyToVector(), got))
-        for j in range(system.num_output_ports()):
-            p = system.get_output_port(j)
-            pairs.append((p.Eval(ca), other.GetOutputPort(p.get_name()).Eval(cb)))
-        for got, ref in pairs:
-            got, ref = np.asarray(got, float), np.asarray(ref, float)
-            tol = rtol * (1.0 + np.max(np.abs(ref), initial=0.0))
-            if got.shape != ref.shape or not np.all(np.abs(got - ref) <= tol):
-                return False
+        if not outputs_agree(system, ca, other, cb, pairs, rtol):
+            return False
+    return True
+
+
+def outputs_agree(system, ca, other, cb, pairs, rtol: float) -> bool:
+    """Whether ``other`` (in ``cb``) gives every output of ``system`` (in
+    ``ca``) by name, and each ``(reference, got)`` of ``pairs`` as well, within
+    ``rtol`` relative to the reference's largest magnitude (plus 1).
+
+    Parameters
+    ----------
+    system, other : System
+        The reference and the system checked, with the same output names.
+    ca, cb : Context
+        Their contexts, at the same state and inputs.
+    pairs : list of (array_like, array_like)
+        Further ``(reference, got)`` values (derivatives, next states).
+    rtol : float
+        Relative tolerance.
+    """
+    pairs = list(pairs) + [(p.Eval(ca), other.GetOutputPort(p.get_name()).Eval(cb))
+                           for p in (system.get_output_port(j)
+                                     for j in range(system.num_output_ports()))]
+    for ref, got in pairs:
+        got, ref = np.asarray(got, float), np.asarray(ref, float)
+        tol = rtol * (1.0 + np.max(np.abs(ref), initial=0.0))
+        if got.shape != ref.shape or not np.all(np.abs(got - ref) <= tol):
+            return False
     return True
 
 

@@ -22,7 +22,6 @@ from ..params import GreeParams, to_dict
 from ..units import RAD_TO_MDEG
 from .settings import LOGGED, SimulationResult
 from .vibration import vibration_source
-from .monitor import Monitor
 
 
 class FlatAssembly:

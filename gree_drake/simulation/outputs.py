@@ -2,12 +2,11 @@
 from __future__ import annotations
 
 import csv
-import json
 import os
 
 import numpy as np
 
-from ..files import atomic_write
+from ..files import atomic_write, write_json
 from .settings import LOGGED, SimulationResult
 
 NPZ_ROWS = 200_000
@@ -50,8 +49,7 @@ def write_outputs(result: SimulationResult, out_dir: str, scenario=None) -> list
             f.write(scenario.to_yaml())
     # the summary last: it never claims a time series that was not written
     written.insert(0, os.path.join(out_dir, "summary.json"))
-    with atomic_write(written[0], encoding="utf-8") as f:
-        json.dump(result.summary, f, indent=2)
+    write_json(written[0], result.summary)
     return written
 
 

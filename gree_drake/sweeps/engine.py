@@ -17,7 +17,7 @@ import sys
 import time
 
 from ..figures import save
-from ..files import atomic_write
+from ..files import write_json
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from . import results
@@ -276,8 +276,7 @@ def _check_resume(out_dir: str, plain: dict, resume: bool) -> None:
 
 def _claim(out_dir: str, plain: dict) -> None:
     """``DIR/spec.json``: the spec whose rows the folder holds."""
-    with atomic_write(os.path.join(out_dir, "spec.json"), encoding="utf-8") as f:
-        json.dump(plain, f, indent=2)
+    write_json(os.path.join(out_dir, "spec.json"), plain)
 
 
 def _task_key(plain: dict, index: int) -> str:
@@ -339,8 +338,7 @@ def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
     sens = results.sensitivity(rows, spec.metric, list(spec.vary), grids)
     summary = results.summarize(rows, spec.to_plain(), spec.samples, spec.metric,
                                 spec.threshold_mdeg, versions(), sens)
-    with atomic_write(os.path.join(out_dir, "summary.json"), encoding="utf-8") as f:
-        json.dump(summary, f, indent=2, default=str)
+    write_json(os.path.join(out_dir, "summary.json"), summary, default=str)
     out = results.SweepResults(summary, rows)
     save(out.plot(), os.path.join(out_dir, "sweep.png"))
     return out
