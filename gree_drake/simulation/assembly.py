@@ -14,6 +14,7 @@ from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer, Lin
 from ..blocks.friction import count_reversals
 from ..blocks.sources import ElevationSource
 from ..analysis.sampled import foh
+from ..diagram.elevation import ELEVATION_PORTS
 from ..diagram.build import (NO_CONTROLLER, build_gree_diagram, compiled_controller,
                              connect_elevation, is_sampled, plant_without_sensor)
 from ..diagram.compile import (elevation_source, is_linear, linear_model,
@@ -79,21 +80,19 @@ class FlatAssembly:
             b.Connect(core.get_output_port(), parts.get_input_port())
             x_port, self.nonlinear_port = parts.get_output_port(0), parts.get_output_port(1)
         eps = b.AddNamedSystem("elevation_source", elevation_source(elev)).get_output_port()
-        split = b.AddNamedSystem("elevation_split", Demultiplexer([2, 1]))
-        b.Connect(eps, split.get_input_port())
         vib = b.AddNamedSystem("vibration", ConstantVectorSource(np.zeros(2))
                                if vibration is None else vibration_source(vibration))
         vib = vib.get_output_port()
-        sources = {"elevation": split.get_output_port(0),
-                   "elevation_acceleration": split.get_output_port(1), "base_vibration": vib}
+        sources = {"base_vibration": vib}
         if sampled:
             ctrl = b.AddNamedSystem("controller", compiled_controller(ctrl, design))
             sources["motor_voltage_command"] = ctrl.GetOutputPort("voltage_command")
-        in_mux = b.AddNamedSystem("inputs", Multiplexer(lc.input_sizes))
-        self.xu = b.AddNamedSystem("state_and_inputs", Multiplexer([lc.n] + lc.input_sizes))
+        slots = self._input_slots(plain, eps, sources)
+        in_mux = b.AddNamedSystem("inputs", Multiplexer([s.size() for s in slots]))
+        self.xu = b.AddNamedSystem("state_and_inputs",
+                                   Multiplexer([lc.n] + [s.size() for s in slots]))
         b.Connect(x_port, self.xu.get_input_port(0))
-        for i in range(plain.num_input_ports()):
-            src = sources[plain.get_input_port(i).get_name()]
+        for i, src in enumerate(slots):
             b.Connect(src, in_mux.get_input_port(i))
             b.Connect(src, self.xu.get_input_port(i + 1))
         b.Connect(in_mux.get_output_port(), core.get_input_port())
@@ -102,6 +101,29 @@ class FlatAssembly:
             logged += self._wire_controller(ctrl, sensor_block)
         self._log(logged + [eps, vib], st.log_period)
         self.diagram = b.Build()
+
+    def _input_slots(self, plain, eps, sources) -> list:
+        """The source of each stretch of the core's stacked input, in order:
+        the stacked ``[eps, eps', eps'']`` feeds ``elevation`` and
+        ``elevation_acceleration`` at once where they are adjacent (no
+        demultiplexer on the derivative path), else a split of it does."""
+        names = [plain.get_input_port(i).get_name() for i in range(plain.num_input_ports())]
+        slots, i = [], 0
+        while i < len(names):
+            if names[i:i + 2] == [n for n, _ in ELEVATION_PORTS]:
+                slots.append(eps)
+                i += 2
+                continue
+            if names[i] in dict(ELEVATION_PORTS) and "elevation_split" not in sources:
+                split = self.b.AddNamedSystem("elevation_split", Demultiplexer(
+                    [n for _, n in ELEVATION_PORTS]))
+                self.b.Connect(eps, split.get_input_port())
+                sources["elevation_split"] = split
+                for k, (name, _) in enumerate(ELEVATION_PORTS):
+                    sources[name] = split.get_output_port(k)
+            slots.append(sources[names[i]])
+            i += 1
+        return slots
 
     def _plant_outputs(self, names) -> list:
         """The logged plant outputs: the affine ones from one gain, the rest
