@@ -46,7 +46,7 @@ from gree_drake.simulation.vibration import vibration_trajectory  # noqa: E402
 def paper_dahl(duration):
     """The ``paper`` scenario with Dahl friction, error-controlled (steps up to 1 ms)."""
     sc = scenario("paper")
-    sc.model.friction = "dahl"
+    sc.model = sc.model.with_changes(friction="dahl")
     sc.settings.duration = duration
     sc.settings.max_wall_seconds = 3600.0
     sc.settings.fixed_step, sc.settings.max_step = False, 1e-3
@@ -232,7 +232,7 @@ def builtin_rows(T, quick, physical_wall) -> dict:
             rows[f"{name} ({'fast' if fast else 'plain'} path)"] = run_ours(sc, fast)
     for integ, acc in (("runge_kutta3", 1e-7), ("bogacki_shampine3", 1e-5)):
         sc = scenario("physical")
-        sc.model.friction = "dahl"
+        sc.model = sc.model.with_changes(friction="dahl")
         sc.settings.duration = T
         sc.settings.integrator, sc.settings.accuracy = integ, acc
         sc.settings.max_wall_seconds = 5.0 if quick else physical_wall

@@ -48,7 +48,7 @@ except ImportError:
     from gree_drake.diagram import build_gree_diagram
 name, friction, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
 sc = scenario(name)
-sc.model.friction = friction
+sc.model = sc.model.with_changes(friction=friction)
 
 # One evaluation of the plain diagram's derivatives at random states (inputs
 # fixed): the blocks' own cost, without the simulator's.

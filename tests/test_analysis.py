@@ -51,7 +51,7 @@ def test_reduced_closed_loop_matches_eq11(params):
     # The residual is the accelerometer mass that Eq. 7 drops: against the
     # one-body closed form the match is to rounding.
     ddb1, dph1 = _compare(h, analytic_error_response(params, gains, GRID,
-                                                     rotor="one_body"))
+                                                     inertia="block"))
     assert ddb1 < 1e-8 and dph1 < 1e-7
 
 
@@ -261,7 +261,7 @@ def test_property_reduced_linearization_matches_eq11(scales, f1, f2, f3, f_eval)
     gains = design_pid(p, (f1, f2, f3))
     d = build_gree_diagram(p, gains, fidelity="reduced", back_emf="absolute")
     h = frequency_response(d, f_eval).response
-    ddb, dph = _compare(h, analytic_error_response(p, gains, f_eval, rotor="one_body"))
+    ddb, dph = _compare(h, analytic_error_response(p, gains, f_eval, inertia="block"))
     assert ddb < 1e-6 and dph < 1e-5
     ddb7, dph7 = _compare(h, analytic_error_response(p, gains, f_eval))
     assert ddb7 < 0.01 and dph7 < 0.1
@@ -284,7 +284,7 @@ def test_mount_offset_adds_the_tangential_acceleration_term(eps0_deg):
     gains = design_pid(p)
     d = build_gree_diagram(p, gains, fidelity="reduced", back_emf="absolute")
     h = frequency_response(d, GRID, elevation=eps0).response
-    ref = analytic_error_response(p, gains, GRID, rotor="one_body", mount=True,
+    ref = analytic_error_response(p, gains, GRID, inertia="block", mount=True,
                                   elevation=eps0)
     ddb, dph = _compare(h, ref)
     assert ddb < 1e-6 and dph < 1e-5
@@ -327,8 +327,8 @@ def test_linearize_refuses_discrete_state_instead_of_aborting():
 def test_analytic_response_rejects_unknown_options():
     with pytest.raises(ValueError, match="^back_emf: unknown option"):
         analytic_error_response(back_emf="none")
-    with pytest.raises(ValueError, match="^rotor: unknown option"):
-        analytic_error_response(rotor="two_body")
+    with pytest.raises(ValueError, match="^inertia: unknown option"):
+        analytic_error_response(inertia="two_body")
 
 
 def test_linearize_names_unknown_ports():

@@ -150,4 +150,4 @@ def test_noise_input_port_and_its_limits():
         "sensor_noise").size() == 2
     assert not build_gree_diagram().HasInputPort("sensor_noise")
     with pytest.raises(ValueError, match="noise_input: not offered"):
-        build_gree_diagram(sensor="physical", rotor="two_body", noise_input=True)
+        build_gree_diagram(sensor="physical", bodies="two_body", noise_input=True)

@@ -146,9 +146,9 @@ def test_an_unconnected_elevation_is_named_on_first_use():
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
     from gree_drake import build_gree_diagram
-    for fast in (False, True, "monolithic"):
+    for fast in ("python", "compiled", "monolithic"):
         b = DiagramBuilder()
-        gree = b.AddNamedSystem("gree", build_gree_diagram(fast=fast))
+        gree = b.AddNamedSystem("gree", build_gree_diagram(execution=fast))
         b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0.0])).get_output_port(),
                   gree.GetInputPort("base_vibration"))
         sim = Simulator(b.Build())

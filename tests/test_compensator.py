@@ -80,7 +80,7 @@ def test_compensation_fails_on_the_two_body_rotor(I2):
     coupling, 3e-6 of theta1'' with a plausible I2; times L_eff w^2/g (9e5 at
     3 kHz) that is enough: the compensated two-body loop is unstable."""
     p = _params(I2)
-    d = _diagram(p, "lever_arm", rotor="two_body")
+    d = _diagram(p, "lever_arm", bodies="two_body")
     assert np.max(closed_loop_poles(d).real) > 0
 
 

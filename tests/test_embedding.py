@@ -23,8 +23,8 @@ def test_the_default_build_is_a_stable_loop_and_warns_of_nothing():
     assert poles.size >= 6 and np.all(poles.real < 0)
 
 
-@pytest.mark.parametrize("options", [{}, {"friction": "hybrid"}, {"fast": True},
-                                     {"fast": "monolithic", "friction": "hybrid"}])
+@pytest.mark.parametrize("options", [{}, {"friction": "hybrid"}, {"execution": "compiled"},
+                                     {"execution": "monolithic", "friction": "hybrid"}])
 def test_the_reports_pid_on_the_full_model_warns_with_its_poles(options):
     with pytest.warns(UnstableLoopWarning, match=r"poles at \+590 \+/- 1920j") as rec:
         build_gree_diagram(controller=design_pid(), **options)

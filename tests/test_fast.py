@@ -96,13 +96,13 @@ def test_fast_path_is_a_setting_of_the_scenario():
 def test_continuous_loop_compiles_to_one_system_and_hybrid_does_not():
     from gree_drake.diagram.compile import monolithic
     p = GreeParams()
-    d = build_gree_diagram(p, fidelity="reduced", friction="dahl", fast=True)
+    d = build_gree_diagram(p, fidelity="reduced", friction="dahl", execution="compiled")
     mono = monolithic(d)
     assert mono is not d and mono.HasSubsystemNamed("closed_loop")
     assert agrees(d, mono)
     assert [mono.get_output_port(i).get_name() for i in range(mono.num_output_ports())] == \
         [d.get_output_port(i).get_name() for i in range(d.num_output_ports())]
-    hybrid = build_gree_diagram(p, fidelity="reduced", friction="hybrid", fast=True)
+    hybrid = build_gree_diagram(p, fidelity="reduced", friction="hybrid", execution="compiled")
     assert monolithic(hybrid) is hybrid
 
 
@@ -112,7 +112,7 @@ def test_monolithic_paper_loop_matches_the_plain_python_blocks():
     runs = []
     for fast in (True, False):
         sc = scenario("paper")
-        sc.model.friction = "dahl"
+        sc.model = sc.model.with_changes(friction="dahl")
         sc.settings.duration = 0.3
         sc.settings.fast_path = fast
         runs.append(run_scenario(sc).signals["elevation_error"])

@@ -22,7 +22,7 @@ CASES = [
     (dict(fidelity="full"), "lead_pid", 0.05),
     (dict(fidelity="full", back_emf="absolute"), "lead_pid", 0.05),
     (dict(fidelity="full", sensor="physical", compensation="lever_arm"), "lead_pid", 0.021),
-    (dict(fidelity="full", sensor="physical", rotor="two_body"), "pid", 0.021),
+    (dict(fidelity="full", sensor="physical", bodies="two_body"), "pid", 0.021),
 ]
 
 
@@ -59,9 +59,9 @@ def test_compiled_hybrid_matches_the_python_rotor(opts, controller, duration):
     assert torque_gap < 1e-6 * GreeParams().friction.Tc, torque_gap
 
 
-@pytest.mark.parametrize("fast", [True, "monolithic"])
+@pytest.mark.parametrize("fast", ["compiled", "monolithic"])
 def test_every_fast_mode_runs_the_memory_in_python_only(fast):
-    d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid", fast=fast)
+    d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid", execution=fast)
     ctx = d.CreateDefaultContext()
     assert ctx.num_discrete_state_groups() == 1          # the reversal memory
     memory = d.GetSubsystemByName("reversal_memory")          # the one Python block
@@ -74,7 +74,7 @@ def _embedded(accuracy=None, duration=0.2):
     """A user's diagram: a GREE (compiled, hybrid) fed by their own sources."""
     b = DiagramBuilder()
     gree = b.AddNamedSystem("gree", build_gree_diagram(
-        GreeParams(), fidelity="reduced", friction="hybrid", fast=True))
+        GreeParams(), fidelity="reduced", friction="hybrid", execution="compiled"))
     elev = b.AddSystem(ElevationSource(ElevationInput(eps0=0.7, jitter_amplitude=1e-4)))
     vib = b.AddSystem(ConstantVectorSource([0.0, 0.0]))
     connect_elevation(b, elev.get_output_port(), gree)
@@ -108,8 +108,12 @@ def test_memory_homes_and_fast_modes_are_checked():
         Rotor(GreeParams(), friction="dahl", friction_memory="input")
     with pytest.raises(ValueError, match="friction_memory: unknown option"):
         Rotor(GreeParams(), friction="hybrid", friction_memory="disk")
-    with pytest.raises(ValueError, match="fast: unknown option 'fastest'"):
-        build_gree_diagram(GreeParams(), fast="fastest")
+    with pytest.raises(ValueError, match="execution: unknown option 'fastest'"):
+        build_gree_diagram(GreeParams(), execution="fastest")
+    with pytest.raises(ValueError, match="execution: unknown option True"):
+        build_gree_diagram(GreeParams(), execution=True)
+    with pytest.raises(TypeError, match="fast: not an argument; what runs is execution="):
+        build_gree_diagram(GreeParams(), fast=True)
 
 
 def test_monolithic_falls_back_with_a_warning_for_a_controller_without_symbolic_form():
@@ -128,7 +132,7 @@ def test_monolithic_falls_back_with_a_warning_for_a_controller_without_symbolic_
 
     with pytest.warns(PythonFallbackWarning, match="no monolithic form"):
         d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid",
-                               controller=Proportional(), fast="monolithic")
+                               controller=Proportional(), execution="monolithic")
     assert d.HasOutputPort("friction_reversals")
     assert d.HasSubsystemNamed("reversal_memory")              # still beside its memory
     assert d.GetSubsystemByName("gree_continuous").HasSubsystemNamed("controller")

@@ -63,7 +63,7 @@ def _closed_loop_run(params, design, options, inputs, duration, noise=None, fast
     LOOP_INPUTS names), logging at the sample instants."""
     b = DiagramBuilder()
     g = b.AddNamedSystem("gree", build_gree_diagram(params, options=options, controller=design,
-                                                    fast=fast, noise_input=noise is not None))
+                                                    execution=fast, noise_input=noise is not None))
     eps = [inputs.get(k, 0.0) for k in ("eps", "eps_dot", "eps_ddot")]
     vib = [inputs.get(k, 0.0) for k in ("vib_x", "vib_y")]
     connect_elevation(b, b.AddSystem(ConstantVectorSource(eps)).get_output_port(), g)
@@ -104,7 +104,7 @@ def test_the_continuous_plant_with_the_discrete_controller_agrees_with_the_analy
     loop = sampled_loop(small, plant=plants[0])
     u = np.zeros(len(LOOP_INPUTS))
     u[LOOP_INPUTS.index("vib_y")] = 1e-4
-    for fast, duration in (("monolithic", 0.05), (False, 0.005)):
+    for fast, duration in (("monolithic", 0.05), ("python", 0.005)):
         got = _closed_loop_run(params, small, STUCK, {"vib_y": 1e-4}, duration, fast=fast)
         th = got["elevation_error"]
         s = np.zeros(loop.F.shape[0])

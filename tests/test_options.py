@@ -31,9 +31,9 @@ def test_every_option_is_enumerated():
     assert set(OPTION_VALUES) | {"compensation_gain"} == set(ModelOptions.__dataclass_fields__)
 
 
-def _refusal(options):
+def _refusal(combo):
     try:
-        options.validate()
+        ModelOptions(**combo)
     except ValueError as e:
         return str(e)
     return None
@@ -41,12 +41,11 @@ def _refusal(options):
 
 @pytest.mark.parametrize("combo", COMBINATIONS, ids=_id)
 def test_builds_or_is_refused_by_name(combo):
-    opts = ModelOptions(**combo)
-    refused = _refusal(opts)
-    for fast in (False, True, "monolithic"):
+    refused = _refusal(combo)
+    for fast in ("python", "compiled", "monolithic"):
         if refused is not None:
             with pytest.raises(ValueError) as e:
-                build_gree_diagram(P, options=opts, fast=fast)
+                build_gree_diagram(P, **combo, execution=fast)
             name, rule = str(e.value).split(":", 1)
             assert name in OPTION_VALUES, str(e.value)
             assert "needs" in rule and "=" in rule, str(e.value)
@@ -54,13 +53,13 @@ def test_builds_or_is_refused_by_name(combo):
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("error", PythonFallbackWarning)   # nothing silently Python
-            d = build_gree_diagram(P, options=opts, fast=fast)
+            d = build_gree_diagram(P, options=ModelOptions(**combo), execution=fast)
         assert d.HasOutputPort("elevation_error")
         assert d.HasOutputPort("friction_reversals") == (combo["friction"] == "hybrid")
 
 
 LINEARIZABLE = [c for c in COMBINATIONS
-                if _refusal(ModelOptions(**c)) is None and c["friction"] != "hybrid"]
+                if _refusal(c) is None and c["friction"] != "hybrid"]
 
 
 @pytest.mark.parametrize("combo", LINEARIZABLE, ids=_id)
@@ -72,7 +71,7 @@ def test_continuous_combinations_linearize(combo):
     n = plain.CreateDefaultContext().num_continuous_states()
     poles = closed_loop_poles(plain)
     assert len(poles) == n and np.all(np.isfinite(poles))
-    fast = build_gree_diagram(P, options=ModelOptions(**combo), fast=True, controller="pid")
+    fast = build_gree_diagram(P, options=ModelOptions(**combo), execution="compiled", controller="pid")
     if combo["friction"] == "dahl":
         # Drake differentiates the compiled |beta'| symbolically, and its
         # derivative at beta' = 0 (at rest) is NaN: linearize the plain blocks,
@@ -106,5 +105,5 @@ def test_keyword_options_override_and_unknown_ones_are_refused():
 def test_physical_absolute_lever_arm_builds():
     """The defect of issue 11: a MatrixGain bound over the compile function."""
     opts = ModelOptions(sensor="physical", back_emf="absolute", compensation="lever_arm")
-    for fast in (False, True):
-        assert build_gree_diagram(P, options=opts, fast=fast).HasOutputPort("encoder_angle")
+    for fast in ("python", "compiled"):
+        assert build_gree_diagram(P, options=opts, execution=fast).HasOutputPort("encoder_angle")

@@ -381,7 +381,7 @@ def test_two_body_and_one_body_closed_loops_agree_away_from_the_blind_frequency(
     h = {}
     for bodies in ("one_body", "two_body"):
         d = build_gree_diagram(p, design_pid(p), fidelity="full", sensor="physical",
-                               rotor=bodies)
+                               bodies=bodies)
         h[bodies] = frequency_response(d, [0.01, 1.0, 19.87 / (2 * math.pi)]).magnitude_db
     w = 2 * math.pi
     gain_ratio_db = 20 * math.log10((1 - L * w * w / p.g) / (1 - L_eff * w * w / p.g))

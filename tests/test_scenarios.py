@@ -201,14 +201,14 @@ def test_diverging_configuration_stops_quickly_with_the_message(tmp_path, capsys
 
 def test_yaml_config_reaches_every_model_option():
     s = scenarios.from_yaml_string(
-        "name: paper\nmodel: {fidelity: full, sensor: physical, rotor: two_body, "
+        "name: paper\nmodel: {fidelity: full, sensor: physical, bodies: two_body, "
         "friction: dahl, compensation: lever_arm, compensation_gain: 0.99, "
         "back_emf: absolute}\ncontroller: {kind: lead_pid}\n"
         "params: {mass: {l0: 0.0, I2: 1e-9}}\ntrack: {kind: sidereal}\n")
-    assert s.model.rotor == "two_body" and s.model.compensation_gain == 0.99
+    assert s.model.bodies == "two_body" and s.model.compensation_gain == 0.99
     assert s.params.mass.I2 == 1e-9 and s.track.elevation_input().rate > 0
-    with pytest.raises(ValueError, match="^model.rotor: unknown option"):
-        scenarios.from_yaml_string("model: {rotor: three_body}\n")
+    with pytest.raises(ValueError, match="^model.bodies: unknown option"):
+        scenarios.from_yaml_string("model: {bodies: three_body}\n")
     with pytest.raises(ValueError, match="^vibration.synthetic.modes\\[0\\].zeta"):
         scenarios.from_yaml_string("vibration: {synthetic: {modes: [{zeta: -1}]}}\n")
 

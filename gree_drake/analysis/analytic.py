@@ -13,7 +13,7 @@ from ..validation import check_option
 def analytic_error_response(params: GreeParams | None = None,
                             gains: PidGains | tuple | None = None,
                             f_hz=(1.0,), back_emf: str = "absolute",
-                            rotor: str = "eq7", mount: bool = False,
+                            inertia: str = "eq7", mount: bool = False,
                             elevation: float = 0.0) -> np.ndarray:
     """The reduced-model error response ``theta1/eps`` in closed form.
 
@@ -27,8 +27,8 @@ def analytic_error_response(params: GreeParams | None = None,
     the housing's motion into the rotor and the numerator becomes
     ``k_r (k + c s) s``, ``c = k_tau k_v / R``.
 
-    ``rotor="eq7"`` uses Eq. (7)'s ``k_r = 1/(I1 + m1 l1^2)`` and
-    ``omega0^2 = m1 l1 g k_r``; ``rotor="one_body"`` uses the rotor block's
+    ``inertia="eq7"`` uses Eq. (7)'s ``k_r = 1/(I1 + m1 l1^2)`` and
+    ``omega0^2 = m1 l1 g k_r``; ``inertia="block"`` uses the rotor block's
     exact ``k_r = 1/J`` and ``omega0^2 = k_x g / J`` (the accelerometer mass
     included, see :class:`gree_drake.blocks.rotor.Rotor`). The gains are used as
     given either way.
@@ -48,9 +48,9 @@ def analytic_error_response(params: GreeParams | None = None,
         Frequencies, Hz.
     back_emf : {'absolute', 'relative'}
         Where the back EMF comes from (as ``ModelOptions.back_emf``).
-    rotor : {'eq7', 'one_body'}
-        ``eq7`` the report's Eq. 7 rotor (the accelerometer mass dropped), ``one_body``
-        with it kept.
+    inertia : {'eq7', 'block'}
+        ``eq7`` the report's Eq. 7 rotor (the accelerometer mass dropped),
+        ``block`` the one-body rotor block's (with it kept).
     mount : bool
         Include the mount kinematics' ``l0 eps''`` term.
     elevation : float
@@ -62,12 +62,12 @@ def analytic_error_response(params: GreeParams | None = None,
         Complex ``theta1/eps`` at each frequency.
     """
     check_option("back_emf", back_emf, ("absolute", "relative"))
-    check_option("rotor", rotor, ("eq7", "one_body"))
+    check_option("inertia", inertia, ("eq7", "block"))
     p = resolve_params(params)
     b1, b0, bm1 = design_pid(p) if gains is None else PidGains(*gains)
     s = 2j * math.pi * np.atleast_1d(np.asarray(f_hz, dtype=float))
     mo = p.motor
-    if rotor == "eq7":
+    if inertia == "eq7":
         k_r, w0sq = p.k_r, p.omega0 ** 2
     else:
         k_r, w0sq = 1.0 / p.rotor_inertia, p.k_x * p.g / p.rotor_inertia

@@ -23,7 +23,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from ..diagram.build import ModelOptions, build_gree_diagram, stacked_elevation
-from ..diagram.options import as_built
+from ..diagram.options import as_built, resolve_options
 from ..params import GreeParams, resolve_params
 from .linear import LinearModel, drake_linearize, operating_context
 
@@ -123,11 +123,10 @@ def plant_model(params: GreeParams | None = None,
         The open-loop plant's matrices and state names.
     """
     p = resolve_params(params)
-    opts = options or as_built(friction="linear")
-    opts.validate()
-    if opts.fidelity != "full" or opts.rotor != "one_body" or opts.compensation != "none":
+    opts = as_built(friction="linear") if options is None else resolve_options(options)
+    if opts.fidelity != "full" or opts.bodies != "one_body" or opts.compensation != "none":
         raise ValueError("options: the plant model needs fidelity='full', "
-                         "rotor='one_body' and compensation='none'")
+                         "bodies='one_body' and compensation='none'")
     if opts.friction == "hybrid":
         raise ValueError("options.friction: 'hybrid' has discrete state and cannot "
                          "be linearized; use 'linear' (its slope at a reversal) or 'none'")

@@ -45,7 +45,7 @@ class Case:
         Its row label.
     controller : str
         A controller kind.
-    fidelity, sensor, compensation, rotor : str
+    fidelity, sensor, compensation, bodies : str
         Its ModelOptions.
     """
 
@@ -54,11 +54,11 @@ class Case:
     fidelity: str = "full"
     sensor: str = "ideal"
     compensation: str = "none"
-    rotor: str = "one_body"
+    bodies: str = "one_body"
 
     def options(self) -> dict:
         return dict(fidelity=self.fidelity, sensor=self.sensor,
-                    compensation=self.compensation, rotor=self.rotor)
+                    compensation=self.compensation, bodies=self.bodies)
 
 
 CASES = (
@@ -164,7 +164,7 @@ def evaluate(case: Case, params: GreeParams | None = None) -> CaseResult:
         p, controller=make_controller(p, case.controller), break_loop=True,
         **case.options())), f_max=1e7)
     worst, f_worst = worst_error(lin, poles)
-    lever = p.effective_lever_arm if case.rotor == "two_body" else p.sensor_lever_arm
+    lever = p.effective_lever_arm if case.bodies == "two_body" else p.sensor_lever_arm
     f_lever = math.sqrt(p.g / lever) / (2 * math.pi)
     return CaseResult(
         case=case, stable=bool(np.all(poles.real < 0)),

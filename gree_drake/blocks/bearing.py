@@ -46,7 +46,7 @@ def BearingFriction_(T):
         ``friction_memory="input"`` it is the reversal memory that lets the
         rotor's continuous part compile to C++ while Python runs only for the
         witness and at reversals
-        (:func:`gree_drake.diagram.build.build_gree_diagram`, ``fast=True``).
+        (:func:`gree_drake.diagram.build.build_gree_diagram`, ``execution="compiled"``).
 
         Parameters
         ----------

@@ -120,7 +120,7 @@ def Rotor_(T):
             LeafSystem_[T].__init__(self, converter)
             self._params = p = resolve_params(params)
             self._sensor = check_option("sensor", sensor, SENSOR_MODELS)
-            self._bodies = check_option("rotor", bodies, ROTOR_MODELS)
+            self._bodies = check_option("bodies", bodies, ROTOR_MODELS)
             if bodies == "two_body" and sensor == "ideal":
                 raise ValueError(
                     "sensor: the two-body rotor senses what its pendulum feels; "

@@ -73,22 +73,18 @@ from ..controllers.compensator import LeverArmCompensator
 from ..controllers.factory import make_controller
 from ..params import GreeParams, resolve_params
 from .compile import PythonFallbackWarning, compiled, monolithic
-from .options import OPTION_VALUES, ModelOptions  # noqa: F401 (OPTION_VALUES re-exported)
+from .options import OPTION_VALUES, Execution, ModelOptions, resolve_options  # noqa: F401 (OPTION_VALUES re-exported)
 # re-exported: each defined in its own module, imported from here as well
 from .elevation import ELEVATION_PORTS, connect_elevation, stacked_elevation  # noqa: F401
 from .stability import UnstableLoopWarning, loop_poles, warn_if_unstable  # noqa: F401
 from .sampled import (NO_CONTROLLER, close_sampled_loop, compiled_controller,  # noqa: F401
                       is_sampled)
 
-#: How ``build_gree_diagram(fast=...)`` runs the blocks.
-FAST_MODES = (False, True, "monolithic")
-
-
 def build_gree_diagram(params: GreeParams | None = None, controller=None,
                        options: ModelOptions | None = None, *,
                        break_loop: bool = False,
                        estimator_params: GreeParams | None = None,
-                       noise_input: bool = False, fast: bool | str = False,
+                       noise_input: bool = False, execution: Execution | str = "python",
                        name: str = "GREE", check_stability: bool = True, **model_options):
     """Wire the GREE blocks into a Drake ``Diagram`` (ports: the module docstring).
 
@@ -124,14 +120,14 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
         Add the input ``sensor_noise`` (rad), added to the sensed tilt: one
         element ``n`` at full fidelity, ``[n, n']`` at reduced; not offered
         for the two-body rotor, whose pendulum senses the tilt itself.
-    fast : {False, True, "monolithic"}
-        ``False`` runs the Python blocks; ``True`` compiles every block to
-        Drake C++ primitives from the Python block itself
+    execution : {'python', 'compiled', 'monolithic'} or Execution
+        What runs: ``"python"`` the Python blocks; ``"compiled"`` every block
+        compiled to Drake C++ primitives from the Python block itself
         (:func:`gree_drake.diagram.compile.compiled`; the hybrid friction's
         reversal memory stays a small Python block run only for its witness
-        and at reversals); ``"monolithic"`` makes the whole continuous loop one
-        C++ ``SymbolicVectorSystem``. Either compiles a sampled controller to
-        C++. A compiled block has one input port, so Drake takes each of its
+        and at reversals); ``"monolithic"`` the whole continuous loop one
+        C++ ``SymbolicVectorSystem``. Either of the last two compiles a
+        sampled controller to C++. A compiled block has one input port, so Drake takes each of its
         outputs to depend on all its inputs: close a loop on a compiled GREE
         through a state. Simulation only: linearize the plain blocks.
     name : str
@@ -152,14 +148,16 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
         Subsystems named ``rotor``, ``motor``, ``accelerometer``,
         ``controller``, ``mount`` (and ``compensator``).
     """
+    if "fast" in model_options:
+        raise TypeError("fast: not an argument; what runs is execution= "
+                        "('python', 'compiled' or 'monolithic')")
     p = resolve_params(params)
-    opts = (ModelOptions() if options is None else options).with_changes(**model_options)
-    opts.validate()
-    if noise_input and opts.rotor == "two_body":
-        raise ValueError("noise_input: not offered for rotor='two_body' (its "
-                         "pendulum senses the tilt itself); use rotor='one_body'")
-    if fast not in FAST_MODES:
-        raise ValueError(f"fast: unknown option {fast!r} (one of False, True, 'monolithic')")
+    opts = resolve_options(options).with_changes(**model_options)
+    if noise_input and opts.bodies == "two_body":
+        raise ValueError("noise_input: not offered for bodies='two_body' (its "
+                         "pendulum senses the tilt itself); use bodies='one_body'")
+    run = Execution.of(execution)
+    fast = run is not Execution.PYTHON
     hybrid = opts.friction == "hybrid"
     spec = controller
     if spec is None:            # a loop that works: see the docstring
@@ -170,7 +168,7 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
             ctrl = compiled_controller(ctrl, spec)
         plant = build_gree_diagram(p, options=opts, controller=NO_CONTROLLER,
                                    estimator_params=estimator_params,
-                                   noise_input=noise_input, fast=fast, name=name + "_plant")
+                                   noise_input=noise_input, execution=run, name=name + "_plant")
         diagram = close_sampled_loop(plant, ctrl, break_loop)
         diagram.set_name(name)
         return diagram
@@ -178,17 +176,17 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
         ctrl, break_loop = None, True
     wiring = dict(opts=opts, controller=ctrl, estimator_params=estimator_params,
                   break_loop=break_loop, noise_input=noise_input)
-    if fast == "monolithic":
-        inner = _build(p, compile_blocks=False, memory="external" if hybrid else "state",
-                       **wiring)
+    if run is Execution.MONOLITHIC:
+        inner = _build(p, compile_blocks=False, friction_memory="input" if hybrid else "state",
+                       export_memory=hybrid, **wiring)
         core = monolithic(inner, name)
         if core is inner:     # a block without symbolic form (the user's controller)
             warnings.warn(f"{name}: no monolithic form; its blocks run as they are",
                           PythonFallbackWarning, stacklevel=2)
         diagram = _with_reversal_memory(core, p) if hybrid else core
     else:
-        diagram = _build(p, compile_blocks=bool(fast),
-                         memory="block" if fast and hybrid else "state", **wiring)
+        diagram = _build(p, compile_blocks=fast,
+                         friction_memory="input" if fast and hybrid else "state", **wiring)
     diagram.set_name(name)
     if check_stability and not break_loop:    # the poles from its plain blocks
         twin = diagram if not (fast or hybrid) else _plain_twin(p, spec, ctrl, opts, wiring)
@@ -210,7 +208,7 @@ def _plain_twin(p, spec, ctrl, opts, wiring):
         return None
     twin_opts = opts.with_changes(friction="linear") if opts.friction == "hybrid" else opts
     return _build(p, **dict(wiring, opts=twin_opts, controller=again),
-                  compile_blocks=False, memory="state")
+                  compile_blocks=False)
 
 
 def plant_without_sensor(params: GreeParams | None = None,
@@ -236,30 +234,30 @@ def plant_without_sensor(params: GreeParams | None = None,
         The plant and its sensor block.
     """
     p = resolve_params(params)
-    opts = ModelOptions() if options is None else options
-    opts.validate()
-    if (opts.rotor, opts.fidelity, opts.compensation) != ("one_body", "full", "none"):
+    opts = resolve_options(options)
+    if (opts.bodies, opts.fidelity, opts.compensation) != ("one_body", "full", "none"):
         raise ValueError("options: the sensor stands apart only on the one-body rotor "
                          "at full fidelity without compensation")
-    d = _build(p, opts, None, None, True, False, False, "state", sensor=False)
-    return d, Accelerometer(p, "second_order")
+    d = _build(p, opts, None, None, True, False, False, sensor=False)
+    return d, Accelerometer(p, **opts.block_arguments()["accelerometer"])
 
 
 def _build(p, opts, controller, estimator_params, break_loop, noise_input,
-           compile_blocks, memory, sensor=True):
-    """The GREE diagram; ``memory``: where the hybrid friction's memory lives:
-    ``"state"`` (the rotor's), ``"block"`` (a hybrid BearingFriction beside it) or
-    ``"external"`` (exported: input ``friction_memory``, output
+           compile_blocks, friction_memory="state", export_memory=False, sensor=True):
+    """The GREE diagram. ``friction_memory`` is the rotor's: where the hybrid
+    friction's memory lives, ``"state"`` (the rotor's own) or ``"input"`` (a
+    hybrid BearingFriction beside the rotor; with ``export_memory`` left out,
+    its ports exported instead: input ``friction_memory``, output
     ``bearing_motion`` ``[beta, beta']``, for :func:`_with_reversal_memory`)."""
     b = DiagramBuilder()
     blocks = _add_blocks(b, p, opts, controller, estimator_params, compile_blocks,
-                         memory, sensor)
+                         friction_memory, export_memory, sensor)
     _wire_elevation(b, blocks)
     _wire_drive(b, blocks, opts, break_loop)
     if sensor:
         _wire_sensor(b, blocks, opts, noise_input)
-    if memory != "state":
-        _wire_memory(b, blocks, external=memory == "external")
+    if friction_memory == "input":
+        _wire_memory(b, blocks, external=export_memory)
     _export_outputs(b, blocks)
     return b.Build()
 
@@ -302,18 +300,15 @@ def _wire_memory(b, blk, external):
               rotor.GetInputPort("friction_memory"))
 
 
-def _add_blocks(b, p, opts, controller, estimator_params, fast, memory,
-                sensor=True) -> dict:
+def _add_blocks(b, p, opts, controller, estimator_params, fast, friction_memory,
+                export_memory, sensor=True) -> dict:
     """The blocks of Fig. 7 under their names, compiled when ``fast``
     (without the accelerometer, ``sensor=False``)."""
-    full, two_body = opts.fidelity == "full", opts.rotor == "two_body"
-    rotor = Rotor(p, friction=opts.friction, sensor=opts.sensor, bodies=opts.rotor,
-                  friction_memory="state" if memory == "state" else "input")
+    args = opts.block_arguments()
     blocks = {
-        "rotor": rotor,
-        "motor": Motor(p, dynamics="inductive" if full else "static"),
-        "accelerometer": Accelerometer(p, "rebalance" if two_body else
-                                       "second_order" if full else "ideal"),
+        "rotor": Rotor(p, **args["rotor"], friction_memory=friction_memory),
+        "motor": Motor(p, **args["motor"]),
+        "accelerometer": Accelerometer(p, **args["accelerometer"]),
         "mount": MountKinematics(p),
     }
     if not sensor:
@@ -322,6 +317,7 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, memory,
         blocks["controller"] = controller
     if opts.compensation == "lever_arm":
         pe = p if estimator_params is None else estimator_params
+        two_body = opts.bodies == "two_body"
         blocks["compensator"] = LeverArmCompensator(
             pe, friction=opts.friction,
             lever_arm=pe.effective_lever_arm if two_body else pe.sensor_lever_arm,
@@ -329,11 +325,12 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, memory,
     added = {}
     for key, system in blocks.items():
         # the hybrid friction's memory (discrete, witness events) stays Python
-        python_only = key == "rotor" and opts.friction == "hybrid" and memory == "state"
+        python_only = (key == "rotor" and opts.friction == "hybrid"
+                       and friction_memory == "state")
         if fast and not python_only:
             system = compiled(system)
         added[key] = b.AddNamedSystem(key, system)
-    if memory == "block":
+    if friction_memory == "input" and not export_memory:
         added["reversal_memory"] = b.AddNamedSystem("reversal_memory",
                                                     BearingFriction(p, "hybrid"))
     return added
@@ -375,7 +372,7 @@ def _wire_drive(b, blk, opts, break_loop):
         b.Connect(rotor.GetOutputPort("relative_speed"), motor.GetInputPort("shaft_speed"))
     else:
         select = np.zeros((1, rotor.GetOutputPort("state").size()))
-        select[0, 2 if opts.rotor == "two_body" else 1] = 1.0      # theta1'
+        select[0, 2 if opts.bodies == "two_body" else 1] = 1.0      # theta1'
         absolute = b.AddNamedSystem("rotor_absolute_speed", MatrixGain(select))
         b.Connect(rotor.GetOutputPort("state"), absolute.get_input_port())
         b.Connect(absolute.get_output_port(), motor.GetInputPort("shaft_speed"))
@@ -392,7 +389,7 @@ def _wire_sensor(b, blk, opts, noise_input):
     and the accelerometer's voltage and rate to the controller."""
     rotor, accel, comp = blk["rotor"], blk["accelerometer"], blk.get("compensator")
     sensed = accel
-    if opts.rotor == "two_body":
+    if opts.bodies == "two_body":
         b.Connect(rotor.GetOutputPort("pendulum_deflection"),
                   accel.GetInputPort("pendulum_deflection"))
         b.Connect(accel.GetOutputPort("rebalance_torque"),

@@ -22,7 +22,7 @@ relative) and the Python block is kept if they differ; :func:`compiled`
 says so with a :class:`PythonFallbackWarning` (``strict=True`` raises). :func:`monolithic`
 turns a whole continuous-state closed loop into one ``SymbolicVectorSystem``;
 :func:`elevation_source` does the same for the elevation input.
-``build_gree_diagram(..., fast=True)`` and
+``build_gree_diagram(..., execution="compiled")`` and
 :func:`gree_drake.simulation.run.simulate` (``settings.fast_path``) use this;
 ``tests/test_fast.py`` shows fast and plain trajectories agree to 1e-9 rad.
 

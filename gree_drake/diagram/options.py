@@ -3,6 +3,7 @@ and the values each takes."""
 from __future__ import annotations
 
 import dataclasses
+import enum
 from dataclasses import dataclass
 
 
@@ -18,12 +19,47 @@ COMPENSATIONS = ("none", "lever_arm")
 #: Every model option with a fixed set of values, and those values.
 OPTION_VALUES = {"fidelity": FIDELITIES, "sensor": SENSOR_MODELS,
                  "back_emf": BACK_EMF_MODELS, "friction": FRICTION_MODELS,
-                 "rotor": ROTOR_MODELS, "compensation": COMPENSATIONS}
+                 "bodies": ROTOR_MODELS, "compensation": COMPENSATIONS}
+
+#: ``fidelity`` -> each block's ``dynamics``: the one table from the model's
+#: words to the blocks' (the two-body rotor's accelerometer is its rebalance
+#: servo whatever the fidelity says, which it requires to be full).
+BLOCK_DYNAMICS = {"full": {"motor": "inductive", "accelerometer": "second_order"},
+                  "reduced": {"motor": "static", "accelerometer": "ideal"}}
 
 
-@dataclass
+class Execution(str, enum.Enum):
+    """How the GREE diagram's blocks run (``build_gree_diagram(execution=...)``).
+
+    ``PYTHON`` (``"python"``): the Python blocks themselves. ``COMPILED``
+    (``"compiled"``): each block compiled to Drake C++ primitives from the
+    Python block (:func:`gree_drake.diagram.compile.compiled`).
+    ``MONOLITHIC`` (``"monolithic"``): the whole continuous loop one C++
+    ``SymbolicVectorSystem``. A plain string of the value is accepted
+    wherever an ``Execution`` is.
+    """
+
+    PYTHON = "python"
+    COMPILED = "compiled"
+    MONOLITHIC = "monolithic"
+
+    @classmethod
+    def of(cls, value, field: str = "execution") -> "Execution":
+        """``value`` as an ``Execution``; anything else refused naming ``field``."""
+        try:
+            return cls(value)
+        except ValueError:
+            raise ValueError(f"{field}: unknown option {value!r} (one of "
+                             f"{', '.join(repr(e.value) for e in cls)})") from None
+
+
+@dataclass(frozen=True)
 class ModelOptions:
     """How the GREE is modelled: the diagram's model options, documented here only.
+
+    Immutable, and checked when made: an instance is always a valid set (a
+    rule broken is a ``ValueError`` naming the option and the rule), so
+    nothing downstream checks it again; :meth:`with_changes` makes another.
 
     ``fidelity``
         ``"full"`` (default): Fig. 7, the motor's L/R pole and back EMF, the
@@ -48,8 +84,8 @@ class ModelOptions:
         (default, Eq. 9's spring), ``"dahl"`` (continuous, material factor
         ``i``), ``"hybrid"`` (Eq. 8 with reversal memory and witness events;
         not linearizable), ``"none"``.
-    ``rotor``
-        ``"one_body"`` (default): Eq. (4b), the pendulum locked. ``"two_body"``:
+    ``bodies``
+        The rotor's bodies: ``"one_body"`` (default): Eq. (4b), the pendulum locked. ``"two_body"``:
         Eqs. (4a)-(4b) with the accelerometer's pendulum and its rebalance
         servo; needs ``fidelity="full"`` and ``sensor="physical"``.
     ``compensation``
@@ -70,7 +106,7 @@ class ModelOptions:
         Where the back EMF comes from.
     friction : {'linear', 'dahl', 'hybrid', 'none'}
         The bearing.
-    rotor : {'one_body', 'two_body'}
+    bodies : {'one_body', 'two_body'}
         The rotor's bodies.
     compensation : {'none', 'lever_arm'}
         Lever-arm compensation.
@@ -82,11 +118,16 @@ class ModelOptions:
     sensor: str = "ideal"
     back_emf: str = "relative"
     friction: str = "linear"
-    rotor: str = "one_body"
+    bodies: str = "one_body"
     compensation: str = "none"
     compensation_gain: float = 1.0
 
+    def __post_init__(self):
+        self.validate()
+
     def validate(self) -> None:
+        """Refuse a value outside its option's set or a combination that breaks a
+        rule (run when made)."""
         for name, allowed in OPTION_VALUES.items():
             check_option(name, getattr(self, name), allowed)
         check_value("compensation_gain", self.compensation_gain, POSITIVE)
@@ -95,23 +136,57 @@ class ModelOptions:
                 "sensor: 'physical' needs fidelity='full' (with the reduced "
                 "model's static motor and accelerometer, the sensed "
                 "L theta1''/g term closes an algebraic loop)")
-        if self.rotor == "two_body" and (self.fidelity != "full"
+        if self.bodies == "two_body" and (self.fidelity != "full"
                                          or self.sensor != "physical"):
             raise ValueError(
-                "rotor: 'two_body' models the accelerometer's own pendulum and "
+                "bodies: 'two_body' models the accelerometer's own pendulum and "
                 "servo, so it needs fidelity='full' and sensor='physical'")
         if self.compensation != "none" and self.sensor != "physical":
             raise ValueError(
                 "compensation: 'lever_arm' removes what the physical sensor "
                 "senses of the rotor's acceleration; it needs sensor='physical'")
 
+    def block_arguments(self) -> dict:
+        """``{block: {argument: value}}``: what each block of the diagram is
+        built with, from these options (the one place the model's words become
+        the blocks')."""
+        two_body = self.bodies == "two_body"
+        dyn = BLOCK_DYNAMICS[self.fidelity]
+        return {"rotor": dict(friction=self.friction, sensor=self.sensor, bodies=self.bodies),
+                "motor": dict(dynamics=dyn["motor"]),
+                "accelerometer": dict(dynamics="rebalance" if two_body
+                                      else dyn["accelerometer"])}
+
     def with_changes(self, **changes) -> "ModelOptions":
-        """A copy with ``changes``; an unknown name is refused."""
+        """A copy with ``changes`` (checked as a whole); an unknown name is refused.
+
+        Parameters
+        ----------
+        **changes
+            Fields by name.
+        """
         names = [f.name for f in dataclasses.fields(self)]
         for k in changes:
             if k not in names:
                 raise ValueError(f"{k}: not a model option (one of {', '.join(names)})")
         return dataclasses.replace(self, **changes)
+
+
+def resolve_options(options: ModelOptions | None) -> ModelOptions:
+    """``options`` as given (None: the defaults); anything but a
+    :class:`ModelOptions` refused naming the argument.
+
+    Parameters
+    ----------
+    options : ModelOptions or None
+        The options.
+    """
+    if options is None:
+        return ModelOptions()
+    if not isinstance(options, ModelOptions):
+        raise TypeError(f"options: must be a ModelOptions (got {type(options).__name__}); "
+                        "or pass the options as keywords")
+    return options
 
 
 def as_built(**changes) -> ModelOptions:

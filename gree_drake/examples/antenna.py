@@ -295,7 +295,7 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
         if gree_options:
             raise ValueError("gree_options: not with gree_controller (the GREE as built "
                              "is the full model, physical sensor, hybrid bearing)")
-        opts = dict(fidelity="full", sensor="physical", friction="hybrid", fast="monolithic",
+        opts = dict(fidelity="full", sensor="physical", friction="hybrid", execution="monolithic",
                     controller=dataclasses.replace(gree_controller, encoder_zero=boresight0))
         reading = "readout"
     ant = b.AddNamedSystem("antenna", AntennaElevation(a, q0=q0))

@@ -53,7 +53,7 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
     ctrl = sampled_lqg_system(design, anti_windup=anti_windup)
     g = b.AddNamedSystem("gree", build_gree_diagram(
         params, options=as_built(),
-        controller=ctrl, fast="monolithic"))
+        controller=ctrl, execution="monolithic"))
     connect_elevation(b, b.AddSystem(ConstantVectorSource([0.0, 0, 0])).get_output_port(), g)
     b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0])).get_output_port(),
               g.GetInputPort("base_vibration"))

@@ -60,7 +60,7 @@ class FlatAssembly:
         sampled = is_sampled(ctrl)
         wanted = [n for n, _ in LOGGED if not (sampled and n == "readout")]
         self.sensor_substeps = (st.sensor_substeps if sampled and (
-            run_opts.rotor, run_opts.fidelity, run_opts.compensation)
+            run_opts.bodies, run_opts.fidelity, run_opts.compensation)
             == ("one_body", "full", "none") else 0)
         sensor_block = None
         if self.sensor_substeps:
@@ -314,7 +314,7 @@ class GreeAssembly:
         # The fast path: the whole continuous loop one C++ SymbolicVectorSystem,
         # a sampled controller one discrete C++ system beside it.
         gree_sys = build_gree_diagram(run_p, controller=ctrl, options=run_opts,
-                                      fast="monolithic" if st.fast_path else False)
+                                      execution="monolithic" if st.fast_path else "python")
         self.gree = gree = b.AddNamedSystem("gree", gree_sys)
         eps = b.AddNamedSystem("elevation_source", elevation_source(elev) if st.fast_path
                                else ElevationSource(elev)).get_output_port()

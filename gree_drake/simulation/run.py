@@ -25,6 +25,7 @@ from ..analysis.linear import closed_loop_poles
 from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram,
                              is_sampled, plant_without_sensor)
 from ..diagram.compile import PythonFallbackWarning
+from ..diagram.options import resolve_options
 from ..params import GreeParams, resolve_params
 from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationResult,
                        SimulationSettings)
@@ -75,10 +76,10 @@ def simulate(params: GreeParams | None = None, controller=None,
         partial result if the monitor stops the run.
     """
     p = resolve_params(params)
-    opts = ModelOptions() if options is None else options
+    opts = resolve_options(options)
     elev = ElevationInput() if elevation is None else elevation
     st = SimulationSettings() if settings is None else settings
-    opts.validate(), elev.validate(), st.validate()
+    elev.validate(), st.validate()
     if opts.friction == "linear":
         p.friction.spring_rest_angle = elev.eps0
     ctrl = make_controller(p, controller)
@@ -167,7 +168,7 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
     lin = opts.with_changes(friction="linear")
     try:
         if is_sampled(ctrl) and st.sensor_substeps and (
-                lin.rotor, lin.fidelity, lin.compensation) == ("one_body", "full", "none"):
+                lin.bodies, lin.fidelity, lin.compensation) == ("one_body", "full", "none"):
             d = plant_without_sensor(q, lin)[0]
         elif is_sampled(ctrl):
             d = build_gree_diagram(q, options=lin, controller=NO_CONTROLLER)
