@@ -29,7 +29,7 @@ CASES = [
 def _params(opts):
     p = GreeParams()
     p.mass.l0 = 0.0                   # on the axis: the physical sensor reads no l0 eps''
-    if opts.get("rotor") == "two_body":
+    if opts.get("bodies") == "two_body":
         p.mass.I2 = 1e-9              # a plausible pendulum (docs/errata.md)
     return p
 
