@@ -62,10 +62,25 @@ def _attributes(table: str):
 
 
 class _Validated:
-    """Mixin: validate every numeric field against its metadata rule."""
+    """Mixin: validate every numeric field against its metadata rule; a
+    resolved snapshot (:func:`resolve_params`) is read only."""
 
     def __post_init__(self):
         self.validate()
+
+    def __setattr__(self, name, value):
+        if self.__dict__.get("_resolved", False):
+            raise AttributeError(
+                f"{name}: these parameters are a resolved snapshot shared by the blocks "
+                "built from it (read only); change a copy: p.with_changes(...) or p.copy()")
+        object.__setattr__(self, name, value)
+
+    def _freeze(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if dataclasses.is_dataclass(value):
+                value._freeze()
+        object.__setattr__(self, "_resolved", True)
 
     def validate(self, prefix: str = "") -> None:
         for f in dataclasses.fields(self):
@@ -260,9 +275,7 @@ class GreeParams(_Validated):
         arm : float
             The accelerometer's distance from the rotor axis, m.
         """
-        p = self.copy()
-        p.mass.k1 = float(arm) - p.mass.l1
-        return p
+        return self.with_changes(mass={"k1": float(arm) - self.mass.l1})
 
     @property
     def effective_lever_arm(self) -> float:
@@ -288,8 +301,38 @@ class GreeParams(_Validated):
         return p
 
     def copy(self) -> "GreeParams":
-        """A deep copy."""
+        """A deep copy (one that can be changed, also of a resolved snapshot)."""
         return from_dict(to_dict(self))
+
+    def with_changes(self, **groups) -> "GreeParams":
+        """A validated copy with fields changed, a group at a time:
+        ``p.with_changes(mass={"l0": 0.0}, friction={"spring_rest_angle": 0.7})``.
+        The copy of a resolved snapshot is one too. An unknown group or field is
+        refused by name.
+
+        Parameters
+        ----------
+        **groups
+            ``group={field: value}``, or ``g=value`` for gravity.
+        """
+        data = to_dict(self)
+        for group, change in groups.items():
+            if group not in data:
+                raise ValueError(f"{group}: not a parameter group (one of {', '.join(data)})")
+            if not isinstance(data[group], dict):
+                data[group] = change
+                continue
+            if not isinstance(change, dict):
+                raise ValueError(f"{group}: give the changes as a mapping of its fields")
+            for name, value in change.items():
+                if name not in data[group]:
+                    raise ValueError(f"{group}.{name}: not a parameter (one of "
+                                     f"{', '.join(data[group])})")
+                data[group][name] = value
+        q = from_dict(data)
+        if self.__dict__.get("_resolved", False):
+            q._freeze()
+        return q
 
     # ----- YAML -----
     @classmethod
@@ -345,16 +388,26 @@ def to_dict(p: GreeParams) -> dict:
 
 
 def resolve_params(params: GreeParams | None) -> GreeParams:
-    """A validated private copy of ``params`` (Tables 1-2 when None).
+    """A validated, read-only snapshot of ``params`` (Tables 1-2 when None),
+    made once at an entry point: a snapshot given is returned as it is, so
+    the blocks of one build share one copy, and a later change to the
+    caller's ``params`` reaches none of them.
 
     Parameters
     ----------
     params : GreeParams or None
         The parameters.
     """
-    p = GreeParams() if params is None else params
-    p.validate()
-    return p.copy()
+    if params is None:
+        params = GreeParams()
+    elif not isinstance(params, GreeParams):
+        raise TypeError(f"params: must be a GreeParams (got {type(params).__name__})")
+    if params.__dict__.get("_resolved", False):
+        return params
+    params.validate()
+    p = params.copy()
+    p._freeze()
+    return p
 
 
 def field_docs(cls=GreeParams, prefix: str = "") -> dict:

@@ -30,9 +30,7 @@ def on_axis_params(params: GreeParams | None = None) -> GreeParams:
     params : GreeParams, optional
         Tables 1-2 by default.
     """
-    p = resolve_params(params)
-    p.mass.l0 = 0.0
-    return p
+    return resolve_params(params).with_changes(mass={"l0": 0.0})
 
 
 @dataclass
@@ -246,9 +244,8 @@ def mounting_offset_floor(offsets_m, f_hz, params: GreeParams | None = None,
     out = {"f_hz": f, "l0_m": np.asarray(offsets_m, float), "response_db": [],
            "floor_db": []}
     for l0 in out["l0_m"]:
-        p = on_axis_params(params)
-        p.mass.l0 = float(l0)
-        p.friction.spring_rest_angle = elevation       # at rest, relaxed, there
+        p = on_axis_params(params).with_changes(     # at rest, relaxed, there
+            mass={"l0": float(l0)}, friction={"spring_rest_angle": elevation})
         d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
                                check_stability=False,
                                sensor="physical", compensation="lever_arm")

@@ -286,7 +286,7 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
         for _ in range(30):
             q0 = eps0 - a.sag_amplitude * math.cos(q0)
     boresight0 = q0 + a.sag_amplitude * math.cos(q0)
-    p.friction.spring_rest_angle = boresight0
+    p = p.with_changes(friction={"spring_rest_angle": boresight0})
     if gree_controller is None:
         opts = dict(fidelity="reduced", friction="dahl")
         opts.update(gree_options or {})

@@ -271,8 +271,7 @@ def continuous_form(p, opts):
     """
     if opts.friction != "hybrid":
         return False, p, opts
-    q = p.copy()
-    q.friction.material_factor = 1.0
+    q = p.with_changes(friction={"material_factor": 1.0})
     return True, q, opts.with_changes(friction="dahl")
 
 

@@ -80,8 +80,8 @@ def simulate(params: GreeParams | None = None, controller=None,
     elev = ElevationInput() if elevation is None else elevation
     st = SimulationSettings() if settings is None else settings
     elev.validate(), st.validate()
-    if opts.friction == "linear":
-        p.friction.spring_rest_angle = elev.eps0
+    if opts.friction == "linear":       # the spring relaxed where the run starts
+        p = p.with_changes(friction={"spring_rest_angle": elev.eps0})
     ctrl = make_controller(p, controller)
     label = describe(controller if hasattr(controller, "describe") else ctrl)
     check_fixed_step(p, opts, elev, st, ctrl, controller)
@@ -163,8 +163,7 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
     R = STABILITY.get(st.integrator)
     if st.error_controlled or R is None:
         return None
-    q = p.copy()
-    q.friction.spring_rest_angle = elev.eps0
+    q = resolve_params(p).with_changes(friction={"spring_rest_angle": elev.eps0})
     lin = opts.with_changes(friction="linear")
     try:
         if is_sampled(ctrl) and st.sensor_substeps and (
