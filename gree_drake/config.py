@@ -85,6 +85,20 @@ def load_yaml_mapping(text: str, where: str) -> dict:
     return data
 
 
+def to_yaml(plain) -> str:
+    """``plain`` (a dataclass, or what :func:`to_plain` gives) as YAML text: the one
+    YAML writer of the package (parameters, scenarios).
+
+    Parameters
+    ----------
+    plain : object
+        A dataclass, or nested dicts and lists of plain values.
+    """
+    from pydrake.common.yaml import yaml_dump
+
+    return yaml_dump(to_plain(plain))
+
+
 def to_plain(obj):
     """Dataclasses as nested dicts and lists of plain values (YAML-ready).
 

@@ -26,7 +26,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from .config import from_mapping, load_yaml_mapping, to_plain
+from .config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from .units import STANDARD_GRAVITY
 from .validation import (AT_LEAST_ONE as _AT_LEAST_ONE, NONNEGATIVE as _NONNEGATIVE,
                          POSITIVE as _POSITIVE, POSITIVE_OR_INF as _POSITIVE_OR_INF,
@@ -346,12 +346,20 @@ class GreeParams(_Validated):
         return from_dict(load_yaml_mapping(text, "GREE parameters"))
 
     def to_yaml(self) -> str:
-        from pydrake.common.yaml import yaml_dump_typed
-
-        return yaml_dump_typed(self)
+        """These parameters as YAML (what :meth:`from_yaml_string` reads)."""
+        return to_yaml(self)
 
     def to_yaml_file(self, path) -> None:
-        with open(path, "w", encoding="utf-8") as f:
+        """Write :meth:`to_yaml` to ``path``, atomically.
+
+        Parameters
+        ----------
+        path : str
+            The file.
+        """
+        from .files import atomic_write
+
+        with atomic_write(path, encoding="utf-8") as f:
             f.write(self.to_yaml())
 
 

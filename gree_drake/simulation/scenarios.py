@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..blocks.sources import fade_window
-from ..config import from_mapping, load_yaml_mapping, to_plain
+from ..config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from ..controllers.factory import CONTROLLER_KINDS
 from ..diagram.options import ModelOptions, as_built
 from ..params import GreeParams
@@ -120,11 +120,10 @@ class Scenario:
     def to_yaml(self) -> str:
         """The resolved scenario as YAML (``--config`` repeats the run); a
         vibration record's path made absolute, so the file works from anywhere."""
-        from pydrake.common.yaml import yaml_dump
         plain = to_plain(self)
         if self.vibration.file:
             plain["vibration"]["file"] = os.path.abspath(self.vibration.file)
-        return yaml_dump(plain)
+        return to_yaml(plain)
 
     def vibration_record(self) -> VibrationRecord | None:
         """The vibration record this runs with (None for ``kind: none``): the
