@@ -124,7 +124,9 @@ def writable_file(option: str, path: str) -> str:
 
 
 def readable_file(option: str, path: str) -> str:
-    """``path`` as a file that exists, else a ``ValueError`` naming ``option``.
+    """``path`` as a regular file within the size a text input may have
+    (:func:`gree_drake.files.check_input_file`), else a ``ValueError`` naming
+    ``option``.
 
     Parameters
     ----------
@@ -133,7 +135,6 @@ def readable_file(option: str, path: str) -> str:
     path : str
         The path.
     """
-    if not os.path.isfile(path):
-        what = "a folder" if os.path.isdir(path) else "not found"
-        raise ValueError(f"{option}: {path!r} is {what}, not a readable file")
-    return path
+    from .files import check_input_file
+
+    return check_input_file(path, option)

@@ -39,15 +39,41 @@ def yaml_number(value):
     return value
 
 
+#: The deepest nesting a YAML input may have (a scenario has four levels).
+MAX_YAML_DEPTH = 32
+
+
 class _DuplicateKeyCheck(yaml.SafeLoader):
-    """A YAML loader that refuses a key given twice in one mapping (YAML
-    parsers keep the last one silently)."""
+    """A YAML loader that refuses what a config never needs and a parser
+    would take silently or at length: a key given twice in one mapping (YAML
+    parsers keep the last one), a key that is not a name, an alias (``*a``:
+    expanded, a few of them make a document of gigabytes) and nesting past
+    :data:`MAX_YAML_DEPTH`."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            line = self.peek_event().start_mark.line + 1
+            raise ValueError(f"line {line}: a YAML alias (*name); aliases are not read "
+                             "here: write the value out")
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                line = self.peek_event().start_mark.line + 1
+                raise ValueError(f"line {line}: nested deeper than {MAX_YAML_DEPTH} levels")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
         first = {}
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)
             line = key_node.start_mark.line + 1
+            if not isinstance(key, str):
+                raise ValueError(f"line {line}: the key {key!r} is not a name (keys are "
+                                 "field names)")
             if key in first:
                 raise ValueError(f"{key}: given twice (lines {first[key]} and {line})")
             first[key] = line
@@ -72,8 +98,13 @@ def load_yaml_mapping(text: str, where: str) -> dict:
         yaml.load(text, Loader=_DuplicateKeyCheck)
     except ValueError as e:
         raise ValueError(f"{where}: {e}") from None
-    except yaml.YAMLError:
-        pass                             # malformed: reported below, by Drake's loader
+    except yaml.YAMLError as e:           # malformed, or a tag (!!python/...): one line
+        mark = getattr(e, "problem_mark", None)
+        at = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise ValueError(f"{where}: not valid YAML{at}: {problem}") from None
+    except RecursionError:
+        raise ValueError(f"{where}: nested too deeply") from None
     try:
         data = yaml_load(data=text) if text.strip() else {}
     except Exception as e:  # malformed YAML

@@ -18,7 +18,7 @@ import argparse
 import os
 import sys
 
-from .cli import exit_code, readable_file, run_command, writable_dir
+from .cli import exit_code, run_command, writable_dir
 from .simulation.names import EXTEND_MODES, SCENARIO_NAMES, UNITS
 from .simulation.settings import SimulationDivergedError
 
@@ -68,10 +68,10 @@ def scenario_from_args(a):
     """
     from .simulation.scenarios import from_yaml_string, scenario
     if a.config:
-        readable_file("--config", a.config)
-        with open(a.config, encoding="utf-8") as f:
-            sc = from_yaml_string(f.read(), base=a.scenario,       # a record beside it
-                                  relative_to=os.path.dirname(os.path.abspath(a.config)))
+        from .files import read_text
+        sc = from_yaml_string(read_text(a.config, "--config"), base=a.scenario,
+                              where=a.config,                        # a record beside it
+                              relative_to=os.path.dirname(os.path.abspath(a.config)))
     else:
         sc = scenario(a.scenario or "paper")
     if a.duration is not None:

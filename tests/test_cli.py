@@ -31,7 +31,7 @@ FILES = {
 # (command and arguments, expected exit code, what the error line must say)
 CASES = [
     (["simulate", "--config", "misspelt.yaml"], BAD, "name: unknown scenario 'papr'"),
-    (["simulate", "--config", "missing.yaml"], BAD, "--config: 'missing.yaml' is not found"),
+    (["simulate", "--config", "missing.yaml"], BAD, "--config: 'missing.yaml': no such file"),
     (["simulate", "--config", "long_log.yaml"], BAD, "settings.log_period: must be <="),
     (["simulate", "--config", "loose.yaml"], BAD, "settings.accuracy: must be <= 0.001"),
     (["simulate", "--config", "twice.yaml"], BAD, "duration: given twice (lines 2 and 3)"),
@@ -46,7 +46,7 @@ CASES = [
     (["simulate", "--out", ""], BAD, "--out: needs a folder name"),
     (["simulate", "--out", "a_file"], BAD, "--out: 'a_file' is a file"),
     (["simulate", "--out", "a_file/below"], BAD, "--out: cannot make the folder"),
-    (["budget", "--config", "missing.yaml"], BAD, "--config: 'missing.yaml' is not found"),
+    (["budget", "--config", "missing.yaml"], BAD, "--config: 'missing.yaml': no such file"),
     (["budget", "--config", "."], BAD, "--config: '.' is a folder"),
     (["budget", "--json", "no/b.json"], BAD, "--json: the folder of 'no/b.json' does not"),
     (["budget", "--json", "."], BAD, "--json: '.' is a folder"),

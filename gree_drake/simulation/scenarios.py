@@ -278,7 +278,7 @@ def scenario(name: str) -> Scenario:
 
 # ---------------------------------------------------------------- YAML
 def from_yaml_string(text: str, base: str | None = None,
-                     relative_to: str | None = None) -> Scenario:
+                     relative_to: str | None = None, where: str = "config") -> Scenario:
     """A scenario from YAML: its keys override those of the built-in scenario
     ``base``, else of the one its ``name`` names, else of ``paper``. A
     ``name`` that is no built-in is refused with the names (a misspelt one
@@ -293,13 +293,15 @@ def from_yaml_string(text: str, base: str | None = None,
     relative_to : str, optional
         The folder a relative ``vibration.file`` in ``text`` is read from
         (a config file's own folder); default the working directory.
+    where : str
+        What a YAML error names (the file).
 
     Returns
     -------
     Scenario
         Validated.
     """
-    data = load_yaml_mapping(text, "config")
+    data = load_yaml_mapping(text, where)
     name = data.get("name")
     if name is not None and not isinstance(name, str):
         raise ValueError(f"name: must be a string, got {type(name).__name__} {name!r}")
@@ -333,9 +335,9 @@ def from_yaml(path, base: str | None = None) -> Scenario:
     Scenario
         Validated.
     """
-    with open(path, encoding="utf-8") as f:
-        return from_yaml_string(f.read(), base,
-                                relative_to=os.path.dirname(os.path.abspath(path)))
+    from ..files import read_text
+    return from_yaml_string(read_text(path, "config"), base, where=path,
+                            relative_to=os.path.dirname(os.path.abspath(path)))
 
 
 def merge_mappings(base: dict, over: dict) -> dict:

@@ -30,11 +30,16 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from ..files import MAX_RECORD_BYTES, check_input_file
 from ..validation import NONNEGATIVE, POSITIVE, check_value
 
 from .names import EXTEND_MODES, UNITS
 
 COLUMNS = ("time", "ax", "ay")
+
+
+#: The largest acceleration a record may hold, m/s^2 (about 100 g).
+MAX_ACCELERATION = 1000.0
 
 
 class VibrationFileError(ValueError):
@@ -96,11 +101,17 @@ def validate_record(t, ax, ay, where="vibration record", lines=None):
     for name, v in (("time", t), ("ax", ax), ("ay", ay)):
         if v.ndim != 1:
             raise VibrationFileError(f"{where}: column {name!r} must be one-dimensional")
-        bad = ~np.isfinite(v)
+        with np.errstate(invalid="ignore", over="ignore"):
+            bad = ~np.isfinite(v)
         if bad.any():
             raise VibrationFileError(
-                f"{where}: column {name!r} has a non-finite value (NaN or inf) at "
-                f"{at(int(np.argmax(bad)))}")
+                f"{where}: column {name!r} has a non-finite value (NaN or inf, or past "
+                f"float range in m/s^2) at {at(int(np.argmax(bad)))}")
+        if name != "time" and np.any(np.abs(v) > MAX_ACCELERATION):
+            k = int(np.argmax(np.abs(v) > MAX_ACCELERATION))
+            raise VibrationFileError(
+                f"{where}: column {name!r} at {at(k)} is {float(v[k]):.4g} m/s^2, past the "
+                f"{MAX_ACCELERATION:g} m/s^2 (about 100 g) of any antenna's vibration")
     if not (len(t) == len(ax) == len(ay)):
         raise VibrationFileError(f"{where}: columns differ in length "
                                  f"({len(t)}, {len(ax)}, {len(ay)})")
@@ -138,15 +149,18 @@ def load_vibration(path, unit: str = "m/s^2") -> VibrationRecord:
     """
     path = os.fspath(path)
     scale = _scale(unit, path)
-    if not os.path.exists(path):
-        raise VibrationFileError(f"{path}: no such file")
+    try:
+        check_input_file(path, "vibration file", MAX_RECORD_BYTES)
+    except ValueError as e:
+        raise VibrationFileError(str(e)) from None
     if path.endswith(".npz"):
         cols, lines = _read_npz(path), None
     else:
         cols, lines = _read_csv(path)
-    validate_record(cols["time"], cols["ax"], cols["ay"], path, lines)
-    return VibrationRecord(cols["time"], cols["ax"] * scale, cols["ay"] * scale,
-                           source=path)
+    with np.errstate(over="ignore"):            # past float range: refused just below
+        ax, ay = cols["ax"] * scale, cols["ay"] * scale
+    validate_record(cols["time"], ax, ay, path, lines)
+    return VibrationRecord(cols["time"], ax, ay, source=path)
 
 
 def _read_npz(path):
@@ -154,13 +168,24 @@ def _read_npz(path):
         raise VibrationFileError(f"{path}: not an NPZ archive (numpy.savez writes one: "
                                  f"a zip of arrays {', '.join(COLUMNS)})")
     try:
+        with zipfile.ZipFile(path) as zf:
+            unpacked = sum(i.file_size for i in zf.infolist())
+        if unpacked > MAX_RECORD_BYTES:
+            raise VibrationFileError(
+                f"{path}: its arrays unpack to {unpacked / 2 ** 20:.1f} MiB, over the "
+                f"{MAX_RECORD_BYTES / 2 ** 20:g} MiB a record may have")
         with np.load(path, allow_pickle=False) as z:
             missing = [c for c in COLUMNS if c not in z.files]
             if missing:
                 raise VibrationFileError(
                     f"{path}: missing array(s) {', '.join(missing)} (needs "
                     f"{', '.join(COLUMNS)})")
-            return {c: np.asarray(z[c], float) for c in COLUMNS}
+            arrays = {c: z[c] for c in COLUMNS}
+        for c, a in arrays.items():
+            if a.dtype.kind not in "fiu":
+                raise VibrationFileError(
+                    f"{path}: array {c!r} is {a.dtype} (needs real numbers: float or int)")
+        return {c: np.asarray(a, float) for c, a in arrays.items()}
     except VibrationFileError:
         raise
     except Exception as e:  # a bad member, an object or text dtype
@@ -174,6 +199,9 @@ def _read_csv(path):
     except UnicodeDecodeError as e:
         raise VibrationFileError(f"{path}: not UTF-8 text (byte {e.start}): a CSV record "
                                  "is text with a header time,ax,ay") from None
+    except csv.Error as e:                  # a NUL byte, a field past csv's limit
+        raise VibrationFileError(f"{path}: not a CSV record ({e}): a CSV record is text "
+                                 "with a header time,ax,ay") from None
 
 
 def _parse_csv(path):

@@ -14,10 +14,11 @@ import hashlib
 import json
 import os
 import sys
+import threading
 import time
 
 from ..figures import save
-from ..files import write_json
+from ..files import folder_lock, write_json
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from . import results
@@ -154,6 +155,43 @@ def ready(client, timeout: float = 10.0, where: str = "--scheduler") -> None:
     check_workers(client, where)
 
 
+#: The most local worker processes a core is given.
+MAX_WORKERS_PER_CORE = 4
+#: The address schemes of a dask scheduler.
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+
+
+def _client_within(Client, scheduler: str, timeout: float):
+    """A client of ``scheduler`` within ``timeout`` s (and 2 s for its
+    handshake), or a ``ValueError`` naming ``--scheduler``: a server that
+    accepts the connection but never speaks dask (an HTTP server on the
+    port) cannot hold the command."""
+    scheme = scheduler.split("://", 1)[0] if "://" in scheduler else "tcp"
+    if scheme not in SCHEMES:
+        raise ValueError(f"--scheduler: {scheduler!r} is not a dask scheduler's address "
+                         f"(tcp://host:port; schemes {', '.join(SCHEMES)})")
+    box = {}
+
+    def attempt():
+        try:
+            box["client"] = Client(scheduler, timeout=f"{timeout}s")
+        except BaseException as e:          # noqa: BLE001 -- reported below
+            box["error"] = e
+
+    t = threading.Thread(target=attempt, name="gree-connect", daemon=True)
+    t.start()
+    t.join(timeout + 2.0)
+    if t.is_alive():
+        raise ValueError(f"--scheduler: {scheduler} accepted the connection but gave no "
+                         f"dask handshake within {timeout + 2.0:g} s (is it a dask "
+                         "scheduler?)")
+    if "error" in box:
+        e = box["error"]
+        raise ValueError(f"--scheduler: no dask scheduler answers at {scheduler} "
+                         f"within {timeout:g} s ({type(e).__name__})") from None
+    return box["client"]
+
+
 def connect(scheduler: str | None = None, workers: int | None = None, timeout: float = 10.0):
     """A dask ``Client``: on ``scheduler``, or a ``LocalCluster`` of
     ``workers`` one-thread processes (default: the machine's cores).
@@ -173,11 +211,7 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
         raise ValueError("--workers: sizes a local cluster; with --scheduler the workers "
                          "are the cluster's own (give one of the two)")
     if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout=f"{timeout}s")
-        except (OSError, TimeoutError) as e:
-            raise ValueError(f"--scheduler: no dask scheduler answers at {scheduler} "
-                             f"within {timeout:g} s ({type(e).__name__})") from None
+        client = _client_within(Client, scheduler, timeout)
         try:
             ready(client, timeout)
         except ValueError:
@@ -187,7 +221,11 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"--workers: must be a whole number >= 1 (got {workers!r})")
-    n = workers or os.cpu_count() or 1
+    cores = os.cpu_count() or 1
+    if workers is not None and workers > MAX_WORKERS_PER_CORE * cores:
+        raise ValueError(f"--workers: {workers} is over the {MAX_WORKERS_PER_CORE * cores} "
+                         f"({MAX_WORKERS_PER_CORE} a core) this machine's {cores} cores run")
+    n = workers or cores
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            dashboard_address=":0")
     return Client(cluster)
@@ -224,14 +262,26 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     client : distributed.Client, optional
         An existing client (checked first).
     """
+    checked = not os.path.isdir(out_dir)
+    if checked:              # a new folder: every draw checked before it is made
+        spec.check_draws()
+    with folder_lock(out_dir, "--out", ".sweep.lock"):     # one sweep at a time in it
+        return _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries,
+                           client, checked)
+
+
+def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, client,
+                checked):
+    """:func:`run_sweep` with the folder's lock held."""
     fields = list(spec.vary)
     if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
         raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
                          "finish that sweep, or another folder)")
     _check_resume(out_dir, spec.to_plain(), resume)
-    done_rows = results.read_rows(out_dir, fields) if resume else []
+    done_rows = results.read_rows(out_dir, fields, spec) if resume else []
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
-    spec.check_draws(todo)
+    if not checked:
+        spec.check_draws(todo)
     if not todo:                # nothing to run: no cluster, the outputs rebuilt
         _claim(out_dir, spec.to_plain())
         return finish(spec, out_dir, done_rows)

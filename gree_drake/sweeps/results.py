@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import io
 import os
 
 import numpy as np
@@ -71,6 +72,8 @@ class RowWriter:
         self.path = os.path.join(out_dir, "results.csv")
         self.columns = columns(vary_fields)
         new = not os.path.exists(self.path) or os.path.getsize(self.path) == 0
+        if not new:
+            drop_partial_row(self.path)
         self._f = open(self.path, "a", newline="", encoding="utf-8")
         self._w = csv.DictWriter(self._f, fieldnames=self.columns)
         if new:
@@ -86,8 +89,31 @@ class RowWriter:
         self._f.close()
 
 
-def read_rows(out_dir: str, vary_fields) -> list:
+def drop_partial_row(path: str) -> int:
+    """Cut ``path`` back to its last complete line (what a run killed while
+    writing a row leaves after it); returns the bytes dropped.
+
+    Parameters
+    ----------
+    path : str
+        A ``results.csv``.
+    """
+    with open(path, "rb+") as f:
+        data = f.read()
+        end = data.rfind(b"\n") + 1
+        if end < len(data):
+            f.truncate(end)
+    return len(data) - end
+
+
+def read_rows(out_dir: str, vary_fields, spec=None) -> list:
     """The rows of ``DIR/results.csv`` (typed back), the last of each index.
+
+    A last line without its newline (a run killed mid-row) is left out, so
+    its sample runs again. A row that cannot be read, or (with ``spec``)
+    one that is not this spec's (an index outside its samples, a drawn value
+    other than the one it draws: another spec's or seed's row), is refused
+    naming the file and line.
 
     Parameters
     ----------
@@ -95,6 +121,8 @@ def read_rows(out_dir: str, vary_fields) -> list:
         The sweep's folder.
     vary_fields : list of str
         The spec's varied fields (its ``vary`` keys), in order.
+    spec : SweepSpec, optional
+        The spec every row is checked against.
 
     Returns
     -------
@@ -104,21 +132,71 @@ def read_rows(out_dir: str, vary_fields) -> list:
     path = os.path.join(out_dir, "results.csv")
     if not os.path.exists(path):
         return []
-    with open(path, newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        if reader.fieldnames != columns(vary_fields):
-            raise ValueError(f"{path}: its columns are not this spec's "
-                             "(a different sweep; use another --out)")
-        rows = {}
-        for raw in reader:
-            row = {"index": int(raw["index"]), "status": raw["status"],
-                   "message": raw["message"] or None}
-            for k in NUMERIC:
-                row[k] = float(raw[k]) if raw[k] != "" else None
-            for k in vary_fields:
-                row[f"vary.{k}"] = _drawn_value(raw[f"vary.{k}"])
-            rows[row["index"]] = row
+    with open(path, "rb") as f:
+        data = f.read()
+    data = data[:data.rfind(b"\n") + 1]            # a partial last row: rerun
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not UTF-8 text (byte {e.start}); not a sweep's "
+                         "results (use another --out)") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    cols = columns(vary_fields)
+    header = next(reader, None)
+    if header is None:
+        return []
+    if header != cols:
+        raise ValueError(f"{path}: its columns are not this spec's "
+                         "(a different sweep; use another --out)")
+    rows = {}
+    for cells in reader:
+        if not cells:
+            continue
+        row = _typed_row(path, reader.line_num, dict(zip(cols, cells)), len(cells),
+                         len(cols), vary_fields)
+        if spec is not None:
+            _check_row(path, reader.line_num, row, spec, vary_fields)
+        rows[row["index"]] = row
     return [rows[i] for i in sorted(rows)]
+
+
+def _typed_row(path, line, raw, n, want, vary_fields) -> dict:
+    where = f"{path}, line {line}"
+    if n != want:
+        raise ValueError(f"{where}: {n} cells where the header has {want} (a garbled "
+                         "row: mend or remove it, or use another --out)")
+    try:
+        row = {"index": int(raw["index"]), "status": raw["status"],
+               "message": raw["message"] or None}
+        for k in NUMERIC:
+            row[k] = float(raw[k]) if raw[k] != "" else None
+    except ValueError as e:
+        raise ValueError(f"{where}: not a row of a sweep ({e}); mend or remove it, or "
+                         "use another --out") from None
+    if not row["status"]:
+        raise ValueError(f"{where}: a row without a status (mend or remove it)")
+    for k in vary_fields:
+        row[f"vary.{k}"] = _drawn_value(raw[f"vary.{k}"])
+    return row
+
+
+def _json(value) -> str:
+    """``value`` as JSON text, numpy scalars as their Python values."""
+    return json.dumps(value, default=lambda o: o.item() if hasattr(o, "item") else str(o))
+
+
+def _check_row(path, line, row, spec, vary_fields) -> None:
+    where = f"{path}, line {line}"
+    i = row["index"]
+    if not 0 <= i < spec.samples:
+        raise ValueError(f"{where}: index {i} is outside this spec's samples 0.."
+                         f"{spec.samples - 1} (a row of another sweep; use another --out)")
+    drawn = spec.draw(i)
+    for k in vary_fields:
+        if _json(row[f"vary.{k}"]) != _json(drawn[k]):
+            raise ValueError(f"{where}: sample {i}'s {k} is {row[f'vary.{k}']!r} where "
+                             f"this spec draws {drawn[k]!r} (a row of another spec or "
+                             "seed; use another --out)")
 
 
 def _column(values: list) -> list:

@@ -46,6 +46,9 @@ from ..simulation.scenarios import SCENARIOS, Scenario, merge_mappings, scenario
 DISTRIBUTIONS = ("relative_normal", "relative_uniform", "normal", "uniform", "integers",
                  "choice", "grid")
 #: Keys of a spec that are not scenario overrides.
+#: The most samples one sweep runs (and so the most grid entries).
+MAX_SAMPLES = 100_000
+
 SPEC_KEYS = ("scenario", "samples", "seed", "vary", "threshold_mdeg", "metric", "design")
 #: What the controller is designed on (the module docstring).
 DESIGNS = ("nominal", "drawn")
@@ -212,12 +215,8 @@ def load_spec(path: str) -> SweepSpec:
     path : str
         A spec YAML file.
     """
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except OSError as e:
-        raise ValueError(f"{path}: cannot read ({e.strerror})") from None
-    return spec_from_mapping(load_yaml_mapping(text, path))
+    from ..files import read_text
+    return spec_from_mapping(load_yaml_mapping(read_text(path, "spec"), path))
 
 
 def spec_from_mapping(data: dict) -> SweepSpec:
@@ -243,6 +242,9 @@ def spec_from_mapping(data: dict) -> SweepSpec:
     for key, value, low in (("samples", samples, 1), ("seed", seed, 0)):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f"{key}: must be a whole number >= {low} (got {value!r})")
+    if samples > MAX_SAMPLES:
+        raise ValueError(f"samples: {samples} is over the {MAX_SAMPLES} one sweep runs "
+                         "(split it into sweeps of fewer samples)")
     threshold = check_value("threshold_mdeg", data.get("threshold_mdeg", 1.0), POSITIVE)
     metric = data.get("metric", "readout_error_peak_mdeg")
     if metric not in METRICS:
@@ -256,6 +258,11 @@ def spec_from_mapping(data: dict) -> SweepSpec:
     spec = SweepSpec(scenario=name, samples=samples, seed=seed, vary=copy.deepcopy(vary),
                      overrides={k: v for k, v in data.items() if k not in SPEC_KEYS},
                      threshold_mdeg=float(threshold), metric=metric, design=design)
+    for key, dist in vary.items():
+        grid = dist.get("grid", dist.get("choice")) if isinstance(dist, dict) else None
+        if isinstance(grid, list) and len(grid) > MAX_SAMPLES:
+            raise ValueError(f"vary.{key}: {len(grid)} entries, over the {MAX_SAMPLES} "
+                             "samples one sweep runs")
     base = spec.base()
     from_mapping(Scenario, base, "").validate()
     for key, dist in vary.items():
