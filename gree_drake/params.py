@@ -28,15 +28,18 @@ from dataclasses import dataclass, field
 
 from .config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from .units import STANDARD_GRAVITY
-from .validation import (AT_LEAST_ONE as _AT_LEAST_ONE, NONNEGATIVE as _NONNEGATIVE,
+from .validation import (check_value_within,
+                         AT_LEAST_ONE as _AT_LEAST_ONE, NONNEGATIVE as _NONNEGATIVE,
                          POSITIVE as _POSITIVE, POSITIVE_OR_INF as _POSITIVE_OR_INF,
                          REAL as _REAL, check_value)
 
 
-def _rule(rule: str, doc: str, symbol: str | None = None):
-    """A dataclass field metadata entry: the validation rule, the unit doc and
-    the report's symbol (``None``: a parameter the tables do not give)."""
-    return {"rule": rule, "doc": doc, "symbol": symbol}
+def _rule(rule: str, doc: str, symbol: str | None = None, within=None):
+    """A dataclass field metadata entry: the validation rule, the unit doc,
+    the report's symbol (``None``: a parameter the tables do not give) and
+    ``within``, the ``(lo, hi)`` the model is valid in (a GREE-sized
+    instrument: a value outside is refused, not run)."""
+    return {"rule": rule, "doc": doc, "symbol": symbol, "within": within}
 
 
 def _attributes(table: str):
@@ -54,8 +57,11 @@ def _attributes(table: str):
             m = f.metadata
             where, _, symbol = (m.get("symbol") or "").rpartition(": ")
             sym = (f"{where or table} ``{symbol}``: " if symbol else "Not in the tables: ")
+            within = (f" within {m['within'][0]:g}..{m['within'][1]:g};"
+                      if m.get("within") else "")
             lines += [f"{f.name} : float",
-                      f"    {sym}{m['doc']}. Rule: {m['rule']}; default {f.default!r}."]
+                      f"    {sym}{m['doc']}. Rule: {m['rule']};{within} default "
+                      f"{f.default!r}."]
         cls.__doc__ = (cls.__doc__ or "").rstrip() + "\n" + "\n".join(lines) + "\n"
         return cls
     return decorate
@@ -86,12 +92,18 @@ class _Validated:
         for f in dataclasses.fields(self):
             path = f"{prefix}{f.name}"
             value = getattr(self, f.name)
+            group = f.default_factory if f.default_factory is not dataclasses.MISSING else None
+            if group is not None and not isinstance(value, group):
+                raise ValueError(f"{path}: must be a {group.__name__} (got "
+                                 f"{type(value).__name__} {value!r})")
             if dataclasses.is_dataclass(value):
                 value.validate(prefix=path + ".")
             elif "rule" in f.metadata:
                 # Store as float so that ints from YAML or user code behave.
-                object.__setattr__(self, f.name,
-                                   check_value(path, value, f.metadata["rule"]))
+                within = f.metadata.get("within")
+                object.__setattr__(self, f.name, check_value(path, value, f.metadata["rule"])
+                                   if within is None else
+                                   check_value_within(path, value, f.metadata["rule"], *within))
 
 
 @_attributes('Table 1')
@@ -100,23 +112,23 @@ class MassProperties(_Validated):
     """Table 1, mass properties (report's Fig. 6 notation)."""
 
     I1: float = field(default=1.28e-2, metadata=_rule(
-        _POSITIVE, "rotor inertia about its COM, kg m^2", 'I1'))
+        _POSITIVE, "rotor inertia about its COM, kg m^2", 'I1', within=(1e-7, 10.0)))
     I2: float = field(default=5.65e-4, metadata=_rule(
         _POSITIVE, "accelerometer pendulum inertia about its COM, kg m^2 "
-        "(docs/errata.md: the printed value is implausible; 1e-9..1e-8 is plausible)", 'I2'))
-    m1: float = field(default=1.02, metadata=_rule(_POSITIVE, "rotor mass, kg", 'm1'))
+        "(docs/errata.md: the printed value is implausible; 1e-9..1e-8 is plausible)", 'I2', within=(1e-13, 1e-2)))
+    m1: float = field(default=1.02, metadata=_rule(_POSITIVE, "rotor mass, kg", 'm1', within=(1e-3, 100.0)))
     m2: float = field(default=1.20e-4, metadata=_rule(
-        _POSITIVE, "accelerometer pendulous mass, kg", 'm2'))
+        _POSITIVE, "accelerometer pendulous mass, kg", 'm2', within=(1e-7, 1.0)))
     l1: float = field(default=5.00e-3, metadata=_rule(
-        _NONNEGATIVE, "rotor COM offset from the rotor axis (imbalance), m", 'l1'))
+        _NONNEGATIVE, "rotor COM offset from the rotor axis (imbalance), m", 'l1', within=(0.0, 0.5)))
     l2: float = field(default=8.89e-3, metadata=_rule(
-        _POSITIVE, "pendulum COM offset from the accelerometer axis, m", 'l2'))
+        _POSITIVE, "pendulum COM offset from the accelerometer axis, m", 'l2', within=(1e-5, 0.1)))
     k1: float = field(default=1.00e-2, metadata=_rule(
         _REAL, "accelerometer axis distance from the rotor COM along the "
         "rotor's radial line, m (signed: l1 + k1 is the accelerometer's "
-        "distance from the rotor axis, negative past the axis)", 'k1'))
+        "distance from the rotor axis, negative past the axis)", 'k1', within=(-0.5, 0.5)))
     l0: float = field(default=1.00, metadata=_rule(
-        _NONNEGATIVE, "GREE distance from the elevation axis, m", 'l0'))
+        _NONNEGATIVE, "GREE distance from the elevation axis, m", 'l0', within=(0.0, 100.0)))
 
 
 @_attributes('Table 2')
@@ -125,16 +137,16 @@ class MotorParams(_Validated):
     """Table 2, brushless DC motor."""
 
     k_tau: float = field(default=1.91e-1, metadata=_rule(
-        _POSITIVE, "torque constant, N m/A", 'k_tau'))
+        _POSITIVE, "torque constant, N m/A", 'k_tau', within=(1e-4, 100.0)))
     L: float = field(default=4.32e-2, metadata=_rule(
-        _POSITIVE, "coil inductance, H", 'L'))
+        _POSITIVE, "coil inductance, H", 'L', within=(1e-7, 10.0)))
     R: float = field(default=2.40e1, metadata=_rule(
-        _POSITIVE, "coil resistance, ohm", 'R'))
+        _POSITIVE, "coil resistance, ohm", 'R', within=(1e-3, 1e4)))
     k_v: float = field(default=1.91e-1, metadata=_rule(
-        _NONNEGATIVE, "back-EMF constant, V s/rad", 'k_v'))
+        _NONNEGATIVE, "back-EMF constant, V s/rad", 'k_v', within=(0.0, 100.0)))
     voltage_limit: float = field(default=math.inf, metadata=_rule(
         _POSITIVE_OR_INF, "drive-voltage limit abs(v) <= voltage_limit, V "
-        "(.inf: no limit; the report gives none)"))
+        "(.inf: no limit; the report gives none)", within=(1e-3, 1e4)))
 
 
 @_attributes('Table 2')
@@ -143,9 +155,9 @@ class AccelerometerParams(_Validated):
     """Table 2, accelerometer (critically damped second order)."""
 
     SF: float = field(default=2.87e2, metadata=_rule(
-        _POSITIVE, "scale factor, V/rad", 'SF'))
+        _POSITIVE, "scale factor, V/rad", 'SF', within=(1e-3, 1e7)))
     f_break_hz: float = field(default=2.00e3, metadata=_rule(
-        _POSITIVE, "break frequency of the double pole p1 = p2, Hz", 'p1 = p2 (as a frequency)'))
+        _POSITIVE, "break frequency of the double pole p1 = p2, Hz", 'p1 = p2 (as a frequency)', within=(1.0, 1e6)))
 
 
 @_attributes('Table 2')
@@ -154,20 +166,20 @@ class FrictionParams(_Validated):
     """Table 2, optical-encoder bearing friction (Eqs. 8, 9)."""
 
     Tc: float = field(default=5.30e-3, metadata=_rule(
-        _POSITIVE, "Coulomb torque, N m", 'Tc'))
+        _POSITIVE, "Coulomb torque, N m", 'Tc', within=(1e-8, 10.0)))
     tau_c: float = field(default=4.00e-4, metadata=_rule(
-        _POSITIVE, "spatial constant, rad", 'tau_c'))
+        _POSITIVE, "spatial constant, rad", 'tau_c', within=(1e-8, 1.0)))
     spring_rest_angle: float = field(default=0.0, metadata=_rule(
         _REAL, "encoder angle beta at which the linear spring (Eq. 9) is "
-        "relaxed, rad"))
+        "relaxed, rad", within=(-10.0, 10.0)))
     material_factor: float = field(default=1.0, metadata=_rule(
         _AT_LEAST_ONE, "Dahl exponent i of Fig. 8 (i = 1 is Eq. 8), "
-        "dimensionless (rad/rad)", 'Fig. 8: i'))
+        "dimensionless (rad/rad)", 'Fig. 8: i', within=(1.0, 10.0)))
     initial_torque: float = field(default=0.0, metadata=_rule(
-        _REAL, "starting torque T(0) of Eq. 8, abs(T(0)) <= Tc, N m", 'Eq. 8: T(0)'))
+        _REAL, "starting torque T(0) of Eq. 8, abs(T(0, within=(-10.0, 10.0))) <= Tc, N m", 'Eq. 8: T(0)'))
     reversal_rate_deadband: float = field(default=1e-7, metadata=_rule(
         _NONNEGATIVE, "hybrid model: a reversal is declared once the "
-        "relative rate has turned past this value, rad/s"))
+        "relative rate has turned past this value, rad/s", within=(0.0, 1.0)))
 
     def validate(self, prefix: str = "") -> None:
         super().validate(prefix)
@@ -190,7 +202,7 @@ class GreeParams(_Validated):
     accelerometer: AccelerometerParams = field(default_factory=AccelerometerParams)
     friction: FrictionParams = field(default_factory=FrictionParams)
     g: float = field(default=STANDARD_GRAVITY, metadata=_rule(
-        _POSITIVE, "gravitational acceleration, m/s^2", 'Eq. 4: g'))
+        _POSITIVE, "gravitational acceleration, m/s^2", 'Eq. 4: g', within=(0.1, 100.0)))
 
     # ----- derived quantities (Tables 1-2, Eqs. 7, 9, 11) -----
     @property

@@ -109,11 +109,13 @@ def _run(a) -> int:
 
 def _write(result, out, sc):
     from .figures import save
-    from .simulation.outputs import summary_table, write_outputs
+    from .simulation.outputs import remove_stale, summary_table, write_outputs
     written = write_outputs(result, out, sc)
     written.append(save(result.plot(), os.path.join(out, "response.png"), dpi=100))
+    removed = remove_stale(out, written)
     print(summary_table(result.summary))
-    print("wrote " + ", ".join(written))
+    print("wrote " + ", ".join(written)
+          + ("; removed an earlier run's " + ", ".join(removed) if removed else ""))
 
 
 def main(argv=None) -> int:

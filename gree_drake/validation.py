@@ -53,6 +53,33 @@ def check_value(field: str, value: Any, rule: str) -> float:
     return v
 
 
+def check_value_within(field: str, value: Any, rule: str, lo: float, hi: float,
+                       unit: str = "") -> float:
+    """:func:`check_value`, and ``value`` within ``lo..hi`` (``unit``): the
+    range the model is valid in; an absurd value that would run and report
+    nonsense (an inertia of 1e300, an elevation of 1e300 deg) is refused
+    naming ``field`` and the range. An infinite value that ``rule`` allows
+    (an absent limit) passes.
+
+    Parameters
+    ----------
+    field : str
+        The field named in the error.
+    value : object
+    rule : str
+        A rule name.
+    lo, hi : float
+        The range.
+    unit : str
+        The range's unit, for the message.
+    """
+    v = check_value(field, value, rule)
+    if math.isfinite(v) and not lo <= v <= hi:
+        raise ValueError(f"{field}: must be within {lo:g}..{hi:g}{' ' + unit if unit else ''}"
+                         f", the range the model is valid in (got {v!r})")
+    return v
+
+
 def check_option(field: str, value, allowed) -> str:
     """``value`` if it is one of ``allowed``, else a ValueError naming ``field``.
 

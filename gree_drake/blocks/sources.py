@@ -8,7 +8,21 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from ..validation import check_value
+from ..validation import check_value_within
+
+#: Each elevation field's rule and the range the model is valid in
+#: ``(rule, lo, hi, unit)``: an elevation within two turns, a rate of at most
+#: 1 rad/s (a large antenna slews at a few deg/s), jitter of at most 0.1 rad
+#: below 10 kHz, times within 1e6 s.
+LIMITS = {"eps0": ("real", -4 * math.pi, 4 * math.pi, "rad"),
+          "rate": ("real", -1.0, 1.0, "rad/s"),
+          "step_amplitude": ("real", -4 * math.pi, 4 * math.pi, "rad"),
+          "step_time": ("nonnegative", 0.0, 1e6, "s"),
+          "step_rise_time": ("positive", 0.0, 1e6, "s"),
+          "jitter_amplitude": ("nonnegative", 0.0, 0.1, "rad"),
+          "jitter_hz": ("positive", 0.0, 1e4, "Hz"),
+          "jitter_phase": ("real", -4 * math.pi, 4 * math.pi, "rad"),
+          "fade_in_time": ("nonnegative", 0.0, 1e6, "s")}
 
 
 @dataclass
@@ -56,13 +70,10 @@ class ElevationInput:
     fade_in_time: float = 0.0
 
     def validate(self) -> None:
-        for name, rule in (("eps0", "real"), ("rate", "real"),
-                           ("step_amplitude", "real"), ("step_time", "nonnegative"),
-                           ("step_rise_time", "positive"),
-                           ("jitter_amplitude", "nonnegative"),
-                           ("jitter_hz", "positive"), ("jitter_phase", "real"),
-                           ("fade_in_time", "nonnegative")):
-            check_value(f"elevation.{name}", getattr(self, name), rule)
+        """Refuse a field outside its rule or the range an antenna's elevation
+        track has (the limits: :data:`LIMITS`)."""
+        for name, (rule, lo, hi, unit) in LIMITS.items():
+            check_value_within(f"elevation.{name}", getattr(self, name), rule, lo, hi, unit)
 
     def at(self, t: float) -> np.ndarray:
         """``[eps, eps', eps'']`` at time ``t`` (rad, rad/s, rad/s^2)."""

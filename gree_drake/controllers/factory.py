@@ -49,6 +49,21 @@ def controller_design(kind: str = "pid", params: GreeParams | None = None,
     return DESIGNS[kind](params, f_hz)
 
 
+class _NoController:
+    """The open loop's controller: none (``build_gree_diagram`` exports the
+    motor's voltage command as an input)."""
+
+    def describe(self) -> str:
+        return "no controller (the loop open at the motor's voltage command)"
+
+    def __repr__(self):
+        return "NO_CONTROLLER"
+
+
+#: Build the plant with the loop open: no controller.
+NO_CONTROLLER = _NoController()
+
+
 def make_controller(params: GreeParams | None = None, controller=None):
     """A controller System from a spec: ``None`` (the report's PID, Eq. 12),
     a kind of :data:`CONTROLLER_KINDS` (its default design), ``PidGains`` or a
@@ -72,8 +87,19 @@ def make_controller(params: GreeParams | None = None, controller=None):
     if isinstance(controller, str):
         controller = controller_design(controller, params)
     elif isinstance(controller, (tuple, list)) and not hasattr(controller, "realize"):
+        if len(controller) != 3:
+            raise ValueError(f"controller: a tuple is the report's PID gains b1, b0, "
+                             f"b_minus1 (got {len(controller)} values)")
         controller = PidGains(*controller)
-    return controller.realize() if hasattr(controller, "realize") else controller
+    if controller is NO_CONTROLLER:
+        return controller
+    if hasattr(controller, "realize"):
+        return controller.realize()
+    if not hasattr(controller, "num_input_ports"):
+        raise TypeError(f"controller: must be a kind ({', '.join(CONTROLLER_KINDS)}), a "
+                        f"design, PID gains or a Drake System (got "
+                        f"{type(controller).__name__} {controller!r})")
+    return controller
 
 
 def describe(controller) -> str:

@@ -66,6 +66,8 @@ def design_pid(params: GreeParams | None = None,
         ``b1`` (V per V/s: s), ``b0`` (V/V), ``b_minus1`` (V per V s: 1/s).
     """
     p = resolve_params(params)
+    if isinstance(f_hz, (str, bytes)) or not hasattr(f_hz, "__len__"):
+        raise TypeError(f"f_hz: must be three frequencies in Hz (got {f_hz!r})")
     f = tuple(f_hz)
     if len(f) != 3:
         raise ValueError(f"f_hz: must hold three frequencies (got {len(f)})")

@@ -4,12 +4,8 @@ from __future__ import annotations
 
 from pydrake.systems.framework import DiagramBuilder
 
+from ..controllers.factory import NO_CONTROLLER  # noqa: F401 (re-exported)
 from .compile import discrete_monolithic
-
-
-#: ``controller=NO_CONTROLLER``: the plant alone, its drive an input
-#: ``motor_voltage_command`` (for a sampled controller closed around it).
-NO_CONTROLLER = object()
 
 
 def compiled_controller(ctrl, design=None):

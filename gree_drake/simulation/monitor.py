@@ -3,10 +3,12 @@ bounds, the wall budget, drive chatter), on a user's own simulator too
 (:func:`attach_monitor`), and the progress bar."""
 from __future__ import annotations
 
+import _thread
 import math
-from typing import NamedTuple
 import sys
+import threading
 import time
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.systems.framework import EventStatus
@@ -166,6 +168,50 @@ class Monitor:
     def close(self):
         if self.progress is not None:
             self.progress.close()
+
+
+class Watchdog:
+    """The wall budget where the monitor cannot reach: a timer thread that,
+    ``grace`` past ``limit_s`` s, interrupts the main thread (at its next
+    Python instruction: a Python block, witness or monitor inside the step),
+    for a step that never ends. A context manager; :attr:`fired` says whether
+    it did. Armed in the main thread only (a worker's thread is not
+    interrupted).
+
+    Parameters
+    ----------
+    limit_s : float
+        The wall budget, s.
+    """
+
+    def __init__(self, limit_s: float):
+        self.limit_s = float(limit_s)
+        self.after_s = 1.2 * self.limit_s + 1.0
+        self.fired = False
+        self._timer = None
+
+    def _fire(self):
+        self.fired = True
+        _thread.interrupt_main()
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread() and math.isfinite(
+                self.after_s):
+            self._timer = threading.Timer(self.after_s, self._fire)
+            self._timer.daemon = True
+            self._timer.start()
+        return self
+
+    def __exit__(self, *exc):
+        if self._timer is not None:
+            self._timer.cancel()
+        return False
+
+    def failure(self, t: float) -> Failure:
+        """The run's :class:`Failure` once fired, at simulated time ``t`` s."""
+        return Failure("wall_budget", f"wall-clock budget of {self.limit_s:g} s exceeded "
+                                      f"inside one step (stopped {self.after_s:.3g} s in, at "
+                                      f"t = {t:.6g} s)")
 
 
 def attach_monitor(simulator, gree, settings: SimulationSettings | None = None,

@@ -53,6 +53,33 @@ def write_outputs(result: SimulationResult, out_dir: str, scenario=None) -> list
     return written
 
 
+#: Every file ``python -m gree_drake.simulate --out DIR`` writes into DIR.
+OUTPUTS = ("summary.json", "timeseries.csv", "timeseries.npz", "config.yaml", "response.png")
+
+
+def remove_stale(out_dir: str, written) -> list:
+    """Remove the :data:`OUTPUTS` in ``out_dir`` that this run did not write
+    (an earlier run's other time-series format, its config): the folder then
+    holds one run's outputs. Other files are left alone. Returns the paths
+    removed.
+
+    Parameters
+    ----------
+    out_dir : str
+        The folder.
+    written : list of str
+        The paths this run wrote.
+    """
+    mine = {os.path.basename(p) for p in written}
+    removed = []
+    for name in OUTPUTS:
+        path = os.path.join(out_dir, name)
+        if name not in mine and os.path.isfile(path):
+            os.unlink(path)
+            removed.append(path)
+    return removed
+
+
 def _drive_limit(summary: dict) -> str:
     """What bounds the drive: its limit, or that the model has none."""
     limit = summary.get("params", {}).get("motor", {}).get("voltage_limit")

@@ -30,7 +30,8 @@ from ..params import GreeParams, resolve_params
 from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationResult,
                        SimulationSettings)
 from .assembly import FlatAssembly, GreeAssembly
-from .monitor import Failure, Monitor, ProgressBar
+from .monitor import Failure, Monitor, ProgressBar, Watchdog
+from .vibration import VibrationRecord
 # re-exported: defined in .monitor and .assembly, imported from here as well
 from .assembly import DAHL_FORM, continuous_form, sampled_sensor  # noqa: F401
 from .monitor import MONITOR_STRIDE, attach_monitor  # noqa: F401
@@ -77,8 +78,11 @@ def simulate(params: GreeParams | None = None, controller=None,
     """
     p = resolve_params(params)
     opts = resolve_options(options)
-    elev = ElevationInput() if elevation is None else elevation
-    st = SimulationSettings() if settings is None else settings
+    elev = _given("elevation", elevation, ElevationInput)
+    st = _given("settings", settings, SimulationSettings)
+    if vibration is not None and not isinstance(vibration, VibrationRecord):
+        raise TypeError(f"vibration: must be a VibrationRecord (load_vibration, or "
+                        f"VibrationRecord(t, ax, ay)) or None (got {type(vibration).__name__})")
     elev.validate(), st.validate()
     if opts.friction == "linear":       # the spring relaxed where the run starts
         p = p.with_changes(friction={"spring_rest_angle": elev.eps0})
@@ -95,17 +99,22 @@ def simulate(params: GreeParams | None = None, controller=None,
     if not periodic:
         sim.set_monitor(monitor)
     failure = None
+    watchdog = Watchdog(st.max_wall_seconds)
     try:
-        sim.Initialize()         # a per-step monitor runs here too
-        if periodic:
-            failure = _advance_checked(sim, monitor, st)
-        else:
-            sim.AdvanceTo(st.duration)
+        with watchdog:
+            sim.Initialize()         # a per-step monitor runs here too
+            if periodic:
+                failure = _advance_checked(sim, monitor, st)
+            else:
+                sim.AdvanceTo(st.duration)
     except RuntimeError as e:        # the per-step monitor's stop, or Drake's own error
         failure = monitor.failure or Failure("diverged", str(e))
-    except KeyboardInterrupt:        # Ctrl-C: keep what was simulated
-        failure = Failure("interrupted", f"{Monitor.INTERRUPTED} at "
-                                         f"t = {sim.get_context().get_time():.6g} s")
+        if watchdog.fired:
+            failure = watchdog.failure(sim.get_context().get_time())
+    except KeyboardInterrupt:        # Ctrl-C, or the watchdog: keep what was simulated
+        failure = (watchdog.failure(sim.get_context().get_time()) if watchdog.fired else
+                   Failure("interrupted", f"{Monitor.INTERRUPTED} at "
+                                          f"t = {sim.get_context().get_time():.6g} s"))
     finally:
         monitor.close()
     result = run.result(sim, failure, time.monotonic() - wall0, p, opts, elev, st, label)
@@ -119,6 +128,17 @@ def simulate(params: GreeParams | None = None, controller=None,
             f"simulation stopped: {failure}. Model {asdict(opts)} with "
             f"{label}.{cause}", result=result, reason=result.summary["status"])
     return result
+
+
+def _given(name: str, value, cls):
+    """``value`` (None: ``cls()``), refused naming ``name`` unless a ``cls``."""
+    if value is None:
+        return cls()
+    if not isinstance(value, cls):
+        article = "an" if cls.__name__[0] in "AEIOU" else "a"
+        raise TypeError(f"{name}: must be {article} {cls.__name__} (got "
+                        f"{type(value).__name__})")
+    return value
 
 
 #: The stability function ``R(z)`` of each explicit scheme run at a fixed step:

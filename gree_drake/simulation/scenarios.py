@@ -20,7 +20,7 @@ from ..config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from ..controllers.factory import CONTROLLER_KINDS
 from ..diagram.options import ModelOptions, as_built
 from ..params import GreeParams
-from ..validation import POSITIVE, check_option, check_value
+from ..validation import POSITIVE, check_option, check_value, check_value_within
 from .names import SCENARIO_NAMES
 from .run import simulate
 from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
@@ -83,6 +83,8 @@ class Scenario:
         except ValueError as e:
             raise ValueError(f"controller.lqg.{e}") from None
         check_option("track.kind", self.track.kind, ("constant", "sidereal"))
+        check_value_within("track.elevation_deg", self.track.elevation_deg, "real",
+                           -720.0, 720.0, "deg")
         try:
             self.track.elevation_input().validate()
         except ValueError as e:

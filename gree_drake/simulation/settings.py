@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..validation import POSITIVE, POSITIVE_OR_INF, check_value
+from ..validation import POSITIVE, POSITIVE_OR_INF, check_value, check_value_within
 
 #: Logged diagram outputs and their CSV column names (SI units).
 LOGGED = (("encoder_angle", "encoder_rad"),
@@ -21,6 +21,8 @@ LOGGED = (("encoder_angle", "encoder_rad"),
 #: results stop meaning anything for a mdeg-level instrument (the paper
 #: scenario's error is already 4e-3 mdeg off a tight reference at 1e-4).
 MAX_ACCURACY = 1e-3
+#: The longest run, s (11.6 days).
+MAX_DURATION = 1e6
 
 #: Bytes the loggers hold per logged row (12 values and 9 sample times, at
 #: 8 bytes, twice over while a log grows); ``settings.max_log_bytes`` bounds it.
@@ -141,6 +143,8 @@ class SimulationSettings:
         check_value("settings.saturation_step_rate", self.saturation_step_rate,
                     POSITIVE_OR_INF)
         check_value("settings.monitor_period", self.monitor_period, POSITIVE)
+        check_value_within("settings.duration", self.duration, POSITIVE, 0.0, MAX_DURATION,
+                           "s")
         if not isinstance(self.fixed_step, bool):
             raise ValueError(f"settings.fixed_step: must be true or false (got "
                              f"{self.fixed_step!r})")

@@ -31,7 +31,7 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from ..files import MAX_RECORD_BYTES, check_input_file
-from ..validation import NONNEGATIVE, POSITIVE, check_value
+from ..validation import NONNEGATIVE, POSITIVE, check_value, check_value_within
 
 from .names import EXTEND_MODES, UNITS
 
@@ -40,6 +40,10 @@ COLUMNS = ("time", "ax", "ay")
 
 #: The largest acceleration a record may hold, m/s^2 (about 100 g).
 MAX_ACCELERATION = 1000.0
+#: The highest sample rate of a synthetic record, Hz.
+MAX_SAMPLE_RATE_HZ = 1e5
+#: The most samples a synthetic record is drawn with (about 1.6 GB of work arrays).
+MAX_SYNTHETIC_SAMPLES = 5e7
 
 
 class VibrationFileError(ValueError):
@@ -226,10 +230,16 @@ def _parse_csv(path):
             except (ValueError, IndexError):
                 raise VibrationFileError(
                     f"{path}: line {reader.line_num}: not a number in columns "
-                    f"{', '.join(COLUMNS)} ({','.join(row)})") from None
+                    f"{', '.join(COLUMNS)} ({_excerpt(','.join(row))})") from None
             lines.append(reader.line_num)
     arr = np.array(values, float).reshape(-1, 3)
     return dict(zip(COLUMNS, arr.T)), lines
+
+
+def _excerpt(text: str, n: int = 60) -> str:
+    """``text`` for a message: its first ``n`` characters, control bytes escaped."""
+    escaped = text[:4 * n].encode("unicode_escape").decode("ascii")
+    return escaped[:n] + ("..." if len(escaped) > n else "")
 
 
 def write_vibration_csv(record: VibrationRecord, path, unit: str = "m/s^2") -> None:
@@ -322,15 +332,18 @@ class SyntheticVibration:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"{prefix}seed: must be a whole number >= 0 "
                              f"(got {self.seed!r})")
-        check_value(prefix + "sample_rate_hz", self.sample_rate_hz, POSITIVE)
-        check_value(prefix + "wind_rms", self.wind_rms, NONNEGATIVE)
+        check_value_within(prefix + "sample_rate_hz", self.sample_rate_hz, POSITIVE,
+                           1.0, MAX_SAMPLE_RATE_HZ, "Hz")
+        check_value_within(prefix + "wind_rms", self.wind_rms, NONNEGATIVE,
+                           0.0, MAX_ACCELERATION, "m/s^2")
         check_value(prefix + "wind_corner_hz", self.wind_corner_hz, POSITIVE)
-        check_value(prefix + "x_scale", self.x_scale, NONNEGATIVE)
-        check_value(prefix + "y_scale", self.y_scale, NONNEGATIVE)
+        check_value_within(prefix + "x_scale", self.x_scale, NONNEGATIVE, 0.0, 1e3)
+        check_value_within(prefix + "y_scale", self.y_scale, NONNEGATIVE, 0.0, 1e3)
         for i, m in enumerate(self.modes):
             check_value(f"{prefix}modes[{i}].f_hz", m.f_hz, POSITIVE)
-            check_value(f"{prefix}modes[{i}].zeta", m.zeta, POSITIVE)
-            check_value(f"{prefix}modes[{i}].rms", m.rms, NONNEGATIVE)
+            check_value_within(f"{prefix}modes[{i}].zeta", m.zeta, POSITIVE, 0.0, 10.0)
+            check_value_within(f"{prefix}modes[{i}].rms", m.rms, NONNEGATIVE,
+                               0.0, MAX_ACCELERATION, "m/s^2")
             if m.f_hz >= self.sample_rate_hz / 2:
                 raise ValueError(f"{prefix}modes[{i}].f_hz: must be below the Nyquist "
                                  f"frequency {self.sample_rate_hz / 2:g} Hz")
@@ -352,6 +365,11 @@ class SyntheticVibration:
         self.validate()
         check_value("duration", duration, POSITIVE)
         fs = float(self.sample_rate_hz)
+        if duration * fs > MAX_SYNTHETIC_SAMPLES:
+            raise ValueError(
+                f"vibration.synthetic.sample_rate_hz: {fs:g} Hz over {duration:g} s is "
+                f"{duration * fs:.3g} samples, over the {MAX_SYNTHETIC_SAMPLES:g} a synthetic "
+                "record is drawn with (lower the rate or shorten the run)")
         n = int(math.ceil(duration * fs)) + 2
         n += n % 2
         T = n / fs

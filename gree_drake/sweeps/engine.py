@@ -262,6 +262,13 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     client : distributed.Client, optional
         An existing client (checked first).
     """
+    if not isinstance(spec, SweepSpec):
+        raise TypeError(f"spec: must be a SweepSpec (load_spec or spec_from_mapping; got "
+                        f"{type(spec).__name__})")
+    if not isinstance(out_dir, (str, os.PathLike)) or os.path.exists(out_dir) and \
+            not os.path.isdir(out_dir):
+        raise ValueError(f"--out: {out_dir!r} is not a folder")
+    out_dir = os.fspath(out_dir)
     checked = not os.path.isdir(out_dir)
     if checked:              # a new folder: every draw checked before it is made
         spec.check_draws()

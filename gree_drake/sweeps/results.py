@@ -173,8 +173,9 @@ def _typed_row(path, line, raw, n, want, vary_fields) -> dict:
     except ValueError as e:
         raise ValueError(f"{where}: not a row of a sweep ({e}); mend or remove it, or "
                          "use another --out") from None
-    if not row["status"]:
-        raise ValueError(f"{where}: a row without a status (mend or remove it)")
+    if row["status"] not in STATUSES:
+        raise ValueError(f"{where}: status {row['status']!r} is not one of "
+                         f"{', '.join(STATUSES)} (mend or remove the row)")
     for k in vary_fields:
         row[f"vary.{k}"] = _drawn_value(raw[f"vary.{k}"])
     return row
