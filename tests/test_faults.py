@@ -421,3 +421,27 @@ def test_every_entry_names_the_argument_of_a_wrong_type(call, message):
         call()
     with pytest.raises(TypeError, match=r"^f_hz: must be three frequencies"):
         design_pid(f_hz=5)
+
+
+def test_ctrl_c_in_a_sweep_says_one_line_and_keeps_its_rows(tmp_path):
+    """SIGINT once a row is in: exit 130, one line on stderr (the workers'
+    cancellations are not the command's to report), the rows kept and summed."""
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: paper\nsamples: 20\nseed: 1\nsettings: {duration: 60}\n"
+                    "vary:\n  params.friction.Tc: {relative_uniform: 0.2}\n")
+    out = tmp_path / "sweep"
+    p = subprocess.Popen([sys.executable, "-m", "gree_drake.sweep", str(spec), "--out",
+                          str(out), "--workers", "2"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    rows = out / "results.csv"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120 and p.poll() is None and not (
+            rows.exists() and rows.read_text().count("\n") >= 2):
+        time.sleep(0.1)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == EXIT_CODES["interrupted"], err
+    assert err.strip().splitlines() == ["interrupted (Ctrl-C)"], err
+    kept = results.read_rows(str(out), ["params.friction.Tc"])
+    assert 1 <= len(kept) < 20
+    assert json.loads((out / "summary.json").read_text())["finished"] == len(kept)

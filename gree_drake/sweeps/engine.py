@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import sys
 import threading
@@ -226,8 +227,10 @@ def connect(scheduler: str | None = None, workers: int | None = None, timeout: f
         raise ValueError(f"--workers: {workers} is over the {MAX_WORKERS_PER_CORE * cores} "
                          f"({MAX_WORKERS_PER_CORE} a core) this machine's {cores} cores run")
     n = workers or cores
+    # silence_logs: a worker's warnings (a task cancelled by Ctrl-C) are not the
+    # command's; a sample that fails comes back as its row's error
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0")
+                           dashboard_address=":0", silence_logs=logging.ERROR)
     return Client(cluster)
 
 
