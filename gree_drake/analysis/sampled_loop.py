@@ -16,10 +16,10 @@ from pydrake.math import RealDiscreteLyapunovEquation
 from ..controllers.lqg import SampledLqg
 from ..diagram.build import ModelOptions
 from ..params import GreeParams
-from ..validation import POSITIVE, check_value
 from .loop import Margins, margins
 from .plant import PlantModel, plant_model
 from .discrete import zoh
+from .readout import append_sampled
 from .lqg_design import REPORT_NOISE_DENSITY
 
 
@@ -105,17 +105,10 @@ class SampledLoop:
         rows = {"drive_V": self.drive, "theta1_rad": self.theta1, "readout_rad": self.readout}
         if readout_hz is None:
             return self.F, e, rows
-        check_value("readout_hz", readout_hz, POSITIVE)
-        a = math.exp(-2 * math.pi * readout_hz * self.period)
-        S = self.F.shape[0]
-        F = np.zeros((S + 1, S + 1))
-        F[:S, :S] = self.F
-        F[S, :S] = (1 - a) * self.readout[0]
-        F[S, S] = a
+        F, e, filtered = append_sampled(self.F, e, self.readout, readout_hz, self.period)
         pad = {k: np.hstack([v, np.zeros((1, 1))]) for k, v in rows.items()}
-        pad["readout_rad"] = np.zeros((1, S + 1))
-        pad["readout_rad"][0, S] = 1.0
-        return F, np.vstack([e, np.zeros((1, 1))]), pad
+        pad["readout_rad"] = filtered
+        return F, e, pad
 
     def elevation_response(self, f_hz, row: str = "theta1") -> np.ndarray:
         """``row / eps`` at the sample instants for the elevation a sinusoid

@@ -14,6 +14,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from ..analysis.linear import LinearModel, balance, linearize
+from ..analysis.readout import append_continuous
 from ..controllers.factory import make_controller
 from ..diagram.build import build_gree_diagram, connect_elevation
 from ..validation import check_value
@@ -61,13 +62,7 @@ class NoisePath(LinearModel):
         """Followed by ``w/(s + w)``, ``w = 2 pi readout_hz``."""
         if readout_hz is None:
             return self
-        check_value("readout_hz", readout_hz, "positive")
-        w = 2 * math.pi * readout_hz
-        n = self.A.shape[0]
-        A = np.block([[self.A, np.zeros((n, 1))], [w * self.C, -w * np.ones((1, 1))]])
-        B = np.vstack([self.B, w * self.D])
-        C = np.hstack([np.zeros((1, n)), np.ones((1, 1))])
-        return NoisePath(A, B, C, np.zeros((1, 1)))
+        return NoisePath(*append_continuous(self.A, self.B, self.C, self.D, readout_hz))
 
     def white_noise_rms(self, density: float) -> float:
         """rms output for one-sided input density ``density`` rad/sqrt(Hz)."""
