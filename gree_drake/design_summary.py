@@ -403,7 +403,7 @@ def lqg_markdown(full: bool = True, progress: bool = False) -> str:
     w = sampled.LqgWeights()
     design = sampled.design_lqg(p, w)
     stuck, sliding = sampled.design_plants(p)
-    point = sampled.evaluate(design, stuck, sliding)
+    point = sampled.figures_of_merit(design, stuck, sliding)
     progress_line(progress, "the LQG's trade-off over its weights")
     rows = sampled.tradeoff(p)
     rates = sampled.sample_rate_study(p)

@@ -13,7 +13,8 @@ from ..controllers.lqg import SampledLqg
 from ..params import GreeParams, resolve_params
 from ..validation import POSITIVE, check_value
 from .lqg_design import LqgWeights, design_lqg, design_plants
-from .sampled_loop import evaluate, evaluate_margins, sampled_loop, vibration_readout_rms
+from .sampled_loop import (evaluate_margins, figures_of_merit, sampled_loop,
+                           vibration_readout_rms)
 
 
 # ------------------------------------------------------------------ studies
@@ -25,7 +26,7 @@ TRADEOFF_RHO = (1e-7, 1e-5, 1e-4)
 
 def tradeoff(params: GreeParams | None = None, torque_noise=TRADEOFF_TORQUE_NOISE,
              rho=TRADEOFF_RHO, base: LqgWeights | None = None) -> list:
-    """:func:`evaluate` over the grid of design weights: ``[(weights, figures)]``.
+    """:func:`~gree_drake.analysis.sampled_loop.figures_of_merit` over the grid of design weights: ``[(weights, figures)]``.
 
     Parameters
     ----------
@@ -44,14 +45,14 @@ def tradeoff(params: GreeParams | None = None, torque_noise=TRADEOFF_TORQUE_NOIS
     for tn in torque_noise:
         for r in rho:
             w = dataclasses.replace(base, torque_noise=tn, rho=r)
-            rows.append((w, evaluate(design_lqg(params, w, plant=sliding), stuck, sliding)))
+            rows.append((w, figures_of_merit(design_lqg(params, w, plant=sliding), stuck, sliding)))
     return rows
 
 
 def sample_rate_study(params: GreeParams | None = None,
                       rates_hz=(500.0, 1000.0, 2000.0, 5000.0),
                       base: LqgWeights | None = None) -> list:
-    """:func:`evaluate` of the design point at each sample rate.
+    """:func:`~gree_drake.analysis.sampled_loop.figures_of_merit` of the design point at each sample rate.
 
     Parameters
     ----------
@@ -64,7 +65,7 @@ def sample_rate_study(params: GreeParams | None = None,
     """
     stuck, sliding = design_plants(params)
     base = base or LqgWeights()
-    return [(f, evaluate(design_lqg(params, dataclasses.replace(base, sample_hz=f),
+    return [(f, figures_of_merit(design_lqg(params, dataclasses.replace(base, sample_hz=f),
                                     plant=sliding), stuck, sliding)) for f in rates_hz]
 
 
@@ -121,7 +122,7 @@ def best_margins(params: GreeParams | None = None, grid=None,
 
 def lever_arm_study(params: GreeParams | None = None, arms_m=LEVER_ARMS_M,
                     base: LqgWeights | None = None, psd=None, search=None) -> list:
-    """:func:`evaluate` with the accelerometer at each distance ``l1 + k1``
+    """:func:`~gree_drake.analysis.sampled_loop.figures_of_merit` with the accelerometer at each distance ``l1 + k1``
     from the rotor axis (``k1`` moved, the rotor as it is), the LQG
     redesigned for each with the design point's weights; with ``psd`` (a
     base vibration's one-sided PSD, :func:`vibration_readout_rms`) also the
@@ -148,7 +149,7 @@ def lever_arm_study(params: GreeParams | None = None, arms_m=LEVER_ARMS_M,
         p = p0.with_sensor_lever_arm(arm)
         stuck, sliding = design_plants(p)
         design = design_lqg(p, base, plant=sliding)
-        e = evaluate(design, stuck, sliding)
+        e = figures_of_merit(design, stuck, sliding)
         if psd is not None and e.get("stuck_stable"):
             e["vibration_readout_rad_rms"] = vibration_readout_rms(
                 sampled_loop(design, plant=stuck), psd)

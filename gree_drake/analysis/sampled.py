@@ -8,7 +8,8 @@ from .lqg_design import (REPORT_NOISE_DENSITY, LqgWeights, DESIGN_EXTRA_STATES,
                          design_model, design_lqg, design_plants)
 from .sampled_loop import (LOOP_INPUTS, SampledLoop, observer_slope, sampled_loop,
                            input_loop, InputMargins, input_margins, FIGURE_HZ, PEAK_BAND_HZ,
-                           peak_response, evaluate, evaluate_margins, vibration_readout_rms)
+                           peak_response, figures_of_merit, evaluate_margins,
+                           vibration_readout_rms)
 from .lqg_studies import (TRADEOFF_TORQUE_NOISE, TRADEOFF_RHO, tradeoff, sample_rate_study,
                           LEVER_ARMS_M, WEIGHT_GRID, best_margins, lever_arm_study,
                           TOLERANCED, robustness)
@@ -16,7 +17,7 @@ from .lqg_studies import (TRADEOFF_TORQUE_NOISE, TRADEOFF_RHO, tradeoff, sample_
 __all__ = ['zoh', 'foh', 'REPORT_NOISE_DENSITY', 'LqgWeights', 'DESIGN_EXTRA_STATES',
            'design_model', 'design_lqg', 'design_plants', 'LOOP_INPUTS', 'SampledLoop',
            'observer_slope', 'sampled_loop', 'input_loop', 'InputMargins', 'input_margins',
-           'FIGURE_HZ', 'PEAK_BAND_HZ', 'peak_response', 'evaluate', 'evaluate_margins',
+           'FIGURE_HZ', 'PEAK_BAND_HZ', 'peak_response', 'figures_of_merit', 'evaluate_margins',
            'vibration_readout_rms', 'TRADEOFF_TORQUE_NOISE', 'TRADEOFF_RHO', 'tradeoff',
            'sample_rate_study', 'LEVER_ARMS_M', 'WEIGHT_GRID', 'best_margins',
            'lever_arm_study', 'TOLERANCED', 'robustness']

@@ -371,7 +371,7 @@ def peak_response(loop: SampledLoop, row: str = "theta1", band=PEAK_BAND_HZ,
     return float(mag[k]), float(f[k])
 
 
-def evaluate(design: SampledLqg, stuck: PlantModel, sliding: PlantModel,
+def figures_of_merit(design: SampledLqg, stuck: PlantModel, sliding: PlantModel,
              density: float = REPORT_NOISE_DENSITY) -> dict:
     """The figures of merit of ``design`` (SI, dB, deg): the sensor noise's
     drive, ``theta1`` and readout rms; the rejection ``|theta1/eps|`` and the
