@@ -33,6 +33,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from ..blocks.sources import ElevationInput, ElevationSource
 from ..controllers.lqg import SampledLqg
 from ..diagram.build import build_gree_diagram
+from ..diagram.options import as_built
 from ..params import GreeParams, resolve_params
 from ..validation import check_option, check_value
 
@@ -295,7 +296,7 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
         if gree_options:
             raise ValueError("gree_options: not with gree_controller (the GREE as built "
                              "is the full model, physical sensor, hybrid bearing)")
-        opts = dict(fidelity="full", sensor="physical", friction="hybrid", execution="monolithic",
+        opts = dict(options=as_built(), execution="monolithic",
                     controller=dataclasses.replace(gree_controller, encoder_zero=boresight0))
         reading = "readout"
     ant = b.AddNamedSystem("antenna", AntennaElevation(a, q0=q0))
