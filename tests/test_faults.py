@@ -402,6 +402,16 @@ def test_absurd_values_are_refused_before_running(yaml_text, message):
 
 # ----- the API with wrong types -------------------------------------------------------------
 
+def _analysis():
+    import gree_drake.analysis as analysis
+    return analysis
+
+
+def _lqg():
+    from gree_drake import design_lqg
+    return design_lqg
+
+
 @pytest.mark.parametrize("call, message", [
     (lambda: build_gree_diagram("x"), r"^params: must be a GreeParams \(got str\)"),
     (lambda: build_gree_diagram(options=42), r"^options: must be a ModelOptions"),
@@ -414,6 +424,12 @@ def test_absurd_values_are_refused_before_running(yaml_text, message):
     (lambda: run_sweep(SPEC, "/tmp"), r"^spec: must be a SweepSpec"),
     (lambda: run_sweep(_spec(), "/etc/hostname"), r"^--out: '/etc/hostname' is not a folder"),
     (lambda: GreeParams(mass="x"), r"^mass: must be a MassProperties"),
+    (lambda: _analysis().linearize(build_gree_diagram(), 5), r"^input_port: must be a port"),
+    (lambda: _analysis().frequency_response(build_gree_diagram(), [1.0], output_port=None),
+     r"^output_port: must be a port's name"),
+    (lambda: _analysis().closed_loop_poles("x"), r"^diagram: must be a Drake System"),
+    (lambda: scenarios.run_scenario("paper"), r"^sc: must be a Scenario"),
+    (lambda: _lqg()("x"), r"^params: must be a GreeParams"),
 ])
 def test_every_entry_names_the_argument_of_a_wrong_type(call, message):
     from gree_drake.controllers.pid import design_pid

@@ -172,6 +172,13 @@ class LinearModel:
         return out
 
 
+def _check_system(diagram) -> None:
+    """Refuse, naming the argument, what is not a Drake System."""
+    if not hasattr(diagram, "CreateDefaultContext"):
+        raise TypeError(f"diagram: must be a Drake System (build_gree_diagram gives one; "
+                        f"got {type(diagram).__name__})")
+
+
 def operating_context(diagram, context=None, elevation: float = 0.0):
     """The operating point of a linearization: ``context`` when given, else
     the GREE at rest at ``elevation``: zero state, every input zero but the
@@ -186,6 +193,7 @@ def operating_context(diagram, context=None, elevation: float = 0.0):
     elevation : float
         rad.
     """
+    _check_system(diagram)
     if context is None:
         context = diagram.CreateDefaultContext()
         for i in range(diagram.num_input_ports()):
@@ -253,9 +261,12 @@ def linearize(diagram, input_port: str = "elevation",
     LinearModel
         ``(A, B, C, D)`` with the port names.
     """
+    _check_system(diagram)
     for kind, has, names in (
             ("input", diagram.HasInputPort, input_port),
             ("output", diagram.HasOutputPort, output_port)):
+        if not isinstance(names, str):
+            raise TypeError(f"{kind}_port: must be a port's name (got {names!r})")
         if not has(names):
             ports = [diagram.get_input_port(i).get_name() for i in
                      range(diagram.num_input_ports())] if kind == "input" else [

@@ -385,6 +385,9 @@ def run_scenario(sc: Scenario, progress: bool = False,
     SimulationResult
         Its summary headed by the scenario's name and assumptions.
     """
+    if not isinstance(sc, Scenario):
+        raise TypeError(f"sc: must be a Scenario (scenario(name), from_yaml; got "
+                        f"{type(sc).__name__} {sc!r})")
     p = sc.params.copy()
     dp = p if design_params is None else design_params.copy()
     try:
