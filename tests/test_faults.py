@@ -461,3 +461,21 @@ def test_ctrl_c_in_a_sweep_says_one_line_and_keeps_its_rows(tmp_path):
     kept = results.read_rows(str(out), ["params.friction.Tc"])
     assert 1 <= len(kept) < 20
     assert json.loads((out / "summary.json").read_text())["finished"] == len(kept)
+
+
+def test_the_bounds_page_states_the_bounds_the_code_holds():
+    """docs/faults.md's figures are the constants themselves."""
+    from gree_drake import config
+    from gree_drake.simulation import settings as st_mod, vibration
+    from gree_drake.sweeps import engine, spec
+    page = open(os.path.join(os.path.dirname(__file__), "..", "docs", "faults.md")).read()
+    for figure in (f"{files.MAX_TEXT_BYTES // 2 ** 20} MiB (`files.MAX_TEXT_BYTES`)",
+                   f"{files.MAX_RECORD_BYTES // 2 ** 20} MiB (`files.MAX_RECORD_BYTES`",
+                   f"{vibration.MAX_ACCELERATION:g} m/s^2",
+                   f"{config.MAX_YAML_DEPTH} levels",
+                   f"{st_mod.MAX_DURATION:g} s (`simulation.settings.MAX_DURATION`)",
+                   f"{vibration.MAX_SAMPLE_RATE_HZ:g} Hz",
+                   f"{vibration.MAX_SYNTHETIC_SAMPLES:g} samples",
+                   f"{spec.MAX_SAMPLES} samples",
+                   f"{engine.MAX_WORKERS_PER_CORE} local\n  workers a core"):
+        assert figure in page, figure
