@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 from .config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from .units import STANDARD_GRAVITY
-from .validation import (check_value_within,
+from .validation import (check_instance, check_value_within,
                          AT_LEAST_ONE as _AT_LEAST_ONE, NONNEGATIVE as _NONNEGATIVE,
                          POSITIVE as _POSITIVE, POSITIVE_OR_INF as _POSITIVE_OR_INF,
                          REAL as _REAL, check_value)
@@ -418,10 +418,7 @@ def resolve_params(params: GreeParams | None) -> GreeParams:
     params : GreeParams or None
         The parameters.
     """
-    if params is None:
-        params = GreeParams()
-    elif not isinstance(params, GreeParams):
-        raise TypeError(f"params: must be a GreeParams (got {type(params).__name__})")
+    params = GreeParams() if params is None else check_instance("params", params, GreeParams)
     if params.__dict__.get("_resolved", False):
         return params
     params.validate()

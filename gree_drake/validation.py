@@ -80,6 +80,27 @@ def check_value_within(field: str, value: Any, rule: str, lo: float, hi: float,
     return v
 
 
+def check_instance(field: str, value, cls: type, hint: str = ""):
+    """``value`` if it is a ``cls``, else a ``TypeError`` naming ``field``,
+    the type wanted and the one given (``hint``: how to make one).
+
+    Parameters
+    ----------
+    field : str
+        The argument named in the error.
+    value : object
+    cls : type
+        The type wanted.
+    hint : str
+        Appended to the message (how to make a ``cls``).
+    """
+    if not isinstance(value, cls):
+        article = "an" if cls.__name__[0] in "AEIOU" else "a"
+        raise TypeError(f"{field}: must be {article} {cls.__name__}{hint} (got "
+                        f"{type(value).__name__})")
+    return value
+
+
 def check_option(field: str, value, allowed) -> str:
     """``value`` if it is one of ``allowed``, else a ValueError naming ``field``.
 

@@ -146,3 +146,29 @@ def test_every_field_documents_a_unit():
     units = ("kg", "m", "ohm", "H", "V", "A", "rad", "Hz", "N m", "s^2")
     for name, doc in docs.items():
         assert doc and any(u in doc for u in units), (name, doc)
+
+
+def test_a_resolved_snapshot_is_shared_read_only_and_changed_by_copy():
+    """resolve_params copies once: a snapshot passes through as it is, cannot be
+    changed in place, and with_changes gives a validated copy (a snapshot too);
+    the caller's own parameters stay changeable and reach no snapshot."""
+    from gree_drake.params import resolve_params
+    mine = GreeParams()
+    snap = resolve_params(mine)
+    assert snap is not mine and resolve_params(snap) is snap
+    with pytest.raises(AttributeError, match=r"^l0: these parameters are a resolved snapshot"):
+        snap.mass.l0 = 0.0
+    mine.mass.l0 = 0.5                                  # the caller's copy is its own
+    assert snap.mass.l0 == 1.0
+    moved = snap.with_changes(mass={"l0": 0.0}, friction={"spring_rest_angle": 0.7}, g=9.8)
+    assert (moved.mass.l0, moved.friction.spring_rest_angle, moved.g) == (0.0, 0.7, 9.8)
+    assert resolve_params(moved) is moved and snap.mass.l0 == 1.0
+    plain = mine.with_changes(mass={"l1": 0.004})
+    plain.mass.l1 = 0.003                               # a plain object's copy is plain
+    with pytest.raises(ValueError, match=r"^mass\.I9: not a parameter"):
+        snap.with_changes(mass={"I9": 1.0})
+    with pytest.raises(ValueError, match=r"^masses: not a parameter group"):
+        snap.with_changes(masses={"I1": 1.0})
+    with pytest.raises(ValueError, match=r"^mass\.I1: must be within"):
+        snap.with_changes(mass={"I1": 1e300})
+    assert snap.copy().mass.l0 == 1.0 and not snap.copy().__dict__.get("_resolved")

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from ..blocks.friction import FRICTION_MODELS
 from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS
-from ..validation import POSITIVE, check_option, check_value
+from ..validation import POSITIVE, check_instance, check_option, check_value
 
 
 FIDELITIES = ("reduced", "full")
@@ -183,10 +183,7 @@ def resolve_options(options: ModelOptions | None) -> ModelOptions:
     """
     if options is None:
         return ModelOptions()
-    if not isinstance(options, ModelOptions):
-        raise TypeError(f"options: must be a ModelOptions (got {type(options).__name__}); "
-                        "or pass the options as keywords")
-    return options
+    return check_instance("options", options, ModelOptions, " (or the options as keywords)")
 
 
 def as_built(**changes) -> ModelOptions:

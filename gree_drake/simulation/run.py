@@ -32,6 +32,7 @@ from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationRe
 from .assembly import FlatAssembly, GreeAssembly
 from .monitor import Failure, Monitor, ProgressBar, Watchdog
 from .vibration import VibrationRecord
+from ..validation import check_instance
 # re-exported: defined in .monitor and .assembly, imported from here as well
 from .assembly import DAHL_FORM, continuous_form, sampled_sensor  # noqa: F401
 from .monitor import MONITOR_STRIDE, attach_monitor  # noqa: F401
@@ -78,11 +79,13 @@ def simulate(params: GreeParams | None = None, controller=None,
     """
     p = resolve_params(params)
     opts = resolve_options(options)
-    elev = _given("elevation", elevation, ElevationInput)
-    st = _given("settings", settings, SimulationSettings)
-    if vibration is not None and not isinstance(vibration, VibrationRecord):
-        raise TypeError(f"vibration: must be a VibrationRecord (load_vibration, or "
-                        f"VibrationRecord(t, ax, ay)) or None (got {type(vibration).__name__})")
+    elev = ElevationInput() if elevation is None else check_instance(
+        "elevation", elevation, ElevationInput)
+    st = SimulationSettings() if settings is None else check_instance(
+        "settings", settings, SimulationSettings)
+    if vibration is not None:
+        check_instance("vibration", vibration, VibrationRecord,
+                       " (load_vibration, or VibrationRecord(t, ax, ay)) or None")
     elev.validate(), st.validate()
     if opts.friction == "linear":       # the spring relaxed where the run starts
         p = p.with_changes(friction={"spring_rest_angle": elev.eps0})
@@ -128,17 +131,6 @@ def simulate(params: GreeParams | None = None, controller=None,
             f"simulation stopped: {failure}. Model {asdict(opts)} with "
             f"{label}.{cause}", result=result, reason=result.summary["status"])
     return result
-
-
-def _given(name: str, value, cls):
-    """``value`` (None: ``cls()``), refused naming ``name`` unless a ``cls``."""
-    if value is None:
-        return cls()
-    if not isinstance(value, cls):
-        article = "an" if cls.__name__[0] in "AEIOU" else "a"
-        raise TypeError(f"{name}: must be {article} {cls.__name__} (got "
-                        f"{type(value).__name__})")
-    return value
 
 
 #: The stability function ``R(z)`` of each explicit scheme run at a fixed step:

@@ -20,7 +20,7 @@ from ..config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from ..controllers.factory import CONTROLLER_KINDS
 from ..diagram.options import ModelOptions, as_built
 from ..params import GreeParams
-from ..validation import POSITIVE, check_option, check_value, check_value_within
+from ..validation import POSITIVE, check_instance, check_option, check_value, check_value_within
 from .names import SCENARIO_NAMES
 from .run import simulate
 from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
@@ -69,10 +69,7 @@ class Scenario:
 
     def validate(self) -> None:
         self.params.validate(prefix="params.")
-        try:
-            self.model.validate()
-        except ValueError as e:
-            raise ValueError(f"model.{e}") from None
+        check_instance("model", self.model, ModelOptions)  # checked when it was made
         check_option("controller.kind", self.controller.kind, CONTROLLER_KINDS)
         if len(self.controller.f_hz) != 3:
             raise ValueError("controller.f_hz: must hold three frequencies")
@@ -385,9 +382,7 @@ def run_scenario(sc: Scenario, progress: bool = False,
     SimulationResult
         Its summary headed by the scenario's name and assumptions.
     """
-    if not isinstance(sc, Scenario):
-        raise TypeError(f"sc: must be a Scenario (scenario(name), from_yaml; got "
-                        f"{type(sc).__name__} {sc!r})")
+    check_instance("sc", sc, Scenario, " (scenario(name), from_yaml)")
     p = sc.params.copy()
     dp = p if design_params is None else design_params.copy()
     try:

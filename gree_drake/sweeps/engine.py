@@ -20,6 +20,7 @@ import time
 
 from ..figures import save
 from ..files import folder_lock, write_json
+from ..validation import check_instance
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from . import results
@@ -265,9 +266,7 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     client : distributed.Client, optional
         An existing client (checked first).
     """
-    if not isinstance(spec, SweepSpec):
-        raise TypeError(f"spec: must be a SweepSpec (load_spec or spec_from_mapping; got "
-                        f"{type(spec).__name__})")
+    check_instance("spec", spec, SweepSpec, " (load_spec or spec_from_mapping)")
     if not isinstance(out_dir, (str, os.PathLike)) or os.path.exists(out_dir) and \
             not os.path.isdir(out_dir):
         raise ValueError(f"--out: {out_dir!r} is not a folder")
