@@ -42,6 +42,7 @@ def _plot(name, **kw):
 #: command's (``python -m gree_drake.sweep docs/sweep_example.yaml``).
 DOCS_FIGURES = (("fig11.png", _plot("fig11"), 110), ("lever_arm.png", _plot("lever_arm"), 110),
                 ("mounting_offset.png", _plot("mounting_offset"), 110),
+                ("mount_geometry.png", _plot("mount_geometry"), 110),
                 ("lqg_tradeoff.png", _plot("lqg_tradeoff", params=lqg_params), 110),
                 ("fig13_paper.png", _fig13, 100),
                 ("noise_spectrum.png", _plot("noise_spectrum"), 110),

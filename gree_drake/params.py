@@ -129,6 +129,11 @@ class MassProperties(_Validated):
         "distance from the rotor axis, negative past the axis)", 'k1', within=(-0.5, 0.5)))
     l0: float = field(default=1.00, metadata=_rule(
         _NONNEGATIVE, "GREE distance from the elevation axis, m", 'l0', within=(0.0, 100.0)))
+    mount_angle: float = field(default=-math.pi / 2, metadata=_rule(
+        _REAL, "angle of the GREE's radius from the elevation axis, measured from the "
+        "boresight toward the zenith side, rad (-pi/2: below the axis with the dish at "
+        "the horizon, the report's Eq. 5 geometry; 0 in front, along the boresight; "
+        "+pi/2 above; gree_drake.geometry)", within=(-math.pi, math.pi)))
 
 
 @_attributes('Table 2')

@@ -14,6 +14,7 @@ import numpy as np
 from .analysis import studies
 from .error_budget import budget, drift as dr, sensor_noise as sn
 from .figures import panels, subplots as _subplots
+from .geometry import REPORT_MOUNT_ANGLE, mount_position
 from .simulation import scenarios
 from .units import RAD_TO_MDEG
 
@@ -112,6 +113,64 @@ def mounting_offset(data: dict | None = None, ax=None):
     ax.axhline(0, color="grey", lw=0.8)
     return _finish(fig, ax, "frequency, Hz", "|theta1/eps|, dB",
                    "Mounting offset: apparent tilt l0 w^2/g (dotted) sets the floor")
+
+
+#: The mounts the geometry figure draws: label, ``mount_angle`` (rad).
+GEOMETRY_MOUNTS = (("below (-90 deg, the report's)", REPORT_MOUNT_ANGLE),
+                   ("in front (0 deg)", 0.0), ("above (+90 deg)", math.pi / 2),
+                   ("behind (180 deg)", math.pi))
+
+
+def mount_geometry(elevation_deg: float = 30.0, radius: float = 1.0, ax=None):
+    """Where the GREE sits: the reflector at ``elevation_deg``, its boresight,
+    the elevation axis and mount points at ``radius`` from it for the mount
+    angles of :data:`GEOMETRY_MOUNTS`, from :func:`gree_drake.geometry.mount_position`.
+
+    Drawn with gravity (report ``+x``) down the page and the report's ``+y``
+    to the right, so the page is the plane the elevation turns in.
+
+    Parameters
+    ----------
+    elevation_deg : float
+        The dish's elevation, deg.
+    radius : float
+        ``l0``, m.
+    ax : Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    eps = math.radians(elevation_deg)
+    fig, ax = _subplots(ax=ax, figsize=(6.5, 6))
+
+    def page(x, y):                       # report (x down, y) -> page (right, up)
+        return np.asarray(y), -np.asarray(x)
+    # the dish: a parabola about the boresight, its vertex 0.4 radius in front
+    u = np.linspace(-1.6, 1.6, 60) * radius
+    along = 0.4 * radius + u ** 2 / (4 * 1.2 * radius)
+    bx, by = -math.sin(eps), math.cos(eps)          # boresight, report axes
+    nx, ny = math.cos(eps), math.sin(eps)           # across it, below at the horizon
+    ax.plot(*page(along * bx + u * nx, along * by + u * ny), color="0.4", lw=3,
+            label="reflector")
+    ax.annotate("", xy=page(2.2 * radius * bx, 2.2 * radius * by), xytext=(0, 0),
+                arrowprops=dict(arrowstyle="->", color="k"))
+    ax.text(*page(2.3 * radius * bx, 2.3 * radius * by), "boresight", fontsize=9)
+    ax.plot(0, 0, "ko", ms=8, label="elevation axis")
+    for label, angle in GEOMETRY_MOUNTS:
+        x, y = mount_position(radius, angle, eps)
+        line, = ax.plot(*page([0.0, x], [0.0, y]), "--", lw=1)
+        ax.plot(*page(x, y), "s", ms=9, color=line.get_color(), label=f"GREE {label}")
+    ax.annotate("", xy=(1.9 * radius, -1.6 * radius), xytext=(1.9 * radius, -0.9 * radius),
+                arrowprops=dict(arrowstyle="->", color="tab:blue"))
+    ax.text(1.95 * radius, -1.3 * radius, "g (+x)", color="tab:blue", fontsize=9)
+    ax.set_aspect("equal")
+    ax.set_xlim(-2.5 * radius, 2.6 * radius)
+    ax.set_ylim(-2.0 * radius, 2.6 * radius)
+    return _finish(fig, ax, "report y (horizontal), m", "-x (up), m",
+                   f"Mount angle from the boresight, elevation {elevation_deg:g} deg, "
+                   f"l0 = {radius:g} m")
 
 
 def noise_spectrum(tilt=None, fs: float = 1e4, scenario=None, ax=None):

@@ -268,35 +268,44 @@ def test_property_reduced_linearization_matches_eq11(scales, f1, f2, f3, f_eval)
 
 
 @pytest.mark.parametrize("eps0_deg", [0.0, 45.0])
-def test_mount_offset_adds_the_tangential_acceleration_term(eps0_deg):
-    """Table 1's l0 = 1 m: Eq. 5's l0 eps'' drives the rotor's imbalance.
+@pytest.mark.parametrize("form, angle", [("rigid", -math.pi / 2), ("rigid", math.pi / 2),
+                                         ("eq5_printed", -math.pi / 2)],
+                         ids=["rigid below", "rigid above", "eq5 printed"])
+def test_mount_offset_adds_the_tangential_acceleration_term(eps0_deg, form, angle):
+    """Table 1's l0 = 1 m: the mount's tangential acceleration drives the rotor's imbalance.
 
     Drake's linearization of the diagram (mount block included) matches the
-    closed form with k_x l0 cos(eps0) s^2 added to the spring k, and departs
-    from Eq. 11 by |k - k_x l0 cos(eps0) w^2| / k: +14.1 dB at 20 Hz at
-    eps0 = 0 (10.4 dB at 45 deg), with a notch where the two torques cancel,
-    sqrt(k / (k_x l0 cos eps0)) = 8.1 Hz at eps0 = 0.
+    closed form with ``-k_x r s^2`` added to the spring k (``r`` the mount's
+    horizontal travel per radian), and departs from Eq. 11 by ``|k + k_x r
+    w^2| / k``. Below the axis (``r = l0 cos(eps0)``, the rigid mount at the
+    report's geometry) the two torques add: +17.0 dB at 20 Hz at eps0 = 0
+    (14.5 dB at 45 deg). Above it, and for Eq. 5 as printed (``r = -l0
+    cos(eps0)``), they cancel at ``sqrt(k / (k_x l0 cos eps0))`` = 8.1 Hz at
+    eps0 = 0 and the deviation is +14.1 dB (10.4 dB at 45 deg).
     """
-    p = GreeParams()
+    p = GreeParams().with_changes(mass={"mount_angle": angle})
     assert p.mass.l0 == 1.0
     eps0 = math.radians(eps0_deg)
-    p.friction.spring_rest_angle = eps0     # at rest, relaxed, at eps0
+    p = p.with_changes(friction={"spring_rest_angle": eps0})   # at rest, relaxed, at eps0
     gains = design_pid(p)
-    d = build_gree_diagram(p, gains, fidelity="reduced", back_emf="absolute")
+    d = build_gree_diagram(p, gains, fidelity="reduced", back_emf="absolute", mount=form)
     h = frequency_response(d, GRID, elevation=eps0).response
-    ref = analytic_error_response(p, gains, GRID, inertia="block", mount=True,
+    ref = analytic_error_response(p, gains, GRID, inertia="block", mount=form,
                                   elevation=eps0)
     ddb, dph = _compare(h, ref)
     assert ddb < 1e-6 and dph < 1e-5
     h20 = frequency_response(d, [20.0], elevation=eps0).response[0]
     dev = _db(h20 / analytic_error_response(p, gains, [20.0])[0])
     w = 2 * math.pi * 20.0
-    expected = 20 * math.log10(abs(p.k - p.k_x * 1.0 * math.cos(eps0) * w ** 2) / p.k)
+    r = (1.0 if (form, angle) == ("rigid", -math.pi / 2) else -1.0) * math.cos(eps0)
+    expected = 20 * math.log10(abs(p.k + p.k_x * r * w ** 2) / p.k)
     assert dev == pytest.approx(expected, abs=0.01)
-    assert dev == pytest.approx({0.0: 14.1, 45.0: 10.37}[eps0_deg], abs=0.02)
-    f_notch = math.sqrt(p.k / (p.k_x * math.cos(eps0))) / (2 * math.pi)
-    assert abs(frequency_response(d, [f_notch], elevation=eps0).response[0]) < \
-        1e-6 * abs(h20)
+    table = ({0.0: 17.0, 45.0: 14.5} if r > 0 else {0.0: 14.1, 45.0: 10.37})
+    assert dev == pytest.approx(table[eps0_deg], abs=0.05)
+    if r < 0:
+        f_notch = math.sqrt(p.k / (p.k_x * math.cos(eps0))) / (2 * math.pi)
+        assert abs(frequency_response(d, [f_notch], elevation=eps0).response[0]) < \
+            1e-6 * abs(h20)
 
 
 def test_operating_point_that_is_not_an_equilibrium_is_explained():

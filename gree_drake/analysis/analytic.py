@@ -6,6 +6,7 @@ import math
 import numpy as np
 
 from ..controllers.pid import PidGains, design_pid
+from ..geometry import check_mount, horizontal_travel
 from ..params import GreeParams, resolve_params
 from ..validation import check_option
 
@@ -13,7 +14,7 @@ from ..validation import check_option
 def analytic_error_response(params: GreeParams | None = None,
                             gains: PidGains | tuple | None = None,
                             f_hz=(1.0,), back_emf: str = "absolute",
-                            inertia: str = "eq7", mount: bool = False,
+                            inertia: str = "eq7", mount: bool | str = False,
                             elevation: float = 0.0) -> np.ndarray:
     """The reduced-model error response ``theta1/eps`` in closed form.
 
@@ -33,10 +34,15 @@ def analytic_error_response(params: GreeParams | None = None,
     included, see :class:`gree_drake.blocks.rotor.Rotor`). The gains are used as
     given either way.
 
-    ``mount=True`` adds what Eq. (11) leaves out of Eq. (5): at ``l0`` from
-    the elevation axis the tangential acceleration ``l0 cos(eps0) eps''``
-    drives the rotor's imbalance, adding ``k_x l0 cos(eps0) s^2`` to
-    ``k + ...`` in the numerator (ideal tilt sensor; ``elevation`` eps0 rad).
+    ``mount`` adds what Eq. (11) leaves out of Eq. (5): at ``l0`` from the
+    elevation axis the tangential acceleration moves the rotor axis
+    horizontally by ``r eps''`` and drives the rotor's imbalance, adding
+    ``-k_x r s^2`` to ``k + ...`` in the numerator (ideal tilt sensor;
+    ``elevation`` eps0 rad). ``mount=True`` or ``"rigid"``: the point fixed
+    to the reflector, ``r`` its horizontal travel
+    (:func:`gree_drake.geometry.horizontal_travel`, ``l0 cos(eps0)`` at the
+    report's geometry); ``"eq5_printed"``: Eq. (5) as printed, ``r = -l0
+    cos(eps0)``.
 
     Parameters
     ----------
@@ -51,8 +57,8 @@ def analytic_error_response(params: GreeParams | None = None,
     inertia : {'eq7', 'block'}
         ``eq7`` the report's Eq. 7 rotor (the accelerometer mass dropped),
         ``block`` the one-body rotor block's (with it kept).
-    mount : bool
-        Include the mount kinematics' ``l0 eps''`` term.
+    mount : bool or {'rigid', 'eq5_printed'}
+        Include the mount kinematics' ``l0 eps''`` term (``True``: ``"rigid"``).
     elevation : float
         Operating elevation, rad.
 
@@ -76,7 +82,11 @@ def analytic_error_response(params: GreeParams | None = None,
     den = (s ** 3 + (c * k_r + K * b1) * s ** 2
            + (K * b0 + w0sq + p.k * k_r) * s + K * bm1)
     spring = p.k + (c * s if back_emf == "relative" else 0.0)
-    if mount:
-        spring = spring + p.k_x * p.mass.l0 * math.cos(elevation) * s ** 2
+    if mount is not False:
+        form = "rigid" if mount is True else mount
+        check_mount(form, p.mass.mount_angle)
+        travel = (-p.mass.l0 * math.cos(elevation) if form == "eq5_printed"
+                  else horizontal_travel(p.mass.l0, p.mass.mount_angle, elevation))
+        spring = spring - p.k_x * travel * s ** 2
     num = k_r * spring * s
     return num / den

@@ -14,6 +14,7 @@ import numpy as np
 from ..controllers.factory import make_controller
 from ..diagram.build import build_gree_diagram
 from ..params import GreeParams, resolve_params
+from ..geometry import REPORT_MOUNT_ANGLE, horizontal_travel
 from .linear import (closed_loop_poles, damping_ratios, frequency_response, linearize,
                      log_grid)
 from .loop import loop_transfer, margins
@@ -226,7 +227,9 @@ def mounting_offset_floor(offsets_m, f_hz, params: GreeParams | None = None,
                           elevation: float = 0.0) -> dict:
     """``|theta1/eps|`` (dB) of the lead PID with the physical, compensated
     sensor, the GREE ``l0`` (m) from the elevation axis, at ``elevation``
-    (rad), beside the apparent-tilt floor ``l0 w^2 cos(eps)/g``.
+    (rad), beside the apparent-tilt floor ``|r| w^2/g``, ``r`` the mount's
+    horizontal travel per radian (:func:`gree_drake.geometry.horizontal_travel`,
+    ``l0 cos(eps)`` at the report's geometry).
 
     Parameters
     ----------
@@ -252,17 +255,20 @@ def mounting_offset_floor(offsets_m, f_hz, params: GreeParams | None = None,
         out["response_db"].append(frequency_response(d, f, elevation=elevation)
                                   .magnitude_db)
         with np.errstate(divide="ignore"):
-            out["floor_db"].append(20 * np.log10(l0 * w ** 2 * math.cos(elevation)
-                                                 / p.g))
+            travel = abs(horizontal_travel(l0, p.mass.mount_angle, elevation))
+            out["floor_db"].append(20 * np.log10(travel * w ** 2 / p.g))
     out["response_db"] = np.array(out["response_db"])
     out["floor_db"] = np.array(out["floor_db"])
     return out
 
 
 def largest_mounting_offset(error_rad: float, amplitude_rad: float, f_hz: float,
-                            g: float = GreeParams().g, elevation: float = 0.0) -> float:
-    """The largest ``l0`` (m) whose apparent tilt ``l0 w^2 cos(eps) A / g`` from
-    elevation jitter of amplitude ``A`` at ``f_hz`` stays below ``error_rad``.
+                            g: float = GreeParams().g, elevation: float = 0.0,
+                            mount_angle: float = REPORT_MOUNT_ANGLE) -> float:
+    """The largest ``l0`` (m) whose apparent tilt ``|r| w^2 A / g`` from
+    elevation jitter of amplitude ``A`` at ``f_hz`` stays below ``error_rad``,
+    ``r = l0 sin(eps + mount_angle)`` the mount's horizontal travel per radian
+    (``l0 cos(eps)`` at the report's geometry).
 
     Parameters
     ----------
@@ -276,9 +282,12 @@ def largest_mounting_offset(error_rad: float, amplitude_rad: float, f_hz: float,
         Gravity, m/s^2.
     elevation : float
         rad.
+    mount_angle : float
+        The GREE's radius from the boresight, rad (``params.mass.mount_angle``).
     """
     w = 2 * math.pi * f_hz
-    return error_rad * g / (w * w * amplitude_rad * math.cos(elevation))
+    return error_rad * g / (w * w * amplitude_rad
+                            * abs(horizontal_travel(1.0, mount_angle, elevation)))
 
 
 ROBUSTNESS_LEVER_ARMS_M = (15e-3, 1e-3, 1e-4)

@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.math import cos, sin
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from ..geometry import check_mount, mount_acceleration
 from ..params import GreeParams, resolve_params
 
 
@@ -15,16 +15,24 @@ def MountKinematics_(T):
     class Impl(LeafSystem_[T]):
         """Base acceleration of the rotor axis from elevation motion and vibration.
 
-        Eq. (5), report axes (x down along gravity, y horizontal), the rotor
-        axis at ``l0 (cos eps, -sin eps)`` from the elevation axis::
+        The rotor axis is a point fixed to the reflector at ``l0`` from the
+        elevation axis, its radius at ``mount_angle`` from the boresight
+        (:mod:`gree_drake.geometry`), ``a = eps + mount_angle``; report axes
+        (x down along gravity, y horizontal)::
 
-            x0'' = x0v'' - l0 (sin(eps) eps'' + cos(eps) eps'^2)      (5a)
-            y0'' = y0v'' - l0 (cos(eps) eps'' - sin(eps) eps'^2)      (5b)
+            x0'' = x0v'' + l0 (-cos(a) eps'' + sin(a) eps'^2)
+            y0'' = y0v'' + l0 (-sin(a) eps'' - cos(a) eps'^2)
 
-        ``x0v'', y0v''`` (the report's primed ``x0'', y0''``) are the
-        antenna's vibration acceleration at the GREE. A block of its own,
-        so the rotor sees only the acceleration of its axis and ``l0 = 0``
-        (the GREE on the elevation axis) leaves only the vibration.
+        At the report's geometry (``mount_angle = -pi/2``) this is Eq. (5a)
+        and Eq. (5b) with (5b)'s sign turned, ``y0'' = y0v'' + l0 (cos(eps)
+        eps'' - sin(eps) eps'^2)``: the point turns with the reflector, in the
+        sense of ``theta1`` and the encoder's ``beta = eps - theta1``.
+        ``form="eq5_printed"`` is Eq. (5) as printed, ``y0'' = y0v'' - l0
+        (cos(eps) eps'' - sin(eps) eps'^2)`` (docs/errata.md), for the
+        report's geometry only. ``x0v'', y0v''`` (the report's primed ``x0'',
+        y0''``) are the antenna's vibration acceleration at the GREE. A block
+        of its own, so the rotor sees only the acceleration of its axis and
+        ``l0 = 0`` (the GREE on the elevation axis) leaves only the vibration.
 
         .. pydrake_system::
 
@@ -40,35 +48,43 @@ def MountKinematics_(T):
         ``elevation_acceleration`` ``eps''`` (rad/s^2); ``vibration`` ``[x0v'', y0v'']`` (m/s^2);
         ``base_acceleration`` ``[x0'', y0'']`` (m/s^2).
 
-        Parameter: ``params.mass.l0`` (m).
+        Parameters: ``params.mass.l0`` (m), ``params.mass.mount_angle`` (rad);
+        ``form`` ``"rigid"`` (default) or ``"eq5_printed"``
+        (``ModelOptions.mount``).
         """
 
-        def _construct(self, params: GreeParams | None = None, converter=None):
+        def _construct(self, params: GreeParams | None = None, form: str = "rigid",
+                       converter=None):
             LeafSystem_[T].__init__(self, converter)
             self._params = resolve_params(params)
-            self._l0 = self._params.mass.l0
+            check_mount(form, self._params.mass.mount_angle)
+            self._form = form
             self._eps_in = self.DeclareVectorInputPort("elevation", 2)
             self._acc_in = self.DeclareVectorInputPort("elevation_acceleration", 1)
             self._vib_in = self.DeclareVectorInputPort("vibration", 2)
             self.DeclareVectorOutputPort("base_acceleration", 2, self._calc)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._params, converter=converter)
+            Impl._construct(self, other._params, other._form, converter=converter)
 
         @property
         def params(self) -> GreeParams:
             """A copy of the parameters the block was built with."""
             return self._params.copy()
 
+        @property
+        def form(self) -> str:
+            """``"rigid"`` or ``"eq5_printed"``."""
+            return self._form
+
         def _calc(self, context, output):
-            e, ed = self._eps_in.Eval(context)
-            edd = self._acc_in.Eval(context)[0]
-            v = self._vib_in.Eval(context)
-            s, c = sin(e), cos(e)
-            l0 = self._l0
-            output.SetFromVector(np.array([
-                v[0] - l0 * (s * edd + c * ed * ed),
-                v[1] - l0 * (c * edd - s * ed * ed)]))
+            eps, eps_dot = self._eps_in.Eval(context)
+            eps_ddot = self._acc_in.Eval(context)[0]
+            vib = self._vib_in.Eval(context)
+            m = self._params.mass
+            ax, ay = mount_acceleration(m.l0, m.mount_angle, eps, eps_dot, eps_ddot,
+                                        self._form)
+            output.SetFromVector(np.array([vib[0] + ax, vib[1] + ay]))
 
     return Impl
 

@@ -309,7 +309,7 @@ def _add_blocks(b, p, opts, controller, estimator_params, fast, friction_memory,
         "rotor": Rotor(p, **args["rotor"], friction_memory=friction_memory),
         "motor": Motor(p, **args["motor"]),
         "accelerometer": Accelerometer(p, **args["accelerometer"]),
-        "mount": MountKinematics(p),
+        "mount": MountKinematics(p, **args["mount"]),
     }
     if not sensor:
         del blocks["accelerometer"]

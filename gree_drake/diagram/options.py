@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 from ..blocks.friction import FRICTION_MODELS
 from ..blocks.rotor import ROTOR_MODELS, SENSOR_MODELS
+from ..geometry import MOUNT_FORMS
 from ..validation import POSITIVE, check_instance, check_option, check_value
 
 
@@ -19,7 +20,8 @@ COMPENSATIONS = ("none", "lever_arm")
 #: Every model option with a fixed set of values, and those values.
 OPTION_VALUES = {"fidelity": FIDELITIES, "sensor": SENSOR_MODELS,
                  "back_emf": BACK_EMF_MODELS, "friction": FRICTION_MODELS,
-                 "bodies": ROTOR_MODELS, "compensation": COMPENSATIONS}
+                 "bodies": ROTOR_MODELS, "compensation": COMPENSATIONS,
+                 "mount": MOUNT_FORMS}
 
 #: ``fidelity`` -> each block's ``dynamics``: the one table from the model's
 #: words to the blocks' (the two-body rotor's accelerometer is its rebalance
@@ -95,6 +97,14 @@ class ModelOptions:
         needs ``sensor="physical"``. ``compensation_gain`` (kappa, > 0,
         default 1) scales the estimate: kappa < 1 under-subtracts on purpose,
         so that a model error cannot flip the sign of what remains.
+    ``mount``
+        How the elevation's motion moves the rotor axis
+        (:mod:`gree_drake.geometry`): ``"rigid"`` (default), a point fixed to
+        the reflector at ``params.mass.l0`` and ``mass.mount_angle``, which
+        turns with it; ``"eq5_printed"``: the report's Eq. (5) as printed,
+        whose (5b) turns the other way (docs/errata.md), to reproduce the
+        report; for the report's geometry only (``mass.mount_angle = -pi/2``,
+        refused otherwise when the diagram is built).
 
     Attributes
     ----------
@@ -112,6 +122,8 @@ class ModelOptions:
         Lever-arm compensation.
     compensation_gain : float
         kappa, > 0.
+    mount : {'rigid', 'eq5_printed'}
+        The mount kinematics.
     """
 
     fidelity: str = "full"
@@ -121,6 +133,7 @@ class ModelOptions:
     bodies: str = "one_body"
     compensation: str = "none"
     compensation_gain: float = 1.0
+    mount: str = "rigid"
 
     def __post_init__(self):
         self.validate()
@@ -154,6 +167,7 @@ class ModelOptions:
         dyn = BLOCK_DYNAMICS[self.fidelity]
         return {"rotor": dict(friction=self.friction, sensor=self.sensor, bodies=self.bodies),
                 "motor": dict(dynamics=dyn["motor"]),
+                "mount": dict(form=self.mount),
                 "accelerometer": dict(dynamics="rebalance" if two_body
                                       else dyn["accelerometer"])}
 

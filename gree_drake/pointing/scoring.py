@@ -59,7 +59,7 @@ def track(eps0: float, duration: float, d: AntennaDisturbance, rate: float = SID
     return TrajectorySource(pp, output_derivative_order=2), g0, gdot
 
 
-def readout_diagram(p: Plant, eps0: float = 0.5, duration: float = 600.0, readouts=None,
+def readout_diagram(p: Plant, eps0: float | None = None, duration: float = 600.0, readouts=None,
                     log_period: float | None = None, gimbal_accel: float = DEFAULT_GIMBAL_ACCEL,
                     design: Plant | None = None):
     """``(diagram, logger, names, filters, (g0, slope))``: the truth ``p`` on a
@@ -73,8 +73,9 @@ def readout_diagram(p: Plant, eps0: float = 0.5, duration: float = 600.0, readou
     ----------
     p : Plant
         The truth.
-    eps0 : float
-        The track's start, rad.
+    eps0 : float, optional
+        The track's start, rad: the elevation the truth's structure is
+        evaluated at (``p.disturbance.elevation``, the default); another is refused.
     duration : float
         The track's length, s.
     readouts : list of str, optional
@@ -86,6 +87,11 @@ def readout_diagram(p: Plant, eps0: float = 0.5, duration: float = 600.0, readou
     design : Plant, optional
         The model the filters are designed on (default ``p``: the truth's own).
     """
+    eps0 = p.disturbance.elevation if eps0 is None else eps0
+    if abs(eps0 - p.disturbance.elevation) > 1e-12:
+        raise ValueError(f"eps0: the truth's structure is evaluated at disturbance.elevation "
+                         f"= {p.disturbance.elevation:g} rad; build it with the track's start "
+                         f"there (got eps0 = {eps0:g})")
     names = list(readouts or READOUTS)
     b = DiagramBuilder()
     src, g0, slope = track(eps0, duration, p.disturbance)
@@ -290,8 +296,10 @@ def lever_arm_sensitivity(wind_mps: float = 10.0, mode_scales=TABLE_MODE_SCALES)
     base = AntennaDisturbance(wind_mps=wind_mps)
     for s in mode_scales:
         for label, sign in (("as assumed", 1.0), ("reversed", -1.0)):
-            modes = tuple(dataclasses.replace(m, lever_arm_m=sign * m.lever_arm_m)
-                          for m in base.modes)
+            # reversed: the GREE on the other side of each mode's centre
+            modes = tuple(dataclasses.replace(
+                m, mount_angle=m.mount_angle + (0.0 if sign > 0 else math.pi))
+                for m in base.modes)
             p = plant(AntennaDisturbance(wind_mps=wind_mps, mode_scale=s, modes=modes), loop)
             for name, sensors in READOUTS.items():
                 if len(sensors) > 1:

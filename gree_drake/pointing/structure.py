@@ -14,8 +14,14 @@ the modes' amplitude scale (``mode_scale``). The load is the dynamic pressure
 ``(V + u)^2``, linearized about ``V`` (the ``u^2`` term, 3 % of the mean
 load at Davenport's turbulence, is left out); its mean part deflects the
 structure statically by ``(V / V_ref)^2 sum phi_i``, a constant over a run.
-The GREE, at lever arm ``r_i`` from the mode's centre of rotation, moves
-horizontally by ``y = sum r_i q_i``; its acceleration ``y''`` is computed from
+The GREE sits at ``lever_arm_m`` from the mode's centre of rotation, its radius
+at ``mount_angle`` from the boresight: the geometry of the GREE's own mount
+(:mod:`gree_drake.geometry`, the convention of ``params.mass.mount_angle``), so
+at the elevation ``eps`` (``AntennaDisturbance.elevation``) it moves horizontally
+by ``y = sum r_i q_i`` with ``r_i`` the mount's
+:func:`~gree_drake.geometry.horizontal_travel`, ``-lever_arm_m sin(eps +
+mount_angle)``: positive below the centre, where the GREE reads a rotation at
+``w`` as ``1 - r_i w^2 / g`` of it. Its acceleration ``y''`` is computed from
 the same coordinates and their equations, so rotation and translation are
 consistent by construction (the tests difference ``y`` twice).
 
@@ -31,7 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..validation import check_value
+from ..geometry import REPORT_MOUNT_ANGLE, horizontal_travel
+from ..validation import check_value, check_value_within
 from .wind import DAVENPORT_KAPPA, GustModel, gust_model
 
 #: Ka band (32 GHz) on a 34-m dish: the DSN's observed wind loss, 0.8 dB for
@@ -73,29 +80,51 @@ class StructuralMode:
     share : float
         Its share of the static wind deflection of the boresight.
     lever_arm_m : float
-        The GREE's horizontal travel per radian of the mode's rotation, m
-        (its distance from the mode's centre of rotation).
+        The GREE's distance from the mode's centre of rotation, m.
+    mount_angle : float
+        The angle of the GREE's radius from that centre, from the boresight
+        toward the zenith side, rad (as ``params.mass.mount_angle``;
+        :mod:`gree_drake.geometry`). Default: directly below the centre at
+        :data:`TRACK_START`.
     """
 
     hz: float
     zeta: float
     share: float
     lever_arm_m: float
+    mount_angle: float = REPORT_MOUNT_ANGLE - 0.5
 
     def validate(self, prefix: str) -> None:
         check_value(prefix + "hz", self.hz, "positive")
         check_value(prefix + "zeta", self.zeta, "positive")
         check_value(prefix + "share", self.share, "nonnegative")
-        check_value(prefix + "lever_arm_m", self.lever_arm_m, "real")
+        check_value(prefix + "lever_arm_m", self.lever_arm_m, "nonnegative")
+        check_value_within(prefix + "mount_angle", self.mount_angle, "real",
+                           -2 * math.pi, 2 * math.pi)
+
+    def travel(self, elevation: float) -> float:
+        """The GREE's horizontal travel per radian of this mode at
+        ``elevation`` (rad), m: :func:`gree_drake.geometry.horizontal_travel`.
+
+        Parameters
+        ----------
+        elevation : float
+            rad.
+        """
+        return horizontal_travel(self.lever_arm_m, self.mount_angle, elevation)
 
 
+#: The elevation at which the study's tracks start and the structure's
+#: geometry is evaluated by default, rad.
+TRACK_START = 0.5
 #: Three modes at the frequencies of a large telescope's first modes (1.9, 2.1
-#: and 3.0 Hz: A&A 2025, aa49786-24, Table 4), 2 % damping; shares and lever
-#: arms are this model's assumptions (docs/disturbance.md).
+#: and 3.0 Hz: A&A 2025, aa49786-24, Table 4), 2 % damping; shares, lever
+#: arms and the GREE below each mode's centre at :data:`TRACK_START` are this
+#: model's assumptions (docs/disturbance.md).
 DEFAULT_MODES = (
-    StructuralMode(1.9, 0.02, 0.5, 4.0),
-    StructuralMode(2.1, 0.02, 0.35, 15.0),
-    StructuralMode(3.0, 0.02, 0.15, 8.0),
+    StructuralMode(1.9, 0.02, 0.5, 4.0, REPORT_MOUNT_ANGLE - TRACK_START),
+    StructuralMode(2.1, 0.02, 0.35, 15.0, REPORT_MOUNT_ANGLE - TRACK_START),
+    StructuralMode(3.0, 0.02, 0.15, 8.0, REPORT_MOUNT_ANGLE - TRACK_START),
 )
 
 
@@ -123,6 +152,9 @@ class AntennaDisturbance:
     slowest_gust_hz : float
         Gust components slower than this, Hz, are left out (0: none; the
         tests use it to give the truth the filters' own model).
+    elevation : float
+        The elevation the structure's geometry is evaluated at (the track's
+        start), rad: each mode's :meth:`StructuralMode.travel` there.
     """
 
     wind_mps: float = 10.0
@@ -133,6 +165,7 @@ class AntennaDisturbance:
     kappa: float = DAVENPORT_KAPPA
     sag: float = OVRO_SAG_RAD
     slowest_gust_hz: float = 0.0
+    elevation: float = TRACK_START
 
     def __post_init__(self):
         check_value("disturbance.wind_mps", self.wind_mps, "nonnegative")
@@ -145,6 +178,8 @@ class AntennaDisturbance:
         check_value("disturbance.kappa", self.kappa, "positive")
         check_value("disturbance.sag", self.sag, "real")
         check_value("disturbance.slowest_gust_hz", self.slowest_gust_hz, "nonnegative")
+        check_value_within("disturbance.elevation", self.elevation, "real", 0.0, math.pi / 2,
+                           "rad")
         if not self.modes:
             raise ValueError("disturbance.modes: needs at least one mode")
         for k, m in enumerate(self.modes):
@@ -164,7 +199,12 @@ class AntennaDisturbance:
     def mean_translation(self) -> float:
         """The GREE's static horizontal travel under the mean wind, m."""
         return self.load_ratio * self.static_deflection * sum(
-            m.share * m.lever_arm_m for m in self.modes)
+            m.share * r for m, r in zip(self.modes, self.travels()))
+
+    def travels(self) -> tuple:
+        """Each mode's horizontal travel at the GREE per radian at
+        :attr:`elevation`, m."""
+        return tuple(m.travel(self.elevation) for m in self.modes)
 
     def pointing_model(self, eps0: float):
         """``(slope, offset)``: the pointing-model gimbal ``g = q + S0 cos(q)``
@@ -238,6 +278,7 @@ def structure_model(d: AntennaDisturbance, gust_input: bool = False) -> Structur
     A[:ng, :ng], B[:ng] = Ag, Gg
     C = np.zeros((len(STRUCTURE_OUTPUTS), n))
     k_w = 2.0 * d.wind_mps / d.reference_wind_mps ** 2      # load per m/s of gust
+    travels = d.travels()
     for i, m in enumerate(d.modes):
         j, w = ng + 2 * i, 2 * math.pi * m.hz
         force = w * w * d.mode_scale * m.share * d.static_deflection * k_w
@@ -247,13 +288,13 @@ def structure_model(d: AntennaDisturbance, gust_input: bool = False) -> Structur
             B[j + 1, 0] = force
         else:
             A[j + 1, :ng] = force * cg
-        C[0, j], C[1, j + 1], C[3, j] = 1.0, 1.0, m.lever_arm_m
+        C[0, j], C[1, j + 1], C[3, j] = 1.0, 1.0, travels[i]
         C[2] += A[j + 1]                                   # q_i'' from its equation
-        C[4] += m.lever_arm_m * A[j + 1]
+        C[4] += travels[i] * A[j + 1]
     D = np.zeros((len(STRUCTURE_OUTPUTS), B.shape[1]))
     if gust_input:
         D[2], D[4] = B[ng + 1::2, 0].sum(), sum(
-            m.lever_arm_m * B[ng + 2 * i + 1, 0] for i, m in enumerate(d.modes))
+            travels[i] * B[ng + 2 * i + 1, 0] for i in range(len(d.modes)))
         D[5] = 1.0
     else:
         C[5, :ng] = cg

@@ -12,6 +12,8 @@ the boresight less the command.
 """
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,7 +141,7 @@ class PointingRun:
 
 
 def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: float = 660.0,
-                 settle: float = 60.0, eps0: float = 0.5, seed: int = 0,
+                 settle: float = 60.0, eps0: float | None = None, seed: int = 0,
                  antenna: AntennaParams | None = None, loop=None,
                  log_period: float = 0.01) -> PointingRun:
     """The servo closed on ``readout`` (:data:`.fusion.READOUTS`) for
@@ -153,8 +155,9 @@ def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: fl
         Structure and wind (default 10 m/s, modes at 1x).
     duration, settle : float
         s.
-    eps0 : float
-        The track's start, rad.
+    eps0 : float, optional
+        The track's start, rad (default ``d.elevation``); the structure's
+        geometry is evaluated there.
     seed : int
         The noise's seed.
     antenna : AntennaParams, optional
@@ -171,6 +174,10 @@ def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: fl
     if settle >= duration:
         raise ValueError(f"settle: must be below duration {duration:g} s (got {settle:g})")
     d = d or AntennaDisturbance()
+    if eps0 is None:
+        eps0 = d.elevation
+    elif eps0 != d.elevation:
+        d = dataclasses.replace(d, elevation=eps0)
     a = antenna or AntennaParams()
     p = plant(d, loop or gree_loop())
     h = p.period
