@@ -275,7 +275,8 @@ def lever_arm_table(rows) -> str:
 
 
 def lever_arm_text(rows) -> str:
-    """What :func:`lever_arm_table`'s rows say, in figures from them.
+    """What :func:`lever_arm_table`'s rows say, in figures from them (the
+    verdicts, too, come from the figures).
 
     Parameters
     ----------
@@ -283,17 +284,20 @@ def lever_arm_text(rows) -> str:
         As :func:`lever_arm_table`.
     """
     (a0, e0), (a1, e1) = rows[0], rows[-1]
+    gm0 = min(e0["stuck_gm_db"], e0["sliding_gm_db"])
     gm = [min(e["stuck_gm_db"], e["sliding_gm_db"]) for _, e in rows[1:]
           if e.get("stuck_stable") and e.get("sliding_stable")]
     low = (f"the least GM is {min(gm):.1f}-{max(gm):.1f} dB from {rows[1][0] * 1e3:g} mm "
            "down" if gm else "the loop is unstable closer in")
-    return (f"With these weights the margins fall as the accelerometer nears the axis: "
-            f"{low}, against {min(e0['stuck_gm_db'], e0['sliding_gm_db']):.1f} dB at "
-            f"{a0 * 1e3:g} mm. A likely reason: off the axis the sensor also reads the "
-            "rotor's own acceleration (L theta1''/g), a measurement the design uses. Nor "
-            "does the axis take out the vibration "
-            f"({_mdeg(e1['vibration_readout_rad_rms']):.1f} mdeg rms at {a1 * 1e3:g} mm, "
-            f"{_mdeg(e0['vibration_readout_rad_rms']):.1f} at {a0 * 1e3:g} mm): a gravity "
+    holds = bool(gm) and len(gm) == len(rows) - 1 and min(gm) >= gm0 - 1.5
+    text = (f"With these weights the margins {'hold' if holds else 'fall'} as the "
+            f"accelerometer nears the axis: {low}, against {gm0:.1f} dB at {a0 * 1e3:g} mm.")
+    if not holds:
+        text += (" A likely reason: off the axis the sensor also reads the rotor's own "
+                 "acceleration (L theta1''/g), a measurement the design uses.")
+    return (text + " The vibration's share of the readout is "
+            f"{_mdeg(e0['vibration_readout_rad_rms']):.1f} mdeg rms at {a0 * 1e3:g} mm and "
+            f"{_mdeg(e1['vibration_readout_rad_rms']):.1f} at {a1 * 1e3:g} mm: a gravity "
             "reference reads the base's horizontal acceleration as tilt wherever it sits. "
             + _search_text(rows))
 
@@ -303,9 +307,14 @@ def _search_text(rows) -> str:
     gm = [b["gm_db"] for _, b in near if b["weights"] is not None]
     if not gm:
         return "No weight set of the grid gives a stable loop closer in."
-    return (f"Nor do other weights save it: the best of the grid's has a least GM of "
-            f"{min(gm):.1f}-{max(gm):.1f} dB from {near[0][0] * 1e3:g} mm down, short of "
-            "the 10 dB target: within this grid, this controller structure needs the arm.")
+    head = (f"The best of the grid's weights has a least GM of {min(gm):.1f}-{max(gm):.1f} "
+            f"dB from {near[0][0] * 1e3:g} mm down, ")
+    if min(gm) >= 10.0 and len(gm) == len(near):
+        return head + "within the 10 dB target at every distance."
+    if max(gm) < 10.0:
+        return head + ("short of the 10 dB target: within this grid, this controller "
+                       "structure needs the arm.")
+    return head + "within the 10 dB target at some distances only."
 
 
 def lqg_robustness_table(design, p) -> str:

@@ -387,6 +387,37 @@ def test_a_step_that_never_ends_is_stopped_by_the_wall_budget():
     assert time.monotonic() - t0 < 60
 
 
+def test_an_interrupt_the_step_swallows_is_repeated_until_it_gives_way():
+    """A step whose Python code swallows the watchdog's first interrupt (as
+    code under load can): the watchdog interrupts again a second later."""
+    from pydrake.systems.framework import BasicVector, LeafSystem
+    swallowed = []
+
+    class Swallows(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorInputPort("accelerometer_voltage", 1)
+            self.DeclareVectorInputPort("accelerometer_voltage_rate", 1)
+            self.DeclareVectorOutputPort("voltage_command", 1, self._calc)
+
+        def _calc(self, context, out: BasicVector):
+            while context.get_time() > 1e-3:
+                try:
+                    time.sleep(0.01)
+                except KeyboardInterrupt:
+                    if swallowed:
+                        raise
+                    swallowed.append(time.monotonic())
+            out.SetAtIndex(0, 0.0)
+
+    st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, fast_path=False)
+    t0 = time.monotonic()
+    with pytest.raises(SimulationDivergedError) as e:
+        simulate(controller=Swallows(), settings=st_, options=None)
+    assert e.value.reason == "wall_budget" and len(swallowed) == 1
+    assert time.monotonic() - t0 < 60
+
+
 @pytest.mark.parametrize("yaml_text, message", [
     ("params: {mass: {I1: 1.0e300}}", r"^params\.mass\.I1: must be within 1e-07\.\.10, the "
                                       r"range the model is valid in"),

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import DiscreteAlgebraicRiccatiEquation
 from pydrake.systems.estimators import DiscreteTimeSteadyStateKalmanFilter
-from pydrake.systems.primitives import LinearSystem
+from pydrake.systems.primitives import IsDetectable, LinearSystem
 
 from ..validation import check_option, check_value
 from .plant import PLANT_OUTPUTS, Plant
@@ -190,15 +190,26 @@ def design_model(p: Plant, sensors, gimbal_accel: float = DEFAULT_GIMBAL_ACCEL):
     return A, G, C, Dv, cb, ig
 
 
+def _detectable(A, C) -> bool:
+    """Drake's own detectability test of ``(A, C)`` (discrete time), the one
+    its Riccati solver demands."""
+    n, m = A.shape[0], C.shape[0]
+    return IsDetectable(LinearSystem(A, np.zeros((n, 1)), C, np.zeros((m, 1)), 1.0))
+
+
 def _riccati(A, C, W, V):
-    """``(L, P)`` from Drake, the covariances checked positive definite here
-    first (Drake's Riccati solver aborts the process on one that is not)."""
+    """``(L, P)`` from Drake, or ``None`` where Drake's solver would abort the
+    process: the covariances are checked positive definite here first, and the
+    pairs its solver checks, ``(A, C)`` and ``(A', W^(1/2)')``, detectable by
+    Drake's own test."""
     for label, Q in (("process", W), ("measurement", V)):
         try:
             np.linalg.cholesky(Q)
         except np.linalg.LinAlgError:
             raise ValueError(f"fused readout: the {label} noise covariance is not positive "
                              "definite (a sensor without noise?)") from None
+    if not (_detectable(A, C) and _detectable(A.T, np.linalg.cholesky(W).T)):
+        return None
     return (DiscreteTimeSteadyStateKalmanFilter(A, C, W, V),
             DiscreteAlgebraicRiccatiEquation(A.T, C.T, W, V))
 
@@ -237,15 +248,16 @@ def _steady_state(A, G, C, Dv):
     ``W`` gets a relative 1e-12 on its diagonal (and 1e-30 where it has none)
     so that it is positive definite to rounding. The states span m/s to
     micro-radians, and on some models Drake's solver returns a gain whose
-    filter is not stable (at 15 m/s for the GREE and gyro, for one): the
-    stabilizing solution is then found by doubling (:func:`_doubling`), and
-    the filter is refused if it is still not stable."""
+    filter is not stable (at 15 m/s for the GREE and gyro, for one), and on
+    a model its detectability test refuses it aborts the process: in both
+    cases the stabilizing solution is found by doubling (:func:`_doubling`),
+    and the filter is refused if it is still not stable."""
     W, V = G @ G.T, Dv @ Dv.T
     W = 0.5 * (W + W.T) + np.diag(1e-12 * np.diag(W) + 1e-30)
     V = 0.5 * (V + V.T)
-    L, P = _riccati(A, C, W, V)
-    if _radius(A, L, C) <= MARGINAL:
-        return L, P
+    drake = _riccati(A, C, W, V)
+    if drake is not None and _radius(A, drake[0], C) <= MARGINAL:
+        return drake
     L, P = _doubling(A, C, W, V)
     rho = _radius(A, L, C)
     if rho > MARGINAL:

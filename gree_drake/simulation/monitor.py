@@ -174,9 +174,10 @@ class Watchdog:
     """The wall budget where the monitor cannot reach: a timer thread that,
     ``grace`` past ``limit_s`` s, interrupts the main thread (at its next
     Python instruction: a Python block, witness or monitor inside the step),
-    for a step that never ends. A context manager; :attr:`fired` says whether
-    it did. Armed in the main thread only (a worker's thread is not
-    interrupted).
+    for a step that never ends, and again each second until the step gives way
+    (an interrupt that lands in code that swallows it is not the last). A
+    context manager; :attr:`fired` says whether it did. Armed in the main
+    thread only (a worker's thread is not interrupted).
 
     Parameters
     ----------
@@ -189,20 +190,30 @@ class Watchdog:
         self.after_s = 1.2 * self.limit_s + 1.0
         self.fired = False
         self._timer = None
+        self._closed = False
 
     def _fire(self):
+        if self._closed:
+            return
         self.fired = True
         _thread.interrupt_main()
+        # an interrupt can be lost (it lands in code that swallows it): repeat
+        # it each second until the step gives way
+        self._start(1.0)
+
+    def _start(self, after_s: float):
+        self._timer = threading.Timer(after_s, self._fire)
+        self._timer.daemon = True
+        self._timer.start()
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread() and math.isfinite(
                 self.after_s):
-            self._timer = threading.Timer(self.after_s, self._fire)
-            self._timer.daemon = True
-            self._timer.start()
+            self._start(self.after_s)
         return self
 
     def __exit__(self, *exc):
+        self._closed = True
         if self._timer is not None:
             self._timer.cancel()
         return False
