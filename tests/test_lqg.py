@@ -19,6 +19,7 @@ from gree_drake.analysis.sampled import (LOOP_INPUTS, TOLERANCED, LqgWeights, de
                                          sampled_loop)
 from gree_drake.diagram.build import ModelOptions
 from gree_drake.error_budget.sensor_noise import density_from_rms, tilt_noise_source
+from gree_drake.analysis.lqg_design import DESIGN_MOUNT
 from gree_drake.params import GreeParams
 from gree_drake.simulation.acquisition import acquisition
 
@@ -29,7 +30,8 @@ FREE = ModelOptions(fidelity="full", sensor="physical", friction="none")
 @pytest.fixture(scope="module")
 def params():
     p = GreeParams()
-    p.mass.l0 = 0.01            # the design's geometry (README)
+    for name, value in DESIGN_MOUNT.items():      # the design's geometry
+        setattr(p.mass, name, value)
     p.motor.voltage_limit = 48.0
     return p
 
@@ -330,3 +332,44 @@ def test_no_weights_of_the_grid_give_the_margins_with_the_accelerometer_1_mm_fro
     far = best_margins(params, {"torque_noise": (0.1,), "rho": (1e-5, 1e-3)})
     assert far["designs"] == 2 and far["gm_db"] >= 10.0 and far["pm_deg"] >= 45.0, far
     assert set(WEIGHT_GRID) <= {f.name for f in dataclasses.fields(LqgWeights)}
+
+
+def test_the_least_damped_mode_sits_where_the_sensor_is_blind_to_elevation(params):
+    """The mount's horizontal travel r adds to the accelerometer's lever arm L:
+    the sensor reads an elevation swing as ``1 - (L + r) w^2 / g`` of it and
+    is blind at ``sqrt(g / (L + r))``. The LQG redesigned with the GREE above,
+    in front of and below the axis keeps a lightly damped mode there, slower
+    the lower it falls."""
+    from gree_drake.analysis.sampled import mount_side_study
+    rows = {r["side"]: r for r in mount_side_study(params)}
+    L, l0 = params.sensor_lever_arm, params.mass.l0
+    for side, r in (("above", -l0), ("in front", 0.0), ("below", l0)):
+        row = rows[side]
+        assert row["blind_hz"] == pytest.approx(math.sqrt(params.g / (L + r)) / (2 * math.pi),
+                                                rel=1e-12)
+        assert row["slowest_hz"] == pytest.approx(row["blind_hz"], rel=0.12)
+    assert (rows["above"]["slowest_tau_s"] < rows["in front"]["slowest_tau_s"]
+            < rows["below"]["slowest_tau_s"])
+
+
+def test_no_lqg_is_designed_at_table_1s_mount_and_it_says_so():
+    """At Table 1's 1 m below the axis the estimator's Riccati solution is too
+    badly conditioned to trust: refused in one line naming the parameter."""
+    p = GreeParams().with_changes(motor={"voltage_limit": 48.0})
+    with pytest.raises(ValueError, match=r"params\.mass\.l0"):
+        design_lqg(p)
+
+
+def test_far_from_the_axis_the_side_decides_the_margin():
+    """docs/lqg.md: at 0.1 m above the axis ``L + r < 0`` (a right-half-plane
+    zero) and the phase margin is 5.1 deg; below it 55.5 deg; 1 m above, unstable."""
+    from gree_drake.analysis.sampled import design_plants, evaluate_margins
+    from gree_drake.design_report import lqg_params
+
+    def margins(l0, angle):
+        p = lqg_params().with_changes(mass={"l0": l0, "mount_angle": angle})
+        stuck, sliding = design_plants(p)
+        return evaluate_margins(design_lqg(p, plant=sliding), stuck, sliding)
+    assert margins(0.1, math.pi / 2)["pm_deg"] == pytest.approx(5.1, abs=0.1)
+    assert margins(0.1, -math.pi / 2)["pm_deg"] == pytest.approx(55.5, abs=0.1)
+    assert not margins(1.0, math.pi / 2)["stable"]

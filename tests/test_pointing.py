@@ -308,3 +308,22 @@ def test_ka_limits_and_the_robustness_studies_run_and_say_what_the_docs_say(loop
     assert sens[(1.0, "reversed", "gree_encoder")] > 2 * sens[(1.0, "as assumed", "gree_encoder")]
     rows = model_error_study(duration=120.0, settle=60.0)
     assert len(rows) == 9 and all(r["within_ka"] for r in rows)
+
+
+def test_a_model_drakes_riccati_solver_would_abort_on_goes_to_the_doubling_solution():
+    """Drake's solver aborts the process (DRAKE_DEMAND) on a pair its
+    detectability test refuses; the check runs first, in Python, and the
+    stabilizing solution then comes from doubling."""
+    from gree_drake.pointing import fusion
+    A = np.diag([1.0, 0.5])                      # an undriven, unseen mode on the circle
+    C = np.array([[0.0, 1.0]])
+    W, V = np.diag([1e-30, 1.0]), np.array([[1.0]])
+    assert fusion._riccati(A, C, W, V) is None
+    L, P = fusion._steady_state(A, np.diag([0.0, 1.0]), C, np.array([[1.0]]))
+    assert np.max(np.abs(np.linalg.eigvals(A - L @ C))) <= fusion.MARGINAL
+    # a well-posed pair is Drake's: the same as doubling's
+    A2, C2 = np.array([[0.9, 0.1], [0.0, 0.8]]), np.array([[1.0, 0.0]])
+    W2 = np.eye(2)
+    L2, P2 = fusion._riccati(A2, C2, W2, V)
+    Ld, Pd = fusion._doubling(A2, C2, W2, V)
+    assert np.allclose(P2, Pd, rtol=1e-8) and np.allclose(L2, Ld, rtol=1e-8)

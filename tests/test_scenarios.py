@@ -76,6 +76,19 @@ def test_paper_scenario_reproduces_the_1_mdeg_claim_resolved_to_1e_3_mdeg():
     assert diff * RAD_TO_MDEG < 1e-3
 
 
+@pytest.mark.parametrize("mount, peak", [("rigid", 0.2625), ("eq5_printed", 0.2577)])
+def test_the_fig13_claim_holds_under_both_mount_forms(mount, peak):
+    """The report's Fig. 13 (peak under 1 mdeg) with the mount a point fixed
+    to the reflector and with Eq. 5 as printed: the ideal tilt sensor feels
+    the mount only through the imbalance torque, so the form moves the peak
+    by 0.005 mdeg (shared/paper/ERRATA.md's independent flat model: 0.2625 / 0.2578)."""
+    sc = _short("paper", 0.3)
+    sc.model = sc.model.with_changes(mount=mount)
+    r = run_scenario(sc)
+    assert r.summary["peak_error_mdeg"] < 1.0
+    assert r.summary["peak_error_mdeg"] == pytest.approx(peak, abs=5e-4)
+
+
 def test_physical_scenario_is_reported_as_it_comes_out(tmp_path, capsys):
     """The physical GREE under the same disturbance: its 48 V drive sits at the
     limit and chatters, so the run stops after one saturation window (2 ms of

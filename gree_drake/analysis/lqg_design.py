@@ -123,6 +123,17 @@ class LqgWeights:
         check_value("observer_deadband", self.observer_deadband, NONNEGATIVE)
 
 
+#: Where the sampled design's GREE sits (``params.mass``): 1 cm from the
+#: elevation axis, above it with the dish at the horizon (:mod:`gree_drake.geometry`).
+#: The mount's horizontal travel ``r`` adds to the accelerometer's own lever
+#: arm ``L``, and the sensor is blind to elevation at ``sqrt(g / (L + r))``:
+#: above the axis ``r = -l0 cos(eps)`` and that frequency rises (6.3 Hz at the
+#: design's ``eps = 0``); below it (``mount_angle = -pi/2``) it falls to 3.1 Hz,
+#: among the structure's 1-3 Hz modes, as a pair with a 1.9 s time constant
+#: (docs/lqg.md).
+DESIGN_MOUNT = {"l0": 0.01, "mount_angle": math.pi / 2}
+
+
 # ------------------------------------------------------------------ design
 DESIGN_EXTRA_STATES = ("torque_disturbance", "eps", "eps_dot", "eps_ddot")
 
@@ -239,7 +250,10 @@ def _filter_gain(A, C, Gw, S, V, h, N, scale):
     P = DiscreteAlgebraicRiccatiEquation(As.T, Cs.T, W, V)
     Ms = P @ Cs.T @ np.linalg.inv(Cs @ P @ Cs.T + V)
     if not np.allclose(As @ Ms, L, rtol=1e-6, atol=1e-9 * np.abs(L).max()):
-        raise AssertionError("design: the filter gain disagrees with Drake's predictor gain")
+        raise ValueError("design: the Kalman filter's Riccati solution is too badly "
+                         "conditioned on this plant (its filtered gain and Drake's "
+                         "predictor gain disagree); a GREE far from the elevation axis "
+                         "(params.mass.l0) makes it so: no sampled LQG is designed")
     return Ms * t[:, None]
 
 

@@ -201,3 +201,53 @@ def robustness(design: SampledLqg, params: GreeParams | None = None, draws: int 
         row.update(e)
         out.append(row)
     return out
+
+
+#: The mount angles (rad) of :func:`mount_side_study`: above, in front of and
+#: below the elevation axis with the dish at the horizon.
+MOUNT_SIDES = ((math.pi / 2, "above"), (0.0, "in front"), (-math.pi / 2, "below"))
+
+
+def mount_side_study(params: GreeParams | None = None, sides=MOUNT_SIDES,
+                     weights: LqgWeights | None = None, psd=None) -> list:
+    """The LQG redesigned with the GREE on each side of the elevation axis
+    (``params.mass.l0`` from it, ``mass.mount_angle`` as ``sides``): rows
+    ``{"mount_angle", "side", "blind_hz", "slowest_hz", "slowest_tau_s",
+    "pm_deg", "gm_db", "vibration_readout_rad_rms"}``. ``blind_hz`` is
+    ``sqrt(g / (L + r)) / 2 pi``, where the sensor reads nothing of the
+    elevation (``L`` its lever arm, ``r`` the mount's horizontal travel at the
+    design's elevation 0); ``slowest`` the least damped closed-loop mode's
+    frequency and time constant (stuck bearing); the vibration's readout rms
+    under ``psd`` (default None: not computed).
+
+    Parameters
+    ----------
+    params : GreeParams, optional
+        Tables 1-2 by default (SI).
+    sides : sequence of (float, str)
+        Mount angles (rad) and their names.
+    weights : LqgWeights, optional
+        The design point's by default.
+    psd : callable, optional
+        The vibration's one-sided PSD, (m/s^2)^2/Hz.
+    """
+    from ..geometry import horizontal_travel
+    p0 = resolve_params(params)
+    rows = []
+    for angle, side in sides:
+        p = p0.with_changes(mass={"mount_angle": float(angle)})
+        stuck, sliding = design_plants(p)
+        design = design_lqg(p, weights, plant=sliding)
+        loop = sampled_loop(design, plant=stuck)
+        z = np.linalg.eigvals(loop.F)
+        k = int(np.argmax(np.abs(z)))
+        arm = p.sensor_lever_arm + horizontal_travel(p.mass.l0, angle, 0.0)
+        m = evaluate_margins(design, stuck, sliding)
+        rows.append({"mount_angle": float(angle), "side": side,
+                     "blind_hz": math.sqrt(p.g / arm) / (2 * math.pi) if arm > 0 else math.inf,
+                     "slowest_hz": abs(float(np.angle(z[k]))) / (2 * math.pi * loop.period),
+                     "slowest_tau_s": -loop.period / math.log(abs(z[k])),
+                     "pm_deg": m["pm_deg"], "gm_db": m["gm_db"],
+                     "vibration_readout_rad_rms": (None if psd is None else
+                                                   vibration_readout_rms(loop, psd))})
+    return rows

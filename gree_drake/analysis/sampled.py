@@ -12,7 +12,7 @@ from .sampled_loop import (LOOP_INPUTS, SampledLoop, observer_slope, sampled_loo
                            vibration_readout_rms)
 from .lqg_studies import (TRADEOFF_TORQUE_NOISE, TRADEOFF_RHO, tradeoff, sample_rate_study,
                           LEVER_ARMS_M, WEIGHT_GRID, best_margins, lever_arm_study,
-                          TOLERANCED, robustness)
+                          TOLERANCED, robustness, MOUNT_SIDES, mount_side_study)
 
 __all__ = ['zoh', 'foh', 'REPORT_NOISE_DENSITY', 'LqgWeights', 'DESIGN_EXTRA_STATES',
            'design_model', 'design_lqg', 'design_plants', 'LOOP_INPUTS', 'SampledLoop',
@@ -20,4 +20,5 @@ __all__ = ['zoh', 'foh', 'REPORT_NOISE_DENSITY', 'LqgWeights', 'DESIGN_EXTRA_STA
            'FIGURE_HZ', 'PEAK_BAND_HZ', 'peak_response', 'figures_of_merit', 'evaluate_margins',
            'vibration_readout_rms', 'TRADEOFF_TORQUE_NOISE', 'TRADEOFF_RHO', 'tradeoff',
            'sample_rate_study', 'LEVER_ARMS_M', 'WEIGHT_GRID', 'best_margins',
-           'lever_arm_study', 'TOLERANCED', 'robustness']
+           'lever_arm_study', 'TOLERANCED', 'robustness', 'MOUNT_SIDES',
+           'mount_side_study']

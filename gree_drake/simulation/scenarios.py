@@ -207,6 +207,7 @@ def _physical() -> Scenario:
 
 
 def _realistic() -> Scenario:
+    from ..analysis.lqg_design import DESIGN_MOUNT
     s = _physical()
     s.name = "realistic"
     s.description = ("Full physics under a disturbance a 70-m antenna plausibly "
@@ -222,12 +223,14 @@ def _realistic() -> Scenario:
         "the accelerometer senses the specific force at l1 + k1 = 15 mm (one-body "
         "rotor); the sampled LQG at 2 kHz with its Dahl friction observer "
         "(gree_drake.analysis.sampled.design_lqg); drive limit +/-48 V",
-        "the GREE mounted 1 cm from the elevation axis (l0 = 0.01 m): at Table 1's "
-        "1 m the mount's tangential acceleration leaves the sampled design no margin",
+        "the GREE mounted 1 cm above the elevation axis (l0 = 0.01 m, mount_angle "
+        "+pi/2): at Table 1's 1 m the mount's tangential acceleration leaves the "
+        "sampled design no margin, and below the axis its blind frequency falls to 3.1 Hz",
     ]
     s.model = as_built()
     s.controller = ControllerConfig("lqg")
-    s.params.mass.l0 = 0.01
+    for name, value in DESIGN_MOUNT.items():
+        setattr(s.params.mass, name, value)
     s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,
                           jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
                           fade_in_time=0.2)
