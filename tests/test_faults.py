@@ -387,6 +387,22 @@ def test_a_step_that_never_ends_is_stopped_by_the_wall_budget():
     assert time.monotonic() - t0 < 60
 
 
+def test_the_wall_budget_holds_where_sigint_is_ignored():
+    """A process started in the background has SIGINT ignored (so Python installs
+    no handler and an interrupt of the main thread would do nothing): the
+    watchdog installs Python's while it is armed, and restores the disposition."""
+    import signal
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, fast_path=False)
+        with pytest.raises(SimulationDivergedError) as e:
+            simulate(controller=_stuck_controller(), settings=st_, options=None)
+        assert e.value.reason == "wall_budget"
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
 def test_an_interrupt_the_step_swallows_is_repeated_until_it_gives_way():
     """A step whose Python code swallows the watchdog's first interrupt (as
     code under load can): the watchdog interrupts again a second later."""

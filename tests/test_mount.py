@@ -83,6 +83,13 @@ def test_eq5_as_printed_is_refused_away_from_the_reports_geometry():
         ModelOptions(mount="printed")
     with pytest.raises(ValueError, match="mass.mount_angle: must be within"):
         GreeParams().with_changes(mass={"mount_angle": 7.0})
+    from gree_drake.simulation import scenarios
+    from gree_drake.simulation.run import simulate
+    with pytest.raises(ValueError, match=r"^model\.mount: 'eq5_printed'"):
+        scenarios.from_yaml_string("name: paper\nmodel: {mount: eq5_printed}\n"
+                                   "params: {mass: {mount_angle: 0.0}}\n")
+    with pytest.raises(ValueError, match=r"^mount: 'eq5_printed'"):
+        simulate(p, options=ModelOptions(mount="eq5_printed"))
 
 
 def test_on_the_axis_only_vibration_remains():

@@ -6,6 +6,7 @@ from __future__ import annotations
 import _thread
 import math
 import sys
+import signal
 import threading
 import time
 from typing import NamedTuple
@@ -207,8 +208,13 @@ class Watchdog:
         self._timer.start()
 
     def __enter__(self):
+        self._saved = None
         if threading.current_thread() is threading.main_thread() and math.isfinite(
                 self.after_s):
+            # interrupt_main does nothing where SIGINT is not Python's (a process
+            # started in the background has it ignored): Python's while armed
+            if signal.getsignal(signal.SIGINT) in (signal.SIG_IGN, signal.SIG_DFL, None):
+                self._saved = signal.signal(signal.SIGINT, signal.default_int_handler)
             self._start(self.after_s)
         return self
 
@@ -216,6 +222,8 @@ class Watchdog:
         self._closed = True
         if self._timer is not None:
             self._timer.cancel()
+        if self._saved is not None:
+            signal.signal(signal.SIGINT, self._saved)
         return False
 
     def failure(self, t: float) -> Failure:

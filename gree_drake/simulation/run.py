@@ -30,6 +30,7 @@ from ..params import GreeParams, resolve_params
 from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationResult,
                        SimulationSettings)
 from .assembly import FlatAssembly, GreeAssembly
+from ..geometry import check_mount
 from .monitor import Failure, Monitor, ProgressBar, Watchdog
 from .vibration import VibrationRecord
 from ..validation import check_instance
@@ -87,6 +88,7 @@ def simulate(params: GreeParams | None = None, controller=None,
         check_instance("vibration", vibration, VibrationRecord,
                        " (load_vibration, or VibrationRecord(t, ax, ay)) or None")
     elev.validate(), st.validate()
+    check_mount(opts.mount, p.mass.mount_angle)     # a model option against the geometry
     if opts.friction == "linear":       # the spring relaxed where the run starts
         p = p.with_changes(friction={"spring_rest_angle": elev.eps0})
     ctrl = make_controller(p, controller)

@@ -19,6 +19,7 @@ from ..blocks.sources import fade_window
 from ..config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from ..controllers.factory import CONTROLLER_KINDS
 from ..diagram.options import ModelOptions, as_built
+from ..geometry import check_mount
 from ..params import GreeParams
 from ..validation import POSITIVE, check_instance, check_option, check_value, check_value_within
 from .names import SCENARIO_NAMES
@@ -70,6 +71,10 @@ class Scenario:
     def validate(self) -> None:
         self.params.validate(prefix="params.")
         check_instance("model", self.model, ModelOptions)  # checked when it was made
+        try:
+            check_mount(self.model.mount, self.params.mass.mount_angle)
+        except ValueError as e:
+            raise ValueError(f"model.{e}") from None
         check_option("controller.kind", self.controller.kind, CONTROLLER_KINDS)
         if len(self.controller.f_hz) != 3:
             raise ValueError("controller.f_hz: must hold three frequencies")
