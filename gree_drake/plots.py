@@ -116,9 +116,10 @@ def mounting_offset(data: dict | None = None, ax=None):
 
 
 #: The mounts the geometry figure draws: label, ``mount_angle`` (rad).
-GEOMETRY_MOUNTS = (("below (-90 deg, the report's)", REPORT_MOUNT_ANGLE),
-                   ("in front (0 deg)", 0.0), ("above (+90 deg)", math.pi / 2),
-                   ("behind (180 deg)", math.pi))
+GEOMETRY_MOUNTS = (("-90 deg (the report's): below the axis at the horizon",
+                    REPORT_MOUNT_ANGLE),
+                   ("0 deg: in front of it", 0.0), ("+90 deg: above it", math.pi / 2),
+                   ("180 deg: behind it", math.pi))
 
 
 def mount_geometry(elevation_deg: float = 30.0, radius: float = 1.0, ax=None):
@@ -169,7 +170,7 @@ def mount_geometry(elevation_deg: float = 30.0, radius: float = 1.0, ax=None):
     ax.set_xlim(-2.5 * radius, 2.6 * radius)
     ax.set_ylim(-2.0 * radius, 2.6 * radius)
     return _finish(fig, ax, "report y (horizontal), m", "-x (up), m",
-                   f"Mount angle from the boresight, elevation {elevation_deg:g} deg, "
+                   f"Mount angle from the boresight; elevation {elevation_deg:g} deg, "
                    f"l0 = {radius:g} m")
 
 
