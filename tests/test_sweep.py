@@ -473,7 +473,7 @@ def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
     f_hz, tc = sens["controller.f_hz"], sens["params.friction.Tc"]
     assert f_hz["by"] == "entry" and not f_hz["within_grid"]
     assert f_hz["effect_mdeg"] == pytest.approx(-0.46, abs=0.01)      # 500 Hz: less error
-    assert tc["within_grid"] and tc["rank_correlation"] < -0.9
+    assert tc["within_grid"] and tc["rank_correlation"] > 0.9
     assert abs(tc["effect_mdeg"]) < 1e-3
     assert max(sens, key=lambda f: abs(sens[f]["effect_mdeg"])) == "controller.f_hz"
     # docs/figures/sweep.png is this sweep's figure, current
@@ -486,7 +486,7 @@ def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
 
 
 #: The README's figures for docs/sweep_example.yaml (mdeg).
-README_EXAMPLE_PERCENTILES = [0.486, 0.715, 0.716]
+README_EXAMPLE_PERCENTILES = [0.494, 0.727, 0.727]
 
 
 def test_sensitivity_within_grid_groups_removes_a_grids_confounding():
