@@ -35,6 +35,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from gree_drake.controllers.pid import design_pid  # noqa: E402
+from gree_drake.geometry import mount_acceleration  # noqa: E402
 from gree_drake.simulation.scenarios import scenario  # noqa: E402
 from gree_drake.simulation.scenarios import run_scenario  # noqa: E402
 from gree_drake.simulation.settings import SimulationDivergedError  # noqa: E402
@@ -63,6 +64,7 @@ def flat_model(sc):
     elev = sc.track.elevation_input()
     traj = vibration_trajectory(sc.vibration_record())
     J, kx, g, l0 = p.rotor_inertia, p.k_x, p.g, p.mass.l0
+    angle, form = p.mass.mount_angle, sc.model.mount
     SF, R, kt, kv = p.accelerometer.SF, p.motor.R, p.motor.k_tau, p.motor.k_v
     Tc, tc = p.friction.Tc, p.friction.tau_c
 
@@ -73,9 +75,8 @@ def flat_model(sc):
         th, thd, T, zi = x
         e, ed, edd = elev.at(t)
         vx, vy = vib_at(t)
-        s, c = math.sin(e), math.cos(e)
-        ax = vx - l0 * (s * edd + c * ed * ed)
-        ay = vy - l0 * (c * edd - s * ed * ed)
+        mx, my = mount_acceleration(l0, angle, e, ed, edd, form)   # Eq. 5, one home
+        ax, ay = vx + mx, vy + my
         G = -kx * (g - ax) * math.sin(th) - kx * ay * math.cos(th)
         beta_dot = ed - thd
         v = SF * math.sin(th)
@@ -99,6 +100,7 @@ def flat_hybrid_model(sc):
     elev = sc.track.elevation_input()
     traj = vibration_trajectory(sc.vibration_record())
     J, kx, g, l0 = p.rotor_inertia, p.k_x, p.g, p.mass.l0
+    angle, form = p.mass.mount_angle, sc.model.mount
     SF, R, kt, kv = p.accelerometer.SF, p.motor.R, p.motor.k_tau, p.motor.k_v
     Tc, tc, dead = p.friction.Tc, p.friction.tau_c, p.friction.reversal_rate_deadband
 
@@ -110,9 +112,8 @@ def flat_hybrid_model(sc):
         th, thd, zi = x
         e, ed, edd = elev.at(t)
         vx, vy = np.asarray(traj.value(t)).reshape(-1)[:2]
-        s, c = math.sin(e), math.cos(e)
-        ax = vx - l0 * (s * edd + c * ed * ed)
-        ay = vy - l0 * (c * edd - s * ed * ed)
+        mx, my = mount_acceleration(l0, angle, e, ed, edd, form)   # Eq. 5, one home
+        ax, ay = vx + mx, vy + my
         G = -kx * (g - ax) * math.sin(th) - kx * ay * math.cos(th)
         v, vdot = SF * math.sin(th), SF * math.cos(th) * thd
         u = -(b1 * vdot + b0 * v + bm1 * zi)

@@ -37,12 +37,15 @@ def peer_model(sc):
     State ``x = [theta1, theta1', i, v, v']``; ``mem = [beta_rev, T0, s]``
     (Eq. 8's memory); ``V`` the drive voltage held over the sample."""
     from scipy.interpolate import CubicSpline
+
+    from gree_drake.geometry import mount_acceleration
     p = sc.params
     rec = sc.vibration_record()
     spline = CubicSpline(rec.t, np.vstack([rec.ax, rec.ay]), axis=1,
                          bc_type=((1, np.zeros(2)), (1, np.zeros(2))))
     elev = sc.track.elevation_input()
     J, M, g, l0, Ls = p.rotor_inertia, p.k_x, p.g, p.mass.l0, p.sensor_lever_arm
+    angle, form = p.mass.mount_angle, sc.model.mount
     R, Lm, kt, kv = p.motor.R, p.motor.L, p.motor.k_tau, p.motor.k_v
     Vmax = p.motor.voltage_limit
     SF, w = p.accelerometer.SF, 2 * math.pi * p.accelerometer.f_break_hz
@@ -56,9 +59,8 @@ def peer_model(sc):
         th, thd, i, v, vd = x
         e, ed, edd = elev.at(t)
         vx, vy = spline(t)
-        se, ce = math.sin(e), math.cos(e)
-        ax = vx - l0 * (se * edd + ce * ed * ed)            # Eq. 5
-        ay = vy - l0 * (ce * edd - se * ed * ed)
+        mx, my = mount_acceleration(l0, angle, e, ed, edd, form)   # Eq. 5, one home
+        ax, ay = vx + mx, vy + my
         st, ct = math.sin(th), math.cos(th)
         Tf = torque(e - th, mem)
         thdd = (kt * i + Tf - M * ay * ct - M * (g - ax) * st) / J

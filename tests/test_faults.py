@@ -493,9 +493,12 @@ def test_ctrl_c_in_a_sweep_says_one_line_and_keeps_its_rows(tmp_path):
     spec.write_text("scenario: paper\nsamples: 20\nseed: 1\nsettings: {duration: 60}\n"
                     "vary:\n  params.friction.Tc: {relative_uniform: 0.2}\n")
     out = tmp_path / "sweep"
+    # SIGINT's default in the child: a shell that starts the tests in the
+    # background has it ignored, and a child inherits that
     p = subprocess.Popen([sys.executable, "-m", "gree_drake.sweep", str(spec), "--out",
                           str(out), "--workers", "2"], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     rows = out / "results.csv"
     t0 = time.monotonic()
     while time.monotonic() - t0 < 120 and p.poll() is None and not (

@@ -214,22 +214,24 @@ def test_the_rotors_own_lever_arm_adds_to_the_pendulum():
 
 def test_the_fast_path_reads_a_pendulums_swing_as_physics_says():
     """``simulate``'s compiled run of a swing at the pendulum frequency and at
-    half of it: the readout's swing is ``1 - l0 w^2/g`` of the elevation's."""
+    twice it (a 10 cm pendulum, 1.58 Hz): the readout's swing is ``1 - l0 w^2/g``
+    of the elevation's, 0 and -3."""
     from gree_drake.blocks.sources import ElevationInput
     from gree_drake.simulation.run import simulate
     from gree_drake.simulation.settings import SimulationSettings
-    l0, amp = 1.0, 1e-3
+    l0, amp = 0.1, 1e-3
     p = _pendulum(l0)
     opts = ModelOptions(fidelity="full", sensor="physical", friction="linear")
     w0 = math.sqrt(G / l0)
-    for ratio in (0.5, 1.0):
+    for ratio in (1.0, 2.0):
         w = ratio * w0
         f = w / (2 * math.pi)
-        st = SimulationSettings(duration=6.0 / f, log_period=1e-3, fast_path=True)
+        st = SimulationSettings(duration=3.0 / f, log_period=1e-3, fast_path=True,
+                                integrator="radau3", accuracy=1e-6)
         r = simulate(p, "lead_pid", opts, ElevationInput(eps0=0.0, jitter_amplitude=amp,
                                                          jitter_hz=f), st)
         t, y = r.t, r.signals["encoder_angle"]
-        keep = t > 2.0 / f
+        keep = t > 1.0 / f
         basis = np.column_stack([np.sin(w * t[keep]), np.cos(w * t[keep]),
                                  np.ones(keep.sum())])
         coef = np.linalg.lstsq(basis, y[keep], rcond=None)[0]

@@ -27,7 +27,7 @@ def _id(c):
 
 
 def test_every_option_is_enumerated():
-    assert len(COMBINATIONS) == 2 * 2 * 2 * 4 * 2 * 2
+    assert len(COMBINATIONS) == 2 * 2 * 2 * 4 * 2 * 2 * 2
     assert set(OPTION_VALUES) | {"compensation_gain"} == set(ModelOptions.__dataclass_fields__)
 
 

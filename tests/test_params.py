@@ -142,7 +142,7 @@ def test_direct_construction_is_validated():
 
 def test_every_field_documents_a_unit():
     docs = field_docs()
-    assert len(docs) == 22
+    assert len(docs) == 23
     units = ("kg", "m", "ohm", "H", "V", "A", "rad", "Hz", "N m", "s^2")
     for name, doc in docs.items():
         assert doc and any(u in doc for u in units), (name, doc)
