@@ -3,7 +3,7 @@
 The ``realistic`` scenario by hand in numpy/scipy: the sampled LQG (its
 design's matrices, the estimator, the drive limit and the Dahl friction
 observer) stepped sample by sample at 2 kHz; between samples the continuous
-plant (one-body rotor with the physical sensor 1 cm off the elevation axis,
+plant (one-body rotor with the physical sensor 1 cm above the elevation axis,
 the inductive motor with its 48 V drive and relative back EMF, the
 second-order accelerometer, Eq. 8's hybrid bearing friction) integrated by
 ``scipy.integrate.solve_ivp`` with a terminal event at each bearing reversal
