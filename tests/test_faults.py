@@ -356,12 +356,12 @@ def test_yaml_that_expands_nests_or_constructs_is_refused_at_once(tmp_path, caps
 
 # ----- runs that never end, absurd values ---------------------------------------------------
 
-def _stuck_controller():
+def _stuck_controller(swallow: list | None = None):
+    """The PID's ports; once past t = 1 ms its output never returns. With
+    ``swallow`` (a list) it swallows the first interrupt, noting it there."""
     from pydrake.systems.framework import BasicVector, LeafSystem
 
     class Stuck(LeafSystem):
-        """The PID's ports; once past t = 1 ms its output never returns."""
-
         def __init__(self):
             super().__init__()
             self.DeclareVectorInputPort("accelerometer_voltage", 1)
@@ -370,7 +370,12 @@ def _stuck_controller():
 
         def _calc(self, context, out: BasicVector):
             while context.get_time() > 1e-3:
-                time.sleep(0.01)
+                try:
+                    time.sleep(0.01)
+                except KeyboardInterrupt:
+                    if swallow is None or swallow:
+                        raise
+                    swallow.append(time.monotonic())
             out.SetAtIndex(0, 0.0)
 
     return Stuck()
@@ -406,30 +411,11 @@ def test_the_wall_budget_holds_where_sigint_is_ignored():
 def test_an_interrupt_the_step_swallows_is_repeated_until_it_gives_way():
     """A step whose Python code swallows the watchdog's first interrupt (as
     code under load can): the watchdog interrupts again a second later."""
-    from pydrake.systems.framework import BasicVector, LeafSystem
     swallowed = []
-
-    class Swallows(LeafSystem):
-        def __init__(self):
-            super().__init__()
-            self.DeclareVectorInputPort("accelerometer_voltage", 1)
-            self.DeclareVectorInputPort("accelerometer_voltage_rate", 1)
-            self.DeclareVectorOutputPort("voltage_command", 1, self._calc)
-
-        def _calc(self, context, out: BasicVector):
-            while context.get_time() > 1e-3:
-                try:
-                    time.sleep(0.01)
-                except KeyboardInterrupt:
-                    if swallowed:
-                        raise
-                    swallowed.append(time.monotonic())
-            out.SetAtIndex(0, 0.0)
-
     st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, fast_path=False)
     t0 = time.monotonic()
     with pytest.raises(SimulationDivergedError) as e:
-        simulate(controller=Swallows(), settings=st_, options=None)
+        simulate(controller=_stuck_controller(swallowed), settings=st_, options=None)
     assert e.value.reason == "wall_budget" and len(swallowed) == 1
     assert time.monotonic() - t0 < 60
 
