@@ -327,3 +327,25 @@ def test_a_model_drakes_riccati_solver_would_abort_on_goes_to_the_doubling_solut
     L2, P2 = fusion._riccati(A2, C2, W2, V)
     Ld, Pd = fusion._doubling(A2, C2, W2, V)
     assert np.allclose(P2, Pd, rtol=1e-8) and np.allclose(L2, Ld, rtol=1e-8)
+
+
+def test_the_modes_lever_arms_come_from_the_gree_mount_geometry():
+    """Each mode's horizontal travel at the GREE is the mount geometry's
+    (``geometry.horizontal_travel``): the default GREE hangs below each centre at
+    the track's start, the arm turned by pi reverses it, and at another
+    elevation it follows ``-r sin(eps + mount_angle)``."""
+    import dataclasses
+    from gree_drake.geometry import horizontal_travel
+    d = AntennaDisturbance()
+    assert d.travels() == pytest.approx(tuple(m.lever_arm_m for m in d.modes), rel=1e-15)
+    turned = dataclasses.replace(d, modes=tuple(
+        dataclasses.replace(m, mount_angle=m.mount_angle + math.pi) for m in d.modes))
+    assert turned.travels() == pytest.approx(tuple(-m.lever_arm_m for m in d.modes))
+    high = dataclasses.replace(d, elevation=1.2)
+    for m, r in zip(high.modes, high.travels()):
+        assert r == pytest.approx(-m.lever_arm_m * math.sin(1.2 + m.mount_angle))
+        assert r == pytest.approx(horizontal_travel(m.lever_arm_m, m.mount_angle, 1.2))
+    m = structure_model(high)
+    assert m.row("translation")[m.n_gust::2] == pytest.approx(list(high.travels()))
+    with pytest.raises(ValueError, match="disturbance.elevation: must be within"):
+        AntennaDisturbance(elevation=2.0)

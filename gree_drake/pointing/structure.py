@@ -67,6 +67,11 @@ def ka_wind_deflection() -> float:
     return hpbw * math.sqrt(PHAM_KA_LOSS_DB / GAUSSIAN_BEAM_DB)
 
 
+#: The elevation at which the study's tracks start and the structure's
+#: geometry is evaluated by default, rad.
+TRACK_START = 0.5
+
+
 @dataclass(frozen=True)
 class StructuralMode:
     """One structural mode seen from the GREE.
@@ -92,7 +97,7 @@ class StructuralMode:
     zeta: float
     share: float
     lever_arm_m: float
-    mount_angle: float = REPORT_MOUNT_ANGLE - 0.5
+    mount_angle: float = REPORT_MOUNT_ANGLE - TRACK_START
 
     def validate(self, prefix: str) -> None:
         check_value(prefix + "hz", self.hz, "positive")
@@ -114,9 +119,6 @@ class StructuralMode:
         return horizontal_travel(self.lever_arm_m, self.mount_angle, elevation)
 
 
-#: The elevation at which the study's tracks start and the structure's
-#: geometry is evaluated by default, rad.
-TRACK_START = 0.5
 #: Three modes at the frequencies of a large telescope's first modes (1.9, 2.1
 #: and 3.0 Hz: A&A 2025, aa49786-24, Table 4), 2 % damping; shares, lever
 #: arms and the GREE below each mode's centre at :data:`TRACK_START` are this
