@@ -28,7 +28,10 @@ only (``mount_angle = -pi/2``).
 """
 from __future__ import annotations
 
+import functools
 import math
+
+from pydrake.math import cos, sin    # every Drake scalar: float, AutoDiffXd, Expression
 
 #: The mount forms: ``"rigid"``, a point fixed to the reflector; ``"eq5_printed"``,
 #: the report's Eq. (5) as printed.
@@ -38,13 +41,18 @@ MOUNT_FORMS = ("rigid", "eq5_printed")
 REPORT_MOUNT_ANGLE = -math.pi / 2
 
 
+@functools.lru_cache(maxsize=64)
+def _turn(mount_angle: float):
+    """``(sin, cos)`` of the mount angle, exactly 0 or 1 at quarter turns (so
+    the report's geometry gives Eq. 5's terms and no ``6e-17`` remainders);
+    cached, as a block evaluates it at every step."""
+    return tuple(0.0 if abs(v) < 1e-15 else float(v)
+                 for v in (math.sin(mount_angle), math.cos(mount_angle)))
+
+
 def _sin_cos(eps, mount_angle):
-    """``(sin, cos)`` of ``eps + mount_angle``, the mount angle's own sine and
-    cosine taken exactly 0 or 1 at quarter turns (so the report's geometry
-    gives Eq. 5's terms and no ``6e-17`` remainders)."""
-    from pydrake.math import cos, sin    # every Drake scalar; loaded when first used
-    sa, ca = (0.0 if abs(v) < 1e-15 else float(v)
-              for v in (math.sin(mount_angle), math.cos(mount_angle)))
+    """``(sin, cos)`` of ``eps + mount_angle`` for any Drake scalar ``eps``."""
+    sa, ca = _turn(float(mount_angle))
     s, c = sin(eps), cos(eps)
     return s * ca + c * sa if sa else s * ca, c * ca - s * sa if sa else c * ca
 
@@ -91,7 +99,6 @@ def mount_acceleration(radius, mount_angle, eps, eps_dot, eps_ddot, form: str = 
         :data:`MOUNT_FORMS`.
     """
     if form == "eq5_printed":
-        from pydrake.math import cos, sin
         s, c = sin(eps), cos(eps)
         return (-radius * (s * eps_ddot + c * eps_dot * eps_dot),
                 -radius * (c * eps_ddot - s * eps_dot * eps_dot))
@@ -100,11 +107,12 @@ def mount_acceleration(radius, mount_angle, eps, eps_dot, eps_ddot, form: str = 
             radius * (-s * eps_ddot - c * eps_dot * eps_dot))
 
 
-def horizontal_travel(radius, mount_angle, eps):
+def horizontal_travel(radius, mount_angle, eps, form: str = "rigid"):
     """``dy/d(eps)``: the mount point's horizontal travel per radian of
     rotation about its centre, m (``-radius sin(eps + mount_angle)``; positive
     for a point below the centre, which then reads a swing at ``w`` as
-    ``1 - travel w^2 / g`` of it).
+    ``1 - travel w^2 / g`` of it). ``form="eq5_printed"``: the printed Eq.
+    (5b)'s, ``-radius cos(eps)``.
 
     Parameters
     ----------
@@ -114,7 +122,11 @@ def horizontal_travel(radius, mount_angle, eps):
         The radius' angle from the boresight, rad.
     eps : float
         Elevation, rad.
+    form : {'rigid', 'eq5_printed'}
+        :data:`MOUNT_FORMS`.
     """
+    if form == "eq5_printed":
+        return -radius * math.cos(eps)
     return -radius * math.sin(eps + mount_angle)
 
 

@@ -349,3 +349,14 @@ def test_the_modes_lever_arms_come_from_the_gree_mount_geometry():
     assert m.row("translation")[m.n_gust::2] == pytest.approx(list(high.travels()))
     with pytest.raises(ValueError, match="disturbance.elevation: must be within"):
         AntennaDisturbance(elevation=2.0)
+
+
+def test_a_track_away_from_where_the_structure_is_evaluated_is_refused():
+    """The truth's structure is linearized at ``disturbance.elevation``: a
+    readout diagram on a track starting elsewhere is refused by name."""
+    from gree_drake.pointing.scoring import readout_diagram
+    from gree_drake.pointing.sensors import gree_loop
+    p = plant(AntennaDisturbance(), gree_loop())
+    with pytest.raises(ValueError, match=r"^eps0: the truth's structure is evaluated at "
+                                         r"disturbance\.elevation = 0\.5 rad"):
+        readout_diagram(p, eps0=0.7, duration=1.0)

@@ -85,8 +85,7 @@ def analytic_error_response(params: GreeParams | None = None,
     if mount is not False:
         form = "rigid" if mount is True else mount
         check_mount(form, p.mass.mount_angle)
-        travel = (-p.mass.l0 * math.cos(elevation) if form == "eq5_printed"
-                  else horizontal_travel(p.mass.l0, p.mass.mount_angle, elevation))
+        travel = horizontal_travel(p.mass.l0, p.mass.mount_angle, elevation, form)
         spring = spring - p.k_x * travel * s ** 2
     num = k_r * spring * s
     return num / den

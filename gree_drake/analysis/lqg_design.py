@@ -127,10 +127,10 @@ class LqgWeights:
 #: elevation axis, above it with the dish at the horizon (:mod:`gree_drake.geometry`).
 #: The mount's horizontal travel ``r`` adds to the accelerometer's own lever
 #: arm ``L``, and the sensor is blind to elevation at ``sqrt(g / (L + r))``:
-#: above the axis ``r = -l0 cos(eps)`` and that frequency rises (6.3 Hz at the
-#: design's ``eps = 0``); below it (``mount_angle = -pi/2``) it falls to 3.1 Hz,
-#: among the structure's 1-3 Hz modes, as a pair with a 1.9 s time constant
-#: (docs/lqg.md).
+#: above the axis ``r = -l0`` at the design's elevation 0 and that frequency
+#: is 7.05 Hz; below it (``mount_angle = -pi/2``) 3.15 Hz, among the
+#: structure's 1-3 Hz modes (:func:`~gree_drake.analysis.lqg_studies.mount_side_study`,
+#: docs/lqg.md).
 DESIGN_MOUNT = {"l0": 0.01, "mount_angle": math.pi / 2}
 
 
