@@ -154,7 +154,8 @@ def test_an_unconnected_elevation_is_named_on_first_use():
                   gree.GetInputPort("base_vibration"))
         sim = Simulator(b.Build())
         sim.get_mutable_context().SetAccuracy(1e-4)
-        with pytest.raises(RuntimeError, match=r"gree::(in_)?elevation .* is not connected"):
+        with pytest.raises(RuntimeError, match=r"(\(u0\) of System ::_::gree::\S*u0=elevation[,\]]|"
+                                               r"gree::(in_)?elevation ).* is not connected"):
             sim.AdvanceTo(1e-3)
 
 

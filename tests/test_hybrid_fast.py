@@ -49,7 +49,7 @@ def test_compiled_hybrid_matches_the_python_rotor(opts, controller, duration):
     assert fast.summary["friction_reversals"] == plain.summary["friction_reversals"]
     assert plain.summary["friction_form"] == "hybrid"
     assert fast.summary["friction_form"].startswith("dahl (i = 1)")   # says what ran
-    assert fast.summary["realization"] == "lean"
+    assert fast.summary["realization"] == "monolithic"
     assert np.array_equal(fast.t, plain.t)
     for port in ("elevation_error", "encoder_angle"):
         gap = np.max(np.abs(fast.signals[port] - plain.signals[port]))
@@ -59,7 +59,23 @@ def test_compiled_hybrid_matches_the_python_rotor(opts, controller, duration):
     assert torque_gap < 1e-6 * GreeParams().friction.Tc, torque_gap
 
 
-@pytest.mark.parametrize("fast", ["compiled", "monolithic"])
+def _leaves(d):
+    for s in d.GetSystems():
+        yield from (_leaves(s) if hasattr(s, "GetSystems") else [s])
+
+
+def test_the_fast_realization_runs_no_python_and_the_hybrid_as_its_continuous_form():
+    """``monolithic``: every leaf a Drake C++ system (no Python on the
+    per-step path), no reversal memory, so no ``friction_reversals`` port."""
+    d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid",
+                           execution="monolithic")
+    assert d.CreateDefaultContext().num_discrete_state_groups() == 0
+    assert not d.HasOutputPort("friction_reversals")
+    python = [s.get_name() for s in _leaves(d) if not type(s).__module__.startswith("pydrake")]
+    assert python == []
+
+
+@pytest.mark.parametrize("fast", ["compiled"])
 def test_every_fast_mode_runs_the_memory_in_python_only(fast):
     d = build_gree_diagram(GreeParams(), fidelity="reduced", friction="hybrid", execution=fast)
     ctx = d.CreateDefaultContext()

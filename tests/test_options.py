@@ -55,7 +55,8 @@ def test_builds_or_is_refused_by_name(combo):
             warnings.simplefilter("error", PythonFallbackWarning)   # nothing silently Python
             d = build_gree_diagram(P, options=ModelOptions(**combo), execution=fast)
         assert d.HasOutputPort("elevation_error")
-        assert d.HasOutputPort("friction_reversals") == (combo["friction"] == "hybrid")
+        assert d.HasOutputPort("friction_reversals") == (combo["friction"] == "hybrid"
+                                                          and fast != "monolithic")
 
 
 LINEARIZABLE = [c for c in COMBINATIONS

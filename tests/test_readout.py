@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from gree_drake.analysis.discrete import zoh
+from gree_drake.holds import zoh
 from gree_drake.analysis.readout import append_continuous, append_sampled, readout_pole
 
 

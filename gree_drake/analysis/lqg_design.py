@@ -34,7 +34,7 @@ from ..params import GreeParams, resolve_params
 from ..validation import NONNEGATIVE, POSITIVE, check_value
 from .linear import balance
 from .plant import PlantModel, plant_model
-from .discrete import zoh
+from ..holds import zoh
 
 #: The report's sensor noise as a one-sided tilt density, rad/sqrt(Hz):
 #: 0.32 mdeg rms over 250 Hz (Section II; ``error_budget.sensor_noise``).

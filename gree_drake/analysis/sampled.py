@@ -1,9 +1,9 @@
 """The sampled LQG by job, under one name: its design (:mod:`.lqg_design`), the
 analysis of the loop it closes (:mod:`.sampled_loop`), the studies over its weights,
 rates and parts (:mod:`.lqg_studies`), and the holds they discretize with
-(:mod:`.discrete`). Import from here or from each.
+(:mod:`gree_drake.holds`). Import from here or from each.
 """
-from .discrete import (zoh, foh)
+from ..holds import (zoh, foh)
 from .lqg_design import (REPORT_NOISE_DENSITY, LqgWeights, DESIGN_EXTRA_STATES,
                          design_model, design_lqg, design_plants)
 from .sampled_loop import (LOOP_INPUTS, SampledLoop, observer_slope, sampled_loop,

@@ -18,7 +18,7 @@ from ..diagram.build import ModelOptions
 from ..params import GreeParams
 from .loop import Margins, margins
 from .plant import PlantModel, plant_model
-from .discrete import zoh
+from ..holds import zoh
 from .readout import append_sampled
 from .lqg_design import REPORT_NOISE_DENSITY
 

@@ -98,7 +98,7 @@ def _compile_leaf(system, name):
     if model is not None and is_linear(system, model):
         return _wrap(system, model, name), None
     try:
-        sym = _symbolic_wrap(system, name)
+        sym = symbolic_wrap(system, name)
     except ValueError as e:
         return system, str(e)
     if not agrees(system, sym):
@@ -106,14 +106,26 @@ def _compile_leaf(system, name):
     return sym, None
 
 
-def _symbolic_wrap(system, name):
-    """The block as ``SymbolicVectorSystem``s (C++): one holding the state,
-    whose output carries every output port that reads the state alone (no
-    feedthrough), and per output port that reads inputs, one system of the
-    state and exactly the input ports it reads (so the feedthrough is the
-    Python block's). Those carry one constant dummy state: a stateless
+def symbolic_wrap(system, name):
+    """``system`` (a block, or a whole continuous-state diagram) as C++
+    primitives with its ports: one ``SymbolicVectorSystem`` (named
+    :data:`WRAP_DYNAMICS`) holding the state, whose output carries every
+    output port that reads the state alone (no feedthrough), and per output
+    port that reads inputs, one system of the state and exactly the input
+    ports it reads, so the feedthrough is the Python block's: an
+    ``AffineSystem`` where the port is affine in them, else a
+    ``SymbolicVectorSystem`` with one constant dummy state (a stateless
     ``SymbolicVectorSystem`` inside a Diagram aborts the process when
-    derivatives are evaluated (drake 1.51.1)."""
+    derivatives are evaluated, drake 1.51.1). Not checked here: see
+    :func:`agrees`.
+
+    Parameters
+    ----------
+    system : System
+        Continuous state only, with a symbolic form.
+    name : str
+        The result's name.
+    """
     x, us, f, gs = symbolic_form(system)
     ins, outs = ports_of(system, "in"), ports_of(system, "out")
     n = len(x)
@@ -157,10 +169,15 @@ def _symbolic_wrap(system, name):
         for i in deps:
             parts.append(us[i])
             srcs.append(feeds[i])
-        dummy = Variable(f"{p.get_name()}_dummy")
-        out = b.AddNamedSystem(f"out_{p.get_name()}", SymbolicVectorSystem(
-            state=[dummy], dynamics=[Expression(0.0)], input=np.concatenate(parts),
-            output=g))
+        args = np.concatenate(parts)
+        affine = affine_in(g, args)
+        if affine is not None:          # a dense product: no expression walk, no state
+            out = b.AddNamedSystem(f"out_{p.get_name()}", AffineSystem(
+                D=affine[0], y0=affine[1]))
+        else:
+            dummy = Variable(f"{p.get_name()}_dummy")
+            out = b.AddNamedSystem(f"out_{p.get_name()}", SymbolicVectorSystem(
+                state=[dummy], dynamics=[Expression(0.0)], input=args, output=g))
         mux_into(b, f"{p.get_name()}_inputs", srcs, out.get_input_port())
         b.ExportOutput(out.get_output_port(), p.get_name())
     d = b.Build()
@@ -240,7 +257,7 @@ def elevation_source(elevation, name: str = "elevation_source"):
     t = Variable("t")
     exprs = [e if isinstance(e, Expression) else Expression(e) for e in el.terms(
         Expression(t), sin=sin, cos=cos, clamp=lambda x: smin(smax(x, 0.0), 1.0))]
-    dummy = Variable("elevation_dummy")    # see _symbolic_wrap: no stateless SVS
+    dummy = Variable("elevation_dummy")    # see symbolic_wrap: no stateless SVS
     fast = SymbolicVectorSystem(time=t, state=[dummy], dynamics=[Expression(0.0)],
                                 output=exprs)
     fast.set_name(name)

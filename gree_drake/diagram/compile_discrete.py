@@ -109,7 +109,7 @@ def discrete_monolithic(system, name: str | None = None):
 
 def _stateless_svs(name, inputs, outputs):
     """A ``SymbolicVectorSystem`` of ``inputs`` with ``outputs``, carrying one
-    constant dummy state (see :func:`_symbolic_wrap`)."""
+    constant dummy state (see :func:`symbolic_wrap`)."""
     dummy = Variable(f"{name}_dummy")
     return SymbolicVectorSystem(state=[dummy], dynamics=[Expression(0.0)],
                                 input=inputs, output=outputs)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.discrete import zoh
+from ..holds import zoh
 from ..analysis.sampled import LOOP_INPUTS
 from ..error_budget.noise_path import lyapunov
 from .sensors import EncoderParams, GreeNoise, GyroParams

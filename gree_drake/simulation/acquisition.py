@@ -64,7 +64,7 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
     sim = Simulator(d)
     sim.get_mutable_integrator().set_target_accuracy(accuracy)
     sim.get_mutable_context().SetAccuracy(1e-4)
-    # the compiled plant's state: theta1 first (the rotor is the first block)
+    # the fast realization's state: theta1 first (the rotor is the first block)
     x = sim.get_mutable_context().get_mutable_continuous_state_vector()
     x.SetAtIndex(0, math.radians(offset_deg))
     gree_ctx = g.GetMyContextFromRoot(sim.get_context())
@@ -72,7 +72,7 @@ def acquisition(params, design, anti_windup: bool = True, offset_deg: float = 1.
                       math.radians(offset_deg)):
         raise AssertionError("acquisition: theta1 is not the compiled plant's first state")
     _settle_sensor(d, sim.get_mutable_context(),
-                   last=g.GetSubsystemByName("plant").num_continuous_states())
+                   last=g.GetSubsystemByName("dynamics").num_continuous_states())
     if start == "reading":     # the controller as built in (compiled: one C++ system)
         start_from_reading(g.GetSubsystemByName("controller"), sim.get_context(), design)
     sim.AdvanceTo(duration)

@@ -29,7 +29,7 @@ from ..diagram.options import resolve_options
 from ..params import GreeParams, resolve_params
 from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationResult,
                        SimulationSettings)
-from .assembly import FlatAssembly, GreeAssembly
+from .assembly import GreeAssembly
 from ..geometry import check_mount
 from .monitor import Failure, Monitor, ProgressBar, Watchdog
 from .vibration import VibrationRecord
@@ -212,17 +212,11 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
 
 
 def _assembly(p, opts, elev, st, ctrl, vibration, design=None):
-    """The run's diagram: flat on the fast path (:class:`FlatAssembly`), or,
-    where a block has no symbolic form (a user's controller), the GREE
-    diagram compiled as far as it goes (:class:`GreeAssembly`)."""
-    if st.fast_path:
-        try:
-            return FlatAssembly(p, opts, elev, st, ctrl, vibration, design)
-        except ValueError as e:
-            warnings.warn(f"the flat fast path is not available ({e}); running the "
-                          "GREE diagram compiled block by block", PythonFallbackWarning,
-                          stacklevel=3)
-    return GreeAssembly(p, opts, elev, st, ctrl, vibration)
+    """The run's diagram (:class:`GreeAssembly`): on the fast path the GREE's
+    fast realization, where a block has no symbolic form (a user's
+    controller) the blocks compiled as far as they go, with a
+    :class:`PythonFallbackWarning`."""
+    return GreeAssembly(p, opts, elev, st, ctrl, vibration, design)
 
 
 def _advance_checked(sim, monitor, st) -> Failure | None:
