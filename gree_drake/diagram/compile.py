@@ -43,6 +43,7 @@ from pydrake.systems.primitives import (AffineSystem, Demultiplexer, LinearSyste
                                         MatrixGain, Saturation, SymbolicVectorSystem)
 
 from ..blocks.sources import ElevationSource
+from .state import continuous_state_names
 from .symbolic import (WRAP_DYNAMICS, PythonFallbackWarning, affine_in, agrees,
                        as_expression, input_feeds, is_linear, linear_model, mux_into,
                        ports_of, symbolic_form)
@@ -150,6 +151,7 @@ def symbolic_wrap(system, name):
         y = [as_expression(v) for v in x] + [e for k in state_only for e in plan[k][1]]
         dyn = b.AddNamedSystem(WRAP_DYNAMICS, SymbolicVectorSystem(
             state=x, input=u_all, dynamics=f, output=y))
+        dyn.gree_state_names = continuous_state_names(system)     # the block's names
         if us:
             mux_into(b, "inputs", feeds, dyn.get_input_port())
         demux = b.AddNamedSystem("dynamics_outputs", Demultiplexer(
@@ -218,6 +220,7 @@ def _wrap(system, model, name):
     in_off = np.cumsum([0] + [p.size() for p in ins])
     out_off = np.cumsum([0] + [p.size() for p in outs])
     lin = b.AddNamedSystem("linear", LinearSystem(A, B, C, np.zeros_like(D)))
+    lin.gree_state_names = continuous_state_names(system)         # the block's names
     if ins:
         mux_into(b, "inputs", feeds, lin.get_input_port())
     demux = b.AddNamedSystem("state_outputs", Demultiplexer([p.size() for p in outs]))

@@ -22,11 +22,20 @@ def connect_elevation(builder, source, gree) -> None:
     ----------
     builder : DiagramBuilder
         The builder holding both systems.
-    source : OutputPort
-        The stacked elevation signal (3 elements).
+    source : OutputPort or System
+        The stacked elevation signal (3 elements), or a System in
+        ``builder`` with one output port carrying it (an ``ElevationSource``).
     gree : System
         A GREE diagram in ``builder``.
     """
+    if hasattr(source, "num_output_ports"):
+        if source.num_output_ports() != 1:
+            raise ValueError(f"source: a System must have one output port, [eps, eps', "
+                             f"eps''] (it has {source.num_output_ports()}); pass the port")
+        source = source.get_output_port()
+    if not hasattr(source, "size"):
+        raise ValueError(f"source: must be an output port or a System with one output "
+                         f"(got {type(source).__name__})")
     if source.size() != 3:
         raise ValueError(f"source: must carry [eps, eps', eps''] (3 elements; "
                          f"got {source.size()})")

@@ -40,6 +40,7 @@ from .symbolic import (OPTIONAL_INPUTS, WRAP_DYNAMICS, affine_in, as_expression,
                        ports_of, symbolic_form)
 from .options import ModelOptions
 from .sampled import compiled_controller, is_sampled
+from .state import continuous_state_names
 from .wiring import build_blocks, plant_without_sensor
 
 #: What runs in place of the hybrid friction in the fast realization.
@@ -175,6 +176,7 @@ def add_flat(b, plain, internal: dict) -> dict:
         output=[as_expression(v) for v in x] + [e for _, g in state_only for e in g]))
     if us:
         _mux_into(b, "inputs", sources, core.get_input_port())
+    core.gree_state_names = continuous_state_names(plain)     # the blocks' names
     ports = _split(b, "dynamics_outputs", core.get_output_port(),
                    [("state", list(x))] + state_only)
     x_port = ports.pop("state")

@@ -52,11 +52,34 @@ def plant_without_sensor(params: GreeParams | None = None,
 
 def build_blocks(p, opts, controller, estimator_params, break_loop, noise_input,
            compile_blocks, friction_memory="state", export_memory=False, sensor=True):
-    """The GREE diagram. ``friction_memory`` is the rotor's: where the hybrid
-    friction's memory lives, ``"state"`` (the rotor's own) or ``"input"`` (a
-    hybrid BearingFriction beside the rotor; with ``export_memory`` left out,
-    its ports exported instead: input ``friction_memory``, output
-    ``bearing_motion`` ``[beta, beta']``, for :func:`_with_reversal_memory`)."""
+    """The GREE diagram wired from its blocks.
+
+    Parameters
+    ----------
+    p : GreeParams
+        The parameters.
+    opts : ModelOptions
+        The model options.
+    controller : System or None
+        The controller (None: the loop open at the drive).
+    estimator_params : GreeParams or None
+        What the lever-arm compensator believes.
+    break_loop : bool
+        Export ``motor_voltage_command`` (and ``controller_output``).
+    noise_input : bool
+        The ``sensor_noise`` input.
+    compile_blocks : bool
+        Each block compiled to C++ primitives.
+    friction_memory : {'state', 'input'}
+        Where the hybrid friction's memory lives: the rotor's own state, or an
+        input fed by a hybrid ``BearingFriction`` beside the rotor.
+    export_memory : bool
+        With ``"input"``, its ports exported instead (input
+        ``friction_memory``, output ``bearing_motion`` ``[beta, beta']``), for
+        :func:`with_reversal_memory`.
+    sensor : bool
+        Include the accelerometer.
+    """
     b = DiagramBuilder()
     blocks = _add_blocks(b, p, opts, controller, estimator_params, compile_blocks,
                          friction_memory, export_memory, sensor)
@@ -71,9 +94,16 @@ def build_blocks(p, opts, controller, estimator_params, break_loop, noise_input,
 
 
 def with_reversal_memory(core, p):
-    """``core`` (a GREE with its memory exported) closed around its reversal memory
-    (a hybrid BearingFriction):
-    the same ports as the GREE diagram."""
+    """``core`` (a GREE with its memory exported) closed around its reversal
+    memory (a hybrid BearingFriction): the same ports as the GREE diagram.
+
+    Parameters
+    ----------
+    core : Diagram
+        The GREE with input ``friction_memory`` and output ``bearing_motion``.
+    p : GreeParams
+        The parameters.
+    """
     b = DiagramBuilder()
     gree = b.AddNamedSystem("gree_continuous", core)
     memory = b.AddNamedSystem("reversal_memory", BearingFriction(p, "hybrid"))

@@ -178,6 +178,24 @@ class SimulationSettings:
             return min(self.monitor_period, 0.5 * self.saturation_window)
         return self.monitor_period
 
+    def simulator_config(self):
+        """These settings' integration as a Drake ``SimulatorConfig``: apply it
+        to a simulator of one's own diagram with ``ApplySimulatorConfig`` to
+        integrate an embedded GREE as :func:`~gree_drake.simulation.run.simulate`
+        would (``scenario("realistic").settings.simulator_config()`` for the
+        GREE as built; build it with ``sensor_substeps=settings.sensor_substeps``).
+
+        Returns
+        -------
+        pydrake.systems.analysis.SimulatorConfig
+        """
+        from pydrake.systems.analysis import SimulatorConfig
+        self.validate()
+        return SimulatorConfig(integration_scheme=self.integrator, max_step_size=self.max_step,
+                               accuracy=self.accuracy,
+                               use_error_control=self.error_controlled,
+                               target_realtime_rate=0.0, publish_every_time_step=False)
+
     @property
     def error_controlled(self) -> bool:
         return self.integrator not in FIXED_STEP_SCHEMES and not self.fixed_step
