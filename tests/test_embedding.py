@@ -142,3 +142,81 @@ def test_connect_elevation_refuses_a_source_that_is_not_eps_and_two_derivatives(
     two = b.AddSystem(ConstantVectorSource([0.5, 0.0]))
     with pytest.raises(ValueError, match=r"source: must carry \[eps, eps', eps''\] \(3 elements; got 2\)"):
         connect_elevation(b, two.get_output_port(), gree)
+
+
+def _as_built(execution, substeps=0):
+    from gree_drake import design_lqg
+    from gree_drake.design_summary import lqg_params
+    from gree_drake.diagram.options import as_built
+    p = lqg_params()
+    return build_gree_diagram(p, design_lqg(p), as_built(), execution=execution,
+                              sensor_substeps=substeps)
+
+
+@pytest.mark.parametrize("execution,substeps", [("python", 0), ("compiled", 0),
+                                                ("monolithic", 0), ("monolithic", 1)])
+def test_the_gree_as_built_has_the_plain_feedthrough_in_every_execution(execution, substeps):
+    """Nothing but the base acceleration and what senses it feeds through from
+    eps''; where the sensor is sampled its voltage does too (exact at the
+    samples, it reads the tilt now); ``readout`` never does."""
+    d = _as_built(execution, substeps)
+    acc = d.GetInputPort("elevation_acceleration").get_index()
+    through = {d.get_output_port(k).get_name() for k in range(d.num_output_ports())
+               if d.HasDirectFeedthrough(acc, k)}
+    expected = {"base_acceleration", "sensed_tilt"} | (
+        {"accelerometer_voltage"} if substeps else set())
+    assert through == expected
+
+
+def test_the_fast_realization_follows_the_plain_blocks_in_the_readme_servo():
+    """The README's servo on the default GREE, plain and fast: the same axis
+    trajectory (the fast realization is the plain blocks' own expressions)."""
+    import re
+    qs = []
+    for execution in ("python", "monolithic"):
+        b_gree = build_gree_diagram(execution=execution)
+        from gree_drake.diagram.state import continuous_state_names
+        names = continuous_state_names(b_gree)
+        assert names[:3] == ["rotor.theta1", "rotor.theta1dot", "motor.current"]
+        assert all(re.match(r"^[\w.]+$", n) for n in names)
+        d, log = _servo_on_readout_with(b_gree)
+        sim = Simulator(d)
+        sim.get_mutable_context().SetAccuracy(1e-6)
+        sim.AdvanceTo(0.3)
+        qs.append(log.FindLog(sim.get_context()).data()[0])
+    assert np.max(np.abs(qs[0] - qs[1])) < 1e-9
+
+
+def _servo_on_readout_with(gree_system):
+    import gree_drake.diagram.build as build
+    original = build.build_gree_diagram
+    globals()["build_gree_diagram"] = lambda *a, **k: gree_system
+    try:
+        return _servo_on_readout()
+    finally:
+        globals()["build_gree_diagram"] = original
+
+
+def test_connect_elevation_takes_a_system_with_one_output():
+    from gree_drake import connect_elevation
+    from gree_drake.blocks.sources import ElevationInput, ElevationSource
+    b = DiagramBuilder()
+    gree = b.AddNamedSystem("gree", build_gree_diagram(execution="monolithic"))
+    connect_elevation(b, b.AddSystem(ElevationSource(ElevationInput(eps0=0.0))), gree)
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0.0])).get_output_port(),
+              gree.GetInputPort("base_vibration"))
+    Simulator(b.Build()).AdvanceTo(1e-3)
+    with pytest.raises(ValueError, match="source: a System must have one output port"):
+        connect_elevation(DiagramBuilder(), gree, gree)
+
+
+def test_the_simulator_config_is_the_settings_integration():
+    from gree_drake.simulation.scenarios import scenario
+    st = scenario("realistic").settings
+    c = st.simulator_config()
+    assert (c.integration_scheme, c.max_step_size, c.use_error_control) == (
+        st.integrator, st.max_step, False)
+    with pytest.raises(ValueError, match="sensor_substeps: needs execution='monolithic'"):
+        build_gree_diagram(execution="python", sensor_substeps=1)
+    with pytest.raises(ValueError, match="sensor_substeps: needs a sampled controller"):
+        build_gree_diagram(execution="monolithic", sensor_substeps=1)
