@@ -50,16 +50,16 @@ def _row(name, v):
 def rhs_limit(run_row: dict, n: int = 3000) -> dict:
     """The compiled right-hand side's cost and what the run's evaluations
     would take at that cost alone: the fast path's core
-    (:func:`gree_drake.diagram.compile.loop_core` of the paper scenario's loop
+    (the state-holding system of :func:`gree_drake.diagram.flat.flat_plant` of the paper scenario's loop
     in its continuous form) evaluated at random states, inputs fixed."""
     import time
     from gree_drake.diagram.build import build_gree_diagram
-    from gree_drake.diagram.compile import loop_core
+    from gree_drake.diagram.flat import flat_plant
     sc = bench.paper_hybrid(1.0)
     p = sc.params.copy()
     p.friction.material_factor = 1.0
     d = build_gree_diagram(p, sc.controller.design(p), sc.model.with_changes(friction="dahl"))
-    core = loop_core(d, ["elevation_error"]).core
+    core = flat_plant(d, "paper").GetSubsystemByName("dynamics")
     ctx = core.CreateDefaultContext()
     core.get_input_port().FixValue(ctx, np.full(core.get_input_port().size(), 0.1))
     xs = 1e-3 * np.random.default_rng(0).standard_normal((n, ctx.num_continuous_states()))

@@ -60,14 +60,15 @@ def test_no_output_is_direct_feedthrough_from_the_elevation_acceleration():
     assert through == {"base_acceleration", "sensed_tilt"}
 
 
-def _servo_on_readout(kp_hz=1.0, step=1e-3):
+def _servo_on_readout(kp_hz=1.0, step=1e-3, gree_system=None):
     """An axis ``J q'' = tau`` carrying the GREE (boresight = q), and a PD
     servo ``tau = J (w^2 (cmd - readout) - 2 w q')`` on the GREE's readout,
     nothing between: the axis's acceleration is the GREE's
     ``elevation_acceleration``, a direct function of the servo's torque."""
     J, w = 1.0e6, 2 * np.pi * kp_hz
     b = DiagramBuilder()
-    gree = b.AddNamedSystem("gree", build_gree_diagram())
+    gree = b.AddNamedSystem("gree", build_gree_diagram() if gree_system is None
+                            else gree_system)
     axis = b.AddNamedSystem("axis", LinearSystem(
         A=[[0, 1], [0, 0]], B=[[0], [1 / J]], C=np.eye(2), D=np.zeros((2, 1))))
     accel = b.AddNamedSystem("axis_acceleration", MatrixGain(np.array([[1 / J]])))
@@ -179,22 +180,12 @@ def test_the_fast_realization_follows_the_plain_blocks_in_the_readme_servo():
         names = continuous_state_names(b_gree)
         assert names[:3] == ["rotor.theta1", "rotor.theta1dot", "motor.current"]
         assert all(re.match(r"^[\w.]+$", n) for n in names)
-        d, log = _servo_on_readout_with(b_gree)
+        d, log = _servo_on_readout(gree_system=b_gree)
         sim = Simulator(d)
         sim.get_mutable_context().SetAccuracy(1e-6)
         sim.AdvanceTo(0.3)
         qs.append(log.FindLog(sim.get_context()).data()[0])
     assert np.max(np.abs(qs[0] - qs[1])) < 1e-9
-
-
-def _servo_on_readout_with(gree_system):
-    import gree_drake.diagram.build as build
-    original = build.build_gree_diagram
-    globals()["build_gree_diagram"] = lambda *a, **k: gree_system
-    try:
-        return _servo_on_readout()
-    finally:
-        globals()["build_gree_diagram"] = original
 
 
 def test_connect_elevation_takes_a_system_with_one_output():
@@ -220,3 +211,54 @@ def test_the_simulator_config_is_the_settings_integration():
         build_gree_diagram(execution="python", sensor_substeps=1)
     with pytest.raises(ValueError, match="sensor_substeps: needs a sampled controller"):
         build_gree_diagram(execution="monolithic", sensor_substeps=1)
+
+
+@pytest.mark.parametrize("bad,match", [
+    (-1, "sensor_substeps: must be an integer from 0 to 64"),
+    (65, "sensor_substeps: must be an integer from 0 to 64"),
+    (1.5, "sensor_substeps: must be an integer from 0 to 64"),
+    (True, "sensor_substeps: must be an integer from 0 to 64")])
+def test_a_bad_sensor_substeps_is_refused_by_name(bad, match):
+    from gree_drake import design_lqg
+    from gree_drake.design_summary import lqg_params
+    p = lqg_params()
+    design = design_lqg(p)
+    with pytest.raises(ValueError, match=match):
+        build_gree_diagram(p, design, execution="monolithic", sensor_substeps=bad)
+
+
+@pytest.mark.parametrize("changes,match", [
+    (dict(execution="compiled"), "sensor_substeps: needs execution='monolithic'"),
+    (dict(compensation="lever_arm", sensor="physical"),
+     "sensor_substeps: needs bodies='one_body', fidelity='full' and compensation='none'"),
+    (dict(noise_input=True), "noise_input: not offered with sensor_substeps")])
+def test_sensor_substeps_where_the_sensor_cannot_stand_apart_is_refused(changes, match):
+    from gree_drake import design_lqg
+    from gree_drake.design_summary import lqg_params
+    p = lqg_params()
+    design = design_lqg(p)
+    kw = dict(dict(execution="monolithic"), **changes)
+    with pytest.raises(ValueError, match=match):
+        build_gree_diagram(p, design, sensor_substeps=1, **kw)
+
+
+@pytest.mark.parametrize("substeps", [0, 1, 4])
+@pytest.mark.parametrize("break_loop", [False, True])
+def test_the_sampled_fast_realization_builds_with_every_option(substeps, break_loop):
+    """Open or closed, sensor integrated or sampled: the ports of the plain
+    sampled loop (less friction_reversals), the plant's states first."""
+    d = _as_built("monolithic", substeps) if not break_loop else None
+    if break_loop:
+        from gree_drake import design_lqg
+        from gree_drake.design_summary import lqg_params
+        from gree_drake.diagram.options import as_built
+        p = lqg_params()
+        d = build_gree_diagram(p, design_lqg(p), as_built(), execution="monolithic",
+                               sensor_substeps=substeps, break_loop=True)
+        assert d.HasInputPort("motor_voltage_command") and d.HasOutputPort("controller_output")
+    plain = _as_built("python")
+    names = {d.get_output_port(k).get_name() for k in range(d.num_output_ports())}
+    plain_names = {plain.get_output_port(k).get_name() for k in range(plain.num_output_ports())}
+    assert plain_names - {"friction_reversals"} <= names
+    from gree_drake.diagram.state import continuous_state_names
+    assert continuous_state_names(d)[0] == "rotor.theta1"

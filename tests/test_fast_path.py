@@ -15,7 +15,8 @@ from gree_drake.blocks.accelerometer import Accelerometer
 from gree_drake.blocks.friction import count_reversals
 from gree_drake.controllers.friction_observer import FrictionObserver
 from gree_drake.diagram.build import NO_CONTROLLER, build_gree_diagram
-from gree_drake.diagram.compile import agrees_discrete, discrete_monolithic, loop_core
+from gree_drake.diagram.compile import agrees_discrete, discrete_monolithic
+from gree_drake.diagram.flat import flat_plant
 from gree_drake.simulation.run import check_fixed_step, sampled_sensor
 from gree_drake.simulation.settings import SimulationSettings
 
@@ -88,14 +89,18 @@ def test_the_sampled_accelerometer_is_exact_for_a_tilt_linear_over_each_sample()
     assert np.max(np.abs(np.array(got) - exact)) < 1e-9 * np.max(np.abs(exact))
 
 
-def test_the_loop_core_is_the_python_blocks_and_refuses_a_mismatch():
+def test_the_flat_plant_is_the_python_blocks_and_refuses_a_mismatch():
+    """An affine output is a dense gain, a nonlinear one reading inputs a small
+    symbolic system of its own, and the check can fail."""
     p = GreeParams()
     d = build_gree_diagram(p, options=ModelOptions(fidelity="full", sensor="physical",
                                                    friction="dahl"), controller=NO_CONTROLLER)
-    lc = loop_core(d, ["encoder_angle", "motor_voltage", "sensed_tilt"])
-    assert lc.rows["encoder_angle"][0] == "affine" and lc.rows["sensed_tilt"][0] == "core"
+    flat = flat_plant(d, "flat")
+    kinds = {s.get_name(): type(s).__name__ for s in flat.GetSystems()}
+    assert kinds["out_encoder_angle_readout_relative_speed"] == "AffineSystem"
+    assert kinds["out_sensed_tilt_base_acceleration"] == "SymbolicVectorSystem"
     with pytest.raises(ValueError, match="disagrees"):
-        loop_core(d, ["encoder_angle"], rtol=-1.0)       # no tolerance: can fail
+        flat_plant(d, "flat", rtol=-1.0)       # no tolerance: can fail
 
 
 def test_a_fixed_step_stable_for_the_model_passes_and_returns_the_poles():

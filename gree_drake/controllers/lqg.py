@@ -260,9 +260,6 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
             spring_stiffness=design.design_spring, spring_zero=design.encoder_zero)
         obs = b.AddNamedSystem("friction_observer",
                                obs if observer_form is None else observer_form(obs))
-        encoder = _pick(b, "encoder", 2, [1])
-        b.Connect(ins.get_output_port(), encoder.get_input_port())
-        b.Connect(encoder.get_output_port(), obs.get_input_port())
         torque = obs.GetOutputPort("torque_correction")
     else:
         torque = b.AddNamedSystem("no_friction_observer",
@@ -289,6 +286,8 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
         b.Connect(core.get_output_port(), s.get_input_port())
     b.ExportInput(ins.get_input_port(0), "accelerometer_voltage")
     b.ExportInput(ins.get_input_port(1), "encoder_angle")
+    if design.observer_params is not None:      # the observer reads the encoder too
+        b.ConnectInput("encoder_angle", obs.get_input_port())
     b.ExportOutput(r.get_output_port(), "voltage_command")
     b.ExportOutput(o.get_output_port(), "readout")
     b.ExportOutput(q.get_output_port(), "estimate")

@@ -64,7 +64,7 @@ from ..controllers.factory import make_controller
 from ..params import GreeParams, resolve_params
 from .compile import PythonFallbackWarning, monolithic
 from .symbolic import symbolic_form
-from .flat import flat_gree
+from .flat import check_sensor_substeps, flat_gree
 from .wiring import build_blocks, plant_without_sensor, with_reversal_memory  # noqa: F401
 from .options import OPTION_VALUES, Execution, ModelOptions, resolve_options  # noqa: F401 (OPTION_VALUES re-exported)
 # re-exported: each defined in its own module, imported from here as well
@@ -166,20 +166,18 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
     if spec is None:            # a loop that works: see the docstring
         spec = "lead_pid" if opts.fidelity == "full" else "pid"
     ctrl = make_controller(p, spec)
-    if substeps_given := sensor_substeps != 0:
-        if run is not Execution.MONOLITHIC:
-            raise ValueError("sensor_substeps: needs execution='monolithic' (the sampled "
-                             "sensor is part of the fast realization)")
-    if run is Execution.MONOLITHIC:
-        flat = _flat_or_none(p, opts, ctrl, spec, sensor_substeps, break_loop, noise_input,
-                             estimator_params, name)
-        if flat is not None:
-            if check_stability and not (break_loop or is_sampled(ctrl)
-                                        or ctrl is NO_CONTROLLER):
-                _warn_if_unstable(p, spec, ctrl, opts, estimator_params, noise_input, name)
-            return flat
-        if substeps_given:
-            raise ValueError("sensor_substeps: the controller has no compiled form")
+    if sensor_substeps != 0 and run is not Execution.MONOLITHIC:
+        raise ValueError("sensor_substeps: needs execution='monolithic' (the sampled "
+                         "sensor is part of the fast realization)")
+    check_sensor_substeps(sensor_substeps, is_sampled(ctrl), opts, noise_input)
+    if run is Execution.MONOLITHIC and _has_symbolic_form(ctrl, name):
+        flat = flat_gree(p, opts, None if ctrl is NO_CONTROLLER else ctrl, design=spec,
+                         sensor_substeps=sensor_substeps, break_loop=break_loop,
+                         noise_input=noise_input, estimator_params=estimator_params,
+                         name=name)
+        if check_stability and not (break_loop or is_sampled(ctrl) or ctrl is NO_CONTROLLER):
+            _warn_if_unstable(p, spec, ctrl, opts, estimator_params, noise_input, name)
+        return flat
     if is_sampled(ctrl):        # the continuous plant as built, the controller beside it
         if fast:                # in C++, checked against the realization
             ctrl = compiled_controller(ctrl, spec)
@@ -224,22 +222,19 @@ def _warn_if_unstable(p, spec, ctrl, opts, estimator_params, noise_input, name):
     _warn(_plain_twin(p, spec, ctrl, opts, wiring), opts, ctrl, name)
 
 
-def _flat_or_none(p, opts, ctrl, spec, substeps, break_loop, noise_input, estimator_params,
-                  name):
-    """The fast realization, or None (warned) where a block has no symbolic form."""
+def _has_symbolic_form(ctrl, name) -> bool:
+    """Whether the fast realization can take ``ctrl`` (a sampled controller or
+    none always; a continuous one with a symbolic form), warned where not:
+    checked before it is added to a diagram it could not leave."""
+    if ctrl is NO_CONTROLLER or is_sampled(ctrl):
+        return True
     try:
-        if ctrl is not NO_CONTROLLER and not is_sampled(ctrl):
-            symbolic_form(ctrl)     # before it is added to a diagram it cannot leave
-        return flat_gree(p, opts, None if ctrl is NO_CONTROLLER else ctrl, design=spec,
-                         sensor_substeps=substeps, break_loop=break_loop,
-                         noise_input=noise_input, estimator_params=estimator_params,
-                         name=name)
+        symbolic_form(ctrl)
     except ValueError as e:
-        if str(e).startswith(("sensor_substeps", "noise_input")):
-            raise
         warnings.warn(f"{name}: no monolithic form ({e}); its blocks run as they are",
                       PythonFallbackWarning, stacklevel=3)
-        return None
+        return False
+    return True
 
 
 def _plain_twin(p, spec, ctrl, opts, wiring):

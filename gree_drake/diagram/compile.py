@@ -43,13 +43,13 @@ from pydrake.systems.primitives import (AffineSystem, Demultiplexer, LinearSyste
                                         MatrixGain, Saturation, SymbolicVectorSystem)
 
 from ..blocks.sources import ElevationSource
+from .flatten import add_flat
 from .state import continuous_state_names
 from .symbolic import (WRAP_DYNAMICS, PythonFallbackWarning, affine_in, agrees,
                        as_expression, input_feeds, is_linear, linear_model, mux_into,
                        ports_of, symbolic_form)
 # re-exported: the compilers by kind, each in its own module, imported from here as well
 from .compile_discrete import agrees_discrete, discrete_layout, discrete_monolithic  # noqa: F401
-from .loop_core import LoopCore, loop_core  # noqa: F401
 
 
 
@@ -109,15 +109,8 @@ def _compile_leaf(system, name):
 
 def symbolic_wrap(system, name):
     """``system`` (a block, or a whole continuous-state diagram) as C++
-    primitives with its ports: one ``SymbolicVectorSystem`` (named
-    :data:`WRAP_DYNAMICS`) holding the state, whose output carries every
-    output port that reads the state alone (no feedthrough), and per output
-    port that reads inputs, one system of the state and exactly the input
-    ports it reads, so the feedthrough is the Python block's: an
-    ``AffineSystem`` where the port is affine in them, else a
-    ``SymbolicVectorSystem`` with one constant dummy state (a stateless
-    ``SymbolicVectorSystem`` inside a Diagram aborts the process when
-    derivatives are evaluated, drake 1.51.1). Not checked here: see
+    primitives with its ports and its feedthrough
+    (:func:`gree_drake.diagram.flatten.add_flat`). Not checked here: see
     :func:`agrees`.
 
     Parameters
@@ -127,61 +120,9 @@ def symbolic_wrap(system, name):
     name : str
         The result's name.
     """
-    x, us, f, gs = symbolic_form(system)
-    ins, outs = ports_of(system, "in"), ports_of(system, "out")
-    n = len(x)
     b = DiagramBuilder()
-    feeds = input_feeds(b, ins)
-
-    plan = []                         # (port, exprs, deps, uses_x)
-    for j, p in enumerate(outs):
-        g = [as_expression(e) for e in gs[j]]
-        used = Variables()
-        for e in g:
-            used.insert(e.GetVariables())
-        deps = [i for i, u in enumerate(us) if any(used.include(v) for v in u)]
-        uses_x = bool(n) and any(used.include(v) for v in x)
-        plan.append((p, g, deps, uses_x))
-    state_only = [k for k, (_, _, deps, _) in enumerate(plan) if not deps]
-    if n == 0 and state_only:
-        raise ValueError("its outputs are constant: nothing to compile")
-    dyn_ports = {}
-    if n:
-        u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
-        y = [as_expression(v) for v in x] + [e for k in state_only for e in plan[k][1]]
-        dyn = b.AddNamedSystem(WRAP_DYNAMICS, SymbolicVectorSystem(
-            state=x, input=u_all, dynamics=f, output=y))
-        dyn.gree_state_names = continuous_state_names(system)     # the block's names
-        if us:
-            mux_into(b, "inputs", feeds, dyn.get_input_port())
-        demux = b.AddNamedSystem("dynamics_outputs", Demultiplexer(
-            [n] + [len(plan[k][1]) for k in state_only]))
-        b.Connect(dyn.get_output_port(), demux.get_input_port())
-        x_port = demux.get_output_port(0)
-        for m, k in enumerate(state_only):
-            dyn_ports[k] = demux.get_output_port(m + 1)
-    for k, (p, g, deps, uses_x) in enumerate(plan):
-        if k in dyn_ports:
-            b.ExportOutput(dyn_ports[k], p.get_name())
-            continue
-        parts, srcs = [], []
-        if uses_x:
-            parts.append(x)
-            srcs.append(x_port)
-        for i in deps:
-            parts.append(us[i])
-            srcs.append(feeds[i])
-        args = np.concatenate(parts)
-        affine = affine_in(g, args)
-        if affine is not None:          # a dense product: no expression walk, no state
-            out = b.AddNamedSystem(f"out_{p.get_name()}", AffineSystem(
-                D=affine[0], y0=affine[1]))
-        else:
-            dummy = Variable(f"{p.get_name()}_dummy")
-            out = b.AddNamedSystem(f"out_{p.get_name()}", SymbolicVectorSystem(
-                state=[dummy], dynamics=[Expression(0.0)], input=args, output=g))
-        mux_into(b, f"{p.get_name()}_inputs", srcs, out.get_input_port())
-        b.ExportOutput(out.get_output_port(), p.get_name())
+    for port_name, port in add_flat(b, system, {}).items():
+        b.ExportOutput(port, port_name)
     d = b.Build()
     d.set_name(name)
     return d

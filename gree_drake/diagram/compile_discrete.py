@@ -8,8 +8,8 @@ import warnings
 import numpy as np
 from pydrake.symbolic import (Expression, MakeVectorVariable, Variable)
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (AffineSystem, MatrixGain, SymbolicVectorSystem,
-                                        ZeroOrderHold)
+from pydrake.systems.primitives import (AffineSystem, MatrixGain, Multiplexer,
+                                        SymbolicVectorSystem, ZeroOrderHold)
 
 from ..ports import fix_inputs, input_size
 from .symbolic import (PythonFallbackWarning, affine_in, as_expression, input_feeds, outputs_agree,
@@ -79,10 +79,19 @@ def discrete_monolithic(system, name: str | None = None):
     rest = [e for g, a in zip(gs, affine) if a is None for e in g]
     b = DiagramBuilder()
     hold = b.AddNamedSystem("sampled", ZeroOrderHold(period, n))
-    feeds = input_feeds(b, ports_of(system, "in"))
     update = b.AddNamedSystem("update", _stateless_svs(
         "update", np.concatenate([xd, u_all]), f + rest))
-    mux_into(b, "update_inputs", [hold.get_output_port()] + feeds, update.get_input_port())
+    # the inputs exported straight into the update's multiplexer (every leaf
+    # costs at each time advance), which is named with them for Drake's
+    # error when one is left unconnected
+    ins = ports_of(system, "in")
+    public = ",".join(f"u{i + 1}={p.get_name()}" for i, p in enumerate(ins))
+    mux = b.AddNamedSystem(f"update_inputs[{public}]" if ins else "update_inputs",
+                           Multiplexer([n] + [p.size() for p in ins]))
+    b.Connect(hold.get_output_port(), mux.get_input_port(0))
+    for i, p in enumerate(ins):
+        b.ExportInput(mux.get_input_port(i + 1), p.get_name())
+    b.Connect(mux.get_output_port(), update.get_input_port())
     rows = np.eye(n + len(rest))
     latch = b.AddNamedSystem("next_state", MatrixGain(rows[:n]))
     b.Connect(update.get_output_port(), latch.get_input_port())

@@ -29,18 +29,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.symbolic import Expression, Variable, Variables
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (AffineSystem, Demultiplexer, LinearSystem,
-                                        Multiplexer, Saturation, SymbolicVectorSystem)
+from pydrake.systems.primitives import LinearSystem, Saturation
 
 from ..holds import foh
 from .compile import agrees, is_linear, linear_model
-from .symbolic import (OPTIONAL_INPUTS, WRAP_DYNAMICS, affine_in, as_expression, mux_into,
-                       ports_of, symbolic_form)
+from .flatten import add_flat
+from .symbolic import symbolic_form
 from .options import ModelOptions
-from .sampled import compiled_controller, is_sampled
-from .state import continuous_state_names
+from .sampled import compiled_controller, is_sampled, wire_sampled_loop
 from .wiring import build_blocks, plant_without_sensor
 
 #: What runs in place of the hybrid friction in the fast realization.
@@ -71,11 +68,12 @@ def continuous_form(p, opts):
     return True, q, opts.with_changes(friction="dahl")
 
 
-def sensor_substeps_for(substeps, sampled: bool, opts: ModelOptions) -> int:
+def check_sensor_substeps(substeps, sampled: bool, opts: ModelOptions,
+                         noise_input: bool = False) -> int:
     """``substeps`` checked: an integer from 0 to 64, nonzero only with a
     sampled controller on the one-body rotor at full fidelity without
-    compensation (elsewhere the sensor feeds back into the plant); a
-    ``ValueError`` naming ``sensor_substeps`` otherwise.
+    compensation (elsewhere the sensor feeds back into the plant) and without
+    ``noise_input``; a ``ValueError`` naming the field otherwise.
 
     Parameters
     ----------
@@ -85,6 +83,8 @@ def sensor_substeps_for(substeps, sampled: bool, opts: ModelOptions) -> int:
         Whether the controller is sampled.
     opts : ModelOptions
         The model options.
+    noise_input : bool
+        Whether the ``sensor_noise`` input is asked for.
     """
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or not (
             0 <= substeps <= 64):
@@ -96,15 +96,20 @@ def sensor_substeps_for(substeps, sampled: bool, opts: ModelOptions) -> int:
             "one_body", "full", "none"):
         raise ValueError("sensor_substeps: needs bodies='one_body', fidelity='full' and "
                          "compensation='none' (elsewhere the sensor feeds back into the plant)")
+    if substeps and noise_input:
+        raise ValueError("noise_input: not offered with sensor_substeps (the sampled "
+                         "sensor reads the tilt alone)")
     return int(substeps)
 
 
-def flat_plant(plain, name: str, unclipped=None, limit: float = math.inf):
+def flat_plant(plain, name: str, unclipped=None, limit: float = math.inf,
+               rtol: float = 1e-9, form=None):
     """The continuous diagram ``plain`` as C++ primitives with its ports and its
-    feedthrough (:func:`add_flat`; ``unclipped``, the same blocks without
-    the drive limit, behind a ``Saturation`` at ``limit`` V), checked against
-    ``plain`` at random states and inputs; ``ValueError`` saying why where it
-    has no symbolic form or the two disagree.
+    feedthrough (:func:`gree_drake.diagram.flatten.add_flat`; ``unclipped``,
+    the same blocks without the drive limit, behind a ``Saturation`` at
+    ``limit`` V), checked against ``plain`` at random states and inputs
+    (``rtol`` relative); ``ValueError`` saying why where it has no symbolic
+    form or the two disagree.
 
     Parameters
     ----------
@@ -116,155 +121,35 @@ def flat_plant(plain, name: str, unclipped=None, limit: float = math.inf):
         ``plain`` with an unlimited drive (default ``plain``).
     limit : float
         The drive limit, V (inf: none).
+    rtol : float
+        The check's relative tolerance.
+    form : tuple, optional
+        The symbolic form of ``unclipped`` (or ``plain``), if already taken.
     """
     b = DiagramBuilder()
-    outs = _add_limited(b, plain if unclipped is None else unclipped, limit, None)
+    outs = _add_limited(b, plain if unclipped is None else unclipped, limit, None, form)
     for port_name, port in outs.items():
         b.ExportOutput(port, port_name)
     flat = b.Build()
     flat.set_name(name)
-    if not agrees(plain, flat):
+    if not agrees(plain, flat, rtol=rtol):
         raise ValueError("its compiled form disagrees with its blocks at random points")
     return flat
 
 
-def add_flat(b, plain, internal: dict) -> dict:
-    """Add ``plain`` (continuous state only) to builder ``b`` as few C++ systems
-    as it takes to keep its feedthrough: one ``SymbolicVectorSystem`` (named
-    :data:`~gree_drake.diagram.symbolic.WRAP_DYNAMICS`) holding the state and
-    every output that reads the state alone, and per set of input ports read,
-    one ``AffineSystem`` of the affine outputs reading exactly those (and the
-    state) and one ``SymbolicVectorSystem`` of the others (with a constant
-    dummy state: a stateless one aborts drake 1.51.1). Each input port of
-    ``plain`` named in ``internal`` (``{name: output port}``) is fed from that
-    port; the others are exported under their names through an identity gain
-    (unconnected, the first evaluation names the public port). Returns
-    ``{output name: port}``. Every leaf is evaluated at every time advance
-    (the simulator's cost grows with their number): this keeps them few.
-
-    Parameters
-    ----------
-    b : DiagramBuilder
-        The builder.
-    plain : Diagram
-        The plain blocks.
-    internal : dict
-        Inputs fed inside the builder.
-    """
-    x, us, f, gs = symbolic_form(plain)
-    ins, outs = ports_of(plain, "in"), ports_of(plain, "out")
-    if not len(x):
-        raise ValueError("no continuous state")
-    sources = [internal.get(p_.get_name(), _Exported(p_.get_name(), p_.size()))
-               for p_ in ins]
-    groups, state_only = {}, []
-    for j, p_ in enumerate(outs):
-        g = [as_expression(e) for e in gs[j]]
-        used = Variables()
-        for e in g:
-            used.insert(e.GetVariables())
-        deps = tuple(i for i, u in enumerate(us) if any(used.include(v) for v in u))
-        if not deps:
-            state_only.append((p_.get_name(), g))
-            continue
-        args = np.concatenate([x] + [us[i] for i in deps])
-        kind = "affine" if affine_in(g, args) is not None else "nonlinear"
-        groups.setdefault((deps, kind), []).append((p_.get_name(), g))
-    u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
-    core = b.AddNamedSystem(WRAP_DYNAMICS, SymbolicVectorSystem(
-        state=x, input=u_all, dynamics=[as_expression(e) for e in f],
-        output=[as_expression(v) for v in x] + [e for _, g in state_only for e in g]))
-    if us:
-        _mux_into(b, "inputs", sources, core.get_input_port())
-    core.gree_state_names = continuous_state_names(plain)     # the blocks' names
-    ports = _split(b, "dynamics_outputs", core.get_output_port(),
-                   [("state", list(x))] + state_only)
-    x_port = ports.pop("state")
-    for k, ((deps, kind), members) in enumerate(groups.items()):
-        exprs = [e for _, g in members for e in g]
-        used = Variables()
-        for e in exprs:
-            used.insert(e.GetVariables())
-        with_x = any(used.include(v) for v in x)
-        args = np.concatenate(([x] if with_x else []) + [us[i] for i in deps])
-        srcs = ([x_port] if with_x else []) + [sources[i] for i in deps]
-        label = "_".join(n for n, _ in members)
-        if kind == "affine":
-            D, y0 = affine_in(exprs, args)
-            if (len(srcs) == 1 and not isinstance(srcs[0], _Exported) and D.shape[0] == D.shape[1]
-                    and np.array_equal(D, np.eye(len(D))) and not np.any(y0)):
-                ports.update(_split(b, f"{label}_outputs", srcs[0], members))
-                continue                # an input as it is (the drive limit's output)
-            system = AffineSystem(D=D, y0=y0)
-        else:
-            system = SymbolicVectorSystem(state=[Variable(f"{label}_dummy")],
-                                          dynamics=[Expression(0.0)], input=args,
-                                          output=exprs)
-        out = b.AddNamedSystem(f"out_{label}", system)
-        _mux_into(b, f"{label}_inputs", srcs, out.get_input_port())
-        ports.update(_split(b, f"{label}_outputs", out.get_output_port(), members))
-    return {p_.get_name(): ports[p_.get_name()] for p_ in outs}
-
-
-def _add_limited(b, plain, limit, command):
-    """:func:`add_flat` of ``plain``, its ``motor_voltage_command`` fed from
-    ``command`` (None: exported) through a ``Saturation`` at ``limit``."""
+def _add_limited(b, plain, limit, command, form=None):
+    """:func:`~gree_drake.diagram.flatten.add_flat` of ``plain``, its
+    ``motor_voltage_command`` fed from ``command`` (None: exported) through a
+    ``Saturation`` at ``limit`` (none where it is infinite)."""
     if math.isinf(limit) or not plain.HasInputPort("motor_voltage_command"):
         return add_flat(b, plain, {} if command is None else
-                        {"motor_voltage_command": command})
+                        {"motor_voltage_command": command}, form)
     sat = b.AddNamedSystem("drive_limit", Saturation([-limit], [limit]))
     if command is None:         # exported in its place among the inputs
-        return add_flat(b, plain, {"motor_voltage_command": _Exported(
-            "motor_voltage_command", 1, via=sat)})
+        return add_flat(b, plain, {"motor_voltage_command": (sat.get_input_port(),
+                                                             sat.get_output_port())}, form)
     b.Connect(command, sat.get_input_port())
-    return add_flat(b, plain, {"motor_voltage_command": sat.get_output_port()})
-
-
-class _Exported:
-    """An input of the flat plant exported under ``name`` (``size`` elements):
-    the first sink it reaches is exported, the rest connected to it (or,
-    ``via`` a system, that system's input exported and its output fed)."""
-
-    def __init__(self, name, size, via=None):
-        self.name, self.n, self.done, self.via = name, size, False, via
-
-    def size(self):
-        return self.n
-
-
-def _mux_into(b, name, sources, sink):
-    """Stack ``sources`` (output ports, or :class:`_Exported` inputs) into ``sink``."""
-    # named with the public inputs it takes, so that one left unconnected is
-    # named by Drake's error ("InputPort[0] (u0) of ...inputs[u0=elevation]")
-    public = ",".join(f"u{i}={s_.name}" for i, s_ in enumerate(sources)
-                      if isinstance(s_, _Exported))
-    m = b.AddNamedSystem(f"{name}[{public}]" if public else name,
-                         Multiplexer([s_.size() for s_ in sources]))
-    for i, s_ in enumerate(sources):
-        if isinstance(s_, _Exported) and s_.via is not None:    # through a system
-            if not s_.done:
-                b.ExportInput(s_.via.get_input_port(), s_.name)
-                s_.done = True
-            b.Connect(s_.via.get_output_port(), m.get_input_port(i))
-        elif isinstance(s_, _Exported):
-            if s_.done:
-                b.ConnectInput(s_.name, m.get_input_port(i))
-            else:
-                b.ExportInput(m.get_input_port(i), s_.name)
-                s_.done = True
-        else:
-            b.Connect(s_, m.get_input_port(i))
-    b.Connect(m.get_output_port(), sink)
-
-
-def _split(b, name, port, members) -> dict:
-    """``{member name: port}``: ``port`` split into the members' rows (itself
-    where there is one)."""
-    if len(members) == 1:
-        return {members[0][0]: port}
-    demux = b.AddNamedSystem(name, Demultiplexer([len(g) for _, g in members]))
-    b.Connect(port, demux.get_input_port())
-    return {n: demux.get_output_port(k) for k, (n, _) in enumerate(members)}
+    return add_flat(b, plain, {"motor_voltage_command": sat.get_output_port()}, form)
 
 
 def flat_gree(p, opts: ModelOptions, ctrl, *, design=None, sensor_substeps: int = 0,
@@ -285,7 +170,8 @@ def flat_gree(p, opts: ModelOptions, ctrl, *, design=None, sensor_substeps: int 
         The controller's design (a sampled LQG's, to realize it compiled).
     sensor_substeps : int
         With a sampled controller, the accelerometer sampled exactly at this
-        many sub-periods of its sample (0: integrated).
+        many sub-periods of its sample (0: integrated;
+        :func:`check_sensor_substeps`).
     break_loop : bool
         Open the loop at the controller output.
     noise_input : bool
@@ -297,10 +183,7 @@ def flat_gree(p, opts: ModelOptions, ctrl, *, design=None, sensor_substeps: int 
     """
     _, run_p, run_opts = continuous_form(p, opts)
     sampled = is_sampled(ctrl)
-    substeps = sensor_substeps_for(sensor_substeps, sampled, run_opts)
-    if substeps and noise_input:
-        raise ValueError("noise_input: not offered with sensor_substeps (the sampled "
-                         "sensor reads the tilt alone)")
+    substeps = check_sensor_substeps(sensor_substeps, sampled, run_opts, noise_input)
     outside = break_loop or sampled or ctrl is None     # the command is an input
 
     def plain_blocks(q):
@@ -315,49 +198,52 @@ def flat_gree(p, opts: ModelOptions, ctrl, *, design=None, sensor_substeps: int 
     plain, block = plain_blocks(run_p)
     unclipped = plain if math.isinf(limit) else plain_blocks(
         run_p.with_changes(motor={"voltage_limit": math.inf}))[0]
-    plant = flat_plant(plain, name, unclipped, limit)     # checked against the blocks
-    if sampled:
-        plant = _closed(unclipped, limit, ctrl, design, block, substeps, break_loop)
+    form = symbolic_form(unclipped)
+    plant = flat_plant(plain, name, unclipped, limit, form=form)    # checked
+    if sampled:         # the same expressions, closed in one builder
+        if not break_loop and _sends_within(design, limit):
+            limit = math.inf    # the command is limited already: the clip is the identity
+        plant = _closed(unclipped, form, limit, ctrl, design, block, substeps, break_loop)
     plant.set_name(name)
     plant.realization = "monolithic"        # what a run's summary names
     return plant
 
 
-def _closed(plain, limit, ctrl, design, sensor_block, substeps, break_loop):
+def _sends_within(design, limit) -> bool:
+    """Whether the compiled controller of ``design`` only ever commands within
+    ``+/-limit`` V: a sampled LQG's realization sends the command after its own
+    drive limit (:func:`gree_drake.controllers.lqg.sampled_lqg_system`)."""
+    return (hasattr(design, "realize_compiled")
+            and getattr(design, "voltage_limit", math.inf) <= limit)
+
+
+def _closed(plain, form, limit, ctrl, design, sensor_block, substeps, break_loop):
     """The flat plant (``plain`` unclipped, behind a drive ``limit``), the
     sampled sensor and the compiled sampled controller in one builder (a
-    nested diagram per part would cost at every time advance): the ports of
-    :func:`gree_drake.diagram.sampled.close_sampled_loop`."""
+    nested diagram per part would cost at every time advance), wired as
+    :func:`gree_drake.diagram.sampled.close_sampled_loop` wires them."""
     b = DiagramBuilder()
-    # the plant first, so that its state comes first (the rotor's theta1 at 0)
-    sat = None if break_loop else b.AddNamedSystem("drive_limit", Saturation(
-        [-min(limit, 1e300)], [min(limit, 1e300)]))
-    outs = (_add_limited(b, plain, limit, None) if break_loop else
-            add_flat(b, plain, {"motor_voltage_command": sat.get_output_port()}))
+    # the plant first, so that its state comes first (the rotor's theta1 at 0);
+    # the command from the controller added after it, through a pass-through
+    # point: the drive limit, or the command register's own output
+    sat = None if break_loop or math.isinf(limit) else b.AddNamedSystem(
+        "drive_limit", Saturation([-limit], [limit]))
+    later = [] if sat is None and not break_loop else None     # sinks, fed below
+    command = None if break_loop else (sat.get_output_port() if sat is not None else later)
+    outs = (_add_limited(b, plain, limit, None, form) if break_loop else
+            add_flat(b, plain, {"motor_voltage_command": command}, form))
     c = b.AddNamedSystem("controller", compiled_controller(ctrl, design))
     if sat is not None:
         b.Connect(c.GetOutputPort("voltage_command"), sat.get_input_port())
+    for sink in later or ():
+        b.Connect(c.GetOutputPort("voltage_command"), sink)
     if sensor_block is not None:
         period = ctrl.GetUniquePeriodicDiscreteUpdateAttribute().period_sec()
         sensor = b.AddNamedSystem("accelerometer", sampled_sensor(sensor_block,
                                                                   period / substeps))
         b.Connect(outs["sensed_tilt"], sensor.get_input_port())
         outs["accelerometer_voltage"] = sensor.get_output_port()
-    for k in range(c.num_input_ports()):
-        port = c.get_input_port(k)
-        if port.get_name() not in outs:
-            raise ValueError(f"controller: reads {port.get_name()!r}, which the GREE "
-                             "does not measure")
-        b.Connect(outs[port.get_name()], port)
-    if break_loop:
-        b.ExportOutput(c.GetOutputPort("voltage_command"), "controller_output")
-    for port_name, port in outs.items():
-        if not (port_name == "readout" and c.HasOutputPort("readout")):
-            b.ExportOutput(port, port_name)
-    if c.HasOutputPort("readout"):              # what the GREE reports: the estimate
-        b.ExportOutput(c.GetOutputPort("readout"), "readout")
-    if c.HasOutputPort("estimate"):
-        b.ExportOutput(c.GetOutputPort("estimate"), "controller_estimate")
+    wire_sampled_loop(b, outs, c, break_loop)
     return b.Build()
 
 

@@ -59,26 +59,50 @@ def close_sampled_loop(plant, ctrl, break_loop):
     b = DiagramBuilder()
     g = b.AddNamedSystem("plant", plant)
     c = b.AddNamedSystem("controller", ctrl)
-    for k in range(c.num_input_ports()):
-        port = c.get_input_port(k)
-        if not g.HasOutputPort(port.get_name()):
-            raise ValueError(f"controller: reads {port.get_name()!r}, which the GREE "
-                             "does not measure")
-        b.Connect(g.GetOutputPort(port.get_name()), port)
+    outputs = {g.get_output_port(k).get_name(): g.get_output_port(k)
+               for k in range(g.num_output_ports())}
     if break_loop:
-        b.ExportOutput(c.GetOutputPort("voltage_command"), "controller_output")
         b.ExportInput(g.GetInputPort("motor_voltage_command"), "motor_voltage_command")
     else:
         b.Connect(c.GetOutputPort("voltage_command"), g.GetInputPort("motor_voltage_command"))
     for k in range(g.num_input_ports()):
         if g.get_input_port(k).get_name() != "motor_voltage_command":
             b.ExportInput(g.get_input_port(k), g.get_input_port(k).get_name())
-    for k in range(g.num_output_ports()):
-        port = g.get_output_port(k)
-        if not (port.get_name() == "readout" and c.HasOutputPort("readout")):
-            b.ExportOutput(port, port.get_name())
+    wire_sampled_loop(b, outputs, c, break_loop)
+    return b.Build()
+
+
+def wire_sampled_loop(b, outputs: dict, c, break_loop: bool) -> None:
+    """In builder ``b``: the sampled controller ``c`` fed the measurements it
+    reads from the plant's ``outputs`` (``{name: port}``), and the loop's
+    outputs exported: every plant output as it is (``readout`` replaced by
+    the controller's), the controller's ``estimate`` as
+    ``controller_estimate`` and, with ``break_loop``, its command as
+    ``controller_output``. The command to the drive is the caller's.
+
+    Parameters
+    ----------
+    b : DiagramBuilder
+        The builder holding the plant's outputs and ``c``.
+    outputs : dict
+        The plant's output ports by name.
+    c : System
+        The sampled controller, in ``b``.
+    break_loop : bool
+        Export the controller's command.
+    """
+    for k in range(c.num_input_ports()):
+        port = c.get_input_port(k)
+        if port.get_name() not in outputs:
+            raise ValueError(f"controller: reads {port.get_name()!r}, which the GREE "
+                             "does not measure")
+        b.Connect(outputs[port.get_name()], port)
+    if break_loop:
+        b.ExportOutput(c.GetOutputPort("voltage_command"), "controller_output")
+    for name, port in outputs.items():
+        if not (name == "readout" and c.HasOutputPort("readout")):
+            b.ExportOutput(port, name)
     if c.HasOutputPort("readout"):              # what the GREE reports: the estimate
         b.ExportOutput(c.GetOutputPort("readout"), "readout")
     if c.HasOutputPort("estimate"):
         b.ExportOutput(c.GetOutputPort("estimate"), "controller_estimate")
-    return b.Build()

@@ -69,7 +69,7 @@ class SimulationSettings:
     with a sampled controller, the one-body rotor at full fidelity and no
     compensation, realize the accelerometer as a discrete system exact for a
     tilt linear over each of this many sub-periods of the controller's
-    sample (:func:`gree_drake.simulation.run.sampled_sensor`), which takes
+    sample (:func:`gree_drake.diagram.flat.sampled_sensor`), which takes
     its 2 kHz double pole out of the integrated state (0, the default: the
     accelerometer integrated with the rest); ``fixed_step``: run an
     error-controlled scheme (``runge_kutta3``, ...) at ``max_step`` without
