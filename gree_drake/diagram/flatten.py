@@ -26,11 +26,15 @@ def add_flat(b, system, internal: dict, form=None) -> dict:
       :data:`~gree_drake.diagram.symbolic.WRAP_DYNAMICS` holding the state
       (with the blocks' state names) and every output that reads the state
       alone (no feedthrough);
-    - per set of input ports read, one ``AffineSystem`` of the outputs affine
-      in them (and the state) and one ``SymbolicVectorSystem`` of the others,
-      whose one constant dummy state a stateless ``SymbolicVectorSystem``
-      needs (one without state aborts drake 1.51.1 when derivatives are
-      evaluated). An output that is an input as it is, is that input.
+    - per set of input ports read, one ``AffineSystem`` of the outputs that
+      are a function of the state plus constant gains on those inputs
+      (``s(x) + D u``: the encoder, the currents, the bearing rate), ``s(x)``
+      rows of the core's output; and one ``SymbolicVectorSystem`` of the
+      others (the base acceleration, the physical sensor's tilt), whose one
+      constant dummy state a stateless ``SymbolicVectorSystem`` needs (one
+      without state aborts drake 1.51.1 when derivatives are evaluated) and
+      costs at every derivative evaluation. An output that is an input as it
+      is, is that input.
 
     Each input of ``system`` is exported under its name, in order, unless
     ``internal`` names it: ``{name: output port}`` feeds it from that port,
@@ -65,9 +69,16 @@ def add_flat(b, system, internal: dict, form=None) -> dict:
         if not deps:
             state_only.append((p.get_name(), g))
             continue
-        args = np.concatenate([x] + [us[i] for i in deps])
-        kind = "affine" if affine_in(g, args) is not None else "nonlinear"
+        u = np.concatenate([us[i] for i in deps])
+        kind = ("input" if _reads_state(g, x) is False and affine_in(g, u) is not None
+                else "separable" if _separable(g, u) is not None else "nonlinear")
         groups.setdefault((deps, kind), []).append((p.get_name(), g))
+    # a separable group's state parts are rows of the core's output
+    for (deps, kind), members in groups.items():
+        if kind == "separable":
+            u = np.concatenate([us[i] for i in deps])
+            state_only.append((_StatePart(deps), [e for _, g in members
+                                                  for e in _separable(g, u)[0]]))
     ports, x_port = {}, None
     if len(x):
         u_all = np.concatenate(us) if us else np.zeros(0, dtype=object)
@@ -83,9 +94,57 @@ def add_flat(b, system, internal: dict, form=None) -> dict:
     elif state_only:
         raise ValueError("its outputs are constant: nothing to compile")
     for (deps, kind), members in groups.items():
-        ports.update(_group(b, wiring, x, us, x_port, deps, kind, members))
+        if kind == "separable":
+            ports.update(_separable_group(b, wiring, us, ports, deps, members))
+        else:
+            ports.update(_group(b, wiring, x, us, x_port, deps, kind, members))
     wiring.finish()
     return {p.get_name(): ports[p.get_name()] for p in outs}
+
+
+class _StatePart(tuple):
+    """The key of a separable group's state parts among the core's outputs
+    (the group's input indices: no port's name)."""
+
+
+def _separable(exprs, u):
+    """``(s, D)`` where ``exprs`` are ``s(x) + D u`` with ``D`` constant (the
+    inputs ``u`` enter through constant gains), else None."""
+    D = np.zeros((len(exprs), len(u)))
+    zero = {v: 0.0 for v in u}
+    try:
+        for i, e in enumerate(exprs):
+            for j, v in enumerate(u):
+                dj = e.Differentiate(v)
+                if not dj.GetVariables().empty():
+                    return None
+                D[i, j] = dj.Evaluate()
+        s = [e.Substitute(zero) for e in exprs]
+    except RuntimeError:            # an expression Drake cannot differentiate
+        return None
+    return s, D
+
+
+def _separable_group(b, wiring, us, ports, deps, members) -> dict:
+    """The outputs ``members``, each ``s(x) + D u``, as one ``AffineSystem`` of
+    their state parts (rows of the core's output) and the inputs ``deps``."""
+    u = np.concatenate([us[i] for i in deps])
+    gains = np.vstack([_separable(g, u)[1] for _, g in members])
+    m = gains.shape[0]
+    label = "_".join(n for n, _ in members)
+    out = b.AddNamedSystem(f"out_{label}", AffineSystem(D=np.hstack([np.eye(m), gains]),
+                                                         y0=np.zeros(m)))
+    wiring.stack(f"{label}_inputs", [ports.pop(_StatePart(deps))] + list(deps),
+                 out.get_input_port())
+    return _split(b, f"{label}_outputs", out.get_output_port(), members)
+
+
+def _reads_state(exprs, x) -> bool:
+    """Whether ``exprs`` read any of the state variables ``x``."""
+    used = Variables()
+    for e in exprs:
+        used.insert(e.GetVariables())
+    return any(used.include(v) for v in x)
 
 
 def _reads(exprs, us) -> tuple:
@@ -98,7 +157,8 @@ def _reads(exprs, us) -> tuple:
 
 def _group(b, wiring, x, us, x_port, deps, kind, members) -> dict:
     """The outputs ``members`` (each ``(name, exprs)``) reading the inputs
-    ``deps`` (and the state where they do), as one system."""
+    ``deps`` (and the state where they do), as one system: a gain where they
+    are affine in the inputs alone, else a small ``SymbolicVectorSystem``."""
     exprs = [e for _, g in members for e in g]
     used = Variables()
     for e in exprs:
@@ -106,7 +166,7 @@ def _group(b, wiring, x, us, x_port, deps, kind, members) -> dict:
     with_x = any(used.include(v) for v in x)
     args = np.concatenate(([x] if with_x else []) + [us[i] for i in deps])
     label = "_".join(n for n, _ in members)
-    if kind == "affine":
+    if kind == "input":                 # affine in the inputs alone
         D, y0 = affine_in(exprs, args)
         source = wiring.source(deps[0]) if len(deps) == 1 and not with_x else None
         if (source is not None and D.shape[0] == D.shape[1]
@@ -137,11 +197,13 @@ class _Inputs:
         return spec[1] if isinstance(spec, tuple) else None if isinstance(spec, list) else spec
 
     def stack(self, name, parts, sink, x_port=None):
-        """Feed ``sink`` with ``parts`` stacked (:data:`_STATE` or input indices)."""
-        sizes = [x_port.size() if k is _STATE else self.ins[k].size() for k in parts]
+        """Feed ``sink`` with ``parts`` stacked: :data:`_STATE`, input indices or
+        output ports."""
+        sizes = [x_port.size() if k is _STATE else self.ins[k].size() if isinstance(k, int)
+                 else k.size() for k in parts]
         if len(parts) > 1:
             public = ",".join(f"u{j}={self.ins[k].get_name()}" for j, k in enumerate(parts)
-                              if k is not _STATE and self.specs[k] is None)
+                              if isinstance(k, int) and self.specs[k] is None)
             mux = self.b.AddNamedSystem(f"{name}[{public}]" if public else name,
                                         Multiplexer(sizes))
             self.b.Connect(mux.get_output_port(), sink)
@@ -151,8 +213,10 @@ class _Inputs:
         for k, s in zip(parts, sinks):
             if k is _STATE:
                 self.b.Connect(x_port, s)
-            else:
+            elif isinstance(k, int):
                 self.sinks[k].append(s)
+            else:                               # an output port of the builder's
+                self.b.Connect(k, s)
 
     def finish(self):
         """Connect the internal inputs; export the public ones, in order."""
