@@ -137,8 +137,8 @@ def test_no_python_runs_at_every_step_of_a_default_run(monkeypatch):
     monkeypatch.setattr(run_module.Monitor, "check", counted_check)
     monkeypatch.setattr(run_module.Monitor, "__call__", counted_step)
     built = []
-    original = run_module._assembly
-    monkeypatch.setattr(run_module, "_assembly",
+    original = run_module.GreeAssembly
+    monkeypatch.setattr(run_module, "GreeAssembly",
                         lambda *a, **k: built.append(original(*a, **k)) or built[-1])
     sc = scenario("realistic")
     sc.settings.duration = 0.2

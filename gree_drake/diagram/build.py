@@ -198,7 +198,8 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
         diagram = with_reversal_memory(core, p) if hybrid else core
     else:
         diagram = build_blocks(p, compile_blocks=fast,
-                         friction_memory="input" if fast and hybrid else "state", **wiring)
+                               friction_memory="input" if fast and hybrid else "state",
+                               **wiring)
     diagram.set_name(name)
     if check_stability and not break_loop:    # the poles from its plain blocks
         twin = diagram if not (fast or hybrid) else _plain_twin(p, spec, ctrl, opts, wiring)
@@ -246,6 +247,6 @@ def _plain_twin(p, spec, ctrl, opts, wiring):
         return None
     twin_opts = opts.with_changes(friction="linear") if opts.friction == "hybrid" else opts
     return build_blocks(p, **dict(wiring, opts=twin_opts, controller=again),
-                  compile_blocks=False)
+                        compile_blocks=False)
 
 

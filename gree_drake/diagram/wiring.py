@@ -51,7 +51,7 @@ def plant_without_sensor(params: GreeParams | None = None,
 
 
 def build_blocks(p, opts, controller, estimator_params, break_loop, noise_input,
-           compile_blocks, friction_memory="state", export_memory=False, sensor=True):
+                 compile_blocks, friction_memory="state", export_memory=False, sensor=True):
     """The GREE diagram wired from its blocks.
 
     Parameters

@@ -13,7 +13,6 @@ what was simulated, instead of hanging or returning NaN.
 from __future__ import annotations
 
 import time
-import warnings
 from dataclasses import asdict
 
 import numpy as np
@@ -24,7 +23,6 @@ from ..controllers.factory import describe, make_controller
 from ..analysis.linear import closed_loop_poles
 from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram,
                              is_sampled, plant_without_sensor)
-from ..diagram.compile import PythonFallbackWarning
 from ..diagram.options import resolve_options
 from ..params import GreeParams, resolve_params
 from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationResult,
@@ -94,7 +92,7 @@ def simulate(params: GreeParams | None = None, controller=None,
     ctrl = make_controller(p, controller)
     label = describe(controller if hasattr(controller, "describe") else ctrl)
     check_fixed_step(p, opts, elev, st, ctrl, controller)
-    run = _assembly(p, opts, elev, st, ctrl, vibration, controller)
+    run = GreeAssembly(p, opts, elev, st, ctrl, vibration, controller)
     sim = _simulator(run.diagram, st)
     wall0 = time.monotonic()
     monitor = Monitor(run.diagram, run.gree, st, wall0,
@@ -209,14 +207,6 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
             f"by arithmetic; use a step under {lo:.3g} s, or an error-controlled "
             "integrator (settings.fixed_step: false)")
     return poles
-
-
-def _assembly(p, opts, elev, st, ctrl, vibration, design=None):
-    """The run's diagram (:class:`GreeAssembly`): on the fast path the GREE's
-    fast realization, where a block has no symbolic form (a user's
-    controller) the blocks compiled as far as they go, with a
-    :class:`PythonFallbackWarning`."""
-    return GreeAssembly(p, opts, elev, st, ctrl, vibration, design)
 
 
 def _advance_checked(sim, monitor, st) -> Failure | None:
