@@ -109,17 +109,12 @@ def _slow_gusts(p: Plant):
     k = (d.mode_scale * d.static_deflection * 2 * d.wind_mps / d.reference_wind_mps ** 2
          * sum(m.share for m in d.modes))
     pmin = 2 * math.pi * FILTER_SLOWEST_HZ
-    states, wander, i = [], 0.0, p.blocks["structure"].start
-    for pole, g in gust.lowpass:
+    states, wander, i0 = [], 0.0, p.blocks["structure"].start
+    width = {"lowpass": 1, "bandpass": 2, "lowpass3": 3, "bandpass3": 3}
+    for kind, pole, g, i in gust.components():
         if pole < pmin:
-            states.append(i)
+            states += [i0 + i + j for j in range(width[kind])]
             wander += k * k * g * p.period
-        i += 1
-    for pole, g in gust.bandpass:
-        if pole < pmin:
-            states += [i, i + 1]
-            wander += k * k * g * p.period
-        i += 2
     return states, wander
 
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..geometry import REPORT_MOUNT_ANGLE, horizontal_travel
 from ..validation import check_value, check_value_within
-from .wind import DAVENPORT_KAPPA, GustModel, gust_model
+from .wind import DAVENPORT_KAPPA, SPECTRA, GustModel, gust_model
 
 #: Ka band (32 GHz) on a 34-m dish: the DSN's observed wind loss, 0.8 dB for
 #: winds up to 50 km/h (T. Pham, "Assessment of Weather Effects on DSN Antenna
@@ -163,6 +163,12 @@ class AntennaDisturbance:
     elevation : float
         The elevation the structure's geometry is evaluated at (the track's
         start), rad: each mode's :meth:`StructuralMode.travel` there.
+    spectrum : {'davenport', 'kaimal'}
+        The gust spectrum (:data:`~gree_drake.pointing.wind.SPECTRA`).
+    admittance_m : float
+        The structure's effective size for the aerodynamic admittance, m
+        (:func:`~gree_drake.pointing.wind.admittance`; 0, the default: a
+        point gust, coherent over the dish, the most severe case).
     """
 
     wind_mps: float = 10.0
@@ -174,6 +180,8 @@ class AntennaDisturbance:
     sag: float = OVRO_SAG_RAD
     slowest_gust_hz: float = 0.0
     elevation: float = TRACK_START
+    spectrum: str = "davenport"
+    admittance_m: float = 0.0
 
     def __post_init__(self):
         check_value("disturbance.wind_mps", self.wind_mps, "nonnegative")
@@ -188,6 +196,11 @@ class AntennaDisturbance:
         check_value("disturbance.slowest_gust_hz", self.slowest_gust_hz, "nonnegative")
         check_value_within("disturbance.elevation", self.elevation, "real", 0.0, math.pi / 2,
                            "rad")
+        if self.spectrum not in SPECTRA:
+            raise ValueError(f"disturbance.spectrum: must be one of {', '.join(SPECTRA)} "
+                             f"(got {self.spectrum!r})")
+        check_value_within("disturbance.admittance_m", self.admittance_m, "nonnegative",
+                           0.0, 200.0, "m")
         if not self.modes:
             raise ValueError("disturbance.modes: needs at least one mode")
         for k, m in enumerate(self.modes):
@@ -233,7 +246,8 @@ class AntennaDisturbance:
         return slope, eps0 + self.sag * math.cos(eps0) - slope * eps0
 
     def gust(self) -> GustModel:
-        return gust_model(self.wind_mps, self.kappa, slowest_hz=self.slowest_gust_hz)
+        return gust_model(self.wind_mps, self.kappa, slowest_hz=self.slowest_gust_hz,
+                          spectrum=self.spectrum, admittance_m=self.admittance_m)
 
 
 #: The structure's outputs, in order: the boresight's flexure and its rates,

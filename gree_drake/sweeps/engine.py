@@ -267,6 +267,38 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
         An existing client (checked first).
     """
     check_instance("spec", spec, SweepSpec, " (load_spec or spec_from_mapping)")
+    return run_rows(spec, out_dir, run_sample, finish, results.NUMERIC, workers=workers,
+                    scheduler=scheduler, resume=resume, progress=progress, retries=retries,
+                    client=client)
+
+
+def run_rows(spec, out_dir: str, task, finish_rows, metrics, workers: int | None = None,
+             scheduler: str | None = None, resume: bool = False, progress=None,
+             retries: int = 2, client=None):
+    """The engine of :func:`run_sweep` for any kind of row: ``task(plain,
+    index)`` (a module-level function, sent to the workers with the spec as
+    plain data) returns sample ``index``'s row (``index``, ``status``,
+    ``message``, ``metrics`` and the drawn ``vary.<field>`` values), written
+    to ``results.csv`` as it finishes; ``finish_rows(spec, out_dir, rows)``
+    writes the summary of every finished row (also after Ctrl-C or a
+    failure) and returns it. ``spec`` has ``samples``, ``vary``,
+    ``to_plain()``, ``draw(index)`` and ``check_draws(indices)``.
+
+    Parameters
+    ----------
+    spec : object
+        The set's description.
+    out_dir : str
+        Its folder.
+    task : callable
+        ``task(plain, index) -> row``.
+    finish_rows : callable
+        ``finish_rows(spec, out_dir, rows) -> summary``.
+    metrics : sequence of str
+        The rows' numeric columns.
+    workers, scheduler, resume, progress, retries, client
+        As for :func:`run_sweep`.
+    """
     if not isinstance(out_dir, (str, os.PathLike)) or os.path.exists(out_dir) and \
             not os.path.isdir(out_dir):
         raise ValueError(f"--out: {out_dir!r} is not a folder")
@@ -274,26 +306,28 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
     checked = not os.path.isdir(out_dir)
     if checked:              # a new folder: every draw checked before it is made
         spec.check_draws()
+    job = (task, finish_rows, tuple(metrics))
     with folder_lock(out_dir, "--out", ".sweep.lock"):     # one sweep at a time in it
         return _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries,
-                           client, checked)
+                           client, checked, job)
 
 
 def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, client,
-                checked):
-    """:func:`run_sweep` with the folder's lock held."""
+                checked, job):
+    """:func:`run_rows` with the folder's lock held."""
+    task, finish_rows, metrics = job
     fields = list(spec.vary)
     if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
         raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
                          "finish that sweep, or another folder)")
     _check_resume(out_dir, spec.to_plain(), resume)
-    done_rows = results.read_rows(out_dir, fields, spec) if resume else []
+    done_rows = results.read_rows(out_dir, fields, spec, metrics) if resume else []
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
     if not checked:
         spec.check_draws(todo)
     if not todo:                # nothing to run: no cluster, the outputs rebuilt
         _claim(out_dir, spec.to_plain())
-        return finish(spec, out_dir, done_rows)
+        return finish_rows(spec, out_dir, done_rows)
     own = client is None
     if own:
         client = connect(scheduler, workers)
@@ -303,12 +337,12 @@ def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, cl
     try:
         os.makedirs(out_dir, exist_ok=True)
         _claim(out_dir, spec.to_plain())
-        writer = results.RowWriter(out_dir, fields)
-        _gather(client, spec, todo, rows, writer, progress, retries)
+        writer = results.RowWriter(out_dir, fields, metrics)
+        _gather(client, spec, todo, rows, writer, progress, retries, task)
     finally:
         if writer is not None:
             writer.close()
-            summary = finish(spec, out_dir, rows)
+            summary = finish_rows(spec, out_dir, rows)
         if own:
             _close(client)
     return summary
@@ -345,10 +379,10 @@ def _task_key(plain: dict, index: int) -> str:
     return f"gree-sample-{digest}-{index}"
 
 
-def _gather(client, spec, todo, rows, writer, progress, retries):
+def _gather(client, spec, todo, rows, writer, progress, retries, task):
     from distributed import as_completed
     plain = spec.to_plain()
-    futures = [client.submit(run_sample, plain, i, pure=False, retries=retries,
+    futures = [client.submit(task, plain, i, pure=False, retries=retries,
                              key=_task_key(plain, i)) for i in todo]
     t0, failed = time.perf_counter(), 0
     slots = max(1, sum(client.nthreads().values()))
@@ -410,4 +444,5 @@ def _close(client):
         cluster.close()
 
 
-__all__ = ["run_sample", "simulate_sample", "run_sweep", "connect", "check_workers", "finish"]
+__all__ = ["run_sample", "simulate_sample", "run_sweep", "run_rows", "connect",
+           "check_workers", "finish"]

@@ -10,23 +10,28 @@ import io
 import json
 import os
 
-#: The columns of a row, before the drawn values.
-COLUMNS = ("index", "status", "message", "peak_error_mdeg", "rms_error_mdeg",
-           "readout_error_peak_mdeg", "readout_error_rms_mdeg", "peak_motor_voltage_V",
-           "friction_reversals", "simulated_s", "wall_time_s")
+#: The columns every row has, then a sweep's numbers.
+HEAD = ("index", "status", "message")
+#: A GREE sweep's numbers (another kind of row names its own: ``metrics``).
+NUMERIC = ("peak_error_mdeg", "rms_error_mdeg", "readout_error_peak_mdeg",
+           "readout_error_rms_mdeg", "peak_motor_voltage_V", "friction_reversals",
+           "simulated_s", "wall_time_s")
+#: The columns of a GREE sweep's row, before the drawn values.
+COLUMNS = HEAD + NUMERIC
 STATUSES = ("ok", "diverged", "saturated", "wall_budget", "interrupted", "error")
-NUMERIC = COLUMNS[3:]
 
 
-def columns(vary_fields) -> list:
+def columns(vary_fields, metrics=NUMERIC) -> list:
     """The ``results.csv`` columns of a spec varying ``vary_fields``.
 
     Parameters
     ----------
     vary_fields : list of str
         The spec's varied fields (its ``vary`` keys), in order.
+    metrics : sequence of str
+        The rows' numbers (default a GREE sweep's).
     """
-    return list(COLUMNS) + [f"vary.{k}" for k in vary_fields]
+    return list(HEAD) + list(metrics) + [f"vary.{k}" for k in vary_fields]
 
 
 def _cell(value):
@@ -57,11 +62,13 @@ class RowWriter:
         The sweep's folder.
     vary_fields : list of str
         The spec's varied fields (its ``vary`` keys), in order.
+    metrics : sequence of str
+        The rows' numbers (default a GREE sweep's).
     """
 
-    def __init__(self, out_dir: str, vary_fields):
+    def __init__(self, out_dir: str, vary_fields, metrics=NUMERIC):
         self.path = os.path.join(out_dir, "results.csv")
-        self.columns = columns(vary_fields)
+        self.columns = columns(vary_fields, metrics)
         new = not os.path.exists(self.path) or os.path.getsize(self.path) == 0
         if not new:
             drop_partial_row(self.path)
@@ -97,7 +104,7 @@ def drop_partial_row(path: str) -> int:
     return len(data) - end
 
 
-def read_rows(out_dir: str, vary_fields, spec=None) -> list:
+def read_rows(out_dir: str, vary_fields, spec=None, metrics=NUMERIC) -> list:
     """The rows of ``DIR/results.csv`` (typed back), the last of each index.
 
     A last line without its newline (a run killed mid-row) is left out, so
@@ -113,7 +120,10 @@ def read_rows(out_dir: str, vary_fields, spec=None) -> list:
     vary_fields : list of str
         The spec's varied fields (its ``vary`` keys), in order.
     spec : SweepSpec, optional
-        The spec every row is checked against.
+        The spec every row is checked against (anything with ``samples``
+        and ``draw(index)``).
+    metrics : sequence of str
+        The rows' numbers (default a GREE sweep's).
 
     Returns
     -------
@@ -132,7 +142,7 @@ def read_rows(out_dir: str, vary_fields, spec=None) -> list:
         raise ValueError(f"{path}: not UTF-8 text (byte {e.start}); not a sweep's "
                          "results (use another --out)") from None
     reader = csv.reader(io.StringIO(text, newline=""))
-    cols = columns(vary_fields)
+    cols = columns(vary_fields, metrics)
     header = next(reader, None)
     if header is None:
         return []
@@ -144,14 +154,14 @@ def read_rows(out_dir: str, vary_fields, spec=None) -> list:
         if not cells:
             continue
         row = _typed_row(path, reader.line_num, dict(zip(cols, cells)), len(cells),
-                         len(cols), vary_fields)
+                         len(cols), vary_fields, metrics)
         if spec is not None:
             _check_row(path, reader.line_num, row, spec, vary_fields)
         rows[row["index"]] = row
     return [rows[i] for i in sorted(rows)]
 
 
-def _typed_row(path, line, raw, n, want, vary_fields) -> dict:
+def _typed_row(path, line, raw, n, want, vary_fields, metrics) -> dict:
     where = f"{path}, line {line}"
     if n != want:
         raise ValueError(f"{where}: {n} cells where the header has {want} (a garbled "
@@ -159,7 +169,7 @@ def _typed_row(path, line, raw, n, want, vary_fields) -> dict:
     try:
         row = {"index": int(raw["index"]), "status": raw["status"],
                "message": raw["message"] or None}
-        for k in NUMERIC:
+        for k in metrics:
             row[k] = float(raw[k]) if raw[k] != "" else None
     except ValueError as e:
         raise ValueError(f"{where}: not a row of a sweep ({e}); mend or remove it, or "

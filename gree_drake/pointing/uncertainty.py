@@ -1,0 +1,367 @@
+"""The readouts scored over an uncertainty set: the filters designed on the
+nominal model only, each member of the set a truth drawn from the ranges no
+source fixes (:data:`FACTORS`), its expected error over a track computed
+exactly (:mod:`gree_drake.pointing.expected`), on the sweep engine's
+dask.distributed workers (:func:`run_uncertainty`: resumable, a progress
+line, ``scheduler=`` for a cluster).
+
+Each member is scored with two designs: ``nominal`` (every fused readout's
+filter designed once on the nominal antenna at
+:data:`~gree_drake.pointing.structure.TRACK_START`) and ``scheduled`` (the
+filter designed on the nominal structure at the member's own elevation and
+mean wind, which an elevation encoder and an anemometer give). The set is
+scored for both Ka criteria's rms limits (the 2 mdeg of the DSN's source,
+and this package's 0.5); no peak, which needs a realization.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..validation import check_value
+from .expected import expected_scores
+from .fusion import READOUTS, fused_readout
+from .plant import plant
+from .scoring import KA_CRITERIA
+from .sensors import GyroParams, gree_loop
+from .structure import TRACK_START, AntennaDisturbance
+
+#: The set's factors: ``{name: (kind, lo, hi)}``. ``uniform`` and
+#: ``log_uniform`` between ``lo`` and ``hi``; ``signed`` a magnitude uniform
+#: in ``lo..hi`` with a sign + or - alike (a lever arm's sign puts the GREE on
+#: the other side of the mode's centre); ``choice`` one of the entries.
+#: ``wind_factor`` scales the nominal mean wind, ``hz_factor`` every mode's
+#: frequency, ``zeta_factor`` every mode's damping, ``lever_i`` and
+#: ``ratio_i`` mode ``i``'s lever arm and sensor-to-beam ratio;
+#: ``admittance_m`` the structure's effective size (0: a point gust);
+#: ``arw_factor`` the gyro's angle random walk over its datasheet class's.
+FACTORS = {
+    "wind_factor": ("uniform", 0.7, 1.3),
+    "hz_factor": ("uniform", 0.9, 1.1),
+    "zeta_factor": ("log_uniform", 0.5, 2.0),
+    "lever_1": ("signed", 0.5, 1.5),
+    "lever_2": ("signed", 0.5, 1.5),
+    "lever_3": ("signed", 0.5, 1.5),
+    "ratio_1": ("uniform", 0.7, 1.3),
+    "ratio_2": ("uniform", 0.7, 1.3),
+    "ratio_3": ("uniform", 0.7, 1.3),
+    "spectrum": ("choice", "davenport", "kaimal"),
+    "admittance_m": ("uniform", 0.0, 30.0),
+    "arw_factor": ("log_uniform", 1.0, 10.0),
+    "elevation_deg": ("uniform", 10.0, 80.0),
+}
+#: The set samples each member's expected error every this many s: against
+#: 0.5 s it moves the figures by 2e-4 of themselves at most (three members
+#: checked; the tests check one).
+GRID_S = 10.0
+#: The readouts scored, and the fused ones a design applies to.
+FUSED = tuple(k for k, v in READOUTS.items() if len(v) > 1)
+DESIGNS = ("nominal", "scheduled")
+#: The row's numbers: each readout's expected rms under the nominal design,
+#: each fused readout's under the scheduled one, and the member's wall time.
+METRICS = tuple(f"{r}_rms_mdeg" for r in READOUTS) + tuple(
+    f"{r}_scheduled_rms_mdeg" for r in FUSED) + ("wall_time_s",)
+
+
+def metric(readout: str, design: str = "nominal") -> str:
+    """The row column of ``readout``'s rms under ``design``.
+
+    Parameters
+    ----------
+    readout : str
+        Of :data:`~gree_drake.pointing.fusion.READOUTS`.
+    design : {'nominal', 'scheduled'}
+        The filter's design (a single sensor has only ``nominal``).
+    """
+    return f"{readout}_rms_mdeg" if design == "nominal" else f"{readout}_{design}_rms_mdeg"
+
+
+@dataclass(frozen=True)
+class UncertaintySpec:
+    """The set: ``samples`` members drawn from :data:`FACTORS` (member ``i``
+    from ``numpy.random.default_rng([seed, i])``, so it is the same alone or
+    in any run), its modes' amplitude ``mode_scales[i % len]``.
+
+    Attributes
+    ----------
+    samples : int
+        Members.
+    seed : int
+        The set's seed.
+    wind_mps : float
+        The nominal mean wind, m/s.
+    duration, settle : float
+        Each member's track, s, and its start-up left out.
+    mode_scales : tuple of float
+        The modes' amplitudes, a share of the members each.
+    """
+
+    samples: int = 2000
+    seed: int = 0
+    wind_mps: float = 10.0
+    duration: float = 660.0
+    settle: float = 60.0
+    mode_scales: tuple = (1.0, 10.0)
+    vary: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if not isinstance(self.samples, int) or not 1 <= self.samples <= 100_000:
+            raise ValueError(f"samples: must be an integer in 1..100000 (got {self.samples!r})")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed: must be a non-negative integer (got {self.seed!r})")
+        check_value("wind_mps", self.wind_mps, "positive")
+        check_value("duration", self.duration, "positive")
+        check_value("settle", self.settle, "nonnegative")
+        if self.settle >= self.duration:
+            raise ValueError(f"settle: must be below duration {self.duration:g} s "
+                             f"(got {self.settle:g})")
+        if self.wind_mps * FACTORS["wind_factor"][2] > 40.0:
+            raise ValueError(f"wind_mps: the set draws up to {FACTORS['wind_factor'][2]:g}x "
+                             f"it, past 40 m/s (got {self.wind_mps:g})")
+        scales = tuple(float(s) for s in self.mode_scales)
+        if not scales:
+            raise ValueError("mode_scales: needs at least one")
+        for s in scales:
+            check_value("mode_scales", s, "nonnegative")
+        object.__setattr__(self, "mode_scales", scales)
+        object.__setattr__(self, "vary", {**{k: v for k, v in FACTORS.items()},
+                                          "mode_scale": ("grid",) + scales})
+
+    def to_plain(self) -> dict:
+        """The spec as plain data (what a worker is sent, and ``spec.json``)."""
+        return {"kind": "pointing_uncertainty", "samples": self.samples, "seed": self.seed,
+                "wind_mps": self.wind_mps, "duration": self.duration, "settle": self.settle,
+                "mode_scales": list(self.mode_scales),
+                "factors": {k: list(v) for k, v in FACTORS.items()}}
+
+    @classmethod
+    def from_plain(cls, data: dict) -> "UncertaintySpec":
+        """The spec :meth:`to_plain` gave.
+
+        Parameters
+        ----------
+        data : dict
+            Plain data.
+        """
+        return cls(samples=data["samples"], seed=data["seed"], wind_mps=data["wind_mps"],
+                   duration=data["duration"], settle=data["settle"],
+                   mode_scales=tuple(data["mode_scales"]))
+
+    def draw(self, index: int) -> dict:
+        """``{factor: value}`` of member ``index``, ``mode_scale`` with them.
+
+        Parameters
+        ----------
+        index : int
+            The member.
+        """
+        if not 0 <= index < self.samples:
+            raise ValueError(f"index: must be in 0..{self.samples - 1} (got {index})")
+        rng = np.random.default_rng([self.seed, index])
+        out = {}
+        for name, (kind, *args) in FACTORS.items():
+            if kind == "uniform":
+                out[name] = float(rng.uniform(args[0], args[1]))
+            elif kind == "log_uniform":
+                out[name] = float(math.exp(rng.uniform(math.log(args[0]), math.log(args[1]))))
+            elif kind == "signed":
+                size = float(rng.uniform(args[0], args[1]))
+                out[name] = size if rng.integers(0, 2) else -size
+            else:
+                out[name] = args[int(rng.integers(0, len(args)))]
+        out["mode_scale"] = self.mode_scales[index % len(self.mode_scales)]
+        return out
+
+    def check_draws(self, indices=None) -> None:
+        """Every member in ``indices`` (default all) builds a valid truth
+        (no Drake, no fit)."""
+        for i in range(self.samples) if indices is None else indices:
+            member_truth(self, self.draw(i))
+
+    def nominal(self, mode_scale: float) -> AntennaDisturbance:
+        """The nominal antenna the filters are designed on.
+
+        Parameters
+        ----------
+        mode_scale : float
+            The modes' amplitude.
+        """
+        return AntennaDisturbance(wind_mps=self.wind_mps, mode_scale=mode_scale)
+
+
+def member_truth(spec: UncertaintySpec, drawn: dict):
+    """``(AntennaDisturbance, GyroParams)``: the truth of the member that drew
+    ``drawn``.
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set.
+    drawn : dict
+        :meth:`UncertaintySpec.draw`'s.
+    """
+    nominal = spec.nominal(drawn["mode_scale"])
+    modes = []
+    for i, m in enumerate(nominal.modes, 1):
+        lever = drawn[f"lever_{i}"]
+        modes.append(dataclasses.replace(
+            m, hz=m.hz * drawn["hz_factor"], zeta=m.zeta * drawn["zeta_factor"],
+            lever_arm_m=m.lever_arm_m * abs(lever),
+            mount_angle=m.mount_angle + (math.pi if lever < 0 else 0.0),
+            sensor_ratio=drawn[f"ratio_{i}"]))
+    truth = dataclasses.replace(
+        nominal, wind_mps=spec.wind_mps * drawn["wind_factor"], modes=tuple(modes),
+        spectrum=drawn["spectrum"], admittance_m=drawn["admittance_m"],
+        elevation=math.radians(drawn["elevation_deg"]))
+    gyro = GyroParams()
+    return truth, dataclasses.replace(gyro, arw=gyro.arw * drawn["arw_factor"])
+
+
+@functools.lru_cache(maxsize=8)
+def _design(nominal: AntennaDisturbance):
+    """The plant and filters designed on ``nominal`` (kept: one per worker)."""
+    p = plant(nominal, gree_loop())
+    return p, {k: fused_readout(p, k) for k in FUSED}
+
+
+def evaluate(spec: UncertaintySpec, index: int) -> dict:
+    """Member ``index``'s row: every readout's expected rms under both
+    designs (:data:`METRICS`).
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set.
+    index : int
+        The member.
+    """
+    t0 = time.perf_counter()
+    drawn = spec.draw(index)
+    truth, gyro = member_truth(spec, drawn)
+    loop = gree_loop()
+    pt = plant(truth, loop, gyro=gyro)
+    pd, filters = _design(spec.nominal(drawn["mode_scale"]))
+    names = list(READOUTS)
+    nominal = expected_scores(pt, pd, filters, names, spec.duration, spec.settle,
+                              grid_s=GRID_S)
+    sched = dataclasses.replace(spec.nominal(drawn["mode_scale"]), wind_mps=truth.wind_mps,
+                                elevation=truth.elevation)
+    ps, fs = _design(sched)
+    own = expected_scores(pt, ps, fs, list(FUSED), spec.duration, spec.settle, grid_s=GRID_S)
+    row = {"index": index, "status": "ok", "message": None,
+           **{f"vary.{k}": v for k, v in drawn.items()}}
+    row.update({metric(r): nominal[r].rms_mdeg for r in names})
+    row.update({metric(r, "scheduled"): own[r].rms_mdeg for r in FUSED})
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+def run_member(plain: dict, index: int) -> dict:
+    """:func:`evaluate` on a worker, from the spec as plain data; a failure is
+    the row's ``error`` status and message, never a raise.
+
+    Parameters
+    ----------
+    plain : dict
+        :meth:`UncertaintySpec.to_plain`'s.
+    index : int
+        The member.
+    """
+    spec = UncertaintySpec.from_plain(plain)
+    try:
+        return evaluate(spec, index)
+    except Exception as e:                        # a row, not a crash
+        try:
+            drawn = spec.draw(index)
+        except ValueError:
+            drawn = {}
+        return {"index": index, "status": "error", "message": f"{type(e).__name__}: {e}",
+                **{f"vary.{k}": v for k, v in drawn.items()}}
+
+
+def _share(ok: list, col: str, limit: float) -> dict:
+    from ..sweeps.results import wilson
+    n = len(ok)
+    k = sum(1 for r in ok if r[col] <= limit)
+    lo, hi = wilson(k, n)
+    return {"within": k, "of": n, "share": k / n if n else None, "ci95": [lo, hi]}
+
+
+def readout_figures(ok: list, col: str) -> dict:
+    """Over the rows ``ok``: the median, 95th percentile and worst of ``col``,
+    and the share within each Ka criterion's rms limit with its 95 % Wilson
+    interval.
+
+    Parameters
+    ----------
+    ok : list of dict
+        Finished rows.
+    col : str
+        A :data:`METRICS` column.
+    """
+    v = np.array([r[col] for r in ok], float)
+    out = {"median_mdeg": float(np.median(v)), "p95_mdeg": float(np.percentile(v, 95)),
+           "worst_mdeg": float(v.max())}
+    for name, (rms, _) in KA_CRITERIA.items():
+        out[f"within_{name}"] = _share(ok, col, rms)
+    return out
+
+
+def verdict_effects(ok: list, col: str, limit: float) -> dict:
+    """``{factor: {"rank_correlation", "share_low", "share_high", "swing"}}``:
+    each factor's hold on ``col``: Spearman's rank correlation, and the share
+    of the members within ``limit`` in the factor's lower and upper half (by
+    rank; for ``spectrum``, Davenport against Kaimal), ``swing`` their
+    difference's size, what the factor moves the verdict by.
+
+    Parameters
+    ----------
+    ok : list of dict
+        Finished rows of one mode scale.
+    col : str
+        The column.
+    limit : float
+        The rms limit, mdeg.
+    """
+    from ..sweeps.results import rank_correlation
+    y = np.array([r[col] for r in ok], float)
+    out = {}
+    for f in FACTORS:
+        xs = [r[f"vary.{f}"] for r in ok]
+        if FACTORS[f][0] == "choice":
+            x = np.array([FACTORS[f][1:].index(v) for v in xs], float)
+        else:
+            x = np.array(xs, float)
+        order = np.argsort(x, kind="stable")
+        half = len(x) // 2
+        lo, hi = order[:half], order[len(x) - half:]
+        if FACTORS[f][0] == "choice":
+            lo, hi = np.flatnonzero(x == 0), np.flatnonzero(x == 1)
+        s_lo = float(np.mean(y[lo] <= limit)) if len(lo) else math.nan
+        s_hi = float(np.mean(y[hi] <= limit)) if len(hi) else math.nan
+        out[f] = {"rank_correlation": rank_correlation(x, y), "share_low": s_lo,
+                  "share_high": s_hi, "swing": abs(s_hi - s_lo)}
+    return out
+
+
+def ranking(effects: dict) -> list:
+    """The factors of :func:`verdict_effects`, the one that moves the verdict
+    most first (by ``swing``, then by the rank correlation's size).
+
+    Parameters
+    ----------
+    effects : dict
+        :func:`verdict_effects`'s.
+    """
+    def key(f):
+        e = effects[f]
+        c = e["rank_correlation"]
+        return (-(e["swing"] if math.isfinite(e["swing"]) else 0.0),
+                -(abs(c) if math.isfinite(c) else 0.0))
+    return sorted(effects, key=key)

@@ -1,0 +1,213 @@
+"""The uncertainty set (:mod:`gree_drake.pointing.uncertainty`) run on the
+sweep engine's workers, and its summary: for each modes' amplitude, each
+readout and design, the median, 95th percentile and worst expected rms, the
+share of the set within each Ka criterion's rms limit with its 95 % Wilson
+interval, and the factors ranked by how far they move the verdict.
+
+Outputs in the run's folder: ``results.csv`` (a row a member as it
+finishes), ``spec.json``, ``summary.json`` and ``uncertainty.png`` (each
+atomic; the summary and the figure rewritten from every finished row, also
+after Ctrl-C).
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ..figures import save
+from ..files import write_json
+from ..sweeps.engine import run_rows, versions
+from ..sweeps.rows import read_rows
+from ..validation import check_instance
+from .fusion import READOUTS
+from .scoring import KA_CRITERIA, KA_SOURCE_RMS_MDEG
+from .uncertainty import (DESIGNS, FUSED, METRICS, UncertaintySpec, metric, ranking,
+                          readout_figures, run_member, verdict_effects)
+
+
+def summarize(spec: UncertaintySpec, rows: list) -> dict:
+    """The summary of ``rows`` (the module docstring): ``{"samples",
+    "finished", "errors", "by_mode_scale": {scale: {"members", "readouts":
+    {readout: {design: figures}}, "ranking": {readout: [factors]},
+    "effects": {readout: {factor: ...}}}}, "spec", "versions",
+    "wall_time_s"}``. The ranking is on the source criterion's 2 mdeg under
+    the nominal design.
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set.
+    rows : list of dict
+        Its finished rows.
+    """
+    ok = [r for r in rows if r["status"] == "ok"]
+    out = {"samples": spec.samples, "finished": len(rows), "errors": len(rows) - len(ok),
+           "wall_time_s": float(sum(r["wall_time_s"] or 0.0 for r in ok)),
+           "by_mode_scale": {}, "criteria_mdeg_rms": {k: v[0] for k, v in KA_CRITERIA.items()},
+           "spec": spec.to_plain(), "versions": versions()}
+    for scale in spec.mode_scales:
+        group = [r for r in ok if r["vary.mode_scale"] == scale]
+        if not group:
+            continue
+        figs = {r: {d: readout_figures(group, metric(r, d))
+                    for d in (DESIGNS if r in FUSED else ("nominal",))} for r in READOUTS}
+        effects = {r: verdict_effects(group, metric(r), KA_SOURCE_RMS_MDEG) for r in READOUTS}
+        out["by_mode_scale"][f"{scale:g}"] = {
+            "members": len(group), "readouts": figs, "effects": effects,
+            "ranking": {r: ranking(e) for r, e in effects.items()}}
+    return out
+
+
+def figure(spec: UncertaintySpec, rows: list, axes=None):
+    """A Figure: each readout's expected rms over the set (its distribution,
+    nominal design solid, scheduled dashed), one panel per modes' amplitude,
+    the two Ka limits marked.
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set.
+    rows : list of dict
+        Its rows.
+    axes : sequence of Axes, optional
+        One per mode scale (default a new Figure's).
+    """
+    from matplotlib.figure import Figure
+    ok = [r for r in rows if r["status"] == "ok"]
+    if axes is None:
+        fig = Figure(figsize=(5 * len(spec.mode_scales), 4))
+        axes = fig.subplots(1, len(spec.mode_scales), squeeze=False)[0]
+    fig = axes[0].figure
+    for ax, scale in zip(axes, spec.mode_scales):
+        group = [r for r in ok if r["vary.mode_scale"] == scale]
+        for k, r in enumerate(READOUTS):
+            for d in DESIGNS if r in FUSED else ("nominal",):
+                v = np.sort([x[metric(r, d)] for x in group])
+                if v.size:
+                    ax.semilogx(v, np.arange(1, v.size + 1) / v.size, color=f"C{k}",
+                                ls="-" if d == "nominal" else "--",
+                                label=r if d == "nominal" else f"{r}, scheduled")
+        for name, (lim, _) in KA_CRITERIA.items():
+            ax.axvline(lim, color="k", lw=0.8, ls=":" if name == "strict" else "-")
+        ax.set(xlabel="expected readout error rms, mdeg", ylabel="share of the set",
+               title=f"modes x{scale:g}, {len(group)} members")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+def finish(spec: UncertaintySpec, out_dir: str, rows: list) -> dict:
+    """``summary.json`` and ``uncertainty.png`` of ``rows``; returns the summary.
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set.
+    out_dir : str
+        Its folder.
+    rows : list of dict
+        Its finished rows.
+    """
+    rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
+    summary = summarize(spec, rows)
+    write_json(os.path.join(out_dir, "summary.json"), summary, default=str)
+    save(figure(spec, rows), os.path.join(out_dir, "uncertainty.png"))
+    return summary
+
+
+def run_uncertainty(spec: UncertaintySpec, out_dir: str, workers: int | None = None,
+                    scheduler: str | None = None, resume: bool = False, progress=None,
+                    client=None) -> dict:
+    """Run ``spec``'s members (the missing ones with ``resume``) on
+    dask.distributed workers, writing the module docstring's outputs; returns
+    :func:`summarize`'s summary.
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set.
+    out_dir : str
+        Its folder.
+    workers : int, optional
+        Local worker processes (default the machine's cores).
+    scheduler : str, optional
+        An existing dask scheduler, ``tcp://host:port``.
+    resume : bool
+        Run only the members missing from ``results.csv``.
+    progress : callable, optional
+        ``progress(done, failed, running, queued, eta_s)``.
+    client : distributed.Client, optional
+        An existing client.
+    """
+    check_instance("spec", spec, UncertaintySpec, "")
+    return run_rows(spec, out_dir, run_member, finish, METRICS, workers=workers,
+                    scheduler=scheduler, resume=resume, progress=progress, client=client)
+
+
+def load_rows(out_dir: str, spec: UncertaintySpec | None = None) -> list:
+    """The finished rows in ``out_dir`` (checked against ``spec`` if given).
+
+    Parameters
+    ----------
+    out_dir : str
+        The set's folder.
+    spec : UncertaintySpec, optional
+        The set.
+    """
+    return read_rows(out_dir, list(FACTORS_AND_SCALE), spec, METRICS)
+
+
+#: The drawn columns of a row, in order.
+FACTORS_AND_SCALE = tuple(UncertaintySpec(samples=1).vary)
+
+
+def table_markdown(summary: dict, criterion: str = "source") -> str:
+    """A Markdown table of :func:`summarize`'s figures: per modes' amplitude
+    and readout (and design), median / 95th percentile / worst rms (mdeg) and
+    the share within ``criterion``'s rms limit with its 95 % interval.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarize`'s.
+    criterion : {'source', 'strict'}
+        The Ka criterion.
+    """
+    lines = ["| modes | readout | design | median | p95 | worst | within | 95 % interval |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for scale, g in summary["by_mode_scale"].items():
+        for r, designs in g["readouts"].items():
+            for d, f in designs.items():
+                w = f[f"within_{criterion}"]
+                lines.append(f"| {scale}x | {r} | {d} | {f['median_mdeg']:.3g} | "
+                             f"{f['p95_mdeg']:.3g} | {f['worst_mdeg']:.3g} | "
+                             f"{w['within']}/{w['of']} | {w['ci95'][0]:.2f}-{w['ci95'][1]:.2f} |")
+    return "\n".join(lines)
+
+
+def ranking_markdown(summary: dict, readouts=FUSED, top: int = 4) -> str:
+    """A Markdown table of each readout's ``top`` factors (:func:`summarize`'s
+    ranking): the factor, the share within the source criterion in its lower
+    / upper half, and Spearman's rank correlation with the rms.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarize`'s.
+    readouts : sequence of str
+        The readouts shown.
+    top : int
+        Factors a readout.
+    """
+    lines = ["| modes | readout | " + " | ".join(f"#{k + 1}" for k in range(top)) + " |",
+             "|" + " --- |" * (top + 2)]
+    for scale, g in summary["by_mode_scale"].items():
+        for r in readouts:
+            cells = []
+            for f in g["ranking"][r][:top]:
+                e = g["effects"][r][f]
+                cells.append(f"{f} ({e['share_low']:.2f} / {e['share_high']:.2f}, "
+                             f"rho {e['rank_correlation']:+.2f})")
+            lines.append(f"| {scale}x | {r} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)

@@ -1,0 +1,85 @@
+"""``python -m gree_drake.pointing_uncertainty --out DIR``: the boresight readouts scored over an uncertainty set, on dask.distributed.
+
+Each member of the set is an antenna drawn from the ranges no source fixes
+(mean wind, the modes' frequencies, damping, lever arms and their signs, what
+the sensors' mounting turns by, the gust spectrum and the aerodynamic
+admittance, the gyro's random walk, the elevation), half at the modes'
+amplitude 1x and half at 10x; the filters are designed on the nominal
+antenna, and again scheduled on the member's elevation and wind; each
+readout's expected rms error over the track is computed exactly
+(:mod:`gree_drake.pointing.uncertainty`, docs/disturbance.md). Outputs in
+``--out``: ``results.csv`` (a row a member, as each finishes), ``spec.json``,
+``summary.json`` (per readout the median, 95th percentile and worst, the
+share within each Ka criterion's rms with its 95 % interval, the factors
+ranked) and ``uncertainty.png``. ``--resume`` runs the members missing from
+``results.csv``. Exit codes: 0 done, 2 bad input, 130 interrupted (the
+finished rows kept).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .cli import run_command, writable_dir
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m gree_drake.pointing_uncertainty",
+                                 description=__doc__.splitlines()[0].split(": ", 1)[1])
+    ap.add_argument("--samples", type=int, default=2000, metavar="N",
+                    help="members of the set (default 2000)")
+    ap.add_argument("--seed", type=int, default=0, help="the set's seed (default 0)")
+    ap.add_argument("--wind", type=float, default=10.0, metavar="M/S",
+                    help="the nominal mean wind, m/s; the set draws 0.7-1.3x it (default 10)")
+    ap.add_argument("--duration", type=float, default=600.0, metavar="S",
+                    help="scored s of each member's track, after 60 s of start-up "
+                         "(default 600)")
+    ap.add_argument("--out", default="uncertainty_out", metavar="DIR",
+                    help="output folder (default uncertainty_out)")
+    ap.add_argument("--workers", type=int, metavar="N",
+                    help="local worker processes (default: the machine's cores)")
+    ap.add_argument("--scheduler", metavar="ADDRESS",
+                    help="an existing dask scheduler, tcp://host:port (default: a local "
+                         "cluster of --workers processes)")
+    ap.add_argument("--resume", action="store_true",
+                    help="run only the members missing from DIR/results.csv (default: off)")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress line (default: one on stderr when it is a terminal)")
+    return ap
+
+
+def _progress(done, failed, running, queued, eta):
+    print(f"\rdone {done}, failed {failed}, running {running}, queued {queued}, "
+          f"ETA {eta:6.0f} s ", end="", file=sys.stderr, flush=True)
+
+
+def _run(a) -> int:
+    if a.workers is not None and a.workers < 1:
+        raise ValueError(f"--workers: must be at least 1 (got {a.workers})")
+    from .pointing.uncertainty import UncertaintySpec
+    spec = UncertaintySpec(samples=a.samples, seed=a.seed, wind_mps=a.wind,
+                           duration=60.0 + a.duration, settle=60.0)
+    writable_dir("--out", a.out)
+    from .pointing.uncertainty_run import ranking_markdown, run_uncertainty, table_markdown
+    show = None if a.quiet or not sys.stderr.isatty() else _progress
+    s = run_uncertainty(spec, a.out, workers=a.workers, scheduler=a.scheduler,
+                        resume=a.resume, progress=show)
+    if show:
+        print(file=sys.stderr)
+    print(f"{s['finished']} of {s['samples']} members ({s['errors']} failed), "
+          f"{s['wall_time_s']:.0f} s of work; expected readout error rms, mdeg, share within "
+          "the DSN's 2 mdeg rms:")
+    print(table_markdown(s))
+    print("what moves the verdict most (share within 2 mdeg in the factor's lower / upper "
+          "half, rank correlation with the rms):")
+    print(ranking_markdown(s))
+    print(f"wrote {a.out}/results.csv, summary.json, uncertainty.png, spec.json")
+    return 0
+
+
+def main(argv=None) -> int:
+    return run_command(_run, _parser().parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

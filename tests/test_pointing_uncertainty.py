@@ -1,0 +1,286 @@
+"""The gust spectra and admittance, the readouts' expected error computed
+exactly (against a step-by-step recursion and against simulated seeds), and
+the uncertainty set: its draws, its run on dask, its summary, and the
+committed results against the code."""
+import dataclasses
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from gree_drake.pointing.expected import _average, closed_system, expected_scores, \
+    initial_moments
+from gree_drake.pointing.fusion import READOUTS, fused_readout
+from gree_drake.pointing.plant import plant
+from gree_drake.pointing.scoring import SIDEREAL_RATE, score
+from gree_drake.pointing.sensors import gree_loop
+from gree_drake.pointing.structure import AntennaDisturbance, structure_model
+from gree_drake.pointing.uncertainty import (FACTORS, FUSED, METRICS, UncertaintySpec,
+                                             evaluate, member_truth, metric, ranking,
+                                             run_member, verdict_effects)
+from gree_drake.pointing.uncertainty_run import (load_rows, ranking_markdown, run_uncertainty,
+                                                 summarize, table_markdown)
+from gree_drake.pointing.wind import (admittance, davenport_psd, gust_model, gust_psd,
+                                      kaimal_psd, kaimal_variance)
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RESULTS = os.path.join(ROOT, "docs", "pointing", "uncertainty")
+NAMES = list(READOUTS)
+
+
+@pytest.fixture(scope="module")
+def loop():
+    return gree_loop()
+
+
+def test_kaimal_variance_by_quadrature():
+    f = np.logspace(-7, 4, 200001)
+    for v in (5.0, 12.0):
+        assert np.trapezoid(kaimal_psd(f, v), f) == pytest.approx(kaimal_variance(v), rel=2e-3)
+
+
+def test_admittance_limits():
+    """A point gust is not filtered; a large structure filters gusts shorter
+    than itself: at 2 f L / V = 1 the power is a quarter."""
+    assert np.all(admittance([0.1, 2.0], 10.0, 0.0) == 1.0)
+    assert admittance([10.0 / (2 * 30.0)], 10.0, 30.0)[0] == pytest.approx(0.25)
+    assert admittance([2.0], 10.0, 30.0)[0] < 2e-3
+
+
+@pytest.mark.parametrize("spectrum,size", [("kaimal", 0.0), ("davenport", 30.0),
+                                           ("kaimal", 10.0)])
+def test_gust_fit_follows_its_target(spectrum, size):
+    """The fit (third-order components with an admittance) is within its
+    reported error of the target over the band, within 3 % at the modes, and
+    its state-space realization makes the spectrum it reports."""
+    g = gust_model(10.0, spectrum=spectrum, admittance_m=size)
+    assert g.fit_error < 0.2
+    f = np.logspace(math.log10(5e-4), math.log10(20.0), 50)
+    target = gust_psd(f, 10.0, spectrum=spectrum, admittance_m=size)
+    assert np.max(np.abs(g.psd(f) / target - 1)) <= g.fit_error + 1e-9
+    modes = np.array([1.9, 2.1, 3.0])
+    assert np.allclose(g.psd(modes), gust_psd(modes, 10.0, spectrum=spectrum,
+                                              admittance_m=size), rtol=0.03)
+    A, G, c = g.state_space()
+    for fi in (0.01, 2.0):
+        H = c @ np.linalg.solve(2j * math.pi * fi * np.eye(A.shape[0]) - A, G)
+        assert 2 * np.sum(np.abs(H) ** 2) == pytest.approx(g.psd([fi])[0], rel=1e-9)
+
+
+def test_davenport_fit_unchanged_without_admittance():
+    g = gust_model(10.0)
+    assert not g.lowpass3 and not g.bandpass3
+    assert g.psd([2.0])[0] == pytest.approx(davenport_psd([2.0], 10.0)[0], rel=0.01)
+
+
+def test_admittance_cuts_the_gree_acceleration():
+    """A 30 m structure at 10 m/s: the modes' drive at 2 Hz falls to a few %
+    of a point gust's, and with it the GREE's acceleration."""
+    def accel_rms(d):
+        m = structure_model(d)
+        from gree_drake.error_budget.noise_path import lyapunov
+        P = lyapunov(m.A, m.B @ m.B.T)
+        c = m.row("acceleration")
+        return math.sqrt(c @ P @ c)
+    point = accel_rms(AntennaDisturbance())
+    wide = accel_rms(AntennaDisturbance(admittance_m=30.0))
+    assert 0.01 < wide / point < 0.1
+
+
+def test_disturbance_refuses_bad_spectrum_and_size():
+    with pytest.raises(ValueError, match="disturbance.spectrum"):
+        AntennaDisturbance(spectrum="von karman")
+    with pytest.raises(ValueError, match="disturbance.admittance_m"):
+        AntennaDisturbance(admittance_m=-1.0)
+
+
+def _setup(loop, truth, design):
+    pt, pd = plant(truth, loop), plant(design, loop)
+    return pt, pd, {k: fused_readout(pd, k) for k in FUSED}
+
+
+def test_expected_matches_a_step_by_step_recursion(loop):
+    """Carried in jumps of 2^j samples and sampled on a grid, the moments
+    are the sample-by-sample recursion's (a mismatched truth: the sensors
+    turn by 0.8 of the beam)."""
+    nom = AntennaDisturbance()
+    truth = dataclasses.replace(nom, modes=tuple(dataclasses.replace(m, sensor_ratio=0.8)
+                                                 for m in nom.modes))
+    pt, pd, f = _setup(loop, truth, nom)
+    names = ["encoder", "gree_encoder"]
+    f = {"gree_encoder": f["gree_encoder"]}
+    dur, settle, h = 0.6, 0.3, pt.period
+    A, B, Ce, De, _ = closed_system(pt, f, names)
+    slope, offset = truth.pointing_model(truth.elevation)
+    m, P = initial_moments(pt, pd, f, names, slope * truth.elevation + offset,
+                           slope * SIDEREAL_RATE)
+    Q, direct, ms = B @ B.T, np.sum(De * De, axis=1), []
+    for k in range(int(round(dur / h)) + 1):
+        if k >= round(settle / h):
+            mu = Ce @ m
+            ms.append(mu * mu + np.einsum("ij,jk,ik->i", Ce, P, Ce) + direct)
+        m, P = A @ m, A @ P @ A.T + Q
+    ref = np.sqrt(_average(np.arange(len(ms), dtype=float), np.array(ms)))
+    ref = np.degrees(ref) * 1e3
+    exact = expected_scores(pt, pd, f, names, dur, settle, grid_s=h)
+    coarse = expected_scores(pt, pd, f, names, dur, settle, grid_s=0.05)
+    for i, n in enumerate(names):
+        assert exact[n].rms_mdeg == pytest.approx(ref[i], rel=1e-9)
+        assert coarse[n].rms_mdeg == pytest.approx(ref[i], rel=1e-3)
+
+
+def test_matched_expected_is_the_filters_own_covariance(loop):
+    """Truth and design the same: each filter's expected rms over the run
+    is within 5 % of its own steady-state covariance (the filter's model
+    merges and drops a few slow states, the truth does not)."""
+    nom = AntennaDisturbance()
+    pt, pd, f = _setup(loop, nom, nom)
+    e = expected_scores(pt, pd, f, NAMES, 660.0, 60.0)
+    for k in FUSED:
+        assert e[k].rms_mdeg == pytest.approx(math.degrees(f[k].sigma) * 1e3, rel=0.05)
+    assert e["encoder"].mean_mdeg == pytest.approx(-math.degrees(nom.mean_flexure()) * 1e3,
+                                                   rel=1e-6)
+
+
+def test_expected_is_what_simulated_seeds_scatter_about(loop):
+    """A truth the nominal filters were not designed on (the sensors turn by
+    0.8 of the beam, the modes 5 % higher): the mean square of simulated
+    runs over 8 seeds is the expected one within 3 standard errors, for every
+    readout (slow gusts cut, so that 8 seeds say something)."""
+    nom = AntennaDisturbance(slowest_gust_hz=0.01)
+    truth = dataclasses.replace(nom, modes=tuple(
+        dataclasses.replace(m, sensor_ratio=0.8, hz=1.05 * m.hz) for m in nom.modes))
+    pt, pd, f = _setup(loop, truth, nom)
+    dur, settle = 90.0, 30.0
+    e = expected_scores(pt, pd, f, NAMES, dur, settle, grid_s=1.0)
+    runs = [score(truth, dur, settle, seed, loop, design=nom) for seed in range(8)]
+    for k in NAMES:
+        ms = np.array([r[k].rms_mdeg ** 2 for r in runs])
+        se = ms.std(ddof=1) / math.sqrt(len(ms))
+        assert abs(ms.mean() - e[k].rms_mdeg ** 2) < 3 * se + 1e-3 * ms.mean(), k
+
+
+def test_spec_draws_alone_and_round_trips():
+    spec = UncertaintySpec(samples=12, seed=3)
+    again = UncertaintySpec.from_plain(json.loads(json.dumps(spec.to_plain())))
+    assert again == spec
+    assert spec.draw(7) == UncertaintySpec(samples=50, seed=3).draw(7)
+    assert spec.draw(7) != UncertaintySpec(samples=12, seed=4).draw(7)
+    d = spec.draw(7)
+    assert set(d) == set(FACTORS) | {"mode_scale"}
+    assert [spec.draw(i)["mode_scale"] for i in range(4)] == [1.0, 10.0, 1.0, 10.0]
+    for name, (kind, *args) in FACTORS.items():
+        v = d[name]
+        if kind in ("uniform", "log_uniform"):
+            assert args[0] <= v <= args[1]
+        elif kind == "signed":
+            assert args[0] <= abs(v) <= args[1]
+        else:
+            assert v in args
+    spec.check_draws()
+
+
+@pytest.mark.parametrize("kw,field", [({"samples": 0}, "samples"), ({"seed": -1}, "seed"),
+                                      ({"settle": 700.0}, "settle"),
+                                      ({"wind_mps": 35.0}, "wind_mps"),
+                                      ({"mode_scales": ()}, "mode_scales"),
+                                      ({"duration": -1.0}, "duration")])
+def test_spec_refuses_bad_input(kw, field):
+    with pytest.raises(ValueError, match=field):
+        UncertaintySpec(**kw)
+
+
+def test_member_truth_follows_its_draw():
+    spec = UncertaintySpec(samples=40)
+    i = next(i for i in range(40) if spec.draw(i)["lever_2"] < 0)
+    d = spec.draw(i)
+    truth, gyro = member_truth(spec, d)
+    nom = spec.nominal(d["mode_scale"])
+    m2, n2 = truth.modes[1], nom.modes[1]
+    assert m2.lever_arm_m == pytest.approx(n2.lever_arm_m * -d["lever_2"])
+    assert m2.mount_angle == pytest.approx(n2.mount_angle + math.pi)
+    assert m2.hz == pytest.approx(n2.hz * d["hz_factor"])
+    assert m2.sensor_ratio == d["ratio_2"]
+    assert truth.wind_mps == pytest.approx(10.0 * d["wind_factor"])
+    assert truth.elevation == pytest.approx(math.radians(d["elevation_deg"]))
+    assert (truth.spectrum, truth.admittance_m) == (d["spectrum"], d["admittance_m"])
+    from gree_drake.pointing.sensors import GyroParams
+    assert gyro.arw == pytest.approx(GyroParams().arw * d["arw_factor"])
+
+
+def test_a_failing_member_is_a_row(monkeypatch):
+    spec = UncertaintySpec(samples=2, duration=70.0)
+    row = run_member(spec.to_plain(), 5)           # outside the set: the draw refuses it
+    assert row["status"] == "error" and "index" in row["message"]
+    import gree_drake.pointing.uncertainty as u
+
+    def broken(spec, index):
+        raise RuntimeError("a bug")
+    monkeypatch.setattr(u, "evaluate", broken)
+    row = run_member(spec.to_plain(), 1)
+    assert row["status"] == "error" and row["message"] == "RuntimeError: a bug"
+    assert row["vary.mode_scale"] == 10.0
+
+
+def test_verdict_effects_rank_the_deciding_factor_first():
+    """Synthetic rows where only the elevation decides the verdict."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for i in range(200):
+        d = UncertaintySpec(samples=200).draw(i)
+        rows.append({"index": i, "status": "ok", **{f"vary.{k}": v for k, v in d.items()},
+                     "x": 1.0 + 2.0 * (d["elevation_deg"] > 45.0) + 0.1 * rng.random()})
+    e = verdict_effects(rows, "x", 2.0)
+    assert ranking(e)[0] == "elevation_deg"
+    assert e["elevation_deg"]["share_low"] == 1.0 and e["elevation_deg"]["share_high"] < 0.1
+
+
+def test_run_on_dask_resumes_and_summarizes(tmp_path, loop):
+    """Four members on a local cluster, then resumed to six: the rows are
+    each member's alone, the summary's shares count them."""
+    out = str(tmp_path / "set")
+    spec = UncertaintySpec(samples=4, duration=70.0, settle=60.0)
+    s = run_uncertainty(spec, out, workers=2)
+    assert s["finished"] == 4 and s["errors"] == 0
+    more = UncertaintySpec(samples=6, duration=70.0, settle=60.0)
+    s = run_uncertainty(more, out, workers=1, resume=True)
+    rows = load_rows(out, more)
+    assert [r["index"] for r in rows] == list(range(6))
+    alone = evaluate(more, 5)            # here, where BLAS may run other kernels
+    for k in METRICS[:-1]:
+        assert rows[5][k] == pytest.approx(alone[k], rel=1e-8)
+    g = s["by_mode_scale"]["1"]
+    ones = [r for r in rows if r["vary.mode_scale"] == 1.0]
+    assert g["members"] == len(ones) == 3
+    w = g["readouts"]["gree_gyro"]["nominal"]["within_source"]
+    assert w["within"] == sum(r[metric("gree_gyro")] <= 2.0 for r in ones)
+    with pytest.raises(ValueError, match="another spec"):
+        run_uncertainty(UncertaintySpec(samples=6, duration=80.0), out, resume=True)
+    for name in ("results.csv", "spec.json", "summary.json", "uncertainty.png"):
+        assert os.path.exists(os.path.join(out, name))
+
+
+def test_committed_results_are_the_codes():
+    """The set in docs/pointing/uncertainty: its rows are what the code
+    computes for two of its members (to 1e-6: another machine's BLAS rounds
+    otherwise), its summary is its rows', and the docs' tables are its
+    summary's."""
+    with open(os.path.join(RESULTS, "spec.json")) as f:
+        spec = UncertaintySpec.from_plain(json.load(f))
+    rows = load_rows(RESULTS, spec)
+    assert len(rows) == spec.samples >= 1000
+    assert all(r["status"] == "ok" for r in rows)
+    for i in (0, spec.samples - 1):
+        alone = evaluate(spec, i)
+        for k in METRICS[:-1]:
+            assert rows[i][k] == pytest.approx(alone[k], rel=1e-6), (i, k)
+    with open(os.path.join(RESULTS, "summary.json")) as f:
+        summary = json.load(f)
+    again = summarize(spec, rows)
+    assert json.loads(json.dumps(again["by_mode_scale"])) == summary["by_mode_scale"]
+    with open(os.path.join(ROOT, "docs", "disturbance.md")) as f:
+        docs = f.read()
+    assert table_markdown(summary) in docs
+    assert ranking_markdown(summary) in docs
