@@ -34,6 +34,14 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--duration", type=float, default=600.0, metavar="S",
                     help="scored s of each member's track, after 60 s of start-up "
                          "(default 600)")
+    ap.add_argument("--mounts", default="assumed", metavar="LIST",
+                    help="where the GREE is mounted, a share of the members each: comma-"
+                         "separated of assumed (each mode's own lever arm), vertex, wheel, "
+                         "axis (default assumed)")
+    ap.add_argument("--one-factor", action="store_true",
+                    help="also print each unsourced factor alone past the set's range "
+                         "(frequencies 0.5-2x, damping 0.25-4x, admittance 0-60 m), modes "
+                         "1x, and write DIR/one_factor.md")
     ap.add_argument("--out", default="uncertainty_out", metavar="DIR",
                     help="output folder (default uncertainty_out)")
     ap.add_argument("--workers", type=int, metavar="N",
@@ -58,7 +66,8 @@ def _run(a) -> int:
         raise ValueError(f"--workers: must be at least 1 (got {a.workers})")
     from .pointing.uncertainty import UncertaintySpec
     spec = UncertaintySpec(samples=a.samples, seed=a.seed, wind_mps=a.wind,
-                           duration=60.0 + a.duration, settle=60.0)
+                           duration=60.0 + a.duration, settle=60.0,
+                           mounts=tuple(m.strip() for m in a.mounts.split(",")))
     writable_dir("--out", a.out)
     from .pointing.uncertainty_run import ranking_markdown, run_uncertainty, table_markdown
     show = None if a.quiet or not sys.stderr.isatty() else _progress
@@ -74,6 +83,17 @@ def _run(a) -> int:
           "half, rank correlation with the rms):")
     print(ranking_markdown(s))
     print(f"wrote {a.out}/results.csv, summary.json, uncertainty.png, spec.json")
+    if a.one_factor:
+        import os
+        from .files import atomic_write
+        from .pointing.uncertainty import one_factor_table
+        table = one_factor_table(spec)
+        print("each factor alone, the rest nominal, modes 1x (expected rms, mdeg):")
+        print(table)
+        path = os.path.join(a.out, "one_factor.md")
+        with atomic_write(path, encoding="utf-8") as f:
+            f.write(table + "\n")
+        print(f"wrote {path}")
     return 0
 
 

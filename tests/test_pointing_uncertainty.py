@@ -196,7 +196,7 @@ def test_member_truth_follows_its_draw():
     spec = UncertaintySpec(samples=40)
     i = next(i for i in range(40) if spec.draw(i)["lever_2"] < 0)
     d = spec.draw(i)
-    truth, gyro = member_truth(spec, d)
+    truth, gyro, encoder = member_truth(spec, d)
     nom = spec.nominal(d["mode_scale"])
     m2, n2 = truth.modes[1], nom.modes[1]
     assert m2.lever_arm_m == pytest.approx(n2.lever_arm_m * -d["lever_2"])
@@ -208,6 +208,8 @@ def test_member_truth_follows_its_draw():
     assert (truth.spectrum, truth.admittance_m) == (d["spectrum"], d["admittance_m"])
     from gree_drake.pointing.sensors import GyroParams
     assert gyro.arw == pytest.approx(GyroParams().arw * d["arw_factor"])
+    assert gyro.constant_bias == pytest.approx(math.radians(d["gyro_bias_deg_h"]) / 3600)
+    assert encoder.model_residual == pytest.approx(math.radians(d["pointing_residual_mdeg"]) / 1e3)
 
 
 def test_a_failing_member_is_a_row(monkeypatch):
@@ -251,7 +253,7 @@ def test_run_on_dask_resumes_and_summarizes(tmp_path, loop):
     alone = evaluate(more, 5)            # here, where BLAS may run other kernels
     for k in METRICS[:-1]:
         assert rows[5][k] == pytest.approx(alone[k], rel=1e-8)
-    g = s["by_mode_scale"]["1"]
+    g = s["groups"]["1x"]
     ones = [r for r in rows if r["vary.mode_scale"] == 1.0]
     assert g["members"] == len(ones) == 3
     w = g["readouts"]["gree_gyro"]["nominal"]["within_source"]
@@ -279,7 +281,7 @@ def test_committed_results_are_the_codes():
     with open(os.path.join(RESULTS, "summary.json")) as f:
         summary = json.load(f)
     again = summarize(spec, rows)
-    assert json.loads(json.dumps(again["by_mode_scale"])) == summary["by_mode_scale"]
+    assert json.loads(json.dumps(again["groups"])) == summary["groups"]
     with open(os.path.join(ROOT, "docs", "disturbance.md")) as f:
         docs = f.read()
     assert table_markdown(summary) in docs

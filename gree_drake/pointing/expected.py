@@ -7,9 +7,9 @@ the run.
 The readout error is ``e_k = c z_k + d w_k``, ``z`` the stacked state (the
 truth's, the track's ``g, g'`` and each filter's) with
 ``z[k+1] = Abar z_k + Bbar w_k``. Its mean ``m_k`` and covariance ``P_k``
-follow exactly from the start the simulation uses (the structure drawn from
-its stationary distribution, the GREE at rest, the filters at their model's
-prior mean), so ``E[e_k^2] = (c m_k)^2 + c P_k c' + d d'``. The expected
+follow exactly from the start the simulation uses (the structure and the
+constants over a run drawn from their distributions, the GREE at rest, the
+filters at their model's prior mean), so ``E[e_k^2] = (c m_k)^2 + c P_k c' + d d'``. The expected
 mean square over the scored window is its average over ``k``:
 :attr:`ExpectedScore.rms_mdeg` is its square root, the value the rms of
 :func:`~gree_drake.pointing.scoring.score` scatters about from seed to seed
@@ -143,6 +143,9 @@ def initial_moments(p: Plant, design: Plant, filters: dict, names, g0: float, ra
     P0 = np.zeros((m0.size, m0.size))
     S = p.blocks["structure"]
     P0[S, S] = p.structure_cov
+    for k, rms in p.constants.items():
+        i = p.blocks[k].start
+        P0[i, i] = rms * rms
     return m0, P0
 
 

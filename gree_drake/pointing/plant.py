@@ -1,8 +1,10 @@
 """The truth a readout is scored against, as one discrete linear system at
 the GREE's sample period: the structure under wind (:mod:`.structure`,
 discretized exactly, its noise by the Lyapunov equation), the GREE as built
-(its linearized sampled loop), the GREE's drift, and the gyro's random walk
-and bias (:mod:`.sensors`).
+(its linearized sampled loop), the GREE's drift, the gyro's random walk
+and bias (:mod:`.sensors`), and two constants over a track the filters do
+not model: the encoder's pointing-model residual and the gyro's constant
+rate bias (zero unless given).
 
 Inputs: ``NOISES`` unit Gaussian samples, then the pointing-model gimbal
 ``g = q + S0 cos(q)`` and its two derivatives (from the axis). Outputs
@@ -12,7 +14,7 @@ Inputs: ``NOISES`` unit Gaussian samples, then the pointing-model gimbal
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -56,6 +58,9 @@ class Plant:
         The structure and wind.
     structure_cov : ndarray
         The structure's stationary covariance (its state block).
+    constants : dict
+        ``{block: rms}`` of the states constant over a run, drawn at its
+        start (``residual``, rad; ``gyro_constant``, rad/s).
     """
 
     A: np.ndarray
@@ -67,6 +72,7 @@ class Plant:
     blocks: dict
     disturbance: AntennaDisturbance
     structure_cov: np.ndarray
+    constants: dict = field(default_factory=dict)
 
     def row(self, name: str) -> int:
         return PLANT_OUTPUTS.index(name)
@@ -80,6 +86,8 @@ class Plant:
         if rng is not None:
             L = sqrt_psd(self.structure_cov)
             x[self.blocks["structure"]] = L @ rng.standard_normal(L.shape[1])
+            for k in ("residual", "gyro_constant"):       # drawn after the structure
+                x[self.blocks[k]] = self.constants.get(k, 0.0) * rng.standard_normal()
         return x
 
 
@@ -135,8 +143,8 @@ def plant(d: AntennaDisturbance, loop, gyro: GyroParams | None = None,
     h = loop.period
     Phi, Ls, m, P0 = discrete_structure(d, h)
     ns, nl = Phi.shape[0], loop.F.shape[0]
-    names = ("structure", "mean", "gree", "drift", "walk", "bias")
-    sizes = (ns, 1, nl, 1, 1, 1)
+    names = ("structure", "mean", "gree", "drift", "walk", "bias", "residual", "gyro_constant")
+    sizes = (ns, 1, nl, 1, 1, 1, 1, 1)
     edges = np.cumsum((0,) + sizes)
     blk = {k: slice(int(edges[i]), int(edges[i + 1])) for i, k in enumerate(names)}
     n, nn = int(edges[-1]), Ls.shape[1] + len(NOISES)
@@ -169,6 +177,8 @@ def plant(d: AntennaDisturbance, loop, gyro: GyroParams | None = None,
     a = math.exp(-h / gyro.bias_time_s)
     W, Bi = blk["walk"].start, blk["bias"].start
     A[W, W], A[W, Bi], A[Bi, Bi] = 1.0, h, a
+    R, Gc = blk["residual"].start, blk["gyro_constant"].start
+    A[R, R], A[Gc, Gc], A[W, Gc] = 1.0, 1.0, h
     B[W, noise_col["gyro_arw"]] = gyro.arw * math.sqrt(h)
     B[Bi, noise_col["gyro_bias"]] = gyro.bias_instability * math.sqrt(1 - a * a)
     # outputs
@@ -181,12 +191,14 @@ def plant(d: AntennaDisturbance, loop, gyro: GyroParams | None = None,
     D[1, ug:ug + 3] = fr[:3]
     D[1, noise_col["gree_encoder"]] = encoder.noise
     D[2, ug], D[2, noise_col["encoder"]] = 1.0, encoder.noise
+    C[2, R] = 1.0
     C[3], C[3, W] = sens, 1.0
     D[3, ug], D[3, noise_col["gyro_angle"]] = 1.0, gyro.angle_noise
     C[5, S] = m.row("acceleration")
     C[6] = flex
     return Plant(A=A, B=B, C=C, D=D, period=h, n_noise=nn, blocks=blk, disturbance=d,
-                 structure_cov=P0)
+                 structure_cov=P0, constants={"residual": encoder.model_residual,
+                                              "gyro_constant": gyro.constant_bias})
 
 
 def _mean_sensor_ratio(d: AntennaDisturbance) -> float:

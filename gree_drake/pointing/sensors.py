@@ -36,16 +36,23 @@ class GyroParams:
         Its correlation time, s.
     angle_noise : float
         White noise on the integrated angle, rad (its output's resolution).
+    constant_bias : float
+        A rate bias constant over a track, rad/s rms, that the filters do not
+        model (0 by default): the turn-on bias, the Earth rate's residual
+        after its compensation, and the scale factor's error times the
+        track's rate (100 ppm at the sidereal rate is 0.0015 deg/h).
     """
 
     arw: float = math.radians(GYRO_ARW_DEG_PER_SQRT_H) / 60.0
     bias_instability: float = math.radians(GYRO_BIAS_DEG_PER_H) / 3600.0
     bias_time_s: float = 100.0
     angle_noise: float = 1e-8
+    constant_bias: float = 0.0
 
     def __post_init__(self):
         for name in ("arw", "bias_instability", "bias_time_s", "angle_noise"):
             check_value(f"gyro.{name}", getattr(self, name), "positive")
+        check_value("gyro.constant_bias", self.constant_bias, "nonnegative")
 
 
 @dataclass(frozen=True)
@@ -57,12 +64,17 @@ class EncoderParams:
     ----------
     noise : float
         White noise a sample, rad (default 24-bit quantization).
+    model_residual : float
+        The pointing model's residual in elevation, rad rms, constant over a
+        track and unknown to the filters (0 by default: a perfect model).
     """
 
     noise: float = 2 * math.pi / 2 ** ENCODER_BITS / math.sqrt(12.0)
+    model_residual: float = 0.0
 
     def __post_init__(self):
         check_value("encoder.noise", self.noise, "positive")
+        check_value("encoder.model_residual", self.model_residual, "nonnegative")
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from .expected import expected_scores
 from .fusion import READOUTS, fused_readout
 from .plant import plant
 from .scoring import KA_CRITERIA
-from .sensors import GyroParams, gree_loop
+from .sensors import EncoderParams, GyroParams, gree_loop
 from .structure import TRACK_START, AntennaDisturbance
 
 #: The set's factors: ``{name: (kind, lo, hi)}``. ``uniform`` and
@@ -40,7 +40,13 @@ from .structure import TRACK_START, AntennaDisturbance
 #: frequency, ``zeta_factor`` every mode's damping, ``lever_i`` and
 #: ``ratio_i`` mode ``i``'s lever arm and sensor-to-beam ratio;
 #: ``admittance_m`` the structure's effective size (0: a point gust);
-#: ``arw_factor`` the gyro's angle random walk over its datasheet class's.
+#: ``arw_factor`` the gyro's angle random walk over its datasheet class's;
+#: ``pointing_residual_mdeg`` the encoder's pointing-model residual in
+#: elevation (rms, constant over a track: 1.4 mdeg with the DSN's
+#: track-level compensation and 4.5 without it, IPN Progress Report 42-164);
+#: ``gyro_bias_deg_h`` the gyro's rate bias constant over a track (rms; no
+#: source: from a scale factor's error at the sidereal rate to a 5 % residual
+#: of the 12 deg/h horizontal Earth rate at Goldstone).
 FACTORS = {
     "wind_factor": ("uniform", 0.7, 1.3),
     "hz_factor": ("uniform", 0.9, 1.1),
@@ -55,7 +61,22 @@ FACTORS = {
     "admittance_m": ("uniform", 0.0, 30.0),
     "arw_factor": ("log_uniform", 1.0, 10.0),
     "elevation_deg": ("uniform", 10.0, 80.0),
+    "pointing_residual_mdeg": ("uniform", 0.0, 4.5),
+    "gyro_bias_deg_h": ("log_uniform", 0.001, 1.0),
 }
+#: Where the GREE (and the gyro beside it) can be mounted, for the mounting
+#: study: ``{name: (distance from the elevation axis m, angle of its radius
+#: from the boresight rad)}`` with every mode taken as a rotation about the
+#: elevation axis (the drive's locked-rotor mode is; no source gives the
+#: others' centres). ``assumed``: the modes' own lever arms and centres of
+#: :data:`~gree_drake.pointing.structure.DEFAULT_MODES`. The distances are
+#: assumptions (no drawing of a 34 m antenna was found): the reflector's
+#: vertex 3 m in front of the axis on the boresight (above the axis at any
+#: elevation above 0), the elevation wheel's rim 6 m from it and below it at
+#: 45 deg elevation, and 1 cm below the axis. Each member's ``lever_i``
+#: magnitude scales the distance; the sign is the geometry's.
+MOUNTS = {"assumed": None, "vertex": (3.0, 0.0), "wheel": (6.0, -0.75 * math.pi),
+          "axis": (0.01, -0.75 * math.pi)}
 #: The set samples each member's expected error every this many s: against
 #: 0.5 s it moves the figures by 2e-4 of themselves at most (three members
 #: checked; the tests check one).
@@ -100,6 +121,10 @@ class UncertaintySpec:
         Each member's track, s, and its start-up left out.
     mode_scales : tuple of float
         The modes' amplitudes, a share of the members each.
+    mounts : tuple of str
+        Where the GREE is mounted (:data:`MOUNTS`), a share of the members
+        each (after the mode scales: member ``i`` takes mount
+        ``(i // len(mode_scales)) % len(mounts)``).
     """
 
     samples: int = 2000
@@ -108,6 +133,7 @@ class UncertaintySpec:
     duration: float = 660.0
     settle: float = 60.0
     mode_scales: tuple = (1.0, 10.0)
+    mounts: tuple = ("assumed",)
     vary: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -130,15 +156,26 @@ class UncertaintySpec:
         for s in scales:
             check_value("mode_scales", s, "nonnegative")
         object.__setattr__(self, "mode_scales", scales)
-        object.__setattr__(self, "vary", {**{k: v for k, v in FACTORS.items()},
-                                          "mode_scale": ("grid",) + scales})
+        mounts = tuple(self.mounts)
+        bad = [m for m in mounts if m not in MOUNTS]
+        if not mounts or bad:
+            raise ValueError(f"mounts: each must be one of {', '.join(MOUNTS)} (got "
+                             f"{list(mounts)})")
+        object.__setattr__(self, "mounts", mounts)
+        vary = {**FACTORS, "mode_scale": ("grid",) + scales}
+        if mounts != ("assumed",):
+            vary["mount"] = ("grid",) + mounts
+        object.__setattr__(self, "vary", vary)
 
     def to_plain(self) -> dict:
         """The spec as plain data (what a worker is sent, and ``spec.json``)."""
-        return {"kind": "pointing_uncertainty", "samples": self.samples, "seed": self.seed,
-                "wind_mps": self.wind_mps, "duration": self.duration, "settle": self.settle,
-                "mode_scales": list(self.mode_scales),
-                "factors": {k: list(v) for k, v in FACTORS.items()}}
+        out = {"kind": "pointing_uncertainty", "samples": self.samples, "seed": self.seed,
+               "wind_mps": self.wind_mps, "duration": self.duration, "settle": self.settle,
+               "mode_scales": list(self.mode_scales),
+               "factors": {k: list(v) for k, v in FACTORS.items()}}
+        if self.mounts != ("assumed",):
+            out["mounts"] = list(self.mounts)
+        return out
 
     @classmethod
     def from_plain(cls, data: dict) -> "UncertaintySpec":
@@ -151,7 +188,8 @@ class UncertaintySpec:
         """
         return cls(samples=data["samples"], seed=data["seed"], wind_mps=data["wind_mps"],
                    duration=data["duration"], settle=data["settle"],
-                   mode_scales=tuple(data["mode_scales"]))
+                   mode_scales=tuple(data["mode_scales"]),
+                   mounts=tuple(data.get("mounts", ("assumed",))))
 
     def draw(self, index: int) -> dict:
         """``{factor: value}`` of member ``index``, ``mode_scale`` with them.
@@ -175,7 +213,10 @@ class UncertaintySpec:
                 out[name] = size if rng.integers(0, 2) else -size
             else:
                 out[name] = args[int(rng.integers(0, len(args)))]
-        out["mode_scale"] = self.mode_scales[index % len(self.mode_scales)]
+        n = len(self.mode_scales)
+        out["mode_scale"] = self.mode_scales[index % n]
+        if "mount" in self.vary:
+            out["mount"] = self.mounts[(index // n) % len(self.mounts)]
         return out
 
     def check_draws(self, indices=None) -> None:
@@ -184,20 +225,59 @@ class UncertaintySpec:
         for i in range(self.samples) if indices is None else indices:
             member_truth(self, self.draw(i))
 
-    def nominal(self, mode_scale: float) -> AntennaDisturbance:
-        """The nominal antenna the filters are designed on.
+    def nominal(self, mode_scale: float, mount: str = "assumed") -> AntennaDisturbance:
+        """The nominal antenna the filters are designed on, the GREE at ``mount``.
 
         Parameters
         ----------
         mode_scale : float
             The modes' amplitude.
+        mount : str
+            Of :data:`MOUNTS`.
         """
-        return AntennaDisturbance(wind_mps=self.wind_mps, mode_scale=mode_scale)
+        d = AntennaDisturbance(wind_mps=self.wind_mps, mode_scale=mode_scale)
+        if MOUNTS[mount] is None:
+            return d
+        r, angle = MOUNTS[mount]
+        return dataclasses.replace(d, modes=tuple(
+            dataclasses.replace(m, lever_arm_m=r, mount_angle=angle) for m in d.modes))
+
+
+#: The one-factor curves the docs show, past the set's ranges where no source
+#: bounds a factor: ``{factor: values}``.
+ONE_FACTOR_VALUES = {"hz_factor": (0.5, 0.75, 1.0, 1.5, 2.0),
+                     "zeta_factor": (0.25, 1.0, 4.0),
+                     "admittance_m": (0.0, 5.0, 15.0, 30.0, 60.0),
+                     "pointing_residual_mdeg": (0.0, 1.4, 4.5),
+                     "gyro_bias_deg_h": (0.0, 0.01, 0.1, 1.0)}
+
+
+def one_factor_table(spec: UncertaintySpec, values=None, mode_scale: float = 1.0) -> str:
+    """A Markdown table of :func:`one_factor` over ``values`` (default
+    :data:`ONE_FACTOR_VALUES`): each fused readout's expected rms (mdeg)
+    under the nominal design, and the GREE alone.
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set.
+    values : dict, optional
+        ``{factor: values}``.
+    mode_scale : float
+        The modes' amplitude.
+    """
+    cols = ("encoder", "gree") + FUSED
+    lines = ["| factor | value | " + " | ".join(cols) + " |", "|" + " --- |" * (len(cols) + 2)]
+    for f, vs in (values or ONE_FACTOR_VALUES).items():
+        for r in one_factor(spec, f, vs, mode_scale):
+            lines.append(f"| {f} | {r[f]:g} | "
+                         + " | ".join(f"{r[metric(c)]:.3g}" for c in cols) + " |")
+    return "\n".join(lines)
 
 
 def member_truth(spec: UncertaintySpec, drawn: dict):
-    """``(AntennaDisturbance, GyroParams)``: the truth of the member that drew
-    ``drawn``.
+    """``(AntennaDisturbance, GyroParams, EncoderParams)``: the truth of the
+    member that drew ``drawn``.
 
     Parameters
     ----------
@@ -206,27 +286,39 @@ def member_truth(spec: UncertaintySpec, drawn: dict):
     drawn : dict
         :meth:`UncertaintySpec.draw`'s.
     """
-    nominal = spec.nominal(drawn["mode_scale"])
+    mount = drawn.get("mount", "assumed")
+    nominal = spec.nominal(drawn["mode_scale"], mount)
     modes = []
     for i, m in enumerate(nominal.modes, 1):
         lever = drawn[f"lever_{i}"]
+        flip = lever < 0 and MOUNTS[mount] is None        # a mount's sign is its geometry's
         modes.append(dataclasses.replace(
             m, hz=m.hz * drawn["hz_factor"], zeta=m.zeta * drawn["zeta_factor"],
             lever_arm_m=m.lever_arm_m * abs(lever),
-            mount_angle=m.mount_angle + (math.pi if lever < 0 else 0.0),
+            mount_angle=m.mount_angle + (math.pi if flip else 0.0),
             sensor_ratio=drawn[f"ratio_{i}"]))
     truth = dataclasses.replace(
         nominal, wind_mps=spec.wind_mps * drawn["wind_factor"], modes=tuple(modes),
         spectrum=drawn["spectrum"], admittance_m=drawn["admittance_m"],
         elevation=math.radians(drawn["elevation_deg"]))
     gyro = GyroParams()
-    return truth, dataclasses.replace(gyro, arw=gyro.arw * drawn["arw_factor"])
+    gyro = dataclasses.replace(gyro, arw=gyro.arw * drawn["arw_factor"],
+                               constant_bias=math.radians(drawn["gyro_bias_deg_h"]) / 3600.0)
+    encoder = EncoderParams(model_residual=math.radians(drawn["pointing_residual_mdeg"]) / 1e3)
+    return truth, gyro, encoder
+
+
+@functools.lru_cache(maxsize=1)
+def _loop():
+    """The GREE as built, linearized once a process (building it anew each
+    member holds on to Drake memory: 6.5 MB a member, measured)."""
+    return gree_loop()
 
 
 @functools.lru_cache(maxsize=8)
 def _design(nominal: AntennaDisturbance):
     """The plant and filters designed on ``nominal`` (kept: one per worker)."""
-    p = plant(nominal, gree_loop())
+    p = plant(nominal, _loop())
     return p, {k: fused_readout(p, k) for k in FUSED}
 
 
@@ -243,23 +335,71 @@ def evaluate(spec: UncertaintySpec, index: int) -> dict:
     """
     t0 = time.perf_counter()
     drawn = spec.draw(index)
-    truth, gyro = member_truth(spec, drawn)
-    loop = gree_loop()
-    pt = plant(truth, loop, gyro=gyro)
-    pd, filters = _design(spec.nominal(drawn["mode_scale"]))
+    row = {"index": index, "status": "ok", "message": None,
+           **{f"vary.{k}": v for k, v in drawn.items()}, **evaluate_drawn(spec, drawn)}
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+def evaluate_drawn(spec: UncertaintySpec, drawn: dict) -> dict:
+    """``{metric: rms mdeg}`` (:data:`METRICS` but the wall time) of the
+    member that drew ``drawn``.
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set (its nominal wind, track and mounts).
+    drawn : dict
+        A draw, as :meth:`UncertaintySpec.draw` gives.
+    """
+    truth, gyro, encoder = member_truth(spec, drawn)
+    pt = plant(truth, _loop(), gyro=gyro, encoder=encoder)
+    design = spec.nominal(drawn["mode_scale"], drawn.get("mount", "assumed"))
+    pd, filters = _design(design)
     names = list(READOUTS)
     nominal = expected_scores(pt, pd, filters, names, spec.duration, spec.settle,
                               grid_s=GRID_S)
-    sched = dataclasses.replace(spec.nominal(drawn["mode_scale"]), wind_mps=truth.wind_mps,
-                                elevation=truth.elevation)
+    sched = dataclasses.replace(design, wind_mps=truth.wind_mps, elevation=truth.elevation)
     ps, fs = _design(sched)
     own = expected_scores(pt, ps, fs, list(FUSED), spec.duration, spec.settle, grid_s=GRID_S)
-    row = {"index": index, "status": "ok", "message": None,
-           **{f"vary.{k}": v for k, v in drawn.items()}}
-    row.update({metric(r): nominal[r].rms_mdeg for r in names})
-    row.update({metric(r, "scheduled"): own[r].rms_mdeg for r in FUSED})
-    row["wall_time_s"] = time.perf_counter() - t0
-    return row
+    return {**{metric(r): nominal[r].rms_mdeg for r in names},
+            **{metric(r, "scheduled"): own[r].rms_mdeg for r in FUSED}}
+
+
+#: The nominal draw: every factor at the nominal antenna's value.
+NOMINAL_DRAW = {"wind_factor": 1.0, "hz_factor": 1.0, "zeta_factor": 1.0, "lever_1": 1.0,
+                "lever_2": 1.0, "lever_3": 1.0, "ratio_1": 1.0, "ratio_2": 1.0,
+                "ratio_3": 1.0, "spectrum": "davenport", "admittance_m": 0.0,
+                "arw_factor": 1.0, "elevation_deg": math.degrees(TRACK_START),
+                "pointing_residual_mdeg": 0.0, "gyro_bias_deg_h": 0.0}
+
+
+def one_factor(spec: UncertaintySpec, factor: str, values, mode_scale: float = 1.0,
+               mount: str = "assumed") -> list:
+    """Rows ``{factor: value, metric: rms mdeg, ...}``: the nominal antenna
+    with ``factor`` alone set to each of ``values``, which may reach past the
+    set's range (how the verdicts move where no source bounds a factor).
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+        The set (its nominal wind and track).
+    factor : str
+        Of :data:`FACTORS`.
+    values : sequence
+        Its values.
+    mode_scale : float
+        The modes' amplitude.
+    mount : str
+        Of :data:`MOUNTS`.
+    """
+    if factor not in FACTORS:
+        raise ValueError(f"factor: must be one of {', '.join(FACTORS)} (got {factor!r})")
+    rows = []
+    for v in values:
+        drawn = {**NOMINAL_DRAW, factor: v, "mode_scale": float(mode_scale), "mount": mount}
+        rows.append({factor: v, **evaluate_drawn(spec, drawn)})
+    return rows
 
 
 def run_member(plain: dict, index: int) -> dict:

@@ -28,11 +28,12 @@ from .uncertainty import (DESIGNS, FUSED, METRICS, UncertaintySpec, metric, rank
 
 def summarize(spec: UncertaintySpec, rows: list) -> dict:
     """The summary of ``rows`` (the module docstring): ``{"samples",
-    "finished", "errors", "by_mode_scale": {scale: {"members", "readouts":
+    "finished", "errors", "groups": {case: {"members", "readouts":
     {readout: {design: figures}}, "ranking": {readout: [factors]},
     "effects": {readout: {factor: ...}}}}, "spec", "versions",
-    "wall_time_s"}``. The ranking is on the source criterion's 2 mdeg under
-    the nominal design.
+    "wall_time_s"}``, a case per modes' amplitude (``"1x"``) and, in a
+    mounting study, mount (``"vertex, 1x"``). The ranking is on the source
+    criterion's 2 mdeg under the nominal design.
 
     Parameters
     ----------
@@ -44,25 +45,35 @@ def summarize(spec: UncertaintySpec, rows: list) -> dict:
     ok = [r for r in rows if r["status"] == "ok"]
     out = {"samples": spec.samples, "finished": len(rows), "errors": len(rows) - len(ok),
            "wall_time_s": float(sum(r["wall_time_s"] or 0.0 for r in ok)),
-           "by_mode_scale": {}, "criteria_mdeg_rms": {k: v[0] for k, v in KA_CRITERIA.items()},
+           "groups": {}, "criteria_mdeg_rms": {k: v[0] for k, v in KA_CRITERIA.items()},
            "spec": spec.to_plain(), "versions": versions()}
-    for scale in spec.mode_scales:
-        group = [r for r in ok if r["vary.mode_scale"] == scale]
-        if not group:
-            continue
+    for case, group in _groups(spec, ok):
         figs = {r: {d: readout_figures(group, metric(r, d))
                     for d in (DESIGNS if r in FUSED else ("nominal",))} for r in READOUTS}
         effects = {r: verdict_effects(group, metric(r), KA_SOURCE_RMS_MDEG) for r in READOUTS}
-        out["by_mode_scale"][f"{scale:g}"] = {
+        out["groups"][case] = {
             "members": len(group), "readouts": figs, "effects": effects,
             "ranking": {r: ranking(e) for r, e in effects.items()}}
     return out
 
 
+def _groups(spec: UncertaintySpec, ok: list):
+    """``[(case, rows)]``: the rows by mount and modes' amplitude."""
+    out = []
+    for mount in spec.mounts:
+        for scale in spec.mode_scales:
+            group = [r for r in ok if r["vary.mode_scale"] == scale
+                     and r.get("vary.mount", "assumed") == mount]
+            case = f"{scale:g}x" if spec.mounts == ("assumed",) else f"{mount}, {scale:g}x"
+            if group:
+                out.append((case, group))
+    return out
+
+
 def figure(spec: UncertaintySpec, rows: list, axes=None):
     """A Figure: each readout's expected rms over the set (its distribution,
-    nominal design solid, scheduled dashed), one panel per modes' amplitude,
-    the two Ka limits marked.
+    nominal design solid, scheduled dashed), one panel per case (modes'
+    amplitude, and mount), the two Ka limits marked.
 
     Parameters
     ----------
@@ -71,16 +82,17 @@ def figure(spec: UncertaintySpec, rows: list, axes=None):
     rows : list of dict
         Its rows.
     axes : sequence of Axes, optional
-        One per mode scale (default a new Figure's).
+        One per case (default a new Figure's).
     """
     from matplotlib.figure import Figure
-    ok = [r for r in rows if r["status"] == "ok"]
+    groups = _groups(spec, [r for r in rows if r["status"] == "ok"])
     if axes is None:
-        fig = Figure(figsize=(5 * len(spec.mode_scales), 4))
-        axes = fig.subplots(1, len(spec.mode_scales), squeeze=False)[0]
+        n = max(1, len(groups))
+        cols = min(n, 2)
+        fig = Figure(figsize=(5 * cols, 4 * ((n + cols - 1) // cols)))
+        axes = fig.subplots((n + cols - 1) // cols, cols, squeeze=False).ravel()
     fig = axes[0].figure
-    for ax, scale in zip(axes, spec.mode_scales):
-        group = [r for r in ok if r["vary.mode_scale"] == scale]
+    for ax, (case, group) in zip(axes, groups):
         for k, r in enumerate(READOUTS):
             for d in DESIGNS if r in FUSED else ("nominal",):
                 v = np.sort([x[metric(r, d)] for x in group])
@@ -91,7 +103,7 @@ def figure(spec: UncertaintySpec, rows: list, axes=None):
         for name, (lim, _) in KA_CRITERIA.items():
             ax.axvline(lim, color="k", lw=0.8, ls=":" if name == "strict" else "-")
         ax.set(xlabel="expected readout error rms, mdeg", ylabel="share of the set",
-               title=f"modes x{scale:g}, {len(group)} members")
+               title=f"{case}, {len(group)} members")
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=7)
     return fig
@@ -155,17 +167,14 @@ def load_rows(out_dir: str, spec: UncertaintySpec | None = None) -> list:
     spec : UncertaintySpec, optional
         The set.
     """
-    return read_rows(out_dir, list(FACTORS_AND_SCALE), spec, METRICS)
-
-
-#: The drawn columns of a row, in order.
-FACTORS_AND_SCALE = tuple(UncertaintySpec(samples=1).vary)
+    fields = list((spec or UncertaintySpec(samples=1)).vary)
+    return read_rows(out_dir, fields, spec, METRICS)
 
 
 def table_markdown(summary: dict, criterion: str = "source") -> str:
-    """A Markdown table of :func:`summarize`'s figures: per modes' amplitude
-    and readout (and design), median / 95th percentile / worst rms (mdeg) and
-    the share within ``criterion``'s rms limit with its 95 % interval.
+    """A Markdown table of :func:`summarize`'s figures: per case and readout
+    (and design), median / 95th percentile / worst rms (mdeg) and the share
+    within ``criterion``'s rms limit with its 95 % interval.
 
     Parameters
     ----------
@@ -174,13 +183,13 @@ def table_markdown(summary: dict, criterion: str = "source") -> str:
     criterion : {'source', 'strict'}
         The Ka criterion.
     """
-    lines = ["| modes | readout | design | median | p95 | worst | within | 95 % interval |",
+    lines = ["| case | readout | design | median | p95 | worst | within | 95 % interval |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for scale, g in summary["by_mode_scale"].items():
+    for case, g in summary["groups"].items():
         for r, designs in g["readouts"].items():
             for d, f in designs.items():
                 w = f[f"within_{criterion}"]
-                lines.append(f"| {scale}x | {r} | {d} | {f['median_mdeg']:.3g} | "
+                lines.append(f"| {case} | {r} | {d} | {f['median_mdeg']:.3g} | "
                              f"{f['p95_mdeg']:.3g} | {f['worst_mdeg']:.3g} | "
                              f"{w['within']}/{w['of']} | {w['ci95'][0]:.2f}-{w['ci95'][1]:.2f} |")
     return "\n".join(lines)
@@ -200,14 +209,14 @@ def ranking_markdown(summary: dict, readouts=FUSED, top: int = 4) -> str:
     top : int
         Factors a readout.
     """
-    lines = ["| modes | readout | " + " | ".join(f"#{k + 1}" for k in range(top)) + " |",
+    lines = ["| case | readout | " + " | ".join(f"#{k + 1}" for k in range(top)) + " |",
              "|" + " --- |" * (top + 2)]
-    for scale, g in summary["by_mode_scale"].items():
+    for case, g in summary["groups"].items():
         for r in readouts:
             cells = []
             for f in g["ranking"][r][:top]:
                 e = g["effects"][r][f]
                 cells.append(f"{f} ({e['share_low']:.2f} / {e['share_high']:.2f}, "
                              f"rho {e['rank_correlation']:+.2f})")
-            lines.append(f"| {scale}x | {r} | " + " | ".join(cells) + " |")
+            lines.append(f"| {case} | {r} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
