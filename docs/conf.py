@@ -20,7 +20,7 @@ release = version = "0.1.0"
 
 extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "numpydoc", "myst_nb"]
 source_suffix = {".md": "myst-nb", ".rst": "restructuredtext", ".ipynb": "myst-nb"}
-exclude_patterns = ["_build", "**.ipynb_checkpoints", "sweep_example.yaml",
+exclude_patterns = ["_build", "pointing/*/*.md", "**.ipynb_checkpoints", "sweep_example.yaml",
                     "sweep_tolerance.yaml"]
 nb_execution_mode = "off"
 myst_heading_anchors = 3

@@ -21,6 +21,8 @@ import argparse
 import sys
 
 from .cli import run_command, writable_dir
+from .pointing_study import MAX_DURATION_S
+from .validation import POSITIVE, check_value
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -38,6 +40,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="where the GREE is mounted, a share of the members each: comma-"
                          "separated of assumed (each mode's own lever arm), vertex, wheel, "
                          "axis (default assumed)")
+    ap.add_argument("--servo", action="store_true",
+                    help="also close the example's 0.3 Hz elevation servo on the encoder "
+                         "and each fused readout, and score the pointing error (default: off)")
     ap.add_argument("--one-factor", action="store_true",
                     help="also print each unsourced factor alone past the set's range "
                          "(frequencies 0.5-2x, damping 0.25-4x, admittance 0-60 m), modes "
@@ -64,10 +69,16 @@ def _progress(done, failed, running, queued, eta):
 def _run(a) -> int:
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers: must be at least 1 (got {a.workers})")
+    check_value("--duration", a.duration, POSITIVE)
+    if a.duration > MAX_DURATION_S:
+        raise ValueError(f"--duration: must be at most {MAX_DURATION_S:g} s, a day of "
+                         f"tracking (got {a.duration:g})")
+    check_value("--wind", a.wind, POSITIVE)
     from .pointing.uncertainty import UncertaintySpec
     spec = UncertaintySpec(samples=a.samples, seed=a.seed, wind_mps=a.wind,
                            duration=60.0 + a.duration, settle=60.0,
-                           mounts=tuple(m.strip() for m in a.mounts.split(",")))
+                           mounts=tuple(m.strip() for m in a.mounts.split(",")),
+                           servo=a.servo)
     writable_dir("--out", a.out)
     from .pointing.uncertainty_run import ranking_markdown, run_uncertainty, table_markdown
     show = None if a.quiet or not sys.stderr.isatty() else _progress
@@ -82,6 +93,8 @@ def _run(a) -> int:
     print("what moves the verdict most (share within 2 mdeg in the factor's lower / upper "
           "half, rank correlation with the rms):")
     print(ranking_markdown(s))
+    print("what moves the rms most (by rank correlation):")
+    print(ranking_markdown(s, by="rms"))
     print(f"wrote {a.out}/results.csv, summary.json, uncertainty.png, spec.json")
     if a.one_factor:
         import os

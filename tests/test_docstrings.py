@@ -16,7 +16,7 @@ ROOT = os.path.join(os.path.dirname(__file__), "..", "gree_drake")
 SKIP_PARAMS = {"self", "cls", "converter"}
 #: Command modules: their ``main(argv)`` is documented by ``--help``.
 COMMANDS = {"gree_drake.simulate", "gree_drake.budget", "gree_drake.design_report",
-            "gree_drake.sweep", "gree_drake.pointing_study"}
+            "gree_drake.sweep", "gree_drake.pointing_study", "gree_drake.pointing_uncertainty"}
 
 
 def _modules():

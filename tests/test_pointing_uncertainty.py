@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 
-from gree_drake.pointing.expected import _average, closed_system, expected_scores, \
+from gree_drake.pointing.expected import window_average, closed_system, expected_scores, \
     initial_moments
 from gree_drake.pointing.fusion import READOUTS, fused_readout
 from gree_drake.pointing.plant import plant
@@ -18,10 +18,10 @@ from gree_drake.pointing.scoring import SIDEREAL_RATE, score
 from gree_drake.pointing.sensors import gree_loop
 from gree_drake.pointing.structure import AntennaDisturbance, structure_model
 from gree_drake.pointing.uncertainty import (FACTORS, FUSED, METRICS, UncertaintySpec,
-                                             evaluate, member_truth, metric, ranking,
-                                             run_member, verdict_effects)
-from gree_drake.pointing.uncertainty_run import (load_rows, ranking_markdown, run_uncertainty,
-                                                 summarize, table_markdown)
+                                             evaluate, member_truth, metric, run_member)
+from gree_drake.pointing.uncertainty_run import (load_rows, ranking, ranking_markdown,
+                                                 run_uncertainty, summarize, table_markdown,
+                                                 verdict_effects)
 from gree_drake.pointing.wind import (admittance, davenport_psd, gust_model, gust_psd,
                                       kaimal_psd, kaimal_variance)
 
@@ -67,6 +67,15 @@ def test_gust_fit_follows_its_target(spectrum, size):
     for fi in (0.01, 2.0):
         H = c @ np.linalg.solve(2j * math.pi * fi * np.eye(A.shape[0]) - A, G)
         assert 2 * np.sum(np.abs(H) ** 2) == pytest.approx(g.psd([fi])[0], rel=1e-9)
+
+
+def test_gust_fit_converges_where_columns_are_redundant():
+    """Two of the set's members: a small admittance leaves the third-order
+    columns nearly redundant, where the plain active-set method cycled."""
+    for v, size in ((12.809477265525814, 0.20716924801524317),
+                    (7.72944329200655, 0.17677211378718027)):
+        g = gust_model(v, spectrum="kaimal", admittance_m=size)
+        assert g.fit_error < 0.05
 
 
 def test_davenport_fit_unchanged_without_admittance():
@@ -122,7 +131,7 @@ def test_expected_matches_a_step_by_step_recursion(loop):
             mu = Ce @ m
             ms.append(mu * mu + np.einsum("ij,jk,ik->i", Ce, P, Ce) + direct)
         m, P = A @ m, A @ P @ A.T + Q
-    ref = np.sqrt(_average(np.arange(len(ms), dtype=float), np.array(ms)))
+    ref = np.sqrt(window_average(np.arange(len(ms), dtype=float), np.array(ms)))
     ref = np.degrees(ref) * 1e3
     exact = expected_scores(pt, pd, f, names, dur, settle, grid_s=h)
     coarse = expected_scores(pt, pd, f, names, dur, settle, grid_s=0.05)
@@ -236,6 +245,7 @@ def test_verdict_effects_rank_the_deciding_factor_first():
                      "x": 1.0 + 2.0 * (d["elevation_deg"] > 45.0) + 0.1 * rng.random()})
     e = verdict_effects(rows, "x", 2.0)
     assert ranking(e)[0] == "elevation_deg"
+    assert ranking(e, "correlation")[0] == "elevation_deg"
     assert e["elevation_deg"]["share_low"] == 1.0 and e["elevation_deg"]["share_high"] < 0.1
 
 
@@ -264,25 +274,213 @@ def test_run_on_dask_resumes_and_summarizes(tmp_path, loop):
         assert os.path.exists(os.path.join(out, name))
 
 
-def test_committed_results_are_the_codes():
-    """The set in docs/pointing/uncertainty: its rows are what the code
-    computes for two of its members (to 1e-6: another machine's BLAS rounds
-    otherwise), its summary is its rows', and the docs' tables are its
-    summary's."""
-    with open(os.path.join(RESULTS, "spec.json")) as f:
+#: Each committed set, its least size, and the docs' table of it.
+COMMITTED = {"uncertainty": (1000, {}),
+             "mounting": (600, {"readouts": ("gree", "gree_encoder", "gree_gyro", "all"),
+                                "designs": ("nominal",)}),
+             "servo": (400, {"designs": ("pointing",)})}
+
+
+@pytest.mark.parametrize("folder", list(COMMITTED))
+def test_committed_results_are_the_codes(folder):
+    """Each set in docs/pointing: its rows are what the code computes for
+    two of its members (to 1e-6: another machine's BLAS rounds otherwise),
+    its summary is its rows', and the docs' tables are its summary's."""
+    where = os.path.join(ROOT, "docs", "pointing", folder)
+    with open(os.path.join(where, "spec.json")) as f:
         spec = UncertaintySpec.from_plain(json.load(f))
-    rows = load_rows(RESULTS, spec)
-    assert len(rows) == spec.samples >= 1000
+    least, kw = COMMITTED[folder]
+    rows = load_rows(where, spec)
+    assert len(rows) == spec.samples >= least
     assert all(r["status"] == "ok" for r in rows)
     for i in (0, spec.samples - 1):
         alone = evaluate(spec, i)
-        for k in METRICS[:-1]:
-            assert rows[i][k] == pytest.approx(alone[k], rel=1e-6), (i, k)
-    with open(os.path.join(RESULTS, "summary.json")) as f:
+        for k in spec.metrics():
+            if k != "wall_time_s":
+                assert rows[i][k] == pytest.approx(alone[k], rel=1e-6), (i, k)
+    with open(os.path.join(where, "summary.json")) as f:
         summary = json.load(f)
     again = summarize(spec, rows)
     assert json.loads(json.dumps(again["groups"])) == summary["groups"]
     with open(os.path.join(ROOT, "docs", "disturbance.md")) as f:
         docs = f.read()
-    assert table_markdown(summary) in docs
-    assert ranking_markdown(summary) in docs
+    assert table_markdown(summary, **kw) in docs
+    if folder == "uncertainty":
+        assert ranking_markdown(summary) in docs
+        assert ranking_markdown(summary, by="rms") in docs
+        assert table_markdown(summary, "strict", readouts=FUSED, designs=("nominal",)) in docs
+
+
+def test_mounts_draw_and_build():
+    spec = UncertaintySpec(samples=12, mounts=("vertex", "wheel", "axis"))
+    assert [spec.draw(i)["mount"] for i in range(6)] == ["vertex", "vertex", "wheel", "wheel",
+                                                          "axis", "axis"]
+    assert spec.to_plain()["mounts"] == ["vertex", "wheel", "axis"]
+    assert "mounts" not in UncertaintySpec(samples=2).to_plain()
+    assert UncertaintySpec.from_plain(spec.to_plain()) == spec
+    from gree_drake.pointing.uncertainty import MOUNTS
+    i = next(i for i in range(12) if spec.draw(i)["mount"] == "axis"
+             and spec.draw(i)["lever_1"] < 0)
+    d = spec.draw(i)
+    truth, _, _ = member_truth(spec, d)
+    r, angle = MOUNTS["axis"]
+    assert truth.modes[0].lever_arm_m == pytest.approx(r * -d["lever_1"])
+    assert truth.modes[0].mount_angle == angle          # the geometry's sign, not the draw's
+    with pytest.raises(ValueError, match="mounts"):
+        UncertaintySpec(mounts=("roof",))
+
+
+def test_the_gree_reads_past_the_pointing_models_residual():
+    """The encoder's pointing-model residual adds its square to the encoder
+    alone's mean square exactly, and almost nothing to GREE + encoder: the
+    GREE's absolute reference."""
+    from gree_drake.pointing.uncertainty import one_factor
+    spec = UncertaintySpec(samples=1)
+    r0, r1 = one_factor(spec, "pointing_residual_mdeg", [0.0, 1.4])
+    e0, e1 = r0[metric("encoder")], r1[metric("encoder")]
+    assert e1 ** 2 - e0 ** 2 == pytest.approx(1.4 ** 2, rel=1e-6)
+    assert r1[metric("gree_encoder")] == pytest.approx(r0[metric("gree_encoder")], rel=0.02)
+    with pytest.raises(ValueError, match="factor"):
+        one_factor(spec, "colour", [1])
+
+
+def test_committed_one_factor_table_is_the_codes():
+    from gree_drake.pointing.uncertainty import one_factor_table
+    with open(os.path.join(RESULTS, "spec.json")) as f:
+        spec = UncertaintySpec.from_plain(json.load(f))
+    with open(os.path.join(RESULTS, "one_factor.md")) as f:
+        committed = f.read().strip()
+    assert one_factor_table(spec) == committed
+    with open(os.path.join(ROOT, "docs", "disturbance.md")) as f:
+        assert committed in f.read()
+
+
+def test_a_gree_hung_as_a_free_pendulum_reads_no_swing(loop):
+    """One mode, undamped but for 1e-4, calm air: hung at r = g / w^2 below
+    the mode's centre the GREE is a free pendulum and reads almost none of
+    the swing (``q (1 - r w^2 / g)`` and the damping's ``2 zeta q``); at the
+    centre it reads the swing itself."""
+    from gree_drake.pointing.structure import G, StructuralMode
+    hz = 0.3
+    w = 2 * math.pi * hz
+    swings = {}
+    for r in (G / w ** 2, 0.0):
+        mode = StructuralMode(hz, 1e-4, 1.0, r)
+        d = AntennaDisturbance(wind_mps=0.0, modes=(mode,))
+        p = plant(d, loop)
+        x = np.zeros(p.A.shape[0])
+        s = p.blocks["structure"]
+        x[s.start] = math.radians(1e-3)              # a 1 mdeg swing
+        bore, gree = [], []
+        for _ in range(int(20.0 / p.period)):
+            bore.append(p.C[p.row("boresight")] @ x)
+            gree.append(p.C[p.row("gree")] @ x)
+            x = p.A @ x
+        tail = slice(len(gree) // 2, None)
+        swings[r] = np.ptp(gree[tail]) / np.ptp(bore[tail])
+    assert swings[G / w ** 2] < 0.01
+    assert swings[0.0] > 0.5
+
+
+def test_gyro_noise_is_its_stated_random_walk(loop):
+    """The gyro's angle: after T s its variance is ``ARW^2 T`` (the bias
+    instability made negligible), and a constant rate bias ``b`` walks it by
+    ``b T``."""
+    from gree_drake.pointing.sensors import GyroParams
+    gyro = GyroParams(bias_instability=1e-15, angle_noise=1e-15, constant_bias=1e-6)
+    p = plant(AntennaDisturbance(wind_mps=0.0), loop, gyro=gyro)
+    W, Gc = p.blocks["walk"].start, p.blocks["gyro_constant"].start
+    sub = [W, p.blocks["bias"].start, Gc]
+    A, B = p.A[np.ix_(sub, sub)], p.B[sub, :p.n_noise]
+    n = int(round(100.0 / p.period))
+    P = np.zeros((3, 3))
+    P[2, 2] = gyro.constant_bias ** 2
+    m = np.array([0.0, 0.0, gyro.constant_bias])
+    for _ in range(n):
+        P, m = A @ P @ A.T + B @ B.T, A @ m
+    assert P[0, 0] - (gyro.constant_bias * 100.0) ** 2 == pytest.approx(gyro.arw ** 2 * 100.0,
+                                                                         rel=1e-6)
+    assert m[0] == pytest.approx(gyro.constant_bias * 100.0, rel=1e-9)
+
+
+def test_expected_pointing_is_what_simulated_servo_runs_scatter_about(loop):
+    """The servo closed on all three sensors, a truth the filter was not
+    designed on (sensors at 0.9 of the beam): the mean square of five
+    simulated pointing runs is the expected one within 3 standard errors;
+    the encoder alone's too."""
+    from gree_drake.pointing.expected_servo import expected_pointing
+    from gree_drake.pointing.study import pointing_run
+    nom = AntennaDisturbance(slowest_gust_hz=0.01)
+    truth = dataclasses.replace(nom, modes=tuple(dataclasses.replace(m, sensor_ratio=0.9)
+                                                 for m in nom.modes))
+    pt, pd, f = _setup(loop, truth, nom)
+    for r, filt in (("all", f["all"]), ("encoder", None)):
+        e = expected_pointing(pt, pd, r, filt, 90.0, 30.0, grid_s=1.0)
+        ms = []
+        for seed in range(5):
+            run = pointing_run(r, truth, duration=90.0, settle=30.0, seed=seed, loop=loop,
+                               design=nom)
+            ms.append(run.figures()["pointing_rms_mdeg"] ** 2)
+        ms = np.array(ms)
+        se = ms.std(ddof=1) / math.sqrt(len(ms))
+        assert abs(ms.mean() - e ** 2) < 3 * se + 1e-3 * ms.mean(), r
+
+
+def test_servo_spec_adds_its_columns():
+    from gree_drake.pointing.uncertainty import SERVO_METRICS
+    spec = UncertaintySpec(samples=2, servo=True)
+    assert spec.metrics() == METRICS + SERVO_METRICS
+    assert UncertaintySpec.from_plain(spec.to_plain()) == spec
+    assert "servo" not in UncertaintySpec(samples=2).to_plain()
+
+
+def test_the_command_runs_a_set_and_refuses_bad_input(tmp_path):
+    import subprocess
+    import sys
+    run = lambda *args: subprocess.run([sys.executable, "-m", "gree_drake.pointing_uncertainty",
+                                        *args], capture_output=True, text=True, timeout=600)
+    out = tmp_path / "out"
+    r = run("--samples", "2", "--duration", "10", "--workers", "1", "--one-factor",
+            "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "2 of 2 members (0 failed)" in r.stdout and "what moves the verdict" in r.stdout
+    for name in ("results.csv", "spec.json", "summary.json", "uncertainty.png",
+                 "one_factor.md"):
+        assert (out / name).stat().st_size > 0
+    assert "| hz_factor | 0.5 |" in (out / "one_factor.md").read_text()
+    for args, field in ((("--samples", "0"), "samples"), (("--wind", "35"), "wind_mps"),
+                        (("--wind", "-1"), "--wind"), (("--mounts", "roof"), "mounts"),
+                        (("--workers", "0"), "--workers"), (("--duration", "-1"), "--duration"),
+                        (("--seed", "-2"), "seed")):
+        r = run(*args, "--out", str(tmp_path / "bad"))
+        assert r.returncode == 2 and field in r.stderr, (args, r.stderr)
+        assert "Traceback" not in r.stderr
+
+
+def test_the_committed_sets_agree_where_they_overlap():
+    """Member i is member i in any set of the same seed: the servo set's
+    readout columns are the full set's first rows, to the last digit."""
+    def rows(folder):
+        where = os.path.join(ROOT, "docs", "pointing", folder)
+        with open(os.path.join(where, "spec.json")) as f:
+            return load_rows(where, UncertaintySpec.from_plain(json.load(f)))
+    full, servo = rows("uncertainty"), rows("servo")
+    assert len(servo) < len(full)
+    for a, b in zip(full, servo):
+        for k in METRICS[:-1]:
+            assert a[k] == b[k], (a["index"], k)
+
+
+def test_readme_figures_are_the_sets():
+    with open(os.path.join(RESULTS, "summary.json")) as f:
+        g = json.load(f)["groups"]
+
+    def within(case, r):
+        w = g[case]["readouts"][r]["nominal"]["within_source"]
+        return f"{w['within']} of {w['of']}" if w["within"] else "none"
+    claim = (f"GREE + gyro stays within 2 mdeg rms on {within('1x', 'gree_gyro')} at 1x and "
+             f"{within('10x', 'gree_gyro')} at 10x; the encoder alone on "
+             f"{within('1x', 'encoder').split(' of ')[0]} and {within('10x', 'encoder')}.")
+    with open(os.path.join(ROOT, "README.md")) as f:
+        readme = " ".join(f.read().split())
+    assert claim in readme

@@ -149,10 +149,20 @@ def initial_moments(p: Plant, design: Plant, filters: dict, names, g0: float, ra
     return m0, P0
 
 
-class _Powers:
+class MomentPowers:
     """``Abar^(2^j)`` and the noise they gather, ``Q_j = sum_{i < 2^j}
     Abar^i Q Abar^i'``, built once; :meth:`advance` moves ``(m, P)`` on by
-    any number of samples."""
+    any number of samples.
+
+    Parameters
+    ----------
+    A : ndarray
+        ``Abar``.
+    Q : ndarray
+        The noise a sample, ``Bbar Bbar'``.
+    steps : int
+        The most samples one :meth:`advance` moves by.
+    """
 
     def __init__(self, A, Q, steps: int):
         self.A, self.Q = [A], [Q]
@@ -162,6 +172,15 @@ class _Powers:
             self.A.append(a @ a)
 
     def advance(self, m, P, steps: int):
+        """``(m, P)`` moved on by ``steps`` samples.
+
+        Parameters
+        ----------
+        m, P : ndarray
+            The mean and covariance.
+        steps : int
+            Samples.
+        """
         j = 0
         while steps:
             if steps & 1:
@@ -211,7 +230,7 @@ def expected_scores(p: Plant, design: Plant, filters: dict, names, duration: flo
     ks = list(range(k0, kn + 1, every))
     if ks[-1] != kn:
         ks.append(kn)
-    powers = _Powers(A, B @ B.T, kn)
+    powers = MomentPowers(A, B @ B.T, kn)
     m, P = powers.advance(*initial_moments(p, design, filters, names, g0, rate), k0)
     direct = np.sum(De * De, axis=1)
     means, squares = [], []
@@ -221,8 +240,8 @@ def expected_scores(p: Plant, design: Plant, filters: dict, names, duration: flo
         means.append(mu)
         squares.append(mu * mu + np.einsum("ij,jk,ik->i", Ce, P, Ce) + direct)
     t = np.array(ks, float)
-    ms = _average(t, np.array(squares))
-    mean = _average(t, np.array(means))
+    ms = window_average(t, np.array(squares))
+    mean = window_average(t, np.array(means))
     to_mdeg = math.degrees(1.0) * 1e3
     return {name: ExpectedScore(name, float(math.sqrt(max(ms[i], 0.0)) * to_mdeg),
                                 float(mean[i] * to_mdeg),
@@ -230,8 +249,16 @@ def expected_scores(p: Plant, design: Plant, filters: dict, names, duration: flo
             for i, name in enumerate(names)}
 
 
-def _average(t, y):
-    """The trapezoidal average of ``y`` (rows at ``t``) over ``t``'s span."""
+def window_average(t, y):
+    """The trapezoidal average of ``y`` (rows at ``t``) over ``t``'s span.
+
+    Parameters
+    ----------
+    t : ndarray
+        The sample points.
+    y : ndarray
+        Values, a row a point.
+    """
     if len(t) == 1:
         return y[0]
     return np.trapezoid(y, t, axis=0) / (t[-1] - t[0])

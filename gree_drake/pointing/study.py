@@ -143,7 +143,8 @@ class PointingRun:
 def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: float = 660.0,
                  settle: float = 60.0, eps0: float | None = None, seed: int = 0,
                  antenna: AntennaParams | None = None, loop=None,
-                 log_period: float = 0.01) -> PointingRun:
+                 log_period: float = 0.01,
+                 design: AntennaDisturbance | None = None) -> PointingRun:
     """The servo closed on ``readout`` (:data:`.fusion.READOUTS`) for
     ``duration`` s of sidereal tracking from ``eps0`` rad under ``d``.
 
@@ -166,6 +167,9 @@ def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: fl
         The GREE (default as built).
     log_period : float
         s.
+    design : AntennaDisturbance, optional
+        The structure and wind the readout's filter is designed for (default
+        ``d``: the truth's own).
     """
     check_option("readout", readout, list(READOUTS))
     check_value("duration", duration, "positive")
@@ -179,7 +183,9 @@ def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: fl
     elif eps0 != d.elevation:
         d = dataclasses.replace(d, elevation=eps0)
     a = antenna or AntennaParams()
-    p = plant(d, loop or gree_loop())
+    loop = loop or gree_loop()
+    p = plant(d, loop)
+    pd = p if design is None else plant(dataclasses.replace(design, elevation=eps0), loop)
     h = p.period
     slope, offset = d.pointing_model(eps0)         # g = slope q + offset
     q0 = (eps0 - offset - d.mean_flexure()) / slope     # boresight starts on the track
@@ -196,7 +202,7 @@ def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: fl
     b.Connect(sag.get_output_port(), gim.get_input_port(0))
     b.Connect(off.get_output_port(), gim.get_input_port(1))
     port = add_truth(b, p, gim.get_output_port())
-    est, f = add_readout(b, p, readout, port, DEFAULT_GIMBAL_ACCEL)
+    est, f = add_readout(b, pd, readout, port, DEFAULT_GIMBAL_ACCEL)
     servo_in = b.AddNamedSystem("servo_inputs", Multiplexer([3, 1]))
     held = b.AddNamedSystem("servo_sample", ZeroOrderHold(h, 1))   # one sample's delay
     b.Connect(cmd.get_output_port(), servo_in.get_input_port(0))
@@ -215,7 +221,7 @@ def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: fl
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     diagram.SetRandomContext(ctx, RandomGenerator(seed))
-    start(diagram, ctx, p, p, slope * q0 + offset, 0.0, {readout: f} if f else {}, seed)
+    start(diagram, ctx, p, pd, slope * q0 + offset, 0.0, {readout: f} if f else {}, seed)
     axis.GetMyMutableContextFromRoot(ctx).SetDiscreteState(np.array([q0, 0.0]))
     servo.GetMyMutableContextFromRoot(ctx).SetDiscreteState(np.array([0.0, eps0, 0.0]))
     held.GetMyMutableContextFromRoot(ctx).SetDiscreteState(np.array([eps0]))

@@ -88,6 +88,11 @@ DESIGNS = ("nominal", "scheduled")
 #: each fused readout's under the scheduled one, and the member's wall time.
 METRICS = tuple(f"{r}_rms_mdeg" for r in READOUTS) + tuple(
     f"{r}_scheduled_rms_mdeg" for r in FUSED) + ("wall_time_s",)
+#: The readouts the servo is closed on with ``servo=True``, and their columns:
+#: the expected pointing error's rms (:mod:`.expected_servo`, the example's
+#: axis and 0.3 Hz servo), the filters of the nominal design.
+SERVO_READOUTS = ("encoder",) + FUSED
+SERVO_METRICS = tuple(f"{r}_pointing_rms_mdeg" for r in SERVO_READOUTS)
 
 
 def metric(readout: str, design: str = "nominal") -> str:
@@ -97,8 +102,9 @@ def metric(readout: str, design: str = "nominal") -> str:
     ----------
     readout : str
         Of :data:`~gree_drake.pointing.fusion.READOUTS`.
-    design : {'nominal', 'scheduled'}
-        The filter's design (a single sensor has only ``nominal``).
+    design : {'nominal', 'scheduled', 'pointing'}
+        The filter's design (a single sensor has only ``nominal``), or
+        ``pointing``: the pointing error with the servo closed on it.
     """
     return f"{readout}_rms_mdeg" if design == "nominal" else f"{readout}_{design}_rms_mdeg"
 
@@ -125,6 +131,9 @@ class UncertaintySpec:
         Where the GREE is mounted (:data:`MOUNTS`), a share of the members
         each (after the mode scales: member ``i`` takes mount
         ``(i // len(mode_scales)) % len(mounts)``).
+    servo : bool
+        Also the pointing error with the servo closed on each of
+        :data:`SERVO_READOUTS` (:data:`SERVO_METRICS`).
     """
 
     samples: int = 2000
@@ -134,6 +143,7 @@ class UncertaintySpec:
     settle: float = 60.0
     mode_scales: tuple = (1.0, 10.0)
     mounts: tuple = ("assumed",)
+    servo: bool = False
     vary: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -175,7 +185,14 @@ class UncertaintySpec:
                "factors": {k: list(v) for k, v in FACTORS.items()}}
         if self.mounts != ("assumed",):
             out["mounts"] = list(self.mounts)
+        if self.servo:
+            out["servo"] = True
         return out
+
+    def metrics(self) -> tuple:
+        """The rows' numeric columns: :data:`METRICS`, and with ``servo``
+        :data:`SERVO_METRICS`."""
+        return METRICS + (SERVO_METRICS if self.servo else ())
 
     @classmethod
     def from_plain(cls, data: dict) -> "UncertaintySpec":
@@ -189,7 +206,8 @@ class UncertaintySpec:
         return cls(samples=data["samples"], seed=data["seed"], wind_mps=data["wind_mps"],
                    duration=data["duration"], settle=data["settle"],
                    mode_scales=tuple(data["mode_scales"]),
-                   mounts=tuple(data.get("mounts", ("assumed",))))
+                   mounts=tuple(data.get("mounts", ("assumed",))),
+                   servo=bool(data.get("servo", False)))
 
     def draw(self, index: int) -> dict:
         """``{factor: value}`` of member ``index``, ``mode_scale`` with them.
@@ -362,8 +380,14 @@ def evaluate_drawn(spec: UncertaintySpec, drawn: dict) -> dict:
     sched = dataclasses.replace(design, wind_mps=truth.wind_mps, elevation=truth.elevation)
     ps, fs = _design(sched)
     own = expected_scores(pt, ps, fs, list(FUSED), spec.duration, spec.settle, grid_s=GRID_S)
-    return {**{metric(r): nominal[r].rms_mdeg for r in names},
-            **{metric(r, "scheduled"): own[r].rms_mdeg for r in FUSED}}
+    out = {**{metric(r): nominal[r].rms_mdeg for r in names},
+           **{metric(r, "scheduled"): own[r].rms_mdeg for r in FUSED}}
+    if spec.servo:
+        from .expected_servo import expected_pointing
+        for r in SERVO_READOUTS:
+            out[metric(r, "pointing")] = expected_pointing(
+                pt, pd, r, filters.get(r), spec.duration, spec.settle, grid_s=GRID_S)
+    return out
 
 
 #: The nominal draw: every factor at the nominal antenna's value.
@@ -423,85 +447,3 @@ def run_member(plain: dict, index: int) -> dict:
             drawn = {}
         return {"index": index, "status": "error", "message": f"{type(e).__name__}: {e}",
                 **{f"vary.{k}": v for k, v in drawn.items()}}
-
-
-def _share(ok: list, col: str, limit: float) -> dict:
-    from ..sweeps.results import wilson
-    n = len(ok)
-    k = sum(1 for r in ok if r[col] <= limit)
-    lo, hi = wilson(k, n)
-    return {"within": k, "of": n, "share": k / n if n else None, "ci95": [lo, hi]}
-
-
-def readout_figures(ok: list, col: str) -> dict:
-    """Over the rows ``ok``: the median, 95th percentile and worst of ``col``,
-    and the share within each Ka criterion's rms limit with its 95 % Wilson
-    interval.
-
-    Parameters
-    ----------
-    ok : list of dict
-        Finished rows.
-    col : str
-        A :data:`METRICS` column.
-    """
-    v = np.array([r[col] for r in ok], float)
-    out = {"median_mdeg": float(np.median(v)), "p95_mdeg": float(np.percentile(v, 95)),
-           "worst_mdeg": float(v.max())}
-    for name, (rms, _) in KA_CRITERIA.items():
-        out[f"within_{name}"] = _share(ok, col, rms)
-    return out
-
-
-def verdict_effects(ok: list, col: str, limit: float) -> dict:
-    """``{factor: {"rank_correlation", "share_low", "share_high", "swing"}}``:
-    each factor's hold on ``col``: Spearman's rank correlation, and the share
-    of the members within ``limit`` in the factor's lower and upper half (by
-    rank; for ``spectrum``, Davenport against Kaimal), ``swing`` their
-    difference's size, what the factor moves the verdict by.
-
-    Parameters
-    ----------
-    ok : list of dict
-        Finished rows of one mode scale.
-    col : str
-        The column.
-    limit : float
-        The rms limit, mdeg.
-    """
-    from ..sweeps.results import rank_correlation
-    y = np.array([r[col] for r in ok], float)
-    out = {}
-    for f in FACTORS:
-        xs = [r[f"vary.{f}"] for r in ok]
-        if FACTORS[f][0] == "choice":
-            x = np.array([FACTORS[f][1:].index(v) for v in xs], float)
-        else:
-            x = np.array(xs, float)
-        order = np.argsort(x, kind="stable")
-        half = len(x) // 2
-        lo, hi = order[:half], order[len(x) - half:]
-        if FACTORS[f][0] == "choice":
-            lo, hi = np.flatnonzero(x == 0), np.flatnonzero(x == 1)
-        s_lo = float(np.mean(y[lo] <= limit)) if len(lo) else math.nan
-        s_hi = float(np.mean(y[hi] <= limit)) if len(hi) else math.nan
-        out[f] = {"rank_correlation": rank_correlation(x, y), "share_low": s_lo,
-                  "share_high": s_hi, "swing": abs(s_hi - s_lo)}
-    return out
-
-
-def ranking(effects: dict) -> list:
-    """The factors of :func:`verdict_effects`, the one that moves the verdict
-    most first (by ``swing``, then by the rank correlation's size).
-
-    Parameters
-    ----------
-    effects : dict
-        :func:`verdict_effects`'s.
-    """
-    def key(f):
-        e = effects[f]
-        c = e["rank_correlation"]
-        return (-(e["swing"] if math.isfinite(e["swing"]) else 0.0),
-                -(abs(c) if math.isfinite(c) else 0.0))
-    return sorted(effects, key=key)

@@ -258,24 +258,35 @@ class GustModel:
 
 def _nnls(M, b, tol: float = 1e-12, iters: int = 1000):
     """Non-negative least squares, ``min |M x - b|`` with ``x >= 0``
-    (Lawson and Hanson's active-set method)."""
+    (Lawson and Hanson's active-set method). A column that enters with a
+    non-positive coefficient (it adds nothing the others do not: rounding
+    would bring it back at once and cycle) is passed over until the solution
+    next moves."""
     n = M.shape[1]
-    x, passive = np.zeros(n), np.zeros(n, bool)
+    x, passive, passed = np.zeros(n), np.zeros(n, bool), np.zeros(n, bool)
     w = M.T @ (b - M @ x)
     for _ in range(iters):
-        if passive.all() or np.max(w[~passive]) <= tol * np.max(np.abs(w)):
+        free = ~passive & ~passed
+        if not free.any() or np.max(w[free]) <= tol * np.max(np.abs(w)):
             return x
-        passive[np.argmax(np.where(passive, -np.inf, w))] = True
+        j = int(np.argmax(np.where(free, w, -np.inf)))
+        passive[j] = True
+        z = np.zeros(n)
+        z[passive], *_ = np.linalg.lstsq(M[:, passive], b, rcond=None)
+        if z[j] <= 0:
+            passive[j], passed[j] = False, True
+            continue
         while True:
-            z = np.zeros(n)
-            z[passive], *_ = np.linalg.lstsq(M[:, passive], b, rcond=None)
             if np.all(z[passive] > 0):
                 break
             neg = passive & (z <= 0)
             alpha = np.min(x[neg] / (x[neg] - z[neg]))
             x = x + alpha * (z - x)
             passive &= x > tol
+            z = np.zeros(n)
+            z[passive], *_ = np.linalg.lstsq(M[:, passive], b, rcond=None)
         x = z
+        passed[:] = False
         w = M.T @ (b - M @ x)
     raise RuntimeError("gust fit: non-negative least squares did not converge")
 
