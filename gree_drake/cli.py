@@ -138,3 +138,18 @@ def readable_file(option: str, path: str) -> str:
     from .files import check_input_file
 
     return check_input_file(path, option)
+
+
+def progress_line(done, failed, running, queued, eta):
+    """The set and sweep commands' progress line, rewritten in place on
+    stderr.
+
+    Parameters
+    ----------
+    done, failed, running, queued : int
+        Samples by state.
+    eta : float
+        Estimated seconds left.
+    """
+    print(f"\rdone {done}, failed {failed}, running {running}, queued {queued}, "
+          f"ETA {eta:6.0f} s ", end="", file=sys.stderr, flush=True)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli import run_command, writable_dir
+from .cli import progress_line, run_command, writable_dir
 from .pointing_study import MAX_DURATION_S
 from .validation import POSITIVE, check_value
 
@@ -61,11 +61,6 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _progress(done, failed, running, queued, eta):
-    print(f"\rdone {done}, failed {failed}, running {running}, queued {queued}, "
-          f"ETA {eta:6.0f} s ", end="", file=sys.stderr, flush=True)
-
-
 def _run(a) -> int:
     if a.workers is not None and a.workers < 1:
         raise ValueError(f"--workers: must be at least 1 (got {a.workers})")
@@ -81,7 +76,7 @@ def _run(a) -> int:
                            servo=a.servo)
     writable_dir("--out", a.out)
     from .pointing.uncertainty_run import ranking_markdown, run_uncertainty, table_markdown
-    show = None if a.quiet or not sys.stderr.isatty() else _progress
+    show = None if a.quiet or not sys.stderr.isatty() else progress_line
     s = run_uncertainty(spec, a.out, workers=a.workers, scheduler=a.scheduler,
                         resume=a.resume, progress=show)
     if show:

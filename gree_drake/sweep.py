@@ -21,7 +21,7 @@ import argparse
 import os
 import sys
 
-from .cli import exit_code, readable_file, run_command, writable_dir
+from .cli import exit_code, progress_line, readable_file, run_command, writable_dir
 
 # Drake, dask and matplotlib load once the command line is read (--help stays quick).
 
@@ -47,11 +47,6 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--quiet", action="store_true",
                     help="no progress line (default: one on stderr when it is a terminal)")
     return ap
-
-
-def _progress(done, failed, running, queued, eta):
-    print(f"\rdone {done}, failed {failed}, running {running}, queued {queued}, "
-          f"ETA {eta:6.0f} s ", end="", file=sys.stderr, flush=True)
 
 
 def _run(a) -> int:
@@ -91,7 +86,7 @@ def _run(a) -> int:
         print(f"resume: {len(have)} of {spec.samples} samples finished in {a.out}; "
               + (f"running the {missing} missing" if missing else
                  "nothing to run, rebuilding the summary and figure"), file=sys.stderr)
-    show = None if a.quiet or not sys.stderr.isatty() else _progress
+    show = None if a.quiet or not sys.stderr.isatty() else progress_line
     s = run_sweep(spec, a.out, workers=a.workers, scheduler=a.scheduler, resume=a.resume,
                   progress=show)
     if show:

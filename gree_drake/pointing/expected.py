@@ -140,13 +140,7 @@ def initial_moments(p: Plant, design: Plant, filters: dict, names, g0: float, ra
     parts = [x0, np.array([g0, rate])]
     parts += [filters[k].initial_state(prior, g0, rate, mean) for k in names if k in filters]
     m0 = np.concatenate(parts)
-    P0 = np.zeros((m0.size, m0.size))
-    S = p.blocks["structure"]
-    P0[S, S] = p.structure_cov
-    for k, rms in p.constants.items():
-        i = p.blocks[k].start
-        P0[i, i] = rms * rms
-    return m0, P0
+    return m0, initial_covariance(p, m0.size)
 
 
 class MomentPowers:
@@ -224,29 +218,76 @@ def expected_scores(p: Plant, design: Plant, filters: dict, names, duration: flo
     slope, offset = p.disturbance.pointing_model(eps0)
     g0, rate = slope * eps0 + offset, slope * SIDEREAL_RATE
     A, B, Ce, De, _ = closed_system(p, filters, names)
-    h = p.period
+    m0, P0 = initial_moments(p, design, filters, names, g0, rate)
+    mean, ms, last = window_moments(A, B, Ce, De, m0, P0, p.period, settle, duration, grid_s)
+    to_mdeg = math.degrees(1.0) * 1e3
+    return {name: ExpectedScore(name, float(math.sqrt(max(ms[i], 0.0)) * to_mdeg),
+                                float(mean[i] * to_mdeg),
+                                float(math.sqrt(max(last[i], 0.0)) * to_mdeg))
+            for i, name in enumerate(names)}
+
+
+def window_moments(A, B, C, D, m0, P0, h: float, settle: float, duration: float,
+                   grid_s: float):
+    """``(mean, mean_square, last)``: of ``e_k = C z_k + D w_k`` under
+    ``z[k+1] = A z + B w`` from ``z_0 ~ (m0, P0)``, each row's expected value
+    and expected square averaged over samples ``settle..duration`` s (sampled
+    every ``grid_s``), and its expected square at the end.
+
+    Parameters
+    ----------
+    A, B : ndarray
+        The system.
+    C, D : ndarray
+        The outputs' rows.
+    m0, P0 : ndarray
+        The start's mean and covariance.
+    h : float
+        The sample period, s.
+    settle, duration : float
+        The window, s.
+    grid_s : float
+        s.
+    """
     k0, kn = math.ceil(settle / h - 1e-9), int(math.floor(duration / h + 1e-9))
     every = max(1, int(round(grid_s / h)))
     ks = list(range(k0, kn + 1, every))
     if ks[-1] != kn:
         ks.append(kn)
     powers = MomentPowers(A, B @ B.T, kn)
-    m, P = powers.advance(*initial_moments(p, design, filters, names, g0, rate), k0)
-    direct = np.sum(De * De, axis=1)
+    m, P = powers.advance(m0, P0, k0)
+    direct = np.sum(D * D, axis=1)
     means, squares = [], []
     for k_prev, k in zip([k0] + ks[:-1], ks):
         m, P = powers.advance(m, P, k - k_prev)
-        mu = Ce @ m
+        mu = C @ m
         means.append(mu)
-        squares.append(mu * mu + np.einsum("ij,jk,ik->i", Ce, P, Ce) + direct)
+        squares.append(mu * mu + np.einsum("ij,jk,ik->i", C, P, C) + direct)
     t = np.array(ks, float)
-    ms = window_average(t, np.array(squares))
-    mean = window_average(t, np.array(means))
-    to_mdeg = math.degrees(1.0) * 1e3
-    return {name: ExpectedScore(name, float(math.sqrt(max(ms[i], 0.0)) * to_mdeg),
-                                float(mean[i] * to_mdeg),
-                                float(math.sqrt(max(squares[-1][i], 0.0)) * to_mdeg))
-            for i, name in enumerate(names)}
+    return window_average(t, np.array(means)), window_average(t, np.array(squares)), squares[-1]
+
+
+def initial_covariance(p: Plant, size: int, at: int = 0) -> np.ndarray:
+    """The start's covariance of a stacked state of ``size`` holding the truth
+    ``p`` from index ``at``: the structure stationary, the constants over a
+    run at their rms, the rest known.
+
+    Parameters
+    ----------
+    p : Plant
+        The truth.
+    size : int
+        The stacked state's size.
+    at : int
+        The truth's first index in it.
+    """
+    P0 = np.zeros((size, size))
+    S = p.blocks["structure"]
+    P0[at + S.start:at + S.stop, at + S.start:at + S.stop] = p.structure_cov
+    for k, rms in p.constants.items():
+        i = at + p.blocks[k].start
+        P0[i, i] = rms * rms
+    return P0
 
 
 def window_average(t, y):

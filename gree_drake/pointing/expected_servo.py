@@ -18,7 +18,7 @@ import numpy as np
 
 from ..examples.antenna import AntennaParams
 from ..validation import check_value
-from .expected import MomentPowers, window_average
+from .expected import initial_covariance, window_moments
 from .fusion import READOUTS, FusedReadout
 from .plant import PLANT_OUTPUTS, Plant, gree_at_rest
 from .scoring import SIDEREAL_RATE
@@ -155,24 +155,7 @@ def expected_pointing(p: Plant, design: Plant, readout: str, f: FusedReadout | N
     m[idx["held"]] = eps0
     m[idx["command"]] = [eps0, SIDEREAL_RATE]
     m[idx["one"]] = 1.0
-    P = np.zeros((m.size, m.size))
-    t0 = idx["truth"].start
-    S = p.blocks["structure"]
-    P[t0 + S.start:t0 + S.stop, t0 + S.start:t0 + S.stop] = p.structure_cov
-    for k, rms in p.constants.items():
-        j = t0 + p.blocks[k].start
-        P[j, j] = rms * rms
-    h = p.period
-    k0, kn = math.ceil(settle / h - 1e-9), int(math.floor(duration / h + 1e-9))
-    every = max(1, int(round(grid_s / h)))
-    ks = list(range(k0, kn + 1, every))
-    if ks[-1] != kn:
-        ks.append(kn)
-    powers = MomentPowers(A, B @ B.T, kn)
-    m, P = powers.advance(m, P, k0)
-    squares = []
-    for k_prev, k in zip([k0] + ks[:-1], ks):
-        m, P = powers.advance(m, P, k - k_prev)
-        squares.append((ce @ m) ** 2 + ce @ P @ ce + de @ de)
-    ms = window_average(np.array(ks, float), np.array(squares))
-    return math.sqrt(max(ms, 0.0)) * math.degrees(1.0) * 1e3
+    P = initial_covariance(p, m.size, idx["truth"].start)
+    _, ms, _ = window_moments(A, B, ce[None, :], de[None, :], m, P, p.period, settle, duration,
+                              grid_s)
+    return math.sqrt(max(float(ms[0]), 0.0)) * math.degrees(1.0) * 1e3
