@@ -484,3 +484,34 @@ def test_readme_figures_are_the_sets():
     with open(os.path.join(ROOT, "README.md")) as f:
         readme = " ".join(f.read().split())
     assert claim in readme
+
+
+def test_the_docs_claims_about_the_sets_worst_members():
+    """Two claims of docs/disturbance.md read off the committed rows: all
+    three's five worst members at each amplitude draw Kaimal gusts with an
+    admittance under 3.5 m; near the axis the GREE's rms follows the static
+    deflection its mounting does not turn by."""
+    from gree_drake.pointing.structure import DEFAULT_MODES
+    from gree_drake.sweeps.results import rank_correlation
+
+    def rows(folder):
+        where = os.path.join(ROOT, "docs", "pointing", folder)
+        with open(os.path.join(where, "spec.json")) as f:
+            return load_rows(where, UncertaintySpec.from_plain(json.load(f)))
+    full = rows("uncertainty")
+    for scale in (1.0, 10.0):
+        worst = sorted((r for r in full if r["vary.mode_scale"] == scale),
+                       key=lambda r: -r[metric("all")])[:5]
+        assert all(r["vary.spectrum"] == "kaimal" and r["vary.admittance_m"] < 3.5
+                   for r in worst)
+    with open(os.path.join(ROOT, "docs", "disturbance.md")) as f:
+        docs = " ".join(f.read().split())
+    axis = [r for r in rows("mounting") if r["vary.mount"] == "axis"]
+    rho = []
+    for scale in (1.0, 10.0):
+        g = [r for r in axis if r["vary.mode_scale"] == scale]
+        gap = [abs(sum(m.share * (1 - r[f"vary.ratio_{i}"])
+                       for i, m in enumerate(DEFAULT_MODES, 1))) * r["vary.wind_factor"] ** 2
+               for r in g]
+        rho.append(rank_correlation(gap, [r[metric("gree")] for r in g]))
+    assert f"rank correlation of {rho[0]:.2f} at 1x and {rho[1]:.2f} at 10x" in docs
