@@ -278,7 +278,8 @@ def test_run_on_dask_resumes_and_summarizes(tmp_path, loop):
 COMMITTED = {"uncertainty": (1000, {}),
              "mounting": (600, {"readouts": ("gree", "gree_encoder", "gree_gyro", "all"),
                                 "designs": ("nominal",)}),
-             "servo": (400, {"designs": ("pointing",)})}
+             "servo": (400, {"designs": ("pointing",)}),
+             "robust": (400, {"readouts": FUSED, "designs": ("nominal", "inflated")})}
 
 
 @pytest.mark.parametrize("folder", list(COMMITTED))
@@ -426,12 +427,18 @@ def test_expected_pointing_is_what_simulated_servo_runs_scatter_about(loop):
         assert abs(ms.mean() - e ** 2) < 3 * se + 1e-3 * ms.mean(), r
 
 
-def test_servo_spec_adds_its_columns():
-    from gree_drake.pointing.uncertainty import SERVO_METRICS
+def test_servo_and_inflated_specs_add_their_columns():
+    from gree_drake.pointing.uncertainty import INFLATED_METRICS, SERVO_METRICS
     spec = UncertaintySpec(samples=2, servo=True)
     assert spec.metrics() == METRICS + SERVO_METRICS
     assert UncertaintySpec.from_plain(spec.to_plain()) == spec
-    assert "servo" not in UncertaintySpec(samples=2).to_plain()
+    plain = UncertaintySpec(samples=2).to_plain()
+    assert "servo" not in plain and "inflated" not in plain
+    spec = UncertaintySpec(samples=2, inflated=10.0)
+    assert spec.metrics() == METRICS + INFLATED_METRICS
+    assert UncertaintySpec.from_plain(spec.to_plain()) == spec
+    with pytest.raises(ValueError, match="inflated"):
+        UncertaintySpec(inflated=0.5)
 
 
 def test_the_command_runs_a_set_and_refuses_bad_input(tmp_path):
@@ -464,11 +471,13 @@ def test_the_committed_sets_agree_where_they_overlap():
         where = os.path.join(ROOT, "docs", "pointing", folder)
         with open(os.path.join(where, "spec.json")) as f:
             return load_rows(where, UncertaintySpec.from_plain(json.load(f)))
-    full, servo = rows("uncertainty"), rows("servo")
-    assert len(servo) < len(full)
-    for a, b in zip(full, servo):
-        for k in METRICS[:-1]:
-            assert a[k] == b[k], (a["index"], k)
+    full = rows("uncertainty")
+    for folder in ("servo", "robust"):
+        part = rows(folder)
+        assert len(part) < len(full)
+        for a, b in zip(full, part):
+            for k in METRICS[:-1]:
+                assert a[k] == b[k], (folder, a["index"], k)
 
 
 def test_readme_figures_are_the_sets():

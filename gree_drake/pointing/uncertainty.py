@@ -24,12 +24,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..validation import check_value
+from ..validation import check_value, check_value_within
 from .expected import expected_scores
 from .fusion import READOUTS, fused_readout
 from .plant import plant
 from .scoring import KA_CRITERIA
-from .sensors import EncoderParams, GyroParams, gree_loop
+from .sensors import EncoderParams, GreeNoise, GyroParams, gree_loop
 from .structure import TRACK_START, AntennaDisturbance
 
 #: The set's factors: ``{name: (kind, lo, hi)}``. ``uniform`` and
@@ -93,6 +93,11 @@ METRICS = tuple(f"{r}_rms_mdeg" for r in READOUTS) + tuple(
 #: axis and 0.3 Hz servo), the filters of the nominal design.
 SERVO_READOUTS = ("encoder",) + FUSED
 SERVO_METRICS = tuple(f"{r}_pointing_rms_mdeg" for r in SERVO_READOUTS)
+#: With ``inflated``: each fused readout's rms under a robust design, its
+#: filter designed on the nominal antenna with the GREE's white noise
+#: inflated (the filter trusts the GREE's fast reading, where the
+#: acceleration it reads as tilt lives, less).
+INFLATED_METRICS = tuple(f"{r}_inflated_rms_mdeg" for r in FUSED)
 
 
 def metric(readout: str, design: str = "nominal") -> str:
@@ -102,7 +107,7 @@ def metric(readout: str, design: str = "nominal") -> str:
     ----------
     readout : str
         Of :data:`~gree_drake.pointing.fusion.READOUTS`.
-    design : {'nominal', 'scheduled', 'pointing'}
+    design : {'nominal', 'scheduled', 'inflated', 'pointing'}
         The filter's design (a single sensor has only ``nominal``), or
         ``pointing``: the pointing error with the servo closed on it.
     """
@@ -134,6 +139,10 @@ class UncertaintySpec:
     servo : bool
         Also the pointing error with the servo closed on each of
         :data:`SERVO_READOUTS` (:data:`SERVO_METRICS`).
+    inflated : float
+        With a factor above 1, also a robust design: the filters designed with
+        the GREE's white-noise density times it (:data:`INFLATED_METRICS`);
+        0 (the default) for none.
     """
 
     samples: int = 2000
@@ -144,6 +153,7 @@ class UncertaintySpec:
     mode_scales: tuple = (1.0, 10.0)
     mounts: tuple = ("assumed",)
     servo: bool = False
+    inflated: float = 0.0
     vary: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -172,6 +182,8 @@ class UncertaintySpec:
             raise ValueError(f"mounts: each must be one of {', '.join(MOUNTS)} (got "
                              f"{list(mounts)})")
         object.__setattr__(self, "mounts", mounts)
+        if self.inflated != 0:
+            check_value_within("inflated", self.inflated, "real", 1.0, 1e6)
         vary = {**FACTORS, "mode_scale": ("grid",) + scales}
         if mounts != ("assumed",):
             vary["mount"] = ("grid",) + mounts
@@ -187,12 +199,15 @@ class UncertaintySpec:
             out["mounts"] = list(self.mounts)
         if self.servo:
             out["servo"] = True
+        if self.inflated:
+            out["inflated"] = self.inflated
         return out
 
     def metrics(self) -> tuple:
-        """The rows' numeric columns: :data:`METRICS`, and with ``servo``
-        :data:`SERVO_METRICS`."""
-        return METRICS + (SERVO_METRICS if self.servo else ())
+        """The rows' numeric columns: :data:`METRICS`, with ``servo``
+        :data:`SERVO_METRICS`, with ``inflated`` :data:`INFLATED_METRICS`."""
+        return (METRICS + (SERVO_METRICS if self.servo else ())
+                + (INFLATED_METRICS if self.inflated else ()))
 
     @classmethod
     def from_plain(cls, data: dict) -> "UncertaintySpec":
@@ -207,7 +222,8 @@ class UncertaintySpec:
                    duration=data["duration"], settle=data["settle"],
                    mode_scales=tuple(data["mode_scales"]),
                    mounts=tuple(data.get("mounts", ("assumed",))),
-                   servo=bool(data.get("servo", False)))
+                   servo=bool(data.get("servo", False)),
+                   inflated=float(data.get("inflated", 0.0)))
 
     def draw(self, index: int) -> dict:
         """``{factor: value}`` of member ``index``, ``mode_scale`` with them.
@@ -334,9 +350,11 @@ def _loop():
 
 
 @functools.lru_cache(maxsize=8)
-def _design(nominal: AntennaDisturbance):
-    """The plant and filters designed on ``nominal`` (kept: one per worker)."""
-    p = plant(nominal, _loop())
+def _design(nominal: AntennaDisturbance, inflate: float = 1.0):
+    """The plant and filters designed on ``nominal``, the GREE's white noise
+    times ``inflate`` (kept: one per worker)."""
+    noise = GreeNoise.report()
+    p = plant(nominal, _loop(), noise=dataclasses.replace(noise, density=noise.density * inflate))
     return p, {k: fused_readout(p, k) for k in FUSED}
 
 
@@ -387,6 +405,11 @@ def evaluate_drawn(spec: UncertaintySpec, drawn: dict) -> dict:
         for r in SERVO_READOUTS:
             out[metric(r, "pointing")] = expected_pointing(
                 pt, pd, r, filters.get(r), spec.duration, spec.settle, grid_s=GRID_S)
+    if spec.inflated:
+        pi, fi = _design(design, spec.inflated)
+        rob = expected_scores(pt, pi, fi, list(FUSED), spec.duration, spec.settle,
+                              grid_s=GRID_S)
+        out.update({metric(r, "inflated"): rob[r].rms_mdeg for r in FUSED})
     return out
 
 

@@ -64,6 +64,7 @@ def summarize(spec: UncertaintySpec, rows: list) -> dict:
 def _designs(spec: UncertaintySpec, readout: str) -> tuple:
     """The columns a readout has: its designs, and the servo's pointing."""
     out = DESIGNS if readout in FUSED else ("nominal",)
+    out += ("inflated",) if spec.inflated and readout in FUSED else ()
     return out + (("pointing",) if spec.servo and readout in SERVO_READOUTS else ())
 
 
@@ -82,7 +83,8 @@ def _groups(spec: UncertaintySpec, ok: list):
 
 def figure(spec: UncertaintySpec, rows: list, axes=None):
     """A Figure: each readout's expected rms over the set (its distribution,
-    nominal design solid, scheduled dashed, the servo's pointing dotted), one
+    nominal design solid, scheduled dashed, inflated dash-dotted, the servo's
+    pointing dotted), one
     panel per case (modes'
     amplitude, and mount), the two Ka limits marked.
 
@@ -109,7 +111,8 @@ def figure(spec: UncertaintySpec, rows: list, axes=None):
                 v = np.sort([x[metric(r, d)] for x in group])
                 if v.size:
                     ax.semilogx(v, np.arange(1, v.size + 1) / v.size, color=f"C{k}",
-                                ls={"nominal": "-", "scheduled": "--"}.get(d, ":"),
+                                ls={"nominal": "-", "scheduled": "--",
+                                    "inflated": "-."}.get(d, ":"),
                                 label=r if d == "nominal" else f"{r}, {d}")
         for name, (lim, _) in KA_CRITERIA.items():
             ax.axvline(lim, color="k", lw=0.8, ls=":" if name == "strict" else "-")
