@@ -504,6 +504,8 @@ def test_the_bounds_page_states_the_bounds_the_code_holds():
     from gree_drake import config
     from gree_drake.simulation import settings as st_mod, vibration
     from gree_drake.sweeps import engine, spec
+    from gree_drake import pointing_study
+    from gree_drake.pointing import uncertainty
     page = open(os.path.join(os.path.dirname(__file__), "..", "docs", "faults.md")).read()
     for figure in (f"{files.MAX_TEXT_BYTES // 2 ** 20} MiB (`files.MAX_TEXT_BYTES`)",
                    f"{files.MAX_RECORD_BYTES // 2 ** 20} MiB (`files.MAX_RECORD_BYTES`",
@@ -513,5 +515,8 @@ def test_the_bounds_page_states_the_bounds_the_code_holds():
                    f"{vibration.MAX_SAMPLE_RATE_HZ:g} Hz",
                    f"{vibration.MAX_SYNTHETIC_SAMPLES:g} samples",
                    f"{spec.MAX_SAMPLES} samples",
-                   f"{engine.MAX_WORKERS_PER_CORE} local\n  workers a core"):
+                   f"{engine.MAX_WORKERS_PER_CORE} local\n  workers a core",
+                   f"{pointing_study.MAX_DURATION_S:g} s (`pointing_study.MAX_DURATION_S`)",
+                   f"{uncertainty.MAX_MEMBERS} members (`pointing.uncertainty.MAX_MEMBERS`)",
+                   f"1 to {uncertainty.MAX_INFLATE:g}\n  (`MAX_INFLATE`)"):
         assert figure in page, figure

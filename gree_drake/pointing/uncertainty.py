@@ -77,6 +77,9 @@ FACTORS = {
 #: magnitude scales the distance; the sign is the geometry's.
 MOUNTS = {"assumed": None, "vertex": (3.0, 0.0), "wheel": (6.0, -0.75 * math.pi),
           "axis": (0.01, -0.75 * math.pi)}
+#: The most members a set holds, and the most a robust design inflates the
+#: GREE's noise by.
+MAX_MEMBERS, MAX_INFLATE = 100_000, 1e6
 #: The set samples each member's expected error every this many s: against
 #: 0.5 s it moves the figures by 2e-4 of themselves at most (three members
 #: checked; the tests check one).
@@ -157,8 +160,9 @@ class UncertaintySpec:
     vary: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if not isinstance(self.samples, int) or not 1 <= self.samples <= 100_000:
-            raise ValueError(f"samples: must be an integer in 1..100000 (got {self.samples!r})")
+        if not isinstance(self.samples, int) or not 1 <= self.samples <= MAX_MEMBERS:
+            raise ValueError(f"samples: must be an integer in 1..{MAX_MEMBERS} (got "
+                             f"{self.samples!r})")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed: must be a non-negative integer (got {self.seed!r})")
         check_value("wind_mps", self.wind_mps, "positive")
@@ -183,7 +187,7 @@ class UncertaintySpec:
                              f"{list(mounts)})")
         object.__setattr__(self, "mounts", mounts)
         if self.inflated != 0:
-            check_value_within("inflated", self.inflated, "real", 1.0, 1e6)
+            check_value_within("inflated", self.inflated, "real", 1.0, MAX_INFLATE)
         vary = {**FACTORS, "mode_scale": ("grid",) + scales}
         if mounts != ("assumed",):
             vary["mount"] = ("grid",) + mounts
