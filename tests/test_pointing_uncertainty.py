@@ -447,10 +447,13 @@ def test_the_command_runs_a_set_and_refuses_bad_input(tmp_path):
     run = lambda *args: subprocess.run([sys.executable, "-m", "gree_drake.pointing_uncertainty",
                                         *args], capture_output=True, text=True, timeout=600)
     out = tmp_path / "out"
-    r = run("--samples", "2", "--duration", "10", "--workers", "1", "--one-factor",
-            "--out", str(out))
+    r = run("--samples", "4", "--duration", "10", "--workers", "1", "--one-factor",
+            "--mounts", "vertex,axis", "--servo", "--inflate", "10", "--out", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "2 of 2 members (0 failed)" in r.stdout and "what moves the verdict" in r.stdout
+    assert "4 of 4 members (0 failed)" in r.stdout and "what moves the verdict" in r.stdout
+    for case in ("vertex, 1x", "axis, 10x"):        # every option's columns in the table
+        for design in ("inflated", "pointing"):
+            assert f"| {case} | all | {design} |" in r.stdout, (case, design)
     for name in ("results.csv", "spec.json", "summary.json", "uncertainty.png",
                  "one_factor.md"):
         assert (out / name).stat().st_size > 0
@@ -458,6 +461,7 @@ def test_the_command_runs_a_set_and_refuses_bad_input(tmp_path):
     for args, field in ((("--samples", "0"), "samples"), (("--wind", "35"), "wind_mps"),
                         (("--wind", "-1"), "--wind"), (("--mounts", "roof"), "mounts"),
                         (("--workers", "0"), "--workers"), (("--duration", "-1"), "--duration"),
+                        (("--inflate", "0.5"), "inflated"),
                         (("--seed", "-2"), "seed")):
         r = run(*args, "--out", str(tmp_path / "bad"))
         assert r.returncode == 2 and field in r.stderr, (args, r.stderr)

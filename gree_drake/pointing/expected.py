@@ -28,9 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validation import check_value
-from .fusion import READOUTS, FusedReadout
-from .plant import PLANT_OUTPUTS, Plant, gree_at_rest
+from .fusion import READOUTS
+from .plant import PLANT_OUTPUTS, Plant
 from .scoring import SIDEREAL_RATE, within_ka
+from .wiring import start_states
 
 
 @dataclass(frozen=True)
@@ -130,15 +131,9 @@ def initial_moments(p: Plant, design: Plant, filters: dict, names, g0: float, ra
     g0, rate : float
         rad, rad/s.
     """
-    n = p.A.shape[0]
-    x0 = p.initial_state()
-    x0[p.blocks["gree"]] = gree_at_rest(p, g0 + p.disturbance.mean_sensor_rotation())
-    prior = design.initial_state()
-    prior[design.blocks["gree"]] = gree_at_rest(
-        design, g0 + design.disturbance.mean_sensor_rotation())
-    mean = design.disturbance.mean_flexure()
-    parts = [x0, np.array([g0, rate])]
-    parts += [filters[k].initial_state(prior, g0, rate, mean) for k in names if k in filters]
+    x0, states = start_states(p, design, g0, rate,
+                              {k: filters[k] for k in names if k in filters})
+    parts = [x0, np.array([g0, rate])] + [states[k] for k in names if k in states]
     m0 = np.concatenate(parts)
     return m0, initial_covariance(p, m0.size)
 

@@ -20,9 +20,10 @@ from ..examples.antenna import AntennaParams
 from ..validation import check_value
 from .expected import initial_covariance, window_moments
 from .fusion import READOUTS, FusedReadout
-from .plant import PLANT_OUTPUTS, Plant, gree_at_rest
+from .plant import PLANT_OUTPUTS, Plant
 from .scoring import SIDEREAL_RATE
 from .study import axis_system, servo_system
+from .wiring import start_states
 
 
 def _mats(system):
@@ -142,14 +143,10 @@ def expected_pointing(p: Plant, design: Plant, readout: str, f: FusedReadout | N
     q0 = (eps0 - offset - d.mean_flexure()) / slope
     g0 = slope * q0 + offset
     m = np.zeros(A.shape[0])
-    x0 = p.initial_state()
-    x0[p.blocks["gree"]] = gree_at_rest(p, g0 + d.mean_sensor_rotation())
+    x0, states = start_states(p, design, g0, 0.0, {} if f is None else {readout: f})
     m[idx["truth"]] = x0
     if f is not None:
-        prior = design.initial_state()
-        prior[design.blocks["gree"]] = gree_at_rest(
-            design, g0 + design.disturbance.mean_sensor_rotation())
-        m[idx["filter"]] = f.initial_state(prior, g0, 0.0, design.disturbance.mean_flexure())
+        m[idx["filter"]] = states[readout]
     m[idx["servo"]] = [0.0, eps0, 0.0]
     m[idx["axis"]] = [q0, 0.0]
     m[idx["held"]] = eps0

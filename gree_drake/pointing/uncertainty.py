@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import os
 import time
 from dataclasses import dataclass, field
 
@@ -28,7 +27,6 @@ from ..validation import check_value, check_value_within
 from .expected import expected_scores
 from .fusion import READOUTS, fused_readout
 from .plant import plant
-from .scoring import KA_CRITERIA
 from .sensors import EncoderParams, GreeNoise, GyroParams, gree_loop
 from .structure import TRACK_START, AntennaDisturbance
 

@@ -68,6 +68,33 @@ def add_readout(b, model: Plant, name: str, ports: dict, gimbal_accel: float):
     return filt.get_output_port(), f
 
 
+def start_states(p: Plant, model: Plant, g0: float, rate: float, filters: dict,
+                 rng: np.random.Generator | None = None):
+    """``(x0, {name: filter state})``: the truth's start (the structure drawn
+    with ``rng``, else its mean; the GREE at rest on the boresight at ``g0``)
+    and each of ``filters`` at the prior mean of ``model`` on a track at
+    ``g0`` moving at ``rate``: the start :func:`start` sets and
+    :mod:`~gree_drake.pointing.expected` carries.
+
+    Parameters
+    ----------
+    p, model : Plant
+        The truth and the filters' model.
+    g0, rate : float
+        rad, rad/s.
+    filters : dict
+        ``{name: FusedReadout}``.
+    rng : numpy.random.Generator, optional
+        The structure's draw (None: its mean).
+    """
+    x0 = p.initial_state(rng)
+    x0[p.blocks["gree"]] = gree_at_rest(p, g0 + p.disturbance.mean_sensor_rotation())
+    prior = model.initial_state()
+    prior[model.blocks["gree"]] = gree_at_rest(model, g0 + model.disturbance.mean_sensor_rotation())
+    mean = model.disturbance.mean_flexure()
+    return x0, {name: f.initial_state(prior, g0, rate, mean) for name, f in filters.items()}
+
+
 def start(diagram, ctx, p: Plant, model: Plant, g0: float, rate: float, filters: dict,
           seed: int) -> None:
     """Set the truth in its stationary state (a draw of ``seed``) with the
@@ -89,12 +116,7 @@ def start(diagram, ctx, p: Plant, model: Plant, g0: float, rate: float, filters:
     seed : int
         The structure's draw.
     """
-    x0 = p.initial_state(np.random.default_rng(seed))
-    x0[p.blocks["gree"]] = gree_at_rest(p, g0 + p.disturbance.mean_sensor_rotation())
+    x0, states = start_states(p, model, g0, rate, filters, np.random.default_rng(seed))
     diagram.GetSubsystemByName("truth").GetMyMutableContextFromRoot(ctx).SetDiscreteState(x0)
-    prior = model.initial_state()
-    mean = model.disturbance.mean_flexure()
-    prior[model.blocks["gree"]] = gree_at_rest(model, g0 + model.disturbance.mean_sensor_rotation())
-    for name, f in filters.items():
-        diagram.GetSubsystemByName(name).GetMyMutableContextFromRoot(ctx).SetDiscreteState(
-            f.initial_state(prior, g0, rate, mean))
+    for name, x in states.items():
+        diagram.GetSubsystemByName(name).GetMyMutableContextFromRoot(ctx).SetDiscreteState(x)
