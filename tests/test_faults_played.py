@@ -82,3 +82,77 @@ def test_a_fixed_step_that_would_alias_the_jitter_is_refused(hz):
     elev = ElevationInput(jitter_hz=hz, jitter_amplitude=1e-5)
     with pytest.raises(ValueError, match=r"settings.max_step: .* jitter, which it would alias"):
         simulate(elevation=elev, settings=st, controller="pid")
+
+
+@pytest.mark.parametrize("record_hz, refused", [(1e4, True), (2001.0, True), (2000.0, False),
+                                                (200.0, False)])
+def test_a_fixed_step_longer_than_a_records_sample_interval_is_refused(record_hz, refused):
+    """A record sampled finer than the fixed step carries content above the
+    step's Nyquist frequency that would alias: refused naming the step, the
+    record's rate and the band, before anything runs; a record sampled at or
+    below the step's rate, and any record under error control, pass."""
+    from gree_drake.simulation.run import check_record_rate
+    from gree_drake.simulation.settings import SimulationSettings
+    t = np.arange(64) / record_hz
+    r = VibrationRecord(t=t, ax=np.zeros(t.size), ay=np.zeros(t.size))
+    fixed = SimulationSettings(integrator="runge_kutta3", fixed_step=True, max_step=5e-4)
+    if refused:
+        with pytest.raises(ValueError, match=r"settings.max_step: .* longer than the vibration "
+                                             r"record's .* sample interval .* would alias"):
+            check_record_rate(r, fixed)
+    else:
+        check_record_rate(r, fixed)
+    check_record_rate(r, SimulationSettings())          # error-controlled: no aliasing
+    check_record_rate(None, fixed)
+
+
+def test_simulate_refuses_a_record_that_a_fixed_step_would_alias():
+    from gree_drake.simulation.run import simulate
+    from gree_drake.simulation.settings import SimulationSettings
+    t = np.arange(200) * 1e-4
+    r = VibrationRecord(t=t, ax=np.sin(2 * np.pi * 1500 * t), ay=np.zeros(t.size))
+    st = SimulationSettings(integrator="runge_kutta3", fixed_step=True, max_step=5e-4,
+                            duration=0.01)
+    with pytest.raises(ValueError, match=r"between 1000 and 5000 Hz would alias"):
+        simulate(settings=st, controller="pid", vibration=r)
+
+
+def test_the_spline_built_in_pieces_is_the_one_call_spline():
+    """A long record's spline is built in overlapping pieces (so that a Ctrl-C
+    is acted on between them): its values and second derivative equal the
+    one-call spline's to rounding, across the pieces' joins."""
+    from pydrake.trajectories import PiecewisePolynomial
+    from gree_drake.simulation.playback import c2_spline
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 5001))
+    v = rng.normal(size=(2, t.size))
+    whole = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t, v, np.zeros(2),
+                                                                    np.zeros(2))
+    pieces = c2_spline(t, v, chunk=700)
+    assert pieces.get_number_of_segments() == whole.get_number_of_segments() == t.size - 1
+    tt = np.concatenate([np.linspace(t[0], t[-1], 20001), t[700 * np.arange(1, 7)]])
+    for d in (0, 2):
+        a = whole.vector_values(tt) if d == 0 else whole.derivative(2).vector_values(tt)
+        b = pieces.vector_values(tt) if d == 0 else pieces.derivative(2).vector_values(tt)
+        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(a))
+
+
+def test_a_ctrl_c_during_a_long_records_build_is_acted_on_inside_it():
+    """SIGINT 0.2 s into building a 400,000-sample record's spline (seconds
+    of C++) raises KeyboardInterrupt between the pieces, before the build
+    ends: a single C++ call would defer it to the end."""
+    code = (
+        "import os, signal, threading, traceback, numpy as np\n"
+        "from gree_drake.simulation import playback\n"
+        "n = 400_000\n"
+        "t = np.arange(n) / 200.0\n"
+        "v = np.random.default_rng(0).normal(size=(2, n))\n"
+        "threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()\n"
+        "try:\n"
+        "    playback.c2_spline(t, v)\n"
+        "    print('finished')\n"
+        "except KeyboardInterrupt as e:\n"
+        "    print('interrupted in', traceback.extract_tb(e.__traceback__)[-1].name)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.stdout.strip() == "interrupted in c2_spline", out.stdout + out.stderr[-800:]

@@ -1,11 +1,13 @@
 """What playing a vibration record costs and reaches: the memory its Drake
-trajectory takes (checked before it is built) and the peak of the spline
-between its samples (which overshoots where samples crowd a jump)."""
+trajectory takes (checked before it is built), the spline built in pieces
+a Ctrl-C can stop between, and the peak of the spline between its samples
+(which overshoots where samples crowd a jump)."""
 from __future__ import annotations
 
 import os
 
 import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
 
 #: What Drake's ``PiecewisePolynomial`` of a record holds, bytes a sample:
 #: the cubic spline's (measured 2.1-2.4 KB on drake 1.51.1, 1e5-4e5
@@ -48,7 +50,8 @@ def check_playable(n: int, interpolation: str = "cubic") -> None:
 def check_played_peak(traj, t: np.ndarray, bound: float) -> None:
     """The spline ``traj``'s peak between the samples ``t`` within ``bound``
     (m/s^2; it overshoots where samples crowd a jump), checked at
-    :data:`PEAK_POINTS` points a segment, a million segments at a time.
+    :data:`PEAK_POINTS` points a segment, 100,000 segments at a time (a
+    Ctrl-C is acted on between them).
 
     Parameters
     ----------
@@ -59,8 +62,8 @@ def check_played_peak(traj, t: np.ndarray, bound: float) -> None:
     bound : float
         The largest acceleration it may reach, m/s^2.
     """
-    for i in range(0, len(t) - 1, 1_000_000):
-        t0, dt = t[i:i + 1_000_001][:-1], np.diff(t[i:i + 1_000_001])
+    for i in range(0, len(t) - 1, 100_000):
+        t0, dt = t[i:i + 100_001][:-1], np.diff(t[i:i + 100_001])
         frac = np.arange(1, PEAK_POINTS + 1) / (PEAK_POINTS + 1)
         times = (t0[:, None] + dt[:, None] * frac[None, :]).ravel()
         v = traj.vector_values(times)
@@ -73,3 +76,44 @@ def check_played_peak(traj, t: np.ndarray, bound: float) -> None:
                 f"{bound:g} m/s^2 bound (samples crowded around a jump make the "
                 "spline overshoot); resample it evenly, or play it with interpolation "
                 "'linear'")
+
+
+#: Segments of the cubic spline built per call to Drake: between calls a
+#: Ctrl-C is acted on (a call of C++ defers it), and :data:`SPLINE_OVERLAP`
+#: samples each side make each piece the whole record's spline to rounding.
+SPLINE_CHUNK = 50_000
+#: Samples each piece reaches past its segments: the clamped spline's end
+#: condition decays by ``2 - sqrt(3)`` a sample, to ``1e-23`` over 40.
+SPLINE_OVERLAP = 40
+
+
+def c2_spline(t: np.ndarray, values: np.ndarray, chunk: int = SPLINE_CHUNK):
+    """The cubic spline with continuous second derivative through ``values``
+    at ``t``, zero slope at both ends (Drake's
+    ``CubicWithContinuousSecondDerivatives``), built ``chunk`` segments at a
+    time from overlapping windows so that a long record's build can be
+    interrupted; equal to the one-call spline to rounding.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times, s, increasing.
+    values : ndarray
+        ``(rows, len(t))`` samples.
+    chunk : int
+        Segments built per call.
+    """
+    n, zero = len(t), np.zeros(values.shape[0])
+    if n - 1 <= chunk:
+        return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t, values, zero, zero)
+    out = None
+    for a in range(0, n - 1, chunk):
+        b = min(a + chunk, n - 1)                   # segments a .. b-1
+        lo, hi = max(0, a - SPLINE_OVERLAP), min(n - 1, b + SPLINE_OVERLAP)
+        piece = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+            t[lo:hi + 1], values[:, lo:hi + 1], zero, zero).slice(a - lo, b - a)
+        if out is None:
+            out = piece
+        else:
+            out.ConcatenateInTime(piece)
+    return out

@@ -106,7 +106,7 @@ def simulate(params: GreeParams | None = None, controller=None,
     ctrl = make_controller(p, controller)
     st = SimulationSettings.for_model(opts, ctrl) if settings is None else settings
     label = describe(controller if hasattr(controller, "describe") else ctrl)
-    check_fixed_step(p, opts, elev, st, ctrl, controller)
+    check_fixed_step(p, opts, elev, st, ctrl, controller, vibration=vibration)
     run = GreeAssembly(p, opts, elev, st, ctrl, vibration, controller)
     sim = _simulator(run.diagram, st)
     monitor = Monitor(run.diagram, run.gree, st, wall0,
@@ -160,7 +160,8 @@ STABILITY = {
 }
 
 
-def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
+def check_fixed_step(p, opts, elev, st, ctrl, spec=None,
+                     vibration: VibrationRecord | None = None) -> np.ndarray | None:
     """Refuse a fixed step that is unstable for the model: one under which a
     stable pole of the linearized loop (the continuous plant alone beside a
     sampled controller; the accelerometer left out where it is sampled on
@@ -185,9 +186,13 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None) -> np.ndarray | None:
         The controller the run closes the loop with.
     spec : optional
         The controller's spec, to rebuild it for the linearization.
+    vibration : VibrationRecord, optional
+        The record the run plays: a fixed step must sample it at least as
+        finely as it was sampled (:func:`check_record_rate`).
     """
     if not st.error_controlled:
         _check_input_bandwidth(elev, st)
+        check_record_rate(vibration, st)
     R = STABILITY.get(st.integrator)
     if st.error_controlled or R is None:
         return None
@@ -242,6 +247,32 @@ def _check_input_bandwidth(elev, st) -> None:
             f"{STEPS_PER_JITTER_PERIOD} a period (a step under "
             f"{1 / (STEPS_PER_JITTER_PERIOD * elev.jitter_hz):.3g} s), or use an "
             "error-controlled integrator (settings.fixed_step: false)")
+
+
+def check_record_rate(vibration: VibrationRecord | None, st: SimulationSettings) -> None:
+    """Refuse a fixed step longer than the vibration record's sample
+    interval (its median): the record's content above the step's Nyquist
+    frequency would alias into a wrong answer reported as ok. An
+    error-controlled run, or no record, passes.
+
+    Parameters
+    ----------
+    vibration : VibrationRecord or None
+        The record the run plays.
+    st : SimulationSettings
+        The settings whose fixed step is checked.
+    """
+    if vibration is None or st.error_controlled or len(vibration.t) < 2:
+        return
+    dt = float(np.median(np.diff(np.asarray(vibration.t, float))))
+    if st.max_step > dt * (1 + 1e-9):
+        raise ValueError(
+            f"settings.max_step: a fixed step of {st.max_step:g} s is longer than the "
+            f"vibration record's {dt:.3g} s sample interval ({1 / dt:.4g} Hz): its "
+            f"content between {0.5 / st.max_step:.4g} and {0.5 / dt:.4g} Hz would alias; "
+            f"use a step of at most {dt:.3g} s, resample the record to at most "
+            f"{1 / st.max_step:.4g} Hz, or an error-controlled integrator "
+            "(settings.fixed_step: false)")
 
 
 def _advance_checked(sim, monitor, st) -> Failure | None:

@@ -34,7 +34,7 @@ from ..files import MAX_RECORD_BYTES, check_input_file
 from ..validation import NONNEGATIVE, POSITIVE, check_value, check_value_within
 
 from .names import EXTEND_MODES, UNITS
-from .playback import check_playable, check_played_peak
+from .playback import c2_spline, check_playable, check_played_peak
 
 COLUMNS = ("time", "ax", "ay")
 
@@ -471,8 +471,7 @@ def vibration_trajectory(record: VibrationRecord, interpolation: str = "cubic"):
     check_playable(len(record.t), interpolation)
     values = np.vstack([record.ax, record.ay])
     if interpolation == "cubic" and len(record.t) >= 3:
-        traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-            record.t, values, np.zeros(2), np.zeros(2))
+        traj = c2_spline(np.asarray(record.t, float), values)
         check_played_peak(traj, np.asarray(record.t, float), MAX_ACCELERATION)
     elif interpolation in ("cubic", "linear"):
         traj = PiecewisePolynomial.FirstOrderHold(record.t, values)
