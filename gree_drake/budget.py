@@ -12,7 +12,7 @@ import argparse
 import os
 import sys
 
-from .cli import readable_file, run_command, writable_dir, writable_file
+from .cli import readable_file, run_command, set_duration, writable_dir, writable_file
 from .files import write_json
 from .simulation.names import SCENARIO_NAMES
 from .validation import NONNEGATIVE, POSITIVE, check_value, check_value_within
@@ -65,8 +65,7 @@ def _checked(a):
         writable_file("--json", a.json)
     if a.plots:
         writable_dir("--plots", a.plots)
-    if a.duration is not None:
-        sc.settings.duration = check_value("duration", a.duration, POSITIVE)
+    set_duration("--duration", sc, a.duration)
     check_value("--readout-hz", a.readout_hz, NONNEGATIVE)   # 0: raw
     if a.readout_hz:
         check_value_within("--readout-hz", a.readout_hz, POSITIVE, MIN_READOUT_HZ,

@@ -48,6 +48,30 @@ def check_seed(option: str, seed: int) -> int:
     return seed
 
 
+def set_duration(option: str, scenario, duration: float | None) -> None:
+    """Set ``scenario``'s simulated seconds from the command line and check
+    the settings with it, the error naming ``option`` and the value typed
+    (``--duration 1e-300`` is refused as such, not as the log period it
+    leaves a single row of).
+
+    Parameters
+    ----------
+    option : str
+        The option, as typed (``--duration``).
+    scenario : Scenario
+        The scenario whose ``settings.duration`` it sets.
+    duration : float or None
+        The value given (None: the scenario's own).
+    """
+    if duration is None:
+        return
+    scenario.settings.duration = duration
+    try:
+        scenario.settings.validate()
+    except ValueError as e:
+        raise ValueError(f"{option} {duration:g}: {e}") from None
+
+
 def _interrupted(e: BaseException) -> bool:
     """Whether a ``KeyboardInterrupt`` is in ``e``'s chain (an import it
     broke raises ``ImportError`` from it)."""
@@ -82,8 +106,12 @@ def run_command(body, args, *, stopped="") -> int:
     """
     from .startup import end_startup
     end_startup()
+    stdout = sys.stdout
+    if stdout is not None:
+        sys.stdout = _GuardedStdout(stdout)
     try:
         code = body(args)
+        sys.stdout.flush()                       # a full stdout is reported here
         return exit_code("ok") if code is None else code
     except SimulationDivergedError as e:
         print(f"error: {stopped}{e}", file=sys.stderr)
@@ -105,6 +133,38 @@ def run_command(body, args, *, stopped="") -> int:
               f"{TRACEBACK_ENV}=1 for the traceback and please report it)",
               file=sys.stderr)
         return exit_code("internal_error")
+    finally:
+        sys.stdout = stdout
+
+
+class _GuardedStdout:
+    """Standard output whose write errors (full, closed, a broken pipe) say
+    so: an ``OSError`` naming "standard output", where Python's names no file."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text):
+        try:
+            return self._stream.write(text)
+        except OSError as e:
+            raise _stdout_error(e) from None
+
+    def flush(self):
+        try:
+            return self._stream.flush()
+        except OSError as e:
+            raise _stdout_error(e) from None
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def _stdout_error(e: OSError) -> OSError:
+    """``e`` naming standard output and what its failure lost."""
+    return OSError(e.errno, f"{e.strerror or e}: the command's report was not printed "
+                            "(the files it wrote are whole: each is written whole or not "
+                            "at all)", "standard output")
 
 
 def _plain(e: Exception) -> str:

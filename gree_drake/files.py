@@ -128,7 +128,8 @@ def published(out_dir: str, claim: str, owned=()):
     for name in os.listdir(out_dir):
         if name.startswith(STAGING_PREFIX) and not _alive(name[len(STAGING_PREFIX):]):
             shutil.rmtree(os.path.join(out_dir, name), ignore_errors=True)
-    stage_dir = tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}.", dir=out_dir)
+    stage_dir = os.path.abspath(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}.",
+                                                 dir=out_dir))
     staged = {}
 
     def stage(name: str) -> str:
@@ -140,6 +141,13 @@ def published(out_dir: str, claim: str, owned=()):
         yield stage
         with signals_held():
             _swap_in(out_dir, claim, owned, staged)
+    except OSError as e:      # a full disk while staging: name the output, not the stage
+        if e.filename is None or os.path.dirname(os.path.abspath(e.filename)) != stage_dir:
+            raise
+        raise OSError(e.errno, f"{os.strerror(e.errno) if e.errno else e.strerror}: none "
+                               "of this run's outputs was published (the folder keeps what "
+                               "it held)", os.path.join(out_dir, os.path.basename(e.filename))
+                      ) from None
     finally:
         shutil.rmtree(stage_dir, ignore_errors=True)
 

@@ -23,7 +23,7 @@ import os
 import sys
 import time
 
-from .cli import exit_code, run_command, writable_dir
+from .cli import exit_code, run_command, set_duration, writable_dir
 from .simulation.names import EXTEND_MODES, SCENARIO_NAMES, UNITS
 from .simulation.settings import SimulationDivergedError
 
@@ -79,8 +79,7 @@ def scenario_from_args(a):
                               relative_to=os.path.dirname(os.path.abspath(a.config)))
     else:
         sc = scenario(a.scenario or "paper")
-    if a.duration is not None:
-        sc.settings.duration = a.duration
+    set_duration("--duration", sc, a.duration)
     if a.seed is not None:
         sc.vibration.synthetic.seed = a.seed
     if a.vibration:

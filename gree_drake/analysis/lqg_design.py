@@ -252,8 +252,10 @@ def _filter_gain(A, C, Gw, S, V, h, N, scale):
     if not np.allclose(As @ Ms, L, rtol=1e-6, atol=1e-9 * np.abs(L).max()):
         raise ValueError("design: the Kalman filter's Riccati solution is too badly "
                          "conditioned on this plant (its filtered gain and Drake's "
-                         "predictor gain disagree); a GREE far from the elevation axis "
-                         "(params.mass.l0) makes it so: no sampled LQG is designed")
+                         "predictor gain disagree), its modes spread too far apart: a GREE "
+                         "far from the elevation axis (params.mass.l0), or a rotor inertia "
+                         "near its lower bound (params.mass.I1, 1e-7 kg m^2), makes it so; "
+                         "no sampled LQG is designed for it")
     return Ms * t[:, None]
 
 

@@ -347,11 +347,13 @@ def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, cl
     finally:
         try:
             with signals_held():   # nor can one cut the summary short
-                if writer is not None:
-                    writer.close()
-                    summary = finish_rows(spec, out_dir, rows)
-                if own:
-                    _close(client)
+                try:
+                    if writer is not None:
+                        writer.close()
+                        summary = finish_rows(spec, out_dir, rows)
+                finally:           # a full disk there still stops the cluster
+                    if own:
+                        _close(client)
         finally:
             release()
     return summary

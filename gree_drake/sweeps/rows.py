@@ -79,12 +79,23 @@ class RowWriter:
             self._f.flush()
 
     def write(self, row: dict) -> None:
-        self._w.writerow({k: _drawn_cell(row.get(k)) if k.startswith("vary.")
-                          else _cell(row.get(k)) for k in self.columns})
-        self._f.flush()
+        try:
+            self._w.writerow({k: _drawn_cell(row.get(k)) if k.startswith("vary.")
+                              else _cell(row.get(k)) for k in self.columns})
+            self._f.flush()
+        except OSError as e:            # a full disk, a quota: name the file
+            raise self._failed(e) from None
 
     def close(self) -> None:
-        self._f.close()
+        try:
+            self._f.close()
+        except OSError as e:
+            raise self._failed(e) from None
+
+    def _failed(self, e: OSError) -> OSError:
+        """``e`` naming ``results.csv`` and what is left of it."""
+        return OSError(e.errno, f"{e.strerror or e} (its rows up to the last complete "
+                                "line are kept; --resume runs the rest)", self.path)
 
 
 def drop_partial_row(path: str) -> int:
