@@ -122,3 +122,87 @@ def test_an_lqg_the_plants_conditioning_defeats_names_the_parameters(tmp_path):
     assert "design: the Kalman filter's Riccati solution is too badly conditioned" in r.stderr
     assert "params.mass.I1" in r.stderr and "params.mass.l0" in r.stderr
     assert not (tmp_path / "o" / "summary.json").exists()
+
+
+@pytest.mark.parametrize("opts", [{}, {"fidelity": "reduced"}, {"sensor": "physical"},
+                                  {"friction": "linear"}])
+def test_closed_loop_poles_are_the_same_for_every_execution(opts):
+    """A compiled build carried a constant dummy state per stateless
+    compiled output (Drake needs one), each an exact pole at 0 no signal
+    has: 1-2 spurious zeros. They are left out, and the poles agree."""
+    import numpy as np
+    from gree_drake import GreeParams, build_gree_diagram
+    from gree_drake.analysis.linear import closed_loop_poles
+    p = GreeParams()
+    ref = np.sort_complex(closed_loop_poles(build_gree_diagram(p, execution="python", **opts)))
+    assert not np.any(np.abs(ref) < 1e-9)
+    for ex in ("compiled", "monolithic"):
+        got = np.sort_complex(closed_loop_poles(build_gree_diagram(p, execution=ex, **opts)))
+        assert got.shape == ref.shape, ex
+        # a near-double accelerometer pole at 2 pi 2 kHz splits by ~1e-5 of itself
+        assert np.allclose(got, ref, rtol=1e-5), ex
+
+
+def test_linearizing_a_compiled_dahl_bearing_at_rest_is_refused_saying_what_to_do():
+    """Drake's symbolic derivative of |x| at 0 is 0/0: a compiled Dahl
+    bearing at rest raised Drake's bare "NaN is detected"."""
+    from gree_drake import GreeParams, build_gree_diagram
+    from gree_drake.analysis.linear import closed_loop_poles
+    d = build_gree_diagram(GreeParams(), execution="compiled", friction="dahl")
+    with pytest.raises(ValueError, match=r"operating point: a compiled block .* "
+                                         r"execution='python'"):
+        closed_loop_poles(d)
+    closed_loop_poles(build_gree_diagram(GreeParams(), execution="python", friction="dahl"))
+
+
+def test_a_linearizations_context_is_checked_by_name():
+    from gree_drake import GreeParams, build_gree_diagram
+    from gree_drake.analysis.linear import closed_loop_poles
+    d, other = build_gree_diagram(GreeParams()), build_gree_diagram(GreeParams())
+    with pytest.raises(TypeError, match=r"context: must be a Context"):
+        closed_loop_poles(d, context="x")
+    with pytest.raises(ValueError, match=r"context: it is not this diagram's"):
+        closed_loop_poles(d, context=other.CreateDefaultContext())
+    with pytest.raises(ValueError, match=r"context: its input port\(s\) elevation, .* have "
+                                         r"no value"):
+        closed_loop_poles(d, context=d.CreateDefaultContext())
+    with pytest.raises(ValueError, match=r"elevation: must be a number"):
+        closed_loop_poles(d, elevation="x")
+
+
+def test_the_periodic_monitor_catches_a_spike_between_its_checks():
+    """A 240 A current spike past the 100 A bound (motor R 1e-3 ohm, L 1e-7 H,
+    the paper scenario) came and went between two periodic checks: status
+    ok. The check scans every row logged since the last one, as the
+    per-step monitor sees it."""
+    from gree_drake.simulation.scenarios import from_yaml_string, run_scenario
+    from gree_drake.simulation.settings import SimulationDivergedError
+    for monitor in ("periodic", "step"):
+        sc = from_yaml_string("params: {motor: {R: 1.0e-3, L: 1.0e-7}}\n"
+                              f"settings: {{duration: 0.1, monitor: {monitor}}}\n")
+        with pytest.raises(SimulationDivergedError) as e:
+            run_scenario(sc)
+        s = e.value.result.summary
+        assert s["status"] == "diverged" and "motor current" in s["message"], monitor
+        assert s["peak_motor_current_A"] > sc.settings.current_bound
+
+
+def test_a_run_stopped_before_its_second_log_row_reports_the_state_it_stopped_in():
+    """The report's PID on the full model with a 1e-3 ohm, 1e-7 H motor
+    passes 100 A at 56 us, before the 1 ms log's second row: its summary
+    said 0 A, 0 mdeg (the rest row alone). The stopped state is the log's
+    last row, so the figures hold what stopped it."""
+    import numpy as np
+    from gree_drake.simulation.scenarios import from_yaml_string, run_scenario
+    from gree_drake.simulation.settings import SimulationDivergedError
+    sc = from_yaml_string("model: {fidelity: full}\ncontroller: {kind: pid}\n"
+                          "params: {motor: {R: 1.0e-3, L: 1.0e-7}}\n"
+                          "settings: {duration: 1.0, fixed_step: false, monitor: step}\n")
+    with pytest.raises(SimulationDivergedError) as e:
+        run_scenario(sc)
+    r = e.value.result
+    s = r.summary
+    assert s["status"] == "diverged" and s["simulated_s"] < sc.settings.log_period
+    assert s["peak_motor_current_A"] > sc.settings.current_bound
+    assert f"{s['peak_motor_current_A']:.4g} A exceeds" in s["message"]
+    assert r.t[-1] == s["simulated_s"] and np.all(np.diff(r.t) > 0)

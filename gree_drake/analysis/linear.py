@@ -28,7 +28,8 @@ from pydrake.autodiffutils import InitializeAutoDiff
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
-from ..validation import POSITIVE, check_value
+from ..diagram.state import continuous_state_names
+from ..validation import POSITIVE, REAL, check_instance, check_value
 # re-exported: defined there, imported from here as well
 from .response import FrequencyResponse  # noqa: F401
 
@@ -194,21 +195,42 @@ def operating_context(diagram, context=None, elevation: float = 0.0):
         rad.
     """
     _check_system(diagram)
-    if context is None:
-        context = diagram.CreateDefaultContext()
-        for i in range(diagram.num_input_ports()):
-            port = diagram.get_input_port(i)
-            if not port.HasValue(context):
-                value = np.zeros(port.size())
-                if port.get_name() == "elevation":
-                    value[0] = elevation
-                port.FixValue(context, value)
+    if context is not None:
+        return _checked_context(diagram, context)
+    elevation = check_value("elevation", elevation, REAL)
+    context = diagram.CreateDefaultContext()
+    for i in range(diagram.num_input_ports()):
+        port = diagram.get_input_port(i)
+        if not port.HasValue(context):
+            value = np.zeros(port.size())
+            if port.get_name() == "elevation":
+                value[0] = elevation
+            port.FixValue(context, value)
+    return context
+
+
+def _checked_context(diagram, context):
+    """``context`` if it is ``diagram``'s with every input given a value; else
+    an error naming ``context`` and what is missing."""
+    from pydrake.systems.framework import Context
+    check_instance("context", context, Context, " (the diagram's CreateDefaultContext())")
+    try:
+        diagram.ValidateContext(context)
+    except RuntimeError:
+        raise ValueError("context: it is not this diagram's (make it with "
+                         "diagram.CreateDefaultContext())") from None
+    missing = [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())
+               if not diagram.get_input_port(i).HasValue(context)]
+    if missing:
+        raise ValueError(f"context: its input port(s) {', '.join(missing)} have no value: "
+                         "FixValue them, or pass elevation= without a context")
     return context
 
 
 def drake_linearize(diagram, context, **kw):
-    """Drake's ``Linearize``, a point that is not an equilibrium reported as
-    a ``ValueError`` saying what to do.
+    """Drake's ``Linearize``, a point that is not an equilibrium, or one
+    where a compiled block has no derivative, reported as a ``ValueError``
+    saying what to do.
 
     Parameters
     ----------
@@ -222,6 +244,13 @@ def drake_linearize(diagram, context, **kw):
     try:
         return Linearize(diagram, context, **kw)
     except RuntimeError as e:
+        if "NaN is detected during Symbolic" in str(e):
+            raise ValueError(
+                f"operating point: a compiled block of {diagram.get_name()!r} has no "
+                "derivative there (Drake's symbolic derivative of |x| at x = 0 is 0/0: "
+                "the Dahl bearing at rest); linearize the diagram built with "
+                "execution='python', whose blocks take |x|'s derivative at 0 as "
+                "0") from None
         if "equilibrium" not in str(e):
             raise
         raise ValueError(
@@ -367,7 +396,9 @@ def frequency_response(diagram, f_hz, input_port: str = "elevation",
 
 
 def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarray:
-    """Eigenvalues (rad/s) of a closed-loop diagram's linearization.
+    """Eigenvalues (rad/s) of a closed-loop diagram's linearization: the
+    same for every execution of one model (a compiled block's constant dummy
+    state, which has no dynamics, is left out).
 
     Parameters
     ----------
@@ -391,9 +422,23 @@ def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarr
     lin = drake_linearize(diagram, context,
                     input_port_index=InputPortSelection.kNoInput,
                     output_port_index=OutputPortSelection.kNoOutput)
-    return LinearModel(A=np.array(lin.A()), B=np.zeros((lin.A().shape[0], 0)),
-                       C=np.zeros((0, lin.A().shape[0])),
+    A = np.array(lin.A())
+    keep = _without_dummies(diagram, A)
+    A = A[np.ix_(keep, keep)]
+    return LinearModel(A=A, B=np.zeros((A.shape[0], 0)), C=np.zeros((0, A.shape[0])),
                        D=np.zeros((0, 0))).poles()
+
+
+def _without_dummies(diagram, A: np.ndarray) -> np.ndarray:
+    """The indices of ``A``'s states but a compiled block's constant dummy
+    states (named ``.dummy``; Drake needs one in a stateless
+    ``SymbolicVectorSystem``): their rows of ``A`` are zero, so each adds an
+    exact pole at 0 that no signal has, and dropping them leaves the others
+    exactly."""
+    names = continuous_state_names(diagram)
+    return np.array([i for i in range(A.shape[0])
+                     if not (i < len(names) and names[i].endswith(".dummy")
+                             and not np.any(A[i]))], dtype=int)
 
 
 def damping_ratios(poles) -> np.ndarray:

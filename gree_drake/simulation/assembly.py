@@ -90,11 +90,23 @@ class GreeAssembly:
         b.Connect(mux.get_output_port(), self.log.get_input_port())
         self.diagram = b.Build()
 
+    def logged_rows(self):
+        """``(log sink, {signal: its row})`` of the bounded signals, for the
+        monitor's scan of the log."""
+        names = [port for port, _ in LOGGED]
+        return self.log, {n: names.index(n) for n in ("elevation_error", "motor_current")}
+
     def result(self, sim, failure, wall, p, opts, elev, st, label) -> SimulationResult:
         """What the logger holds, and the run's summary."""
         ctx = sim.get_context()
         log = self.log.FindLog(ctx)
-        data, n = log.data(), len(LOGGED)
+        data, times, n = log.data(), log.sample_times(), len(LOGGED)
+        if failure is not None and (not len(times) or ctx.get_time() > times[-1]):
+            # the stopped state's row: what the monitor stopped it for, which
+            # the log (every log_period) may not hold yet
+            last = self.log.get_input_port().Eval(self.log.GetMyContextFromRoot(ctx))
+            data = np.column_stack([data, last])
+            times = np.append(times, ctx.get_time())
         signals = {port: data[i] for i, (port, _) in enumerate(LOGGED)}
         signals["vibration_ax"], signals["vibration_ay"] = data[n + 4], data[n + 5]
         gree_ctx = self.gree.GetMyContextFromRoot(ctx)
@@ -104,7 +116,7 @@ class GreeAssembly:
             reversals = int(self.gree.GetOutputPort("friction_reversals").Eval(gree_ctx)[0])
         else:
             reversals = None
-        return _result(sim, failure, wall, p, opts, elev, st, label, log.sample_times(),
+        return _result(sim, failure, wall, p, opts, elev, st, label, times,
                        data[n + 1], signals, reversals, self.vibration, self.dahl_form,
                        self.realization, self.sensor_substeps)
 

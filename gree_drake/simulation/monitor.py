@@ -74,14 +74,20 @@ class Monitor:
         Called with the simulated time at each check.
     voltage_limit : float
         The drive's limit, V (inf: no chatter check).
+    log : tuple, optional
+        ``(VectorLogSink, {"elevation_error": row, "motor_current": row})``:
+        the periodic check also scans the rows logged since the last one.
     """
 
     SATURATED = "drive chatters at its voltage limit"
     INTERRUPTED = "interrupted (Ctrl-C or SIGTERM)"
 
     def __init__(self, diagram, gree, settings: SimulationSettings, wall0: float,
-                 progress=None, voltage_limit: float = math.inf):
+                 progress=None, voltage_limit: float = math.inf, log=None):
         self.diagram, self.gree, self.st, self.wall0 = diagram, gree, settings, wall0
+        #: ``(VectorLogSink, {name: row})``: the periodic check scans the rows
+        #: logged since the last one, so a spike between checks is caught.
+        self.log, self._scanned = log, 0
         # name -> (subsystem, its output port, element): what the checks read
         self.probes = getattr(gree, "probes", None) or {
             name: (gree, gree.GetOutputPort(name), 0)
@@ -112,7 +118,27 @@ class Monitor:
         if time.monotonic() - self.wall0 > self.st.max_wall_seconds:
             return Failure("wall_budget", f"wall-clock budget of {self.st.max_wall_seconds:g}"
                            f" s exceeded at t = {root_context.get_time():.6g} s")
-        return self._finite(root_context) or self._bounds(root_context)
+        return (self._finite(root_context) or self._logged_bounds(root_context)
+                or self._bounds(root_context))
+
+    def _logged_bounds(self, root_context) -> Failure | None:
+        """The bounds on every row logged since the last check (a view of the
+        log, no copy): the first row past a bound, or None."""
+        if self.log is None:
+            return None
+        sink, rows = self.log
+        log = sink.FindLog(root_context)
+        data, t = log.data()[:, self._scanned:], log.sample_times()[self._scanned:]
+        self._scanned = log.num_samples()
+        for name, bound, unit in (("elevation_error", self.st.error_bound, "rad"),
+                                  ("motor_current", self.st.current_bound, "A")):
+            past = ~(np.abs(data[rows[name]]) <= bound)
+            if np.any(past):
+                k = int(np.argmax(past))
+                return Failure("diverged", f"{name.replace('_', ' ')} {data[rows[name], k]:.4g}"
+                               f" {unit} exceeds the bound {bound:g} {unit} at t = "
+                               f"{t[k]:.6g} s (logged)")
+        return None
 
     def _finite(self, root_context):
         t = root_context.get_time()

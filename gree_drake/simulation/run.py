@@ -111,7 +111,7 @@ def simulate(params: GreeParams | None = None, controller=None,
     sim = _simulator(run.diagram, st)
     monitor = Monitor(run.diagram, run.gree, st, wall0,
                       ProgressBar(st.duration, wall0) if progress else None,
-                      voltage_limit=p.motor.voltage_limit)
+                      voltage_limit=p.motor.voltage_limit, log=run.logged_rows())
     periodic = st.monitor == "periodic"
     if not periodic:
         sim.set_monitor(monitor)
