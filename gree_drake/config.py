@@ -11,6 +11,7 @@ wrongly typed values raise ``ValueError`` naming the dotted field.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import typing
 
 import yaml
@@ -41,6 +42,9 @@ def yaml_number(value):
 
 #: The deepest nesting a YAML input may have (a scenario has four levels).
 MAX_YAML_DEPTH = 32
+#: The most values (YAML nodes) an input may hold: a scenario has about 150,
+#: and parsing costs about 45 us a node (20,000: under a second).
+MAX_YAML_NODES = 20_000
 
 
 class _DuplicateKeyCheck(yaml.SafeLoader):
@@ -48,12 +52,19 @@ class _DuplicateKeyCheck(yaml.SafeLoader):
     would take silently or at length: a key given twice in one mapping (YAML
     parsers keep the last one), a key that is not a name or starts with ``_``,
     an explicit tag (``!!float``, ``!!python/...``), an alias (``*a``:
-    expanded, a few of them make a document of gigabytes) and nesting past
-    :data:`MAX_YAML_DEPTH`."""
+    expanded, a few of them make a document of gigabytes), nesting past
+    :data:`MAX_YAML_DEPTH` and more than :data:`MAX_YAML_NODES` values."""
 
     _depth = 0
+    _nodes = 0
 
     def compose_node(self, parent, index):
+        self._nodes += 1
+        if self._nodes > MAX_YAML_NODES:
+            line = self.peek_event().start_mark.line + 1
+            raise ValueError(f"line {line}: more than {MAX_YAML_NODES} values (a scenario "
+                             "or spec has a few hundred; a long series belongs in a "
+                             "record file)")
         if self.check_event(yaml.AliasEvent):
             line = self.peek_event().start_mark.line + 1
             raise ValueError(f"line {line}: a YAML alias (*name); aliases are not read "
@@ -176,13 +187,20 @@ def from_mapping(cls, data, prefix: str = ""):
     if unknown:
         raise ValueError(f"{prefix}{unknown[0]}: unknown key (allowed at "
                          f"{prefix.rstrip('.') or 'top level'}: {', '.join(fields)})")
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     kwargs = {name: _field_value(fields[name], hints[name], value, prefix + name)
               for name, value in data.items()}
     try:
         return cls(**kwargs)       # cross-field rules run here, without the path
     except ValueError as e:
         raise ValueError(f"{prefix}{e}") from None
+
+
+@functools.lru_cache(maxsize=None)
+def _type_hints(cls) -> dict:
+    """``typing.get_type_hints(cls)``, once a class (it parses the
+    annotations' strings each call: half a sweep's draw check)."""
+    return typing.get_type_hints(cls)
 
 
 def _field_value(f, hint, value, path):

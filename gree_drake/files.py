@@ -15,7 +15,7 @@ import stat
 import tempfile
 
 #: The largest text input read whole (a config, a sweep spec), bytes.
-MAX_TEXT_BYTES = 4 * 2 ** 20
+MAX_TEXT_BYTES = 2 ** 20
 #: The largest vibration record read (a CSV file, or an NPZ's arrays unpacked), bytes.
 MAX_RECORD_BYTES = 512 * 2 ** 20
 

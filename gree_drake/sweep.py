@@ -70,6 +70,9 @@ def _run(a) -> int:
               + (f"running the {missing} missing" if missing else
                  "nothing to run, rebuilding the summary and figure"), file=sys.stderr)
     show = None if a.quiet or not sys.stderr.isatty() else progress_line
+    if not a.quiet and spec.samples >= CHECK_NOTICE_SAMPLES:
+        print(f"checking the {spec.samples} samples' draws before anything runs (about "
+              "1 ms each)", file=sys.stderr)
     s = run_sweep(spec, a.out, workers=a.workers, scheduler=a.scheduler, resume=a.resume,
                   progress=show)
     if show:
@@ -83,6 +86,10 @@ def _run(a) -> int:
     print(f"wrote {a.out}/results.csv, results.parquet, summary.json, sweep.png, spec.json")
     return 0
 
+
+#: From this many samples the sweep says it is checking their draws (about
+#: 1 ms a sample on the 2-core VM the docs were measured on).
+CHECK_NOTICE_SAMPLES = 10_000
 
 
 def _only(a, spec) -> int:

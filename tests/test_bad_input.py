@@ -10,7 +10,8 @@ from gree_drake.simulation.vibration import VibrationFileError, load_vibration
 
 
 @pytest.mark.parametrize("changes, message", [
-    (dict(duration=0.5, log_period=1.0), "settings.log_period: must be <= settings.duration"),
+    (dict(duration=0.5, log_period=1.0), "settings.log_period: must be <= settings.duration / 10"),
+    (dict(duration=0.5, log_period=0.06), "settings.log_period: must be <= settings.duration / 10"),
     (dict(accuracy=10.0), "settings.accuracy: must be <= 0.001"),
     (dict(duration=1e6), "settings.duration: 1e+06 s logged every 0.001 s is 1e+09 rows"),
     (dict(duration=1e12), "settings.duration: must be within 0..1e+06 s, the range"),

@@ -94,7 +94,7 @@ def test_a_full_disk_names_the_file_and_writes_no_summary(tmp_path, monkeypatch,
     code = simulate_main(["--duration", "0.01", "--out", str(out), "--quiet"])
     err = capsys.readouterr().err
     assert code == BAD
-    assert "timeseries.csv: No space left on device (it was not written)" in err
+    assert f"{out}/timeseries.csv: No space left on device: none of this run's outputs was published" in err
     assert "Traceback" not in err
     assert not (out / "summary.json").exists()
 
@@ -512,6 +512,8 @@ def test_the_bounds_page_states_the_bounds_the_code_holds():
                    f"{files.MAX_RECORD_BYTES // 2 ** 20} MiB (`files.MAX_RECORD_BYTES`",
                    f"{vibration.MAX_ACCELERATION:g} m/s^2",
                    f"{config.MAX_YAML_DEPTH} levels",
+                   f"{config.MAX_YAML_NODES} values (`config.MAX_YAML_NODES`)",
+                   f"{st_mod.MIN_LOG_ROWS} rows a run (`simulation.settings.MIN_LOG_ROWS`)",
                    f"{st_mod.MAX_DURATION:g} s (`simulation.settings.MAX_DURATION`)",
                    f"{vibration.MAX_SAMPLE_RATE_HZ:g} Hz",
                    f"{vibration.MAX_SYNTHETIC_SAMPLES:g} samples",

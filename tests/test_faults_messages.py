@@ -206,3 +206,49 @@ def test_a_run_stopped_before_its_second_log_row_reports_the_state_it_stopped_in
     assert s["peak_motor_current_A"] > sc.settings.current_bound
     assert f"{s['peak_motor_current_A']:.4g} A exceeds" in s["message"]
     assert r.t[-1] == s["simulated_s"] and np.all(np.diff(r.t) > 0)
+
+
+def test_a_log_too_sparse_for_the_track_is_refused_naming_log_period():
+    """The summary's peak and rms are the logged rows': logged once over the
+    run (log_period == duration) the peak came out 12x low. At least 10 rows
+    a run, and 20 a period of the track's jitter, or refused before the run."""
+    from gree_drake.simulation.scenarios import from_yaml_string, run_scenario
+    for text, match in [("settings: {duration: 1.0, log_period: 1.0}",
+                         r"settings.log_period: must be <= settings.duration / 10"),
+                        ("settings: {duration: 1.0, log_period: 0.01}",
+                         r"settings.log_period: 0.01 s logs 5 rows a period of the track's "
+                         r"20 Hz jitter")]:
+        with pytest.raises(ValueError, match=match):
+            run_scenario(from_yaml_string(text + "\n"))
+
+
+def test_a_config_of_too_many_values_is_refused_while_it_is_parsed(tmp_path):
+    """A legal 4 MiB config of small values took 70-200 s to parse: configs
+    are now at most 1 MiB and 20,000 values, the count refused as the parser
+    reaches it (a dense 1 MiB list is refused at its 20,001st value)."""
+    from gree_drake import config, files
+    from gree_drake.config import load_yaml_mapping
+    text = "assumptions: [" + ",".join("0" for _ in range(config.MAX_YAML_NODES + 5)) + "]\n"
+    assert len(text) < files.MAX_TEXT_BYTES
+    with pytest.raises(ValueError, match=rf"x: line 1: more than {config.MAX_YAML_NODES} "
+                                         r"values"):
+        load_yaml_mapping(text, "x")
+    ok = "assumptions: [" + ",".join("0" for _ in range(config.MAX_YAML_NODES - 10)) + "]\n"
+    assert load_yaml_mapping(ok, "x")["assumptions"][-1] == 0
+    big = tmp_path / "big.yaml"
+    big.write_text("description: '" + "x" * files.MAX_TEXT_BYTES + "'\n")
+    r = _command("gree_drake.simulate", "--config", str(big), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "--config" in r.stderr and "MiB" in r.stderr, r.stderr
+
+
+def test_a_large_sweep_says_it_is_checking_its_draws(tmp_path):
+    """100,000 samples' draws took minutes to check with no output: a sweep
+    of 10,000 or more says so first (the check is about 1 ms a sample)."""
+    spec = tmp_path / "s.yaml"
+    spec.write_text("scenario: paper\nsamples: 10000\nseed: 1\n"
+                    "vary:\n  params.mass.I1: {normal: [0.0, 1.0]}\n")
+    r = _command("gree_drake.sweep", str(spec), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert lines[0].startswith("checking the 10000 samples' draws before anything runs")
+    assert lines[1].startswith("error: vary.params.mass.I1: sample ") and len(lines) == 2

@@ -106,6 +106,7 @@ def simulate(params: GreeParams | None = None, controller=None,
     ctrl = make_controller(p, controller)
     st = SimulationSettings.for_model(opts, ctrl) if settings is None else settings
     label = describe(controller if hasattr(controller, "describe") else ctrl)
+    check_log_rate(elev, st)
     check_fixed_step(p, opts, elev, st, ctrl, controller, vibration=vibration)
     run = GreeAssembly(p, opts, elev, st, ctrl, vibration, controller)
     sim = _simulator(run.diagram, st)
@@ -231,8 +232,30 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None,
 
 
 #: The fewest fixed steps a period of the track's jitter is sampled with:
-#: fewer alias it (at 1 a period a 2000 Hz jitter plays as a constant).
+#: fewer alias it (at 1 a period a 2000 Hz jitter plays as a constant); and
+#: the fewest logged rows a period, whose peak is then within 1.3 %.
 STEPS_PER_JITTER_PERIOD = 20
+
+
+def check_log_rate(elev: ElevationInput, st: SimulationSettings) -> None:
+    """Refuse a log too sparse for the track's jitter: the summary's peaks
+    and rms are the logged rows', and fewer than
+    :data:`STEPS_PER_JITTER_PERIOD` rows a period under-report its peak.
+
+    Parameters
+    ----------
+    elev : ElevationInput
+        The track, with its jitter.
+    st : SimulationSettings
+        The settings whose ``log_period`` is checked.
+    """
+    if elev.jitter_amplitude > 0 and st.log_period * elev.jitter_hz * STEPS_PER_JITTER_PERIOD > 1:
+        raise ValueError(
+            f"settings.log_period: {st.log_period:g} s logs "
+            f"{1 / (st.log_period * elev.jitter_hz):.3g} rows a period of the track's "
+            f"{elev.jitter_hz:g} Hz jitter; the summary's peak and rms are of the logged "
+            f"rows, which need {STEPS_PER_JITTER_PERIOD} a period (a log_period under "
+            f"{1 / (STEPS_PER_JITTER_PERIOD * elev.jitter_hz):.3g} s)")
 
 
 def _check_input_bandwidth(elev, st) -> None:

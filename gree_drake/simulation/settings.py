@@ -28,6 +28,8 @@ MAX_MONITOR_PERIOD = 10.0
 #: The most fixed steps a run may take (a step so small the run never ends;
 #: the longest run, MAX_DURATION, at a 0.1 ms step).
 MAX_FIXED_STEPS = 1e10
+#: The fewest rows a run logs: the summary's figures are the log's.
+MIN_LOG_ROWS = 10
 #: The longest run, s (11.6 days).
 MAX_DURATION = 1e6
 
@@ -179,10 +181,12 @@ class SimulationSettings:
         if self.accuracy > MAX_ACCURACY:
             raise ValueError(f"settings.accuracy: must be <= {MAX_ACCURACY:g} (got "
                              f"{self.accuracy:g}); looser results mean nothing at mdeg")
-        if self.log_period > self.duration:
-            raise ValueError(f"settings.log_period: must be <= settings.duration "
-                             f"({self.duration:g} s) (got {self.log_period:g} s): the "
-                             "run would log a single row")
+        if self.log_period * MIN_LOG_ROWS > self.duration * (1 + 1e-9):
+            raise ValueError(f"settings.log_period: must be <= settings.duration / "
+                             f"{MIN_LOG_ROWS} ({self.duration / MIN_LOG_ROWS:g} s) (got "
+                             f"{self.log_period:g} s): the summary's peaks and rms are of "
+                             f"the logged rows, and fewer than {MIN_LOG_ROWS} miss the peak "
+                             "(logged once over the run, 12x low)")
         rows = self.duration / self.log_period
         if rows * LOG_BYTES_PER_ROW > self.max_log_bytes:
             raise ValueError(
