@@ -107,12 +107,17 @@ def run_command(body, args, *, stopped="") -> int:
     from .startup import end_startup
     end_startup()
     stdout = sys.stdout
-    if stdout is not None:
-        sys.stdout = _GuardedStdout(stdout)
+    guard = sys.stdout = _GuardedStdout(stdout) if stdout is not None else None
     try:
         code = body(args)
-        sys.stdout.flush()                       # a full stdout is reported here
-        return exit_code("ok") if code is None else code
+        code = exit_code("ok") if code is None else code
+        if guard is not None:
+            guard.flush()                        # a full or closed stdout shows here
+            if guard.failed is not None:         # the work is done: its code stands
+                print(f"warning: standard output: {guard.failed.strerror or guard.failed}: "
+                      "the command's report was not printed (its files are written); "
+                      f"exit {code} is the command's own", file=sys.stderr)
+        return code
     except SimulationDivergedError as e:
         print(f"error: {stopped}{e}", file=sys.stderr)
         return exit_code(e.reason)
@@ -138,33 +143,30 @@ def run_command(body, args, *, stopped="") -> int:
 
 
 class _GuardedStdout:
-    """Standard output whose write errors (full, closed, a broken pipe) say
-    so: an ``OSError`` naming "standard output", where Python's names no file."""
+    """Standard output that a write error (full, closed, a broken pipe) does
+    not stop the command on: the report is lost from then on, the work goes
+    on, and :attr:`failed` keeps the error for one warning at the end."""
 
     def __init__(self, stream):
-        self._stream = stream
+        self._stream, self.failed = stream, None
 
     def write(self, text):
-        try:
-            return self._stream.write(text)
-        except OSError as e:
-            raise _stdout_error(e) from None
+        if self.failed is None:
+            try:
+                return self._stream.write(text)
+            except OSError as e:
+                self.failed = e
+        return len(text)
 
     def flush(self):
-        try:
-            return self._stream.flush()
-        except OSError as e:
-            raise _stdout_error(e) from None
+        if self.failed is None:
+            try:
+                self._stream.flush()
+            except OSError as e:
+                self.failed = e
 
     def __getattr__(self, name):
         return getattr(self._stream, name)
-
-
-def _stdout_error(e: OSError) -> OSError:
-    """``e`` naming standard output and what its failure lost."""
-    return OSError(e.errno, f"{e.strerror or e}: the command's report was not printed "
-                            "(the files it wrote are whole: each is written whole or not "
-                            "at all)", "standard output")
 
 
 def _plain(e: Exception) -> str:
@@ -212,8 +214,10 @@ def writable_dir(option: str, path: str, outputs=()) -> str:
 
 
 def writable_file(option: str, path: str) -> str:
-    """``path`` as a file name whose folder exists and which is not a folder,
-    else a ``ValueError`` naming ``option``.
+    """``path`` as a file name whose folder exists and which is not a folder
+    nor anything an output never replaces (a symlink, a special or read-only
+    file: :func:`gree_drake.files.check_output_target`), checked before the
+    command runs; else a ``ValueError`` naming ``option``.
 
     Parameters
     ----------
@@ -231,6 +235,11 @@ def writable_file(option: str, path: str) -> str:
         raise ValueError(f"{option}: the folder of {path!r} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"{option}: the folder of {path!r} is not writable")
+    from .files import check_output_target
+    try:
+        check_output_target(path)           # a symlink, a device, a read-only file
+    except OSError as e:
+        raise ValueError(f"{option}: {e.strerror}") from None
     return path
 
 

@@ -344,16 +344,59 @@ def check_input_file(path: str, where: str, max_bytes: int = MAX_TEXT_BYTES) -> 
     if stat.S_ISDIR(st.st_mode):
         raise ValueError(f"{where}: {path!r} is a folder, not a readable file")
     if not stat.S_ISREG(st.st_mode):
-        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else "a device"
-                if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "a socket"
-                if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-        raise ValueError(f"{where}: {path!r} is {kind}; only a regular file is read")
+        raise ValueError(f"{where}: {path!r} is {_kind(st.st_mode)}; only a regular file "
+                         "is read")
     if st.st_size > max_bytes:
         raise ValueError(f"{where}: {path!r} is {st.st_size / 2 ** 20:.1f} MiB, over the "
                          f"{max_bytes / 2 ** 20:g} MiB this reads")
     if not os.access(path, os.R_OK):
         raise ValueError(f"{where}: {path!r} is not readable (permissions)")
     return path
+
+
+def open_input(path: str, where: str, max_bytes: int = MAX_TEXT_BYTES):
+    """The input file ``path`` opened for reading bytes, after
+    :func:`check_input_file`'s rules, and again on what was opened: it is
+    opened without blocking and checked by ``fstat``, so a FIFO or device
+    swapped in between the check and the open is refused, not waited on.
+
+    Parameters
+    ----------
+    path : str
+        The file.
+    where : str
+        What the errors name.
+    max_bytes : int
+        The size limit.
+
+    Returns
+    -------
+    file
+        Open in ``"rb"``; the caller closes it (``with``).
+    """
+    check_input_file(path, where, max_bytes)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as e:
+        raise ValueError(f"{where}: {path!r} cannot be read ({e.strerror})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise ValueError(f"{where}: {path!r} was replaced by {_kind(mode)} while it was "
+                             "opened; only a regular file is read")
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def _kind(mode: int) -> str:
+    """What a file that is not a regular one is, for the errors."""
+    return ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a device"
+            if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
+            if stat.S_ISSOCK(mode) else "a folder" if stat.S_ISDIR(mode)
+            else "not a regular file")
 
 
 def read_text(path: str, where: str, max_bytes: int = MAX_TEXT_BYTES) -> str:
@@ -369,8 +412,7 @@ def read_text(path: str, where: str, max_bytes: int = MAX_TEXT_BYTES) -> str:
     max_bytes : int
         The size limit.
     """
-    check_input_file(path, where, max_bytes)
-    with open(path, "rb") as f:
+    with open_input(path, where, max_bytes) as f:
         data = f.read(max_bytes + 1)
     if len(data) > max_bytes:            # grew since the check
         raise ValueError(f"{where}: {path!r} is over the {max_bytes / 2 ** 20:g} MiB "

@@ -357,7 +357,7 @@ class GreeParams(_Validated):
     def from_yaml(cls, path) -> "GreeParams":
         """Load from a YAML file; missing keys keep their defaults. The file
         is read by the input rules of every command (a regular file of at
-        most 4 MiB, UTF-8; :func:`gree_drake.files.read_text`), so a device or
+        most 1 MiB, UTF-8; :func:`gree_drake.files.read_text`), so a device or
         a FIFO is refused, never read.
 
         Parameters

@@ -36,14 +36,15 @@ def test_duration_is_refused_as_the_option_typed(tmp_path, command, value, rule)
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 def test_a_full_standard_output_is_named_after_the_work_is_done(tmp_path):
     """A report printed into a full device was ``error: No space left on
-    device``, naming nothing: now it names standard output, and the run's
-    files are there, whole."""
+    device`` and exit 2, after the run had finished: now a warning names
+    standard output, the exit code is the run's, and its files are there."""
     with open("/dev/full", "w") as full:
         r = _command("gree_drake.simulate", "--duration", "0.02", "--out",
                      str(tmp_path / "o"), "--quiet", stdout=full)
-    assert r.returncode == 2
-    assert r.stderr.startswith("error: standard output: No space left on device: the "
+    assert r.returncode == 0                   # the run's own code: it finished
+    assert r.stderr.startswith("warning: standard output: No space left on device: the "
                                "command's report was not printed"), r.stderr
+    assert r.stderr.strip().endswith("exit 0 is the command's own")
     assert len(r.stderr.strip().splitlines()) == 1
     assert sorted(os.listdir(tmp_path / "o")) == ["config.yaml", "response.png",
                                                   "summary.json", "timeseries.csv"]
@@ -252,3 +253,109 @@ def test_a_large_sweep_says_it_is_checking_its_draws(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert lines[0].startswith("checking the 10000 samples' draws before anything runs")
     assert lines[1].startswith("error: vary.params.mass.I1: sample ") and len(lines) == 2
+
+
+@pytest.mark.parametrize("mend, match", [
+    ("duplicate", r"line 4: sample 0 is given twice \(first at line 2\)"),
+    ("nan", r"line 2: peak_error_mdeg is nan, which a sweep never writes"),
+    ("inf", r"line 3: rms_error_mdeg is -inf, which a sweep never writes"),
+])
+def test_resume_refuses_rows_a_sweep_never_writes(tmp_path, mend, match):
+    """Resume kept the last of two rows of one index, and read nan and inf
+    figures as numbers: each is now refused naming the file and line. A
+    figure that is missing is an empty cell, which the writer writes for a
+    non-finite one too."""
+    from gree_drake.sweeps.rows import RowWriter, read_rows
+    w = RowWriter(str(tmp_path), ["params.mass.I1"])
+    for i in (0, 1):
+        w.write({"index": i, "status": "ok", "peak_error_mdeg": 0.25, "rms_error_mdeg": 0.19,
+                 "vary.params.mass.I1": 0.013})
+    w.write({"index": 2, "status": "diverged", "peak_error_mdeg": float("nan"),
+             "vary.params.mass.I1": 0.013})
+    w.close()
+    rows = read_rows(str(tmp_path), ["params.mass.I1"])
+    assert [r["index"] for r in rows] == [0, 1, 2] and rows[2]["peak_error_mdeg"] is None
+    path = tmp_path / "results.csv"
+    lines = path.read_text().splitlines()
+    if mend == "duplicate":
+        lines.insert(3, lines[1])
+    else:
+        k = lines[0].split(",").index("peak_error_mdeg" if mend == "nan" else "rms_error_mdeg")
+        row = 1 if mend == "nan" else 2
+        cells = lines[row].split(",")
+        cells[k] = "nan" if mend == "nan" else "-inf"
+        lines[row] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=match):
+        read_rows(str(tmp_path), ["params.mass.I1"])
+
+
+def test_resume_refuses_rows_another_version_computed(tmp_path):
+    """Rows computed under another drake (as spec.json records it) would mix
+    two models' figures in one sweep, and rows whose spec.json records no
+    versions cannot be checked: both refused before anything runs."""
+    import json
+    from gree_drake.files import write_json
+    from gree_drake.sweeps.engine import run_sweep
+    from gree_drake.sweeps.folder import versions
+    from gree_drake.sweeps.rows import RowWriter
+    from gree_drake.sweeps.spec import spec_from_mapping
+    spec = spec_from_mapping({"scenario": "paper", "samples": 2, "seed": 1,
+                              "settings": {"duration": 0.02},
+                              "vary": {"params.mass.I1": {"relative_normal": 0.05}}})
+    out = tmp_path / "sweep"
+    out.mkdir()
+    w = RowWriter(str(out), list(spec.vary))
+    w.write({"index": 0, "status": "ok", **{f"vary.{k}": v for k, v in spec.draw(0).items()}})
+    w.close()
+    for recorded, match in [({**versions(), "drake": "1.40.0"},
+                             r"computed by another version \(drake 1.40.0 there, "),
+                            (None, r"records no package versions")]:
+        plain = spec.to_plain() if recorded is None else {**spec.to_plain(),
+                                                          "versions": recorded}
+        write_json(str(out / "spec.json"), plain)
+        with pytest.raises(ValueError, match=match):
+            run_sweep(spec, str(out), resume=True)
+    assert json.loads((out / "spec.json").read_text()) == spec.to_plain()   # untouched
+
+
+def test_a_grid_with_fewer_samples_than_combinations_is_refused():
+    """A 3x3 grid with 4 samples ran 4 combinations and said nothing of the
+    5 it never ran: refused, naming the grids and the count."""
+    from gree_drake.sweeps.spec import spec_from_mapping
+    vary = {"model.friction": {"grid": ["hybrid", "dahl", "linear"]},
+            "params.accelerometer.SF": {"grid": [287.0, 290.0, 300.0]}}
+    with pytest.raises(ValueError, match=r"samples: 4 is fewer than the 9 combinations of the "
+                                         r"grids \(model.friction, params.accelerometer.SF\): "
+                                         r"5 would never run"):
+        spec_from_mapping({"scenario": "paper", "samples": 4, "vary": vary})
+    assert spec_from_mapping({"scenario": "paper", "samples": 9, "vary": vary}).grid_size() == 9
+
+
+@pytest.mark.parametrize("reader", ["read_text", "load_vibration"])
+def test_a_fifo_swapped_in_after_the_check_is_refused_not_waited_on(tmp_path, reader):
+    """A FIFO put in the file's place between the check (a stat) and the
+    open hung the reader: the file is opened without blocking and checked
+    again on what was opened."""
+    code = (
+        "import os, sys\n"
+        "from gree_drake import files\n"
+        "from gree_drake.simulation import vibration\n"
+        f"path = {str(tmp_path / 'in.csv')!r}\n"
+        "open(path, 'w').write('time,ax,ay\\n0,0,0\\n1,0,0\\n')\n"
+        "real = files.check_input_file\n"
+        "def swap(*a, **k):\n"
+        "    out = real(*a, **k)\n"
+        "    os.unlink(path); os.mkfifo(path)\n"
+        "    return out\n"
+        "files.check_input_file = swap\n"
+        "try:\n"
+        f"    files.read_text(path, 'x') if {reader!r} == 'read_text' else "
+        "vibration.load_vibration(path)\n"
+        "    print('read')\n"
+        "except ValueError as e:\n"
+        "    print(e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=120)
+    assert "was replaced by a FIFO (named pipe) while it was opened" in r.stdout, (
+        r.stdout + r.stderr[-800:])

@@ -17,7 +17,8 @@ import numpy as np
 
 from ..figures import save
 from ..files import published, write_json
-from ..sweeps.engine import run_rows, versions
+from ..sweeps.engine import run_rows
+from ..sweeps.folder import versions
 from ..sweeps.rows import read_rows
 from ..validation import check_instance
 from .fusion import READOUTS

@@ -101,12 +101,18 @@ class GreeAssembly:
         ctx = sim.get_context()
         log = self.log.FindLog(ctx)
         data, times, n = log.data(), log.sample_times(), len(LOGGED)
-        if failure is not None and (not len(times) or ctx.get_time() > times[-1]):
+        if (failure is not None and failure.status in ("diverged", "saturated")
+                and (not len(times) or ctx.get_time() > times[-1])):
             # the stopped state's row: what the monitor stopped it for, which
-            # the log (every log_period) may not hold yet
-            last = self.log.get_input_port().Eval(self.log.GetMyContextFromRoot(ctx))
-            data = np.column_stack([data, last])
-            times = np.append(times, ctx.get_time())
+            # the log (every log_period) may not hold yet (not after a wall
+            # budget or Ctrl-C: a block that hung there would hang again)
+            try:
+                last = self.log.get_input_port().Eval(self.log.GetMyContextFromRoot(ctx))
+            except Exception:      # noqa: BLE001 -- a block that fails again: no row
+                last = None
+            if last is not None:
+                data = np.column_stack([data, last])
+                times = np.append(times, ctx.get_time())
         signals = {port: data[i] for i, (port, _) in enumerate(LOGGED)}
         signals["vibration_ax"], signals["vibration_ay"] = data[n + 4], data[n + 5]
         gree_ctx = self.gree.GetMyContextFromRoot(ctx)

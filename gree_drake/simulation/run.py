@@ -106,8 +106,8 @@ def simulate(params: GreeParams | None = None, controller=None,
     ctrl = make_controller(p, controller)
     st = SimulationSettings.for_model(opts, ctrl) if settings is None else settings
     label = describe(controller if hasattr(controller, "describe") else ctrl)
-    check_log_rate(elev, st)
     check_fixed_step(p, opts, elev, st, ctrl, controller, vibration=vibration)
+    check_log_rate(elev, st)
     run = GreeAssembly(p, opts, elev, st, ctrl, vibration, controller)
     sim = _simulator(run.diagram, st)
     monitor = Monitor(run.diagram, run.gree, st, wall0,

@@ -21,6 +21,7 @@ the file and the rule, before anything is simulated.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 import zipfile
@@ -30,7 +31,7 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from ..files import MAX_RECORD_BYTES, check_input_file
+from ..files import MAX_RECORD_BYTES, open_input
 from ..validation import NONNEGATIVE, POSITIVE, check_value, check_value_within
 
 from .names import EXTEND_MODES, UNITS
@@ -157,31 +158,34 @@ def load_vibration(path, unit: str = "m/s^2") -> VibrationRecord:
     path = os.fspath(path)
     scale = _scale(unit, path)
     try:
-        check_input_file(path, "vibration file", MAX_RECORD_BYTES)
+        f = open_input(path, "vibration file", MAX_RECORD_BYTES)
     except ValueError as e:
         raise VibrationFileError(str(e)) from None
-    if path.endswith(".npz"):
-        cols, lines = _read_npz(path), None
-    else:
-        cols, lines = _read_csv(path)
+    with f:
+        if path.endswith(".npz"):
+            cols, lines = _read_npz(path, f), None
+        else:
+            cols, lines = _read_csv(path, f)
     with np.errstate(over="ignore"):            # past float range: refused just below
         ax, ay = cols["ax"] * scale, cols["ay"] * scale
     validate_record(cols["time"], ax, ay, path, lines)
     return VibrationRecord(cols["time"], ax, ay, source=path)
 
 
-def _read_npz(path):
-    if not zipfile.is_zipfile(path):
+def _read_npz(path, f):
+    if not zipfile.is_zipfile(f):
         raise VibrationFileError(f"{path}: not an NPZ archive (numpy.savez writes one: "
                                  f"a zip of arrays {', '.join(COLUMNS)})")
     try:
-        with zipfile.ZipFile(path) as zf:
+        f.seek(0)
+        with zipfile.ZipFile(f) as zf:
             unpacked = sum(i.file_size for i in zf.infolist())
         if unpacked > MAX_RECORD_BYTES:
             raise VibrationFileError(
                 f"{path}: its arrays unpack to {unpacked / 2 ** 20:.1f} MiB, over the "
                 f"{MAX_RECORD_BYTES / 2 ** 20:g} MiB a record may have")
-        with np.load(path, allow_pickle=False) as z:
+        f.seek(0)
+        with np.load(f, allow_pickle=False) as z:
             missing = [c for c in COLUMNS if c not in z.files]
             if missing:
                 raise VibrationFileError(
@@ -199,10 +203,10 @@ def _read_npz(path):
         raise VibrationFileError(f"{path}: not a readable NPZ archive ({e})") from None
 
 
-def _read_csv(path):
+def _read_csv(path, f):
     """The columns, parsed in one pass (a BOM accepted), and each sample's file line."""
     try:
-        return _parse_csv(path)
+        return _parse_csv(path, f)
     except UnicodeDecodeError as e:
         raise VibrationFileError(f"{path}: not UTF-8 text (byte {e.start}): a CSV record "
                                  "is text with a header time,ax,ay") from None
@@ -211,9 +215,9 @@ def _read_csv(path):
                                  "with a header time,ax,ay") from None
 
 
-def _parse_csv(path):
+def _parse_csv(path, raw):
     values, lines = [], []
-    with open(path, newline="", encoding="utf-8-sig") as f:
+    with io.TextIOWrapper(raw, newline="", encoding="utf-8-sig") as f:
         reader = csv.reader(f)
         header = next(reader, None)
         if header is None:

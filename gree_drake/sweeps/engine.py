@@ -14,13 +14,12 @@ import hashlib
 import json
 import logging
 import os
-import sys
 import threading
 import time
 
 from ..figures import save
-from ..files import (check_output_target, folder_lock, published, read_text, signals_held,
-                     write_json)
+from ..files import folder_lock, published, signals_held, write_json
+from .folder import SAME_VERSIONS, check_resume, claim, versions
 from .signals import hold_until_finished, release, sigint_ignored
 from ..validation import check_instance
 from ..simulation.scenarios import run_scenario
@@ -89,24 +88,6 @@ def simulate_sample(spec: SweepSpec, index: int) -> tuple:
     if row.get("wall_time_s") is None:
         row["wall_time_s"] = time.perf_counter() - t0
     return row, result
-
-
-def versions() -> dict:
-    """``{package: version}`` of drake, numpy, dask and this package, here.
-    """
-    from importlib import metadata
-    out = {"python": sys.version.split()[0]}
-    for name in ("gree-drake", "drake", "numpy", "dask", "distributed"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-#: What a worker must share with this process for its rows to be this
-#: process's: the package and the simulator.
-SAME_VERSIONS = ("gree-drake", "drake")
 
 
 def check_workers(client, where: str = "--scheduler") -> None:
@@ -325,13 +306,13 @@ def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, cl
     if not resume and os.path.exists(os.path.join(out_dir, "results.csv")):
         raise ValueError(f"--out: {out_dir} already holds results.csv (use --resume to "
                          "finish that sweep, or another folder)")
-    _check_resume(out_dir, spec.to_plain(), resume)
+    check_resume(out_dir, spec.to_plain(), resume)
     done_rows = results.read_rows(out_dir, fields, spec, metrics) if resume else []
     todo = sorted(set(range(spec.samples)) - {r["index"] for r in done_rows})
     if not checked:
         spec.check_draws(todo)
     if not todo:                # nothing to run: no cluster, the outputs rebuilt
-        _claim(out_dir, spec.to_plain())
+        claim(out_dir, spec.to_plain())
         return finish_rows(spec, out_dir, done_rows)
     own = client is None
     if own:
@@ -341,7 +322,7 @@ def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, cl
     rows, writer = list(done_rows), None
     try:
         os.makedirs(out_dir, exist_ok=True)
-        _claim(out_dir, spec.to_plain())
+        claim(out_dir, spec.to_plain())
         writer = results.RowWriter(out_dir, fields, metrics)
         _gather(client, spec, todo, rows, writer, progress, retries, task)
     finally:
@@ -357,50 +338,6 @@ def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, cl
         finally:
             release()
     return summary
-
-
-def _check_resume(out_dir: str, plain: dict, resume: bool) -> None:
-    """``--resume`` into a folder whose ``spec.json`` is another spec would
-    mix two sweeps' rows: refused. The same spec with more ``samples``
-    extends the sweep (each sample is drawn from its own seed, so the rows
-    already there are the new spec's first ones); fewer is refused. Rows
-    with no ``spec.json`` beside them, a garbled one, and a ``results.csv``
-    or ``spec.json`` that is a symlink or a special file are refused too:
-    resume trusts nothing it has not checked."""
-    path, rows = os.path.join(out_dir, "spec.json"), os.path.join(out_dir, "results.csv")
-    for p in (path, rows):
-        try:
-            check_output_target(p)
-        except OSError as e:
-            raise ValueError(f"--out: {e.strerror}") from None
-    if not resume:
-        return
-    if os.path.exists(rows) and not os.path.exists(path):
-        raise ValueError(f"--resume: {out_dir} holds results.csv but no spec.json, so whose "
-                         "rows they are cannot be checked; use another --out")
-    if not os.path.exists(path):
-        return
-    try:
-        old = json.loads(read_text(path, "--resume"))
-    except json.JSONDecodeError as e:
-        raise ValueError(f"--resume: {path} is not the JSON a sweep writes ({e.msg}, line "
-                         f"{e.lineno}); use another --out") from None
-    new = json.loads(json.dumps(plain))
-    if isinstance(old, dict) and not isinstance(old.get("samples"), int):
-        raise ValueError(f"--resume: {path} has no samples count, so it is not the spec a "
-                         "sweep writes; use another --out")
-    if not isinstance(old, dict) or {**old, "samples": None} != {**new, "samples": None}:
-        raise ValueError(f"--resume: {out_dir} holds the rows of another spec "
-                         f"({path}); resume with that spec or use another --out")
-    if new["samples"] < old["samples"]:
-        raise ValueError(f"samples: {new['samples']} is fewer than the {old['samples']} "
-                         f"of the sweep in {out_dir}; resume with samples >= "
-                         f"{old['samples']} (more extends it)")
-
-
-def _claim(out_dir: str, plain: dict) -> None:
-    """``DIR/spec.json``: the spec whose rows the folder holds."""
-    write_json(os.path.join(out_dir, "spec.json"), plain)
 
 
 def _task_key(plain: dict, index: int) -> str:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 
 #: The columns every row has, then a sweep's numbers.
@@ -37,6 +38,8 @@ def columns(vary_fields, metrics=NUMERIC) -> list:
 def _cell(value):
     if isinstance(value, (list, dict)):
         return json.dumps(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return ""                 # no figure: read back as None
     return "" if value is None else value
 
 
@@ -116,13 +119,14 @@ def drop_partial_row(path: str) -> int:
 
 
 def read_rows(out_dir: str, vary_fields, spec=None, metrics=NUMERIC) -> list:
-    """The rows of ``DIR/results.csv`` (typed back), the last of each index.
+    """The rows of ``DIR/results.csv`` (typed back), one for each index.
 
     A last line without its newline (a run killed mid-row) is left out, so
     its sample runs again. A row that cannot be read, or (with ``spec``)
     one that is not this spec's (an index outside its samples, a drawn value
     other than the one it draws: another spec's or seed's row), is refused
-    naming the file and line.
+    naming the file and line; so are an index given twice and a figure
+    that is not finite (``nan``, ``inf``), which a sweep never writes.
 
     Parameters
     ----------
@@ -160,7 +164,7 @@ def read_rows(out_dir: str, vary_fields, spec=None, metrics=NUMERIC) -> list:
     if header != cols:
         raise ValueError(f"{path}: its columns are not this spec's "
                          "(a different sweep; use another --out)")
-    rows = {}
+    rows, lines = {}, {}
     for cells in reader:
         if not cells:
             continue
@@ -168,7 +172,11 @@ def read_rows(out_dir: str, vary_fields, spec=None, metrics=NUMERIC) -> list:
                          len(cols), vary_fields, metrics)
         if spec is not None:
             _check_row(path, reader.line_num, row, spec, vary_fields)
-        rows[row["index"]] = row
+        if row["index"] in rows:
+            raise ValueError(f"{path}, line {reader.line_num}: sample {row['index']} is "
+                             f"given twice (first at line {lines[row['index']]}), which a "
+                             "sweep never writes; remove one of the rows")
+        rows[row["index"]], lines[row["index"]] = row, reader.line_num
     return [rows[i] for i in sorted(rows)]
 
 
@@ -185,6 +193,10 @@ def _typed_row(path, line, raw, n, want, vary_fields, metrics) -> dict:
     except ValueError as e:
         raise ValueError(f"{where}: not a row of a sweep ({e}); mend or remove it, or "
                          "use another --out") from None
+    bad = next((k for k in metrics if row[k] is not None and not math.isfinite(row[k])), None)
+    if bad is not None:
+        raise ValueError(f"{where}: {bad} is {raw[bad]}, which a sweep never writes (a "
+                         "missing figure is an empty cell); mend or remove the row")
     if row["status"] not in STATUSES:
         raise ValueError(f"{where}: status {row['status']!r} is not one of "
                          f"{', '.join(STATUSES)} (mend or remove the row)")

@@ -281,6 +281,12 @@ def spec_from_mapping(data: dict) -> SweepSpec:
         _check_field(key, base)
         _check_distribution(key, dist, _get(base, key))
     _check_grid(spec)
+    g = spec.grid_size()
+    if samples < g:
+        raise ValueError(f"samples: {samples} is fewer than the {g} combinations of the "
+                         f"grids ({', '.join(k for k, v in vary.items() if 'grid' in v)}): "
+                         f"{g - samples} would never run; give samples >= {g} (a multiple "
+                         f"of {g} runs each combination equally often)")
     return spec
 
 
