@@ -77,7 +77,9 @@ def test_fast_and_plain_paths_give_the_same_trajectories(opts, controller, limit
     elev = ElevationInput(eps0=math.radians(45.0), jitter_amplitude=2e-3, jitter_hz=20.0)
     runs = []
     for fast in (False, True):
-        st = SimulationSettings(duration=0.004 if "sensor" in opts else 0.05,
+        short = "sensor" in opts
+        st = SimulationSettings(duration=0.004 if short else 0.05,
+                                log_period=2e-4 if short else 1e-3,   # at least 10 rows
                                 fast_path=fast, max_wall_seconds=120.0,
                                 saturation_step_rate=math.inf)   # run through the chatter
         runs.append(simulate(p, controller, ModelOptions(**opts), elev, st))
