@@ -41,7 +41,7 @@ from gree_drake.simulation.scenarios import run_scenario  # noqa: E402
 from gree_drake.simulation.settings import SimulationDivergedError  # noqa: E402
 from gree_drake.files import write_json  # noqa: E402
 from gree_drake.units import RAD_TO_MDEG  # noqa: E402
-from gree_drake.simulation.vibration import vibration_trajectory  # noqa: E402
+from gree_drake.simulation.playback import vibration_trajectory  # noqa: E402
 
 
 def paper_dahl(duration):

@@ -51,7 +51,7 @@ def _same_inputs(sc, duration):
     from pydrake.systems.primitives import Multiplexer, VectorLogSink
     from gree_drake import connect_elevation
     from gree_drake.blocks.sources import ElevationSource
-    from gree_drake.simulation.vibration import vibration_source
+    from gree_drake.simulation.playback import vibration_source
     t0 = time.perf_counter()
     b = DiagramBuilder()
     g = b.AddNamedSystem("gree", _gree(sc, "monolithic", sc.settings.sensor_substeps))

@@ -171,7 +171,7 @@ def check_model(sc, trials: int = 5) -> float:
     (the plant with its hybrid memory set) at random states and times;
     returns the largest relative gap."""
     from gree_drake.diagram.build import NO_CONTROLLER, build_gree_diagram
-    from gree_drake.simulation.vibration import vibration_trajectory
+    from gree_drake.simulation.playback import vibration_trajectory
     rhs, _, _, eps_at = peer_model(sc)
     d = build_gree_diagram(sc.params, options=sc.model, controller=NO_CONTROLLER)
     traj = vibration_trajectory(sc.vibration_record())

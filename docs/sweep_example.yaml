@@ -1,4 +1,4 @@
-# The README's sweep: `python -m gree_drake.sweep docs/sweep_example.yaml --out sweep_out`
+# The sweep of docs/sweeps.md: `python -m gree_drake.sweep docs/sweep_example.yaml --out sweep_out`
 scenario: paper
 samples: 40
 seed: 11

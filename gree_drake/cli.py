@@ -17,6 +17,13 @@ EXIT_CODES = {"ok": 0, "internal_error": 1, "bad_input": 2, "diverged": 3,
 TRACEBACK_ENV = "GREE_DRAKE_TRACEBACK"
 
 
+#: The exit codes of a command that runs one study (``--help`` says them).
+HELP_EXIT_CODES = "Exit codes: 0 done, 2 bad input, 130 interrupted (Ctrl-C or SIGTERM)."
+#: Those of a command that runs rows (a sweep, an uncertainty set).
+HELP_EXIT_CODES_ROWS = ("Exit codes: 0 done (a failed sample is a row, not a failure), 2 bad "
+                   "input, 130 interrupted (the finished rows kept and summarized).")
+
+
 def exit_code(status: str) -> int:
     """The exit code of a run that ended with ``status``.
 

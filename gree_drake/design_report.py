@@ -18,7 +18,7 @@ import argparse
 import os
 import sys
 
-from .cli import run_command, writable_dir
+from .cli import HELP_EXIT_CODES, run_command, writable_dir
 from .design_summary import ROBUSTNESS_DRAWS, lqg_params, progress_line, summary_markdown
 from .lqg_summary import lqg_markdown
 # re-exported: the blocks' markers and what the default leaves out, defined in .design_summary
@@ -93,7 +93,10 @@ def main(argv=None) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.design_report",
-                                 description=__doc__.splitlines()[0])
+                                 description="The design summary, in Markdown: the report's "
+                                 "design beside the full-model design on every fidelity, the "
+                                 "lever-arm and mounting-offset studies and the sampled LQG. "
+                                 + HELP_EXIT_CODES)
     ap.add_argument("--plots", metavar="DIR",
                     help="also write the docs' figures into DIR: "
                          + ", ".join(n for n, _, _ in DOCS_FIGURES) + " (default: none)")

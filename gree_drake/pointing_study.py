@@ -17,7 +17,7 @@ if __name__ == "__main__":          # Ctrl-C while the command starts: one line,
 import argparse
 import sys
 
-from .cli import check_seed, run_command, writable_dir
+from .cli import HELP_EXIT_CODES, check_seed, run_command, writable_dir
 from .files import published, write_json
 from .validation import NONNEGATIVE, POSITIVE, check_value, check_value_within
 
@@ -37,7 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m gree_drake.pointing_study",
         description="Readouts of the boresight elevation scored against the truth under "
-                    "wind and structural modes, and the elevation servo closed on each.")
+                    "wind and structural modes, and the elevation servo closed on each. "
+                    + HELP_EXIT_CODES)
     ap.add_argument("--wind", type=float, default=10.0, metavar="M/S",
                     help="mean wind speed of the pointing study, m/s (default 10)")
     ap.add_argument("--mode-scale", type=float, default=1.0, metavar="K",
@@ -55,6 +56,8 @@ def _parser() -> argparse.ArgumentParser:
                          "mounting differ from the filters' model, on tracks at other "
                          "elevations and over 10 seeds, and the GREE as built against its "
                          "linearization")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress lines on stderr (default: one a servo run)")
     ap.add_argument("--out", default="pointing_out", metavar="DIR",
                     help="output folder (default pointing_out)")
     return ap
@@ -78,7 +81,8 @@ def _run(a) -> int:
     out = writable_dir("--out", a.out, OUTPUTS)
     from .figures import save
     study = pointing_study(d, a.duration, seed=a.seed,
-                           progress=lambda n: print(f"servo on {n} ...", file=sys.stderr))
+                           progress=None if a.quiet else
+                           lambda n: print(f"servo on {n} ...", file=sys.stderr))
     print(f"pointing over {a.duration:g} s, wind {a.wind:g} m/s, modes x{a.mode_scale:g} "
           f"(mdeg):")
     print(study.table())

@@ -24,14 +24,19 @@ if __name__ == "__main__":          # Ctrl-C while the command starts: one line,
 import argparse
 import sys
 
-from .cli import progress_line, run_command, writable_dir
+from .cli import HELP_EXIT_CODES_ROWS, progress_line, run_command, writable_dir
 from .pointing_study import MAX_DURATION_S
 from .validation import POSITIVE, check_value
 
 
+#: What the command does, from the module's first line.
+_SUMMARY = __doc__.splitlines()[0].split(": ", 1)[1]
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.pointing_uncertainty",
-                                 description=__doc__.splitlines()[0].split(": ", 1)[1])
+                                 description=_SUMMARY[:1].upper() + _SUMMARY[1:]
+                                 + " " + HELP_EXIT_CODES_ROWS)
     ap.add_argument("--samples", type=int, default=2000, metavar="N",
                     help="members of the set (default 2000)")
     ap.add_argument("--seed", type=int, default=0, help="the set's seed (default 0)")

@@ -25,14 +25,15 @@ import argparse
 import os
 import sys
 
-from .cli import exit_code, progress_line, readable_file, run_command, writable_dir
+from .cli import HELP_EXIT_CODES_ROWS, exit_code, progress_line, readable_file, run_command, writable_dir
 
 # Drake, dask and matplotlib load once the command line is read (--help stays quick).
 
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m gree_drake.sweep",
-                                 description=__doc__.splitlines()[0].split(": ", 1)[1])
+                                 description=__doc__.splitlines()[0].split(": ", 1)[1]
+                                 + " " + HELP_EXIT_CODES_ROWS)
     ap.add_argument("spec", metavar="SPEC.yaml", help="the sweep's description")
     ap.add_argument("--out", default="sweep_out", metavar="DIR",
                     help="output folder (default ./sweep_out)")

@@ -26,6 +26,7 @@ FILES = {
     "text.npz": "time,ax,ay\n0,0,0\n",
     "bad_line.csv": "time,ax,ay\n0.0,0,0\n\n0.05,0,0\n0.05,1,1\n",
     "a_file": "x",
+    "record.json": '{"time": [0, 1], "ax": [0, 0], "ay": [0, 0]}\n',
 }
 
 # (command and arguments, expected exit code, what the error line must say)
@@ -42,6 +43,7 @@ CASES = [
     (["simulate", "--vibration", "short.csv"], BAD, "--vibration-extend"),
     (["simulate", "--vibration", "text.npz"], BAD, "not an NPZ archive"),
     (["simulate", "--vibration", "bad_line.csv"], BAD, "line 5: 0.05 after 0.05"),
+    (["simulate", "--vibration", "record.json"], BAD, "or an NPZ (.npz) file; .json is neither"),
     (["simulate", "--vibration-unit", "g"], BAD, "--vibration-unit: only with a vibration"),
     (["simulate", "--vibration-extend", "zero"], BAD, "--vibration-extend: only with"),
     (["simulate", "--out", ""], BAD, "--out: needs a folder name"),
@@ -226,3 +228,14 @@ def test_a_relative_record_in_a_config_is_read_from_the_configs_folder(tmp_path,
     from gree_drake.simulation.scenarios import from_yaml
     sc = from_yaml(str(tmp_path / "cfg" / "run.yaml"))
     assert sc.vibration.file == str(tmp_path / "cfg" / "rec.csv")
+
+
+@pytest.mark.parametrize("command", ["simulate", "budget", "sweep", "pointing_study",
+                                     "pointing_uncertainty", "design_report"])
+def test_every_commands_help_states_its_exit_codes(command):
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", f"gree_drake.{command}", "--help"],
+                       capture_output=True, text=True, timeout=120)
+    text = " ".join(r.stdout.split())
+    assert r.returncode == 0 and "Exit codes" in text and "``" not in text, text[:400]

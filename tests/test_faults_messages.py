@@ -359,3 +359,20 @@ def test_a_fifo_swapped_in_after_the_check_is_refused_not_waited_on(tmp_path, re
                        timeout=120)
     assert "was replaced by a FIFO (named pipe) while it was opened" in r.stdout, (
         r.stdout + r.stderr[-800:])
+
+
+def test_the_results_table_says_what_ran():
+    """The table said friction=hybrid where the Dahl form ran, and
+    "accuracy None" for a fixed step; a figure the run did not log is
+    "none", where the table raised."""
+    from gree_drake.simulation.outputs import summary_table
+    from gree_drake.simulation.scenarios import run_scenario, scenario
+    sc = scenario("paper")
+    sc.settings.duration = 0.02
+    s = dict(run_scenario(sc).summary)
+    table = summary_table(s)
+    assert "friction=hybrid (run as its continuous Dahl form, Eq. 8)" in table
+    assert f"fixed step {s['max_step_s']:g} s" in table and "accuracy None" not in table
+    s.update(peak_error_mdeg=None, peak_motor_current_A=None)
+    table = summary_table(s)
+    assert "peak error          none" in table and "peak motor current  none" in table

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from gree_drake.simulation.playback import check_playable
-from gree_drake.simulation.vibration import MAX_ACCELERATION, VibrationRecord, vibration_trajectory
+from gree_drake.simulation.playback import vibration_trajectory
+from gree_drake.simulation.vibration import MAX_ACCELERATION, VibrationRecord
 
 
 @pytest.mark.parametrize("t1, a1", [(1e-6, 1.0), (1e-9, 1000.0)])
@@ -40,7 +41,8 @@ def test_a_record_too_big_to_play_is_refused_before_it_is_built():
     code = (
         "import resource, numpy as np\n"
         "resource.setrlimit(resource.RLIMIT_AS, (3 * 2 ** 30, resource.RLIM_INFINITY))\n"
-        "from gree_drake.simulation.vibration import VibrationRecord, vibration_trajectory\n"
+        "from gree_drake.simulation.playback import vibration_trajectory\n"
+        "from gree_drake.simulation.vibration import VibrationRecord\n"
         "n = 2_000_000\n"
         "r = VibrationRecord(t=np.arange(n) * 1e-5, ax=np.zeros(n), ay=np.zeros(n))\n"
         "try:\n"

@@ -455,8 +455,8 @@ def test_two_grids_form_their_cartesian_product_in_order():
         assert (d["controller.f_hz"], d["model.friction"]) == want[i % 6], i
 
 
-def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
-    """``docs/sweep_example.yaml`` as the README quotes it: 40 ok, readout
+def test_the_example_sweep_gives_the_figures_docs_sweeps_quotes(tmp_path, cluster):
+    """``docs/sweep_example.yaml`` as docs/sweeps.md quotes it: 40 ok, readout
     error peak p50 / p95 / p99, the yield 40 / 40 with its interval, and the
     sensitivity: the crossover grid moves the error by 0.46 mdeg; within
     each crossover the bearing's Coulomb torque is the consistent factor,
@@ -466,7 +466,10 @@ def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
     s = run_sweep(spec, str(tmp_path / "ex"), client=cluster)
     assert s["count_by_status"]["ok"] == 40
     p = s["percentiles"]["readout_error_peak_mdeg"]
-    assert [round(p[k], 3) for k in ("p50", "p95", "p99")] == README_EXAMPLE_PERCENTILES
+    assert [round(p[k], 3) for k in ("p50", "p95", "p99")] == SWEEPS_DOC_PERCENTILES
+    with open(os.path.join(os.path.dirname(__file__), "..", "docs", "sweeps.md")) as f:
+        page = " ".join(f.read().split())
+    assert "p50 / p95 / p99 " + " / ".join(f"{v:.3f}" for v in SWEEPS_DOC_PERCENTILES) in page
     assert (s["yield"]["passed"], s["yield"]["of"]) == (40, 40)
     assert [round(c, 3) for c in s["yield"]["ci95"]] == [0.912, 1.0]
     sens = s["sensitivity"]
@@ -485,8 +488,8 @@ def test_the_readme_example_sweep_gives_the_readme_figures(tmp_path, cluster):
         "--out sweep_out, then copy sweep_out/sweep.png")
 
 
-#: The README's figures for docs/sweep_example.yaml (mdeg).
-README_EXAMPLE_PERCENTILES = [0.494, 0.727, 0.727]
+#: The figures docs/sweeps.md quotes for docs/sweep_example.yaml (mdeg).
+SWEEPS_DOC_PERCENTILES = [0.494, 0.727, 0.727]
 
 
 def test_sensitivity_within_grid_groups_removes_a_grids_confounding():

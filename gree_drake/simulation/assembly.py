@@ -20,7 +20,7 @@ from ..diagram.flat import sampled_sensor  # noqa: F401
 from ..params import GreeParams, to_dict
 from ..units import RAD_TO_MDEG
 from .settings import LOGGED, SimulationResult
-from .vibration import vibration_source
+from .playback import vibration_source
 
 
 class GreeAssembly:

@@ -86,6 +86,11 @@ def _drive_limit(summary: dict) -> str:
     return f" (limit +/-{limit:g} V)"
 
 
+def _figure(value, unit: str = "") -> str:
+    """A figure of the table, ``none`` where the run logged none."""
+    return "none" if value is None else f"{value:.4g}" + (f" {unit}" if unit else "")
+
+
 def summary_table(summary: dict) -> str:
     """The run's summary as an aligned text table, with its assumptions.
 
@@ -94,20 +99,27 @@ def summary_table(summary: dict) -> str:
     summary : dict
         A run's summary (``SimulationResult.summary``).
     """
+    f = _figure
+    dahl = str(summary.get("friction_form")).startswith("dahl")
+    model = ", ".join(f"{k}={v}" + (" (run as its continuous Dahl form, Eq. 8)"
+                                     if k == "friction" and v == "hybrid" and dahl else "")
+                      for k, v in summary["model"].items())
+    step = (f"accuracy {summary['accuracy']:g}" if summary.get("error_controlled")
+            else f"fixed step {summary['max_step_s']:g} s")
     rows = [("scenario", summary.get("scenario", "")),
-            ("model", ", ".join(f"{k}={v}" for k, v in summary["model"].items())),
+            ("model", model),
             ("controller", summary["controller"]),
             ("simulated", f"{summary['simulated_s']:.4g} of {summary['duration_s']:g} s"
                           f" ({summary['status']})"),
-            ("peak error", f"{summary['peak_error_mdeg']:.4g} mdeg"),
-            ("rms error", f"{summary['rms_error_mdeg']:.4g} mdeg"),
-            ("readout error", f"peak {summary['readout_error_peak_mdeg']:.4g}, rms "
-                              f"{summary['readout_error_rms_mdeg']:.4g} mdeg"),
-            ("peak motor voltage", f"{summary['peak_motor_voltage_V']:.4g} V"
+            ("peak error", f(summary["peak_error_mdeg"], "mdeg")),
+            ("rms error", f(summary["rms_error_mdeg"], "mdeg")),
+            ("readout error", f"peak {f(summary['readout_error_peak_mdeg'])}, rms "
+                              + f(summary["readout_error_rms_mdeg"], "mdeg")),
+            ("peak motor voltage", f(summary["peak_motor_voltage_V"], "V")
                                    + _drive_limit(summary)),
-            ("peak motor current", f"{summary['peak_motor_current_A']:.4g} A"),
+            ("peak motor current", f(summary["peak_motor_current_A"], "A")),
             ("friction reversals", str(summary["friction_reversals"])),
-            ("integrator", f"{summary['integrator']}, accuracy {summary['accuracy']}, "
+            ("integrator", f"{summary['integrator']}, {step}, "
                            f"{summary['integrator_steps']} steps"),
             ("wall time", f"{summary['wall_time_s']:.3g} s"
                           + (f" ({summary['real_time_factor']:.3g}x real time)"

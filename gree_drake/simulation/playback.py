@@ -1,13 +1,17 @@
-"""What playing a vibration record costs and reaches: the memory its Drake
-trajectory takes (checked before it is built), the spline built in pieces
-a Ctrl-C can stop between, and the peak of the spline between its samples
+"""Playing a vibration record: its Drake trajectory and source
+(:func:`vibration_trajectory`, :func:`vibration_source`), the memory the
+trajectory takes (checked before it is built), the spline built in pieces a
+Ctrl-C can stop between, and the peak of the spline between its samples
 (which overshoots where samples crowd a jump)."""
 from __future__ import annotations
 
 import os
 
 import numpy as np
+from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
+
+from .vibration import MAX_ACCELERATION, VibrationRecord
 
 #: What Drake's ``PiecewisePolynomial`` of a record holds, bytes a sample:
 #: the cubic spline's (measured 2.1-2.4 KB on drake 1.51.1, 1e5-4e5
@@ -117,3 +121,66 @@ def c2_spline(t: np.ndarray, values: np.ndarray, chunk: int = SPLINE_CHUNK):
         else:
             out.ConcatenateInTime(piece)
     return out
+
+
+def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
+    """A Drake ``TrajectorySource`` of ``[ax, ay]``.
+
+    ``interpolation``: ``"cubic"`` (default; a cubic spline with continuous
+    second derivative through the samples) or ``"linear"`` (first-order
+    hold). The spline matters to a high-gain loop: a first-order hold's slope
+    jumps at every sample, and the physical sensor passes those jumps to the
+    controller's derivative.
+
+    Parameters
+    ----------
+    record : VibrationRecord
+        The record.
+    interpolation : {'cubic', 'linear'}
+        How it is played between samples.
+
+    Returns
+    -------
+    TrajectorySource
+        ``[ax, ay]``, m/s^2.
+    """
+    return TrajectorySource(vibration_trajectory(record, interpolation))
+
+
+def vibration_trajectory(record: VibrationRecord, interpolation: str = "cubic"):
+    """The ``PiecewisePolynomial`` of ``[ax, ay]`` :func:`vibration_source`
+    plays, refused before it is built if it would not fit in memory
+    (:func:`~gree_drake.simulation.playback.check_playable`), and after if the
+    spline between the samples passes :data:`MAX_ACCELERATION`.
+
+    Parameters
+    ----------
+    record : VibrationRecord
+        The record.
+    interpolation : {'cubic', 'linear'}
+        How it is played between samples.
+    """
+    check_playable(len(record.t), interpolation)
+    values = np.vstack([record.ax, record.ay])
+    if interpolation == "cubic" and len(record.t) >= 3:
+        traj = c2_spline(np.asarray(record.t, float), values)
+        check_played_peak(traj, np.asarray(record.t, float), MAX_ACCELERATION)
+    elif interpolation in ("cubic", "linear"):
+        traj = PiecewisePolynomial.FirstOrderHold(record.t, values)
+    else:
+        raise ValueError(f"interpolation: unknown option {interpolation!r} "
+                         "(one of cubic, linear)")
+    if record.extended is None:
+        return traj
+    t0, t1, mode = record.extended
+    first, last = ((np.zeros(2), np.zeros(2)) if mode == "zero"
+                   else (values[:, 0], values[:, -1]))
+    if t0 < record.t[0]:        # a constant piece before the samples
+        head = PiecewisePolynomial.ZeroOrderHold(
+            [t0, record.t[0]], np.column_stack([first, first]))
+        head.ConcatenateInTime(traj)
+        traj = head
+    if t1 > record.t[-1]:       # and after them
+        traj.ConcatenateInTime(PiecewisePolynomial.ZeroOrderHold(
+            [record.t[-1], t1], np.column_stack([last, last])))
+    return traj

@@ -2,7 +2,7 @@
 
 A record is the vibration acceleration at the GREE, ``[x0v'', y0v'']`` in
 report axes (x down along gravity, y horizontal), sampled at increasing
-times; :func:`vibration_source` feeds it to the diagram's ``base_vibration``
+times; :func:`gree_drake.simulation.playback.vibration_source` feeds it to the diagram's ``base_vibration``
 input with Drake's ``TrajectorySource`` of a ``PiecewisePolynomial`` (a
 C2 cubic spline through the samples). Fig. 12's DSS-14 data are not published with the
 report, so :class:`SyntheticVibration` makes a default.
@@ -28,14 +28,11 @@ import zipfile
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.primitives import TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
 
 from ..files import MAX_RECORD_BYTES, open_input
 from ..validation import NONNEGATIVE, POSITIVE, check_value, check_value_within
 
 from .names import EXTEND_MODES, UNITS
-from .playback import c2_spline, check_playable, check_played_peak
 
 COLUMNS = ("time", "ax", "ay")
 
@@ -162,14 +159,24 @@ def load_vibration(path, unit: str = "m/s^2") -> VibrationRecord:
     except ValueError as e:
         raise VibrationFileError(str(e)) from None
     with f:
-        if path.endswith(".npz"):
+        ext = os.path.splitext(path)[1].lower()
+        if ext == ".npz":
             cols, lines = _read_npz(path, f), None
-        else:
+        elif ext in CSV_SUFFIXES:
             cols, lines = _read_csv(path, f)
+        else:
+            raise VibrationFileError(
+                f"{path}: a record is a CSV ({', '.join(s for s in CSV_SUFFIXES if s)}, or "
+                f"no suffix: text with a header time,ax,ay) or an NPZ (.npz) file; "
+                f"{ext} is neither")
     with np.errstate(over="ignore"):            # past float range: refused just below
         ax, ay = cols["ax"] * scale, cols["ay"] * scale
     validate_record(cols["time"], ax, ay, path, lines)
     return VibrationRecord(cols["time"], ax, ay, source=path)
+
+
+#: The suffixes a CSV record may have ('' : none).
+CSV_SUFFIXES = (".csv", ".txt", "")
 
 
 def _read_npz(path, f):
@@ -433,66 +440,3 @@ def extended(record: VibrationRecord, t0: float, t1: float, mode: str) -> Vibrat
     return VibrationRecord(record.t, record.ax, record.ay,
                            source=f"{record.source}, extended by {mode} to "
                                   f"{t0:g}-{t1:g} s", extended=(t0, t1, mode))
-
-
-def vibration_source(record: VibrationRecord, interpolation: str = "cubic"):
-    """A Drake ``TrajectorySource`` of ``[ax, ay]``.
-
-    ``interpolation``: ``"cubic"`` (default; a cubic spline with continuous
-    second derivative through the samples) or ``"linear"`` (first-order
-    hold). The spline matters to a high-gain loop: a first-order hold's slope
-    jumps at every sample, and the physical sensor passes those jumps to the
-    controller's derivative.
-
-    Parameters
-    ----------
-    record : VibrationRecord
-        The record.
-    interpolation : {'cubic', 'linear'}
-        How it is played between samples.
-
-    Returns
-    -------
-    TrajectorySource
-        ``[ax, ay]``, m/s^2.
-    """
-    return TrajectorySource(vibration_trajectory(record, interpolation))
-
-
-def vibration_trajectory(record: VibrationRecord, interpolation: str = "cubic"):
-    """The ``PiecewisePolynomial`` of ``[ax, ay]`` :func:`vibration_source`
-    plays, refused before it is built if it would not fit in memory
-    (:func:`~gree_drake.simulation.playback.check_playable`), and after if the
-    spline between the samples passes :data:`MAX_ACCELERATION`.
-
-    Parameters
-    ----------
-    record : VibrationRecord
-        The record.
-    interpolation : {'cubic', 'linear'}
-        How it is played between samples.
-    """
-    check_playable(len(record.t), interpolation)
-    values = np.vstack([record.ax, record.ay])
-    if interpolation == "cubic" and len(record.t) >= 3:
-        traj = c2_spline(np.asarray(record.t, float), values)
-        check_played_peak(traj, np.asarray(record.t, float), MAX_ACCELERATION)
-    elif interpolation in ("cubic", "linear"):
-        traj = PiecewisePolynomial.FirstOrderHold(record.t, values)
-    else:
-        raise ValueError(f"interpolation: unknown option {interpolation!r} "
-                         "(one of cubic, linear)")
-    if record.extended is None:
-        return traj
-    t0, t1, mode = record.extended
-    first, last = ((np.zeros(2), np.zeros(2)) if mode == "zero"
-                   else (values[:, 0], values[:, -1]))
-    if t0 < record.t[0]:        # a constant piece before the samples
-        head = PiecewisePolynomial.ZeroOrderHold(
-            [t0, record.t[0]], np.column_stack([first, first]))
-        head.ConcatenateInTime(traj)
-        traj = head
-    if t1 > record.t[-1]:       # and after them
-        traj.ConcatenateInTime(PiecewisePolynomial.ZeroOrderHold(
-            [record.t[-1], t1], np.column_stack([last, last])))
-    return traj
