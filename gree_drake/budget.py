@@ -88,8 +88,8 @@ def _run(a) -> int:
         write_json(a.json, b.to_dict())
     if a.plots:
         for p in (save(plots.noise_spectrum(scenario=sc),
-                       os.path.join(a.plots, "noise_spectrum.png")),
-                  save(plots.allan(), os.path.join(a.plots, "allan.png"))):
+                       os.path.join(a.plots, "noise_spectrum.png"), close=True),
+                  save(plots.allan(), os.path.join(a.plots, "allan.png"), close=True)):
             print(f"wrote {p}")
     return 0
 

@@ -67,7 +67,7 @@ def write_figures(out_dir: str, progress: bool = False) -> list:
     written = []
     for name, draw, dpi in DOCS_FIGURES:
         progress_line(progress, f"figure {name}")
-        written.append(save(draw(), os.path.join(out_dir, name), dpi=dpi))
+        written.append(save(draw(), os.path.join(out_dir, name), dpi=dpi, close=True))
     return written
 
 

@@ -1,10 +1,13 @@
-"""Figures without pyplot: ``matplotlib.figure.Figure`` objects, so the
-package never chooses a backend; Jupyter shows them inline, ``save`` writes
-them."""
+"""The package's figures: pyplot-managed where the user's program uses
+pyplot (a script's ``plt.show()`` shows them, ``fig.show()`` works), plain
+``matplotlib.figure.Figure`` objects otherwise (a command writing PNGs, a
+Jupyter kernel, which shows them inline once). The package never imports
+pyplot itself and never chooses a backend; ``save`` writes a figure."""
 from __future__ import annotations
 
 import io
 import json
+import sys
 
 import numpy as np
 from matplotlib.figure import Figure as _MplFigure
@@ -20,6 +23,23 @@ class Figure(_MplFigure):
         buf = io.BytesIO()
         self.savefig(buf, format="png", dpi=90, bbox_inches="tight")
         return buf.getvalue()
+
+
+def new_figure(figsize=(8, 4.5)) -> Figure:
+    """A new :class:`Figure`: pyplot's (``plt.figure``) if the program has
+    imported pyplot and is not a Jupyter kernel, so ``plt.show()`` shows it;
+    else one no pyplot list holds (Jupyter shows it inline by its
+    ``_repr_png_``). Never imports pyplot, never chooses a backend.
+
+    Parameters
+    ----------
+    figsize : (float, float)
+        Inches.
+    """
+    plt = sys.modules.get("matplotlib.pyplot")
+    if plt is not None and "ipykernel" not in sys.modules:
+        return plt.figure(figsize=figsize, FigureClass=Figure)
+    return Figure(figsize=figsize)
 
 
 def subplots(nrows: int = 1, ncols: int = 1, *, figsize=(8, 4.5), ax=None, **kw):
@@ -42,7 +62,7 @@ def subplots(nrows: int = 1, ncols: int = 1, *, figsize=(8, 4.5), ax=None, **kw)
             raise ValueError(f"ax: this figure has {nrows * ncols} panels; pass axes= "
                              "with one Axes each, or neither")
         return ax.figure, ax
-    fig = Figure(figsize=figsize)
+    fig = new_figure(figsize)
     return fig, fig.subplots(nrows, ncols, **kw)
 
 
@@ -64,10 +84,26 @@ def panels(n: int, axes=None, *, figsize, **kw):
     if axes is None:
         fig, ax = subplots(n, 1, figsize=figsize, **kw)
         return fig, list(ax) if n > 1 else [ax]
-    axes = list(axes)
+    if not hasattr(axes, "__iter__"):
+        axes = [axes]
+    axes = list(np.ravel(np.asarray(axes, dtype=object)))
     if len(axes) != n:
         raise ValueError(f"axes: this figure has {n} panels (got {len(axes)} Axes)")
     return axes[0].figure, axes
+
+
+def axes_given(axes=None, ax=None):
+    """The Axes a ``plot`` method was given, by either keyword (``axes=``
+    or python-control's ``ax=``); both at once is refused.
+
+    Parameters
+    ----------
+    axes, ax : Axes or sequence of Axes, optional
+        The same thing by two names.
+    """
+    if axes is not None and ax is not None:
+        raise ValueError("ax, axes: give the Axes once, by either name")
+    return ax if axes is None else axes
 
 
 #: The PNG text key under which :func:`save` stores a figure's fingerprint.
@@ -138,7 +174,7 @@ def saved_fingerprint(path: str) -> list | None:
     return None if text is None else json.loads(text)
 
 
-def save(fig: Figure, path: str, dpi: int = 110) -> str:
+def save(fig: Figure, path: str, dpi: int = 110, close: bool = False) -> str:
     """Lay out ``fig`` and write it to ``path`` (the format from its suffix)
     atomically, a PNG with its :func:`fingerprint` in its text; returns ``path``.
 
@@ -150,10 +186,16 @@ def save(fig: Figure, path: str, dpi: int = 110) -> str:
         Where; the format from its suffix.
     dpi : int
         Dots per inch.
+    close : bool
+        Close it in pyplot afterwards, if pyplot holds it (a figure made
+        only to be written, so that a loop of them does not pile up).
     """
     fig.tight_layout()
     fmt = path.rsplit(".", 1)[-1].lower() if "." in path else "png"
     meta = {FINGERPRINT_KEY: json.dumps(fingerprint(fig))} if fmt == "png" else None
     with atomic_write(path, "wb") as f:
         fig.savefig(f, dpi=dpi, format=fmt, metadata=meta)
+    plt = sys.modules.get("matplotlib.pyplot")
+    if close and plt is not None:
+        plt.close(fig)
     return path

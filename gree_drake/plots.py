@@ -1,7 +1,8 @@
 """The design studies' figures: Fig. 11 again, the lever arm, the mounting
 offset, the noise spectrum, the drift's Allan deviation and the sampled LQG's
 trade-off. Each computes its data unless given it, and returns a matplotlib
-``Figure`` (no pyplot, no backend chosen: Jupyter shows it inline);
+``Figure`` (:func:`gree_drake.figures.new_figure`: pyplot's where the program
+uses pyplot, no backend chosen, inline in Jupyter);
 one-panel figures take ``ax=``. Save with :func:`gree_drake.figures.save`
 (atomic) or ``fig.savefig``. A run's figure is ``SimulationResult.plot``, a
 frequency response's ``FrequencyResponse.plot``, a sweep's ``SweepResults.plot``."""

@@ -90,7 +90,7 @@ def _run(a) -> int:
     print("pointing error by band, mdeg rms: " + "; ".join(
         f"{n}: " + ", ".join(f"{k} {v:.3g}" for k, v in b.items()) for n, b in bands.items()))
     with published(out, "pointing.json", OUTPUTS) as stage:     # one run's outputs
-        save(study.plot(), stage("pointing_spectra.png"))
+        save(study.plot(), stage("pointing_spectra.png"), close=True)
         if a.table:
             _table(a, stage)
         if a.robustness:

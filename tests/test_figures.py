@@ -132,3 +132,61 @@ def test_atomic_files_keep_the_usual_permissions_and_refuse_a_bad_mode(tmp_path)
         with atomic_write(str(tmp_path / "b.txt"), "a"):
             pass
     assert sorted(os.listdir(tmp_path)) == ["a.json"]
+
+
+def _script(code: str) -> list:
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-1500:]
+    return r.stdout.split()
+
+
+def test_figures_are_pyplots_where_the_program_uses_pyplot():
+    """After ``fr.plot()`` a script's ``plt.get_fignums()`` was [] (so
+    ``plt.show()`` showed nothing, ``fig.show()`` raised): where the program
+    has imported pyplot, the figures are pyplot's, and a figure the
+    library only writes is closed after."""
+    out = _script(
+        "import matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
+        "from gree_drake import build_gree_diagram, plots\n"
+        "from gree_drake.analysis import frequency_response\n"
+        "from gree_drake.figures import save\n"
+        "fig = frequency_response(build_gree_diagram(), [1.0, 2.0]).plot()\n"
+        "print(plt.get_fignums() == [fig.number], type(fig).__name__)\n"
+        "import os, tempfile\n"
+        "path = os.path.join(tempfile.mkdtemp(), 'allan.png')\n"
+        "save(plots.allan(), path, close=True)\n"
+        "print(plt.get_fignums() == [fig.number])\n")
+    assert out == ["True", "Figure", "True"]
+
+
+def test_figures_are_no_pyplots_in_a_kernel_or_without_pyplot():
+    """Without pyplot the library does not import it (nor choose a backend);
+    in a Jupyter kernel a figure is shown inline once, by its own repr, so
+    pyplot does not hold it too (it would show twice)."""
+    out = _script(
+        "import sys, types\n"
+        "from gree_drake import build_gree_diagram\n"
+        "from gree_drake.analysis import frequency_response\n"
+        "fr = frequency_response(build_gree_diagram(), [1.0, 2.0])\n"
+        "fr.plot()\n"
+        "print('matplotlib.pyplot' in sys.modules)\n"
+        "sys.modules['ipykernel'] = types.ModuleType('ipykernel')\n"
+        "import matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot as plt\n"
+        "fig = fr.plot()\n"
+        "print(plt.get_fignums(), hasattr(fig, '_repr_png_'))\n")
+    assert out == ["False", "[]", "True"]
+
+
+def test_every_plot_takes_ax_as_python_control_does(result, response):
+    """``fr.plot(ax=...)`` raised (it took ``axes=``); every ``plot``
+    method takes either name, and refuses both at once."""
+    fig, axes = subplots(2, 1)
+    assert response.plot(ax=axes) is fig
+    fig, axes = subplots(2, 1)
+    assert result.plot(ax=axes) is fig
+    with pytest.raises(ValueError, match="ax, axes: give the Axes once"):
+        response.plot(axes=axes, ax=axes)
+    with pytest.raises(ValueError, match="axes: this figure has 2 panels"):
+        response.plot(ax=axes[0])

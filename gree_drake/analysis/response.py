@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..figures import panels
+from ..figures import axes_given, panels
 
 
 @dataclass(repr=False)
@@ -43,7 +43,7 @@ class FrequencyResponse:
         k = int(np.argmax(np.abs(self.response)))
         return float(self.f_hz[k]), float(self.magnitude_db[k])
 
-    def plot(self, axes=None, label: str | None = None, **line_kw):
+    def plot(self, axes=None, label: str | None = None, *, ax=None, **line_kw):
         """Bode plot over Hz: magnitude (dB) above, phase (deg) below.
 
         Parameters
@@ -51,6 +51,8 @@ class FrequencyResponse:
         axes : sequence of two Axes, optional
             Magnitude and phase panels to draw on (to overlay responses);
             by default a new figure.
+        ax : sequence of two Axes, optional
+            The same, by python-control's name.
         label : str, optional
             The legend entry (default ``self.label``).
         **line_kw
@@ -60,7 +62,7 @@ class FrequencyResponse:
         -------
         matplotlib.figure.Figure
         """
-        fig, (mag, phase) = panels(2, axes, figsize=(8, 6), sharex=True)
+        fig, (mag, phase) = panels(2, axes_given(axes, ax), figsize=(8, 6), sharex=True)
         text = self.label if label is None else label
         mag.semilogx(self.f_hz, self.magnitude_db, label=text or None, **line_kw)
         phase.semilogx(self.f_hz, self.phase_deg, **line_kw)

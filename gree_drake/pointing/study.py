@@ -255,11 +255,11 @@ class PointingStudy:
                          f"{fm['readout_peak_mdeg']:.3g} |")
         return "\n".join(lines)
 
-    def plot(self):
-        """A Figure of the pointing error's spectrum per readout."""
-        from matplotlib.figure import Figure
-        fig = Figure(figsize=(7, 4))
-        ax = fig.add_subplot()
+    def plot(self, ax=None):
+        """A Figure of the pointing error's spectrum per readout; ``ax``: an
+        Axes to draw on."""
+        from ..figures import subplots
+        fig, ax = subplots(figsize=(7, 4), ax=ax)
         for name, r in self.runs.items():
             f, P = r.spectrum()
             ax.loglog(f[1:], P[1:], label=name)

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ..figures import save
+from ..figures import new_figure, save
 from ..files import published, write_json
 from ..sweeps.engine import run_rows
 from ..sweeps.folder import versions
@@ -98,12 +98,11 @@ def figure(spec: UncertaintySpec, rows: list, axes=None):
     axes : sequence of Axes, optional
         One per case (default a new Figure's).
     """
-    from matplotlib.figure import Figure
     groups = _groups(spec, [r for r in rows if r["status"] == "ok"])
     if axes is None:
         n = max(1, len(groups))
         cols = min(n, 2)
-        fig = Figure(figsize=(5 * cols, 4 * ((n + cols - 1) // cols)))
+        fig = new_figure((5 * cols, 4 * ((n + cols - 1) // cols)))
         axes = fig.subplots((n + cols - 1) // cols, cols, squeeze=False).ravel()
     fig = axes[0].figure
     for ax, (case, group) in zip(axes, groups):
@@ -139,7 +138,7 @@ def finish(spec: UncertaintySpec, out_dir: str, rows: list) -> dict:
     rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
     summary = summarize(spec, rows)
     with published(out_dir, "summary.json", ("summary.json", "uncertainty.png")) as stage:
-        save(figure(spec, rows), stage("uncertainty.png"))
+        save(figure(spec, rows), stage("uncertainty.png"), close=True)
         write_json(stage("summary.json"), summary, default=str)
     return summary
 

@@ -55,7 +55,7 @@ def write_outputs(result: SimulationResult, out_dir: str, scenario=None,
                 f.write(scenario.to_yaml())
         if figure:
             names.append("response.png")
-            save(result.plot(), stage(names[-1]), dpi=100)
+            save(result.plot(), stage(names[-1]), dpi=100, close=True)
         names.insert(0, "summary.json")
         write_json(stage(names[0]), result.summary)
     return [os.path.join(out_dir, n) for n in names]

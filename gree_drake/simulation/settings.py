@@ -316,11 +316,12 @@ class SimulationResult:
     signals: dict
     summary: dict = field(default_factory=dict)
 
-    def plot(self, axes=None):
+    def plot(self, axes=None, *, ax=None):
         """The disturbance and the elevation error (the report's Fig. 13
-        style); ``axes``: two Axes to draw on. Returns the Figure."""
+        style); ``axes`` (or ``ax``): two Axes to draw on. Returns the Figure."""
+        from ..figures import axes_given
         from .figure import response_figure      # matplotlib on first use
-        return response_figure(self, axes)
+        return response_figure(self, axes_given(axes, ax))
 
     def _figures(self):
         s = self.summary

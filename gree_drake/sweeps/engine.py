@@ -402,7 +402,7 @@ def finish(spec: SweepSpec, out_dir: str, rows: list) -> dict:
     out = results.SweepResults(summary, rows)
     with published(out_dir, "summary.json", SWEEP_OUTPUTS) as stage:
         results.write_parquet(stage("results.parquet"), rows, list(spec.vary))
-        save(out.plot(), stage("sweep.png"))
+        save(out.plot(), stage("sweep.png"), close=True)
         write_json(stage("summary.json"), summary, default=str)
     return out
 

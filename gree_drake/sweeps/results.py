@@ -248,13 +248,14 @@ class SweepResults(dict):
         fields = list(summary["spec"]["vary"])
         return cls(summary, read_rows(out_dir, fields))
 
-    def plot(self, axes=None):
+    def plot(self, axes=None, *, ax=None):
         """Histogram and CDF of the metric with the yield's threshold, and
         each varied field's rank correlation with it (:func:`sweep_figure`);
-        ``axes``: three Axes. Returns the Figure."""
+        ``axes`` (or ``ax``): three Axes. Returns the Figure."""
+        from ..figures import axes_given
         y = self["yield"]
         return sweep_figure(self.rows, y["metric"], y["threshold_mdeg"],
-                            self.get("sensitivity") or {}, axes)
+                            self.get("sensitivity") or {}, axes_given(axes, ax))
 
     def __repr__(self) -> str:
         y = self["yield"]
