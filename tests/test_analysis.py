@@ -356,3 +356,39 @@ def test_multi_element_input_needs_an_index():
     # Horizontal base acceleration -> error: torque -k_x y0'' through the loop.
     h = lin.frequency_response([1.0], input_index=1)
     assert np.isfinite(h).all() and abs(h[0]) > 0
+
+
+def test_the_elevations_one_input_model_has_the_combined_response():
+    """A python-control user who takes column 0 of the three-input
+    linearization ([eps, eps', eps'']) reads -79.9 dB at 100 Hz where the
+    elevation's response is -36.2 dB: ``siso()`` is the one-input model with
+    the combined response, and ``to_control()`` names its signals."""
+    import control as ct
+    from gree_drake import build_gree_diagram
+    from gree_drake.analysis.linear import linearize
+    lin = linearize(build_gree_diagram(), "elevation", "elevation_error")
+    f = np.logspace(-2, 4, 40)
+    one = lin.siso()
+    assert one.B.shape == (lin.A.shape[0], 1) and one.siso() is one
+    np.testing.assert_allclose(one.frequency_response(f), lin.frequency_response(f),
+                               rtol=1e-9)
+    s100 = 2j * np.pi * 100.0
+    column0 = 20 * np.log10(abs(lin.frequency_response([100.0], input_index=0)[0]))
+    sys = one.to_control()
+    assert sys.input_labels == ["elevation"] and sys.output_labels == ["elevation_error"]
+    combined = 20 * np.log10(abs(ct.evalfr(sys, s100)))
+    assert column0 == pytest.approx(-79.9, abs=0.05)
+    assert combined == pytest.approx(-36.24, abs=0.05)
+    assert lin.to_control().input_labels == ["elevation[0]", "elevation[1]", "elevation[2]"]
+
+
+def test_a_one_input_model_that_rounding_would_spoil_is_refused():
+    """With the physical sensor, B0 + A B1 + A^2 B2 reaches 6e24 where the
+    response at 0.01 Hz is 5e-4: the one-input form would lose it (75x off),
+    so it is refused, naming the stacked model's frequency_response."""
+    from gree_drake import build_gree_diagram
+    from gree_drake.analysis.linear import linearize
+    lin = linearize(build_gree_diagram(sensor="physical"), "elevation", "elevation_error")
+    with pytest.raises(ValueError, match=r"loses the response to rounding .* use the stacked "
+                                         r"model's frequency_response"):
+        lin.siso()

@@ -125,6 +125,20 @@ class LinearModel:
         return (f"<LinearModel{ports}: {self.A.shape[0]} states, {self.B.shape[1]} inputs, "
                 f"{self.C.shape[0]} outputs{worst}>")
 
+    def siso(self) -> "LinearModel":
+        """The model of one input where this one's is derivative-stacked (the
+        elevation's ``[eps, eps', eps'']``), with the same response
+        (:func:`gree_drake.analysis.siso.siso`); a one-input model as it is."""
+        from .siso import siso
+        return self if self.B.shape[1] == 1 else siso(
+            self, DERIVATIVE_STACKED_INPUTS.get(self.input_port, self.B.shape[1]))
+
+    def to_control(self, states=None):
+        """A python-control ``StateSpace`` with the signals named
+        (:func:`gree_drake.analysis.siso.to_control`; ``states``: their names)."""
+        from .siso import to_control
+        return to_control(self, states)
+
     def poles(self) -> np.ndarray:
         """Eigenvalues of ``A`` (rad/s), sorted by real part then imaginary."""
         return np.sort_complex(np.linalg.eigvals(self.A)) if self.A.size else \
