@@ -37,7 +37,6 @@ def siso(model, order: int = 3):
         ``A`` and ``C`` as they are, one input; the same response to the
         signal at every frequency.
     """
-    from .linear import LinearModel
     A, B, C, D = (np.asarray(m, float) for m in (model.A, model.B, model.C, model.D))
     if B.shape[1] != order:
         raise ValueError(f"model: has {B.shape[1]} inputs, not the {order} of a signal and "
@@ -56,7 +55,7 @@ def siso(model, order: int = 3):
                 f"model: an output feels the signal's derivative of order {q} directly "
                 "(its one-input response would grow with frequency), so it has no "
                 "proper state-space form")
-    out = LinearModel(A=A, B=b[:, None], C=C, D=d[:, None],
+    out = type(model)(A=A, B=b[:, None], C=C, D=d[:, None],       # a LinearModel
                       input_port=model.input_port, output_port=model.output_port)
     _check_response(model, out, order)
     return out
