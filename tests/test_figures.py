@@ -190,3 +190,26 @@ def test_every_plot_takes_ax_as_python_control_does(result, response):
         response.plot(axes=axes, ax=axes)
     with pytest.raises(ValueError, match="axes: this figure has 2 panels"):
         response.plot(ax=axes[0])
+
+
+def test_results_have_a_dataframe_view_and_the_time_series_holds_the_vibration(result,
+                                                                               tmp_path):
+    """``to_pandas()``: the run's logs by signal name with time as the index,
+    and a sweep's rows by sample index; ``timeseries.csv`` has the applied
+    vibration's columns, which the plot and the signals had and it had not."""
+    import csv
+    import numpy as np
+    from gree_drake.simulation.outputs import write_outputs
+    df = result.to_pandas()
+    assert df.index.name == "time" and list(df.index) == list(result.t)
+    assert set(result.signals) | {"eps"} == set(df.columns)
+    assert np.array_equal(df["vibration_ax"].to_numpy(), result.signals["vibration_ax"])
+    write_outputs(result, str(tmp_path))
+    with open(tmp_path / "timeseries.csv") as f:
+        rows = list(csv.reader(f))
+    k = rows[0].index("vibration_ay_m_s2")
+    assert np.array_equal(np.array([r[k] for r in rows[1:]], float),
+                          result.signals["vibration_ay"])
+    rows = [{"index": 2, "status": "ok", "m": 1.0}, {"index": 0, "status": "ok", "m": 2.0}]
+    s = SweepResults({"yield": {}}, rows).to_pandas()
+    assert list(s.index) == [0, 2] and list(s["m"]) == [2.0, 1.0]

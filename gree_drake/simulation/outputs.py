@@ -9,6 +9,9 @@ import numpy as np
 from ..files import atomic_write, published, write_json
 from .settings import LOGGED, SimulationResult
 
+#: The applied vibration's signals and their time-series columns (m/s^2).
+VIBRATION_COLUMNS = (("vibration_ax", "vibration_ax_m_s2"), ("vibration_ay", "vibration_ay_m_s2"))
+
 NPZ_ROWS = 200_000
 """Runs logging more rows than this write ``timeseries.npz`` instead of CSV."""
 
@@ -36,6 +39,8 @@ def write_outputs(result: SimulationResult, out_dir: str, scenario=None,
     from ..figures import save
     cols = {"time_s": result.t, "eps_rad": result.eps}
     cols.update({col: result.signals[port] for port, col in LOGGED})
+    cols.update({col: result.signals[name] for name, col in VIBRATION_COLUMNS
+                 if name in result.signals})
     names = []
     with published(out_dir, "summary.json", OUTPUTS) as stage:
         if len(result.t) > NPZ_ROWS:

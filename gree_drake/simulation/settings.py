@@ -316,6 +316,19 @@ class SimulationResult:
     signals: dict
     summary: dict = field(default_factory=dict)
 
+    def to_pandas(self):
+        """The logs as a pandas ``DataFrame``: one row a log time (the index,
+        ``time``, s), a column for ``eps`` and for each signal by its name
+        (SI). Needs pandas.
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        import pandas as pd
+        return pd.DataFrame({"eps": self.eps, **self.signals},
+                            index=pd.Index(self.t, name="time"))
+
     def plot(self, axes=None, *, ax=None):
         """The disturbance and the elevation error (the report's Fig. 13
         style); ``axes`` (or ``ax``): two Axes to draw on. Returns the Figure."""

@@ -235,6 +235,17 @@ class SweepResults(dict):
         super().__init__(summary)
         self.rows = list(rows)
 
+    def to_pandas(self):
+        """The rows as a pandas ``DataFrame`` indexed by sample index (a
+        varied field's column ``vary.<field>``). Needs pandas.
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        import pandas as pd
+        return pd.DataFrame(self.rows).set_index("index").sort_index()
+
     @classmethod
     def from_dir(cls, out_dir: str) -> "SweepResults":
         """The results a sweep wrote to ``out_dir`` (``summary.json`` and
