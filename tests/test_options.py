@@ -75,19 +75,19 @@ def test_continuous_combinations_linearize(combo):
     fast = build_gree_diagram(P, options=ModelOptions(**combo), execution="compiled", controller="pid")
     if combo["friction"] == "dahl":
         # Drake differentiates the compiled |beta'| symbolically, and its
-        # derivative at beta' = 0 (at rest) is NaN: linearize the plain blocks,
-        # whose AutoDiff |x| has slope 0 there (gree_drake.scalar.absolute).
-        with pytest.raises(RuntimeError, match="NaN"):
+        # derivative at beta' = 0 (at rest) is 0/0: refused, saying to
+        # linearize the plain blocks, whose AutoDiff |x| has slope 0 there
+        # (gree_drake.scalar.absolute).
+        with pytest.raises(ValueError, match="execution='python'"):
             closed_loop_poles(fast)
         return
     fast_poles = closed_loop_poles(fast)
-    # the same linear model: each pole has its twin in the compiled diagram,
-    # which adds only the constant dummy states of its stateless C++ blocks
-    # (a stateless SymbolicVectorSystem in a Diagram aborts drake 1.51.1)
+    # the same linear model, pole for pole: the constant dummy states of the
+    # compiled form's stateless C++ blocks (a stateless SymbolicVectorSystem
+    # in a Diagram aborts drake 1.51.1) are left out
+    assert len(fast_poles) == n, (combo, len(fast_poles), n)
     gap = [np.min(np.abs(fast_poles - q)) / max(abs(q), 1.0) for q in poles]
     assert max(gap) < 1e-6, (combo, max(gap))
-    extra = sorted(fast_poles, key=abs)[:len(fast_poles) - n]
-    assert np.all(np.abs(extra) == 0.0), extra
 
 
 def test_the_hybrid_combinations_are_refused_by_linearize():

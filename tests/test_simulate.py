@@ -132,7 +132,8 @@ def _jitter_run(friction, amplitude=1e-3, f=20.0, duration=0.5, accuracy=1e-9,
                                              jitter_hz=f),
                     settings=SimulationSettings(duration=duration, accuracy=accuracy,
                                                 integrator=integrator,
-                                                max_wall_seconds=max_wall))
+                                                max_wall_seconds=max_wall,
+                                                log_period=min(1e-3, 1 / (25 * f))))
 
 
 @pytest.mark.parametrize("integrator", ["runge_kutta3", "radau3"])
