@@ -24,7 +24,9 @@ ROBUSTNESS_DRAWS = 400
 #: DSN pointing requirements, mdeg (3 sigma here).
 BANDS_MDEG = {"S": 28.0, "X": 8.0, "Ka": 2.0}
 
-LEVER_ARMS_M = (1e-3, 1e-4, 1e-5, 1e-6)
+#: Lever arms of the PID design summary's study, m (the sampled LQG's own
+#: study is :data:`gree_drake.analysis.lqg_studies.LEVER_ARMS_M`).
+PID_LEVER_ARMS_M = (1e-3, 1e-4, 1e-5, 1e-6)
 MOUNT_OFFSETS_M = (0.01, 0.1, 1.0)
 
 
@@ -109,7 +111,7 @@ def summary_markdown(params=None) -> str:
     (zm, pm), (za, pa), _ = des.leads
     L = p.sensor_lever_arm
     f_lever = math.sqrt(p.g / L) / (2 * math.pi)
-    sweep = studies.lever_arm_sweep(LEVER_ARMS_M, p)
+    sweep = studies.lever_arm_sweep(PID_LEVER_ARMS_M, p)
     mount = studies.mounting_offset_floor(MOUNT_OFFSETS_M, [1.0, 20.0], p)
     l0_max = studies.largest_mounting_offset(math.radians(1e-3), 0.01, 20.0, p.g)
     w20 = 2 * math.pi * 20.0

@@ -6,3 +6,10 @@ STANDARD_GRAVITY = 9.80665
 
 RAD_TO_MDEG = 180.0 / math.pi * 1e3
 """Millidegrees per radian: results are reported in mdeg."""
+
+SIDEREAL_RATE = 7.2921159e-5
+"""The Earth's rotation rate, rad/s: a sidereal track's elevation rate at most,
+and what a gyro reads of the Earth (IERS)."""
+
+DAY = 86400.0
+"""Seconds a day."""

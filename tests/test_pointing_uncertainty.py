@@ -14,7 +14,8 @@ from gree_drake.pointing.expected import window_average, closed_system, expected
     initial_moments
 from gree_drake.pointing.fusion import READOUTS, fused_readout
 from gree_drake.pointing.plant import plant
-from gree_drake.pointing.scoring import SIDEREAL_RATE, score
+from gree_drake.pointing.scoring import score
+from gree_drake.units import SIDEREAL_RATE
 from gree_drake.pointing.sensors import gree_loop
 from gree_drake.pointing.structure import AntennaDisturbance, structure_model
 from gree_drake.pointing.uncertainty import (FACTORS, FUSED, METRICS, UncertaintySpec,

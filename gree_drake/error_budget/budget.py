@@ -50,7 +50,7 @@ from ..analysis.sampled import sampled_loop
 from ..diagram.options import as_built
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
-from ..units import RAD_TO_MDEG
+from ..units import DAY, RAD_TO_MDEG
 from ..validation import check_value
 from .calibration import calibrate, reading
 from .drift import BiasDrift
@@ -62,7 +62,6 @@ from .noise_path import (NoisePath, analysis_diagram, lyapunov, noise_path,  # n
 #: DSN pointing requirements (mdeg) the total is compared with.
 REQUIREMENTS_MDEG = {"S-band": 28.0, "X-band": 8.0, "Ka-band": 2.0}
 
-DAY = 86400.0
 
 
 @dataclass

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..units import DAY
 from ..validation import check_value
 
-DAY = 86400.0
 REPORT_RECORD_S = 27 * DAY
 REPORT_3SIGMA_RAD = math.radians(0.8e-3)
 REPORT_TREND_RAD = math.radians(0.2e-3)

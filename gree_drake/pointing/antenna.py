@@ -38,7 +38,7 @@ from ..validation import check_option, check_value
 from .antenna_blocks import ModalStructure, WindTorque, WindTorqueParams
 from .boresight import boresight_of, gust_source
 from .drive import DriveParams, DsnServo, DsnServoGains, FlexibleDrive, design_dsn_servo
-from .scoring import SIDEREAL_RATE
+from ..units import SIDEREAL_RATE
 from .sensor_blocks import EncoderSensor, GyroSensor
 from .structure import AntennaDisturbance
 

@@ -30,7 +30,8 @@ import numpy as np
 from ..validation import check_value
 from .fusion import READOUTS
 from .plant import PLANT_OUTPUTS, Plant
-from .scoring import SIDEREAL_RATE, within_ka
+from ..units import SIDEREAL_RATE
+from .scoring import within_ka
 from .wiring import start_states
 
 

@@ -26,7 +26,7 @@ from .antenna_blocks import WindTorqueParams
 from .drive import DriveModel, DriveParams, design_dsn_servo, dsn_drive_model
 from .structure import structure_model
 from .plant import PLANT_OUTPUTS, Plant
-from .scoring import SIDEREAL_RATE
+from ..units import SIDEREAL_RATE
 from .study import axis_system, servo_system
 from .wiring import start_states
 

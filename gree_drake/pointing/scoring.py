@@ -19,6 +19,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer, TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
+from ..units import SIDEREAL_RATE
 from ..validation import check_option, check_value
 from .fusion import DEFAULT_GIMBAL_ACCEL, READOUTS, fused_readout
 from .plant import Plant, plant
@@ -27,7 +28,6 @@ from .structure import AntennaDisturbance
 from .wiring import add_readout, add_truth, start
 
 #: Sidereal rate, rad/s.
-SIDEREAL_RATE = 7.2921159e-5
 #: Ka band as the DSN states it: a pointing accuracy of 2 mdeg rms (IPN
 #: Progress Report 42-164, 2006, for the 34 m BWG antennas at Ka band; 42-159,
 #: 2004: "2 mdeg for Ka-band"). No peak is given there.

@@ -14,6 +14,7 @@ from pydrake.math import cos
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from ..units import SIDEREAL_RATE
 from .antenna_blocks import state_of
 from .sensors import EncoderParams, GyroParams
 
@@ -73,7 +74,7 @@ def EncoderSensor_(T):
 EncoderSensor = EncoderSensor_[None]
 
 #: The Earth's rotation rate, rad/s.
-EARTH_RATE = 7.2921159e-5
+EARTH_RATE = SIDEREAL_RATE
 
 
 def earth_rate_on_axis(latitude: float, azimuth: float) -> float:

@@ -30,7 +30,7 @@ from ..examples.antenna import AntennaParams, ElevationServo
 from ..validation import check_option, check_value
 from .fusion import DEFAULT_GIMBAL_ACCEL, READOUTS
 from .plant import plant
-from .scoring import SIDEREAL_RATE
+from ..units import SIDEREAL_RATE
 from .sensors import gree_loop
 from .structure import AntennaDisturbance
 from .wiring import add_readout, add_truth, start

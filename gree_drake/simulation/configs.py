@@ -12,10 +12,10 @@ from ..analysis.sampled import LqgWeights, design_lqg
 from ..controllers.factory import controller_design
 from ..controllers.pid import DEFAULT_F_HZ
 from ..params import GreeParams
+from ..units import SIDEREAL_RATE
 from .vibration import SyntheticVibration
 
 
-SIDEREAL_RATE = 7.2921159e-5
 
 
 @dataclass
@@ -50,7 +50,7 @@ class ControllerConfig:
 @dataclass
 class TrackConfig:
     """``kind``: ``"constant"`` or ``"sidereal"`` (a celestial track rising at
-    :data:`SIDEREAL_RATE`); the rest as :class:`gree_drake.blocks.sources.ElevationInput`.
+    :data:`gree_drake.units.SIDEREAL_RATE`); the rest as :class:`gree_drake.blocks.sources.ElevationInput`.
 
     Attributes
     ----------

@@ -28,9 +28,7 @@ from .run import simulate
 from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
 from .vibration import (EXTEND_MODES, UNITS, VibrationRecord, extended, load_vibration)
 # re-exported: defined there, imported from here as well
-from .configs import (ControllerConfig, SIDEREAL_RATE, TrackConfig,  # noqa: F401
-                      VibrationConfig)
-"""Earth's rotation rate, rad/s: the fastest elevation rate of a celestial track."""
+from .configs import ControllerConfig, TrackConfig, VibrationConfig  # noqa: F401
 
 
 @dataclass
