@@ -20,6 +20,16 @@ def test_the_docs_build_with_warnings_as_errors(tmp_path):
     page = (tmp_path / "html" / "api" / "diagram.html").read_text(encoding="utf-8")
     assert "build_gree_diagram" in page and "connect_elevation" in page
     assert (tmp_path / "html" / "notebooks" / "02_linear_design.html").exists()
+    # the API pages document the package, not Drake's inherited API again,
+    # with its classes by their names and each concept once
+    api = {f: (tmp_path / "html" / "api" / f).read_text(encoding="utf-8")
+           for f in os.listdir(tmp_path / "html" / "api") if f.endswith(".html")}
+    text = "".join(api.values())
+    assert "𝓣" not in text and "ToAutoDiffXd" not in text and "ToScalarType" not in text
+    assert 'id="gree_drake.blocks.rotor.Rotor"' in api["blocks.html"]
+    assert text.count('id="gree_drake.analysis.lqg_design.LqgWeights"') == 1
+    assert 'id="gree_drake.analysis.sampled.LqgWeights"' not in text
+    assert "SymbolicVectorSystem``s" not in text
 
 
 def test_every_module_is_in_the_api_reference():

@@ -56,7 +56,7 @@ from .compile_discrete import agrees_discrete, discrete_layout, discrete_monolit
 def compiled(system, name: str | None = None, strict: bool = False):
     """``system`` as C++ primitives with the same port names: a
     ``LinearSystem`` if it is linear (the motor with its voltage limit
-    behind a ``Saturation``), else ``SymbolicVectorSystem``s from its own
+    behind a ``Saturation``), else ``SymbolicVectorSystem`` blocks from its own
     symbolic form if it has one (continuous state, no branching on values).
     Either way checked against the Python block at random points
     (:func:`agrees`, :func:`is_linear`). A block that cannot be compiled is

@@ -45,10 +45,10 @@ from ..simulation.scenarios import SCENARIOS, Scenario, merge_mappings, scenario
 
 DISTRIBUTIONS = ("relative_normal", "relative_uniform", "normal", "uniform", "integers",
                  "choice", "grid")
-#: Keys of a spec that are not scenario overrides.
 #: The most samples one sweep runs (and so the most grid entries).
 MAX_SAMPLES = 100_000
 
+#: Keys of a spec that are not scenario overrides.
 SPEC_KEYS = ("scenario", "samples", "seed", "vary", "threshold_mdeg", "metric", "design")
 #: What the controller is designed on (the module docstring).
 DESIGNS = ("nominal", "drawn")
