@@ -1,5 +1,6 @@
 """Exact discretizations of ``x' = A x + B u``: a zero-order hold (Drake's
-``DiscreteTimeApproximation``) and a first-order hold."""
+``DiscreteTimeApproximation``) and a first-order hold; and the balancing of
+a state matrix whose states span many orders (:func:`balance`)."""
 from __future__ import annotations
 
 import numpy as np
@@ -42,3 +43,43 @@ def foh(A, B, h: float):
     Pw, Gw = zoh(Aw, Bw, h)
     Phi, Ga, Gb = Pw[:n, :n], Pw[:n, n:], Gw[:n] / h
     return Phi, Ga - Gb, Gb
+
+
+def balance(A: np.ndarray, max_sweeps: int = 100):
+    """Diagonal scaling ``d`` (powers of 2) with ``Ab = D^-1 A D`` balanced.
+
+    Osborne's iteration as in LAPACK's ``gebal`` (Parlett and Reinsch,
+    1969): each state is scaled until its row and column norms (off the
+    diagonal) are within a factor of 2. Written here on numpy; returns
+    ``(d, Ab)``.
+
+    Parameters
+    ----------
+    A : ndarray
+        Square state matrix.
+    max_sweeps : int
+        Iteration limit.
+    """
+    Ab = np.array(A, dtype=float)
+    n = Ab.shape[0]
+    d = np.ones(n)
+    for _ in range(max_sweeps):
+        done = True
+        for i in range(n):
+            c = np.linalg.norm(np.delete(Ab[:, i], i))
+            r = np.linalg.norm(np.delete(Ab[i, :], i))
+            if c == 0.0 or r == 0.0:
+                continue
+            f, total = 1.0, c + r
+            while c < r / 2.0:
+                c, r, f = c * 2.0, r / 2.0, f * 2.0
+            while c >= r * 2.0:
+                c, r, f = c / 2.0, r * 2.0, f / 2.0
+            if c + r < 0.95 * total:
+                done = False
+                d[i] *= f
+                Ab[:, i] *= f
+                Ab[i, :] /= f
+        if done:
+            break
+    return d, Ab

@@ -201,6 +201,15 @@ class GreeParams(_Validated):
     """All GREE parameters: Tables 1-2 plus gravity.
 
     Derived quantities are properties computed from the base values.
+
+    Examples
+    --------
+    >>> from gree_drake import GreeParams
+    >>> p = GreeParams()                 # Tables 1-2, SI
+    >>> p.mass.I1, p.motor.R
+    (0.0128, 24.0)
+    >>> p.with_changes(motor={"R": 12.0}).motor.R
+    12.0
     """
 
     mass: MassProperties = field(default_factory=MassProperties)

@@ -4,7 +4,8 @@ The linear API is re-exported here: ``from gree_drake.analysis import
 linearize, frequency_response, closed_loop_poles, margins, ...``.
 """
 from .analytic import analytic_error_response
-from .linear import (DERIVATIVE_STACKED_INPUTS, LinearModel, balance, closed_loop_poles,
+from ..holds import balance
+from .linear import (DERIVATIVE_STACKED_INPUTS, LinearModel, closed_loop_poles,
                      damping_ratios, frequency_response, linearize, log_grid)
 from .response import FrequencyResponse
 from .loop import Margins, loop_transfer, margins

@@ -29,52 +29,13 @@ from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
 from ..diagram.state import continuous_state_names
+from ..holds import balance
 from ..validation import POSITIVE, REAL, check_instance, check_value
 # re-exported: defined there, imported from here as well
 from .response import FrequencyResponse  # noqa: F401
 
 #: Inputs whose vector stacks a signal and its time derivatives.
 DERIVATIVE_STACKED_INPUTS = {"elevation": 3}
-
-
-def balance(A: np.ndarray, max_sweeps: int = 100):
-    """Diagonal scaling ``d`` (powers of 2) with ``Ab = D^-1 A D`` balanced.
-
-    Osborne's iteration as in LAPACK's ``gebal`` (Parlett and Reinsch,
-    1969): each state is scaled until its row and column norms (off the
-    diagonal) are within a factor of 2. Written here on numpy; returns
-    ``(d, Ab)``.
-
-    Parameters
-    ----------
-    A : ndarray
-        Square state matrix.
-    max_sweeps : int
-        Iteration limit.
-    """
-    Ab = np.array(A, dtype=float)
-    n = Ab.shape[0]
-    d = np.ones(n)
-    for _ in range(max_sweeps):
-        done = True
-        for i in range(n):
-            c = np.linalg.norm(np.delete(Ab[:, i], i))
-            r = np.linalg.norm(np.delete(Ab[i, :], i))
-            if c == 0.0 or r == 0.0:
-                continue
-            f, total = 1.0, c + r
-            while c < r / 2.0:
-                c, r, f = c * 2.0, r / 2.0, f * 2.0
-            while c >= r * 2.0:
-                c, r, f = c / 2.0, r * 2.0, f / 2.0
-            if c + r < 0.95 * total:
-                done = False
-                d[i] *= f
-                Ab[:, i] *= f
-                Ab[i, :] /= f
-        if done:
-            break
-    return d, Ab
 
 
 def frequencies(f_hz) -> np.ndarray:
@@ -303,6 +264,14 @@ def linearize(diagram, input_port: str = "elevation",
     -------
     LinearModel
         ``(A, B, C, D)`` with the port names.
+
+    Examples
+    --------
+    >>> from gree_drake import build_gree_diagram
+    >>> from gree_drake.analysis import linearize
+    >>> lin = linearize(build_gree_diagram(), "elevation", "elevation_error")
+    >>> lin.B.shape[1], lin.siso().B.shape[1]    # [eps, eps', eps''], then eps alone
+    (3, 1)
     """
     _check_system(diagram)
     for kind, has, names in (
@@ -401,6 +370,15 @@ def frequency_response(diagram, f_hz, input_port: str = "elevation",
     -------
     FrequencyResponse
         ``f_hz`` and the complex response; ``.plot()`` draws its Bode plot.
+
+    Examples
+    --------
+    >>> from gree_drake import build_gree_diagram
+    >>> from gree_drake.analysis import frequency_response
+    >>> fr = frequency_response(build_gree_diagram(), [1.0, 10.0])
+    >>> fr
+    <FrequencyResponse elevation -> elevation_error: 2 points, 1-10 Hz; peak -71.58 dB at 10 Hz>
+    >>> fig = fr.plot()                          # a Bode plot, as a Figure
     """
     f = frequencies(f_hz)
     lin = linearize(diagram, input_port, output_port, context=context,
@@ -427,6 +405,14 @@ def closed_loop_poles(diagram, context=None, elevation: float = 0.0) -> np.ndarr
     -------
     ndarray
         Closed-loop poles, rad/s, sorted.
+
+    Examples
+    --------
+    >>> from gree_drake import build_gree_diagram
+    >>> from gree_drake.analysis import closed_loop_poles
+    >>> poles = closed_loop_poles(build_gree_diagram())
+    >>> len(poles), bool(poles.real.max() < 0)             # stable
+    (9, True)
     """
     context = operating_context(diagram, context, elevation)
     if not context.has_only_continuous_state():

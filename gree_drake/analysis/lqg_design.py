@@ -32,7 +32,7 @@ from ..controllers.lqg import SampledLqg
 from ..diagram.options import as_built
 from ..params import GreeParams, resolve_params
 from ..validation import NONNEGATIVE, POSITIVE, check_instance, check_value
-from .linear import balance
+from ..holds import balance
 from .plant import PlantModel, plant_model
 from ..holds import zoh
 

@@ -69,6 +69,12 @@ def design_pid(params: GreeParams | None = None,
     -------
     PidGains
         ``b1`` (V per V/s: s), ``b0`` (V/V), ``b_minus1`` (V per V s: 1/s).
+
+    Examples
+    --------
+    >>> from gree_drake import GreeParams, design_pid
+    >>> design_pid(GreeParams(), f_hz=(0.01, 500.0, 500.0))     # Eq. 12
+    PidGains(b1=35.28..., b0=55416.8..., b_minus1=3482.1...)
     """
     p = resolve_params(params)
     if isinstance(f_hz, (str, bytes)) or not hasattr(f_hz, "__len__"):

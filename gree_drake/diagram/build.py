@@ -151,6 +151,13 @@ def build_gree_diagram(params: GreeParams | None = None, controller=None,
     pydrake.systems.framework.Diagram
         Subsystems named ``rotor``, ``motor``, ``accelerometer``,
         ``controller``, ``mount`` (and ``compensator``).
+
+    Examples
+    --------
+    >>> from gree_drake import build_gree_diagram
+    >>> d = build_gree_diagram()                 # Fig. 7 with the lead PID
+    >>> d.GetInputPort("elevation").size(), d.num_output_ports()
+    (2, 12)
     """
     if "fast" in model_options:
         raise TypeError("fast: not an argument; what runs is execution= "

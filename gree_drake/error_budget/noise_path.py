@@ -13,7 +13,8 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from ..analysis.linear import LinearModel, balance, linearize
+from ..analysis.linear import LinearModel, linearize
+from ..holds import balance
 from ..analysis.readout import append_continuous
 from ..controllers.factory import make_controller
 from ..diagram.build import build_gree_diagram, connect_elevation

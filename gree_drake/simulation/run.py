@@ -86,6 +86,14 @@ def simulate(params: GreeParams | None = None, controller=None,
     SimulationResult
         The logs (SI) and the summary; raises :class:`SimulationDivergedError` with the
         partial result if the monitor stops the run.
+
+    Examples
+    --------
+    >>> from gree_drake.simulation.run import simulate
+    >>> from gree_drake.simulation.settings import SimulationSettings
+    >>> r = simulate(settings=SimulationSettings(duration=0.02))
+    >>> r.summary["status"], len(r.t)
+    ('ok', 21)
     """
     wall0 = time.monotonic() if started is None else float(started)   # start-up counts
     p = resolve_params(params)

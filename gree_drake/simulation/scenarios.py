@@ -392,6 +392,16 @@ def run_scenario(sc: Scenario, progress: bool = False,
     -------
     SimulationResult
         Its summary headed by the scenario's name and assumptions.
+
+    Examples
+    --------
+    >>> from gree_drake.simulation.scenarios import run_scenario, scenario
+    >>> sc = scenario("paper")
+    >>> sc.settings.duration = 0.05
+    >>> r = run_scenario(sc)
+    >>> r.summary["status"], round(r.summary["peak_error_mdeg"], 3)
+    ('ok', 0.263)
+    >>> df = r.to_pandas()                       # the logs by signal name
     """
     started = time.monotonic() if started is None else float(started)
     check_instance("sc", sc, Scenario, " (scenario(name), from_yaml)")
