@@ -63,8 +63,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def scenario_from_args(a):
-    """The scenario the command line names, validated (``ValueError``
-    otherwise), its vibration record checked before anything runs.
+    """``(scenario, record)``: the scenario the command line names, validated
+    (``ValueError`` otherwise), and its vibration record from a file, read
+    and checked before anything runs (None otherwise: the run builds its
+    synthetic one), so that the run does not read it again.
 
     Parameters
     ----------
@@ -93,19 +95,21 @@ def scenario_from_args(a):
         sc.vibration.extend = a.vibration_extend or sc.vibration.extend
     sc.validate()
     if sc.vibration.kind == "file":
-        sc.vibration_record()            # readable, and covering the run
+        record = sc.vibration_record()   # readable, and covering the run
+    else:
+        record = None
     from .simulation.outputs import OUTPUTS
     writable_dir("--out", a.out, OUTPUTS)
-    return sc
+    return sc, record
 
 
 def _run(a) -> int:
     """Check everything, run, write the outputs (a stopped run's too)."""
     from .simulation.scenarios import run_scenario
-    sc = scenario_from_args(a)
+    sc, record = scenario_from_args(a)
     try:
         result = run_scenario(sc, progress=not a.quiet and sys.stderr.isatty(),
-                              started=a.started)
+                              started=a.started, vibration=record)
     except SimulationDivergedError as e:
         _write(e.result, a.out, sc)
         raise

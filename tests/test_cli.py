@@ -239,3 +239,21 @@ def test_every_commands_help_states_its_exit_codes(command):
                        capture_output=True, text=True, timeout=120)
     text = " ".join(r.stdout.split())
     assert r.returncode == 0 and "Exit codes" in text and "``" not in text, text[:400]
+
+
+def test_the_command_reads_a_record_once(tmp_path, monkeypatch):
+    """The record was read to check it, then again to run: a 512 MiB record
+    twice. The checked record is the one the run plays."""
+    from gree_drake.simulation import scenarios
+    calls = []
+    real = scenarios.load_vibration
+
+    def counted(*args, **kw):
+        calls.append(args)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(scenarios, "load_vibration", counted)
+    (tmp_path / "vib.csv").write_text("time,ax,ay\n0,0,0\n1,0.001,0\n")
+    assert simulate_main(["--duration", "0.02", "--vibration", str(tmp_path / "vib.csv"),
+                          "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    assert len(calls) == 1

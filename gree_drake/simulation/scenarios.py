@@ -366,7 +366,7 @@ def merge_mappings(base: dict, over: dict) -> dict:
 # ---------------------------------------------------------------- running
 def run_scenario(sc: Scenario, progress: bool = False,
                  design_params: GreeParams | None = None,
-                 started: float | None = None) -> SimulationResult:
+                 started: float | None = None, vibration=None) -> SimulationResult:
     """Simulate a scenario (already validated); its summary names it.
     ``design_params``: the parameters the controller is designed on, when
     they are not the plant's own (a tolerance study: the parts vary, the
@@ -387,6 +387,9 @@ def run_scenario(sc: Scenario, progress: bool = False,
     started : float, optional
         ``time.monotonic()`` when the wall budget starts (default now: the
         record's loading and the controller's design count).
+    vibration : VibrationRecord, optional
+        ``sc.vibration_record()`` when it has been built already (a command
+        checks it before the run), so that it is not built twice.
 
     Returns
     -------
@@ -410,7 +413,8 @@ def run_scenario(sc: Scenario, progress: bool = False,
     try:
         result = simulate(p, sc.controller.design(dp, sc.track.elevation_input().eps0), sc.model,
                           sc.track.elevation_input(), sc.settings,
-                          vibration=sc.vibration_record(), progress=progress, started=started)
+                          vibration=sc.vibration_record() if vibration is None else vibration,
+                          progress=progress, started=started)
     except SimulationDivergedError as e:
         if e.result is not None:
             e.result.summary = with_scenario(e.result.summary, sc)
