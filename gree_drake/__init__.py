@@ -10,7 +10,8 @@ Quick start::
 
 The package is laid out by layer (docs/layout.md): ``blocks`` (Fig. 7's
 boxes), ``controllers``, ``diagram``, ``analysis``, ``simulation``,
-``error_budget``, ``plots``, ``examples``; each imports only those before it. The
+``error_budget``, ``plots``, ``sweeps``, ``pointing``, ``examples``; each
+imports only those before it, and nothing imports the examples. The
 names below are imported on first use, so that a command's ``--help`` does
 not load Drake.
 """

@@ -20,8 +20,8 @@ LAYERS = {
     "figures": 0.05, "config": 0.1,
     "params": 0.2,
     "blocks": 1, "controllers": 2, "diagram": 3, "analysis": 4, "simulation": 5,
-    "error_budget": 6, "plots": 7, "examples": 8, "sweeps": 8.5, "design_summary": 8.8, "lqg_summary": 8.85,
-    "pointing": 8.9, "startup": 8.95, "cli": 9, "simulate": 9.1, "budget": 9.1, "design_report": 9.1,
+    "error_budget": 6, "plots": 7, "sweeps": 8.5, "design_summary": 8.8, "lqg_summary": 8.85,
+    "pointing": 8.9, "examples": 8.92, "startup": 8.95, "cli": 9, "simulate": 9.1, "budget": 9.1, "design_report": 9.1,
     "sweep": 9.1, "pointing_study": 9.1, "pointing_uncertainty": 9.1,
     "__init__": 9.1,
 }
@@ -250,3 +250,12 @@ def test_no_module_is_over_500_lines(module):
     with open(MODULES[module], encoding="utf-8") as f:
         n = sum(1 for _ in f)
     assert n <= MAX_MODULE_LINES, f"{module}: {n} lines"
+
+
+def test_nothing_imports_the_examples():
+    """The examples are the top of the library: a model the studies use
+    lives in its layer (the antenna's axis and servo in ``pointing.axis``)."""
+    bad = [(m, imp, line) for m, path in _modules().items()
+           if not m.startswith("gree_drake.examples")
+           for imp, line in _imports(m, path) if imp.startswith("gree_drake.examples")]
+    assert not bad, bad

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..examples.antenna import AntennaParams
+from .axis import AntennaParams
 from ..validation import check_value
 from .expected import initial_covariance, window_moments
 from .fusion import READOUTS, FusedReadout

@@ -2,7 +2,7 @@
 flexible structure under wind, over minutes of sidereal tracking.
 
 The axis ``J q'' = tau`` and the servo (the PID with acceleration
-feedforward of :class:`gree_drake.examples.antenna.ElevationServo`, linearized
+feedforward of :class:`gree_drake.pointing.axis.ElevationServo`, linearized
 by Drake) are linear, so both run as Drake ``LinearSystem`` s discretized at
 the GREE's period (``DiscreteTimeApproximation``), beside the truth
 (:mod:`gree_drake.pointing.plant`) and the readout; the servo reads the readout one sample late (its computation).
@@ -26,7 +26,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplex
 from pydrake.trajectories import PiecewisePolynomial
 
 from ..error_budget.sensor_noise import band_rms, welch_psd
-from ..examples.antenna import AntennaParams, ElevationServo
+from .axis import AntennaParams, ElevationServo
 from ..validation import check_option, check_value
 from .fusion import DEFAULT_GIMBAL_ACCEL, READOUTS
 from .plant import plant
@@ -42,7 +42,7 @@ POINTING_BANDS_HZ = ((0.0, 0.3), (0.3, 1.5), (1.5, 3.5), (3.5, 50.0))
 
 
 def servo_system(a: AntennaParams, h: float) -> LinearSystem:
-    """The servo :class:`~gree_drake.examples.antenna.ElevationServo` as a
+    """The servo :class:`~gree_drake.pointing.axis.ElevationServo` as a
     discrete ``LinearSystem``: Drake's linearization of the block (exact: its
     law is linear) held over ``h`` s (``DiscreteTimeApproximation``). Input
     the command ``[eps, eps', eps'']`` then the measured angle, output the
