@@ -178,16 +178,10 @@ def summary_markdown(params=None) -> str:
 
 
 def lqg_params():
-    """Tables 1-2 as the sampled LQG assumes them: the GREE 1 cm above the
-    elevation axis (:data:`gree_drake.analysis.lqg_design.DESIGN_MOUNT`), the
-    48 V drive."""
-    from .analysis.lqg_design import DESIGN_MOUNT
+    """Tables 1-2 as the sampled LQG assumes them: the GREE as built
+    (:meth:`gree_drake.params.GreeParams.as_built`)."""
     from .params import GreeParams
-    p = GreeParams()
-    for name, value in DESIGN_MOUNT.items():
-        setattr(p.mass, name, value)
-    p.motor.voltage_limit = 48.0
-    return p
+    return GreeParams.as_built()
 
 
 LONG_STUDIES = (

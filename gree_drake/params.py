@@ -195,6 +195,13 @@ class FrictionParams(_Validated):
                 f"(got {self.initial_torque!r} with Tc = {self.Tc!r})")
 
 
+#: Where the GREE as built sits: 1 cm above the elevation axis, the mount
+#: turned up (:meth:`GreeParams.as_built`).
+AS_BUILT_MOUNT = {"l0": 0.01, "mount_angle": math.pi / 2}
+#: The drive limit of the GREE as built, V (an assumed common servo rail).
+AS_BUILT_VOLTAGE_LIMIT = 48.0
+
+
 @_attributes('Tables 1-2')
 @dataclass
 class GreeParams(_Validated):
@@ -314,6 +321,22 @@ class GreeParams(_Validated):
         return m.l1 + m.k1 + (m.I2 + m.m2 * m.l2 ** 2) / (m.m2 * m.l2)
 
     # ----- alternative parameter sets -----
+    @classmethod
+    def as_built(cls) -> "GreeParams":
+        """Tables 1-2 as the GREE that could be built has them (docs/lqg.md): 1
+        cm above the elevation axis (:data:`AS_BUILT_MOUNT`; at Table 1's 1 m
+        the mount's tangential acceleration leaves the sampled design no
+        margin) and a 48 V drive (:data:`AS_BUILT_VOLTAGE_LIMIT`). The
+        model options of that GREE are
+        :func:`gree_drake.diagram.options.as_built`.
+        """
+        p = cls()
+        for name, value in AS_BUILT_MOUNT.items():
+            setattr(p.mass, name, value)
+        p.motor.voltage_limit = AS_BUILT_VOLTAGE_LIMIT
+        p.validate()
+        return p
+
     @classmethod
     def report_rotor_gain(cls) -> "GreeParams":
         """Tables 1-2 with ``I1`` chosen so ``k_r`` is the printed 77.8.

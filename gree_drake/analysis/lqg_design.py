@@ -30,7 +30,7 @@ from pydrake.systems.estimators import DiscreteTimeSteadyStateKalmanFilter
 
 from ..controllers.lqg import SampledLqg
 from ..diagram.options import as_built
-from ..params import GreeParams, resolve_params
+from ..params import AS_BUILT_MOUNT, GreeParams, resolve_params
 from ..validation import NONNEGATIVE, POSITIVE, check_instance, check_value
 from ..holds import balance
 from .plant import PlantModel, plant_model
@@ -131,7 +131,7 @@ class LqgWeights:
 #: is 7.05 Hz; below it (``mount_angle = -pi/2``) 3.15 Hz, among the
 #: structure's 1-3 Hz modes (:func:`~gree_drake.analysis.lqg_studies.mount_side_study`,
 #: docs/lqg.md).
-DESIGN_MOUNT = {"l0": 0.01, "mount_angle": math.pi / 2}
+DESIGN_MOUNT = AS_BUILT_MOUNT
 
 
 # ------------------------------------------------------------------ design

@@ -34,6 +34,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from ..diagram.build import build_gree_diagram
 from ..diagram.options import as_built
 from ..diagram.rest import set_rest_state
+from ..params import GreeParams
 from ..validation import check_option, check_value
 from .antenna_blocks import ModalStructure, WindTorque, WindTorqueParams
 from .boresight import boresight_of, gust_source
@@ -144,8 +145,7 @@ def gree_sensor(eps0: float, params=None, controller=None, sensor_substeps: int 
         As :func:`~gree_drake.diagram.build.build_gree_diagram`.
     """
     from ..analysis.sampled import design_lqg
-    from ..design_summary import lqg_params
-    p = params or lqg_params()
+    p = params or GreeParams.as_built()
     c = controller or design_lqg(p)
     p = p.with_changes(friction={"spring_rest_angle": float(eps0)})
     gree = build_gree_diagram(p, options=as_built(), execution="monolithic",

@@ -109,6 +109,6 @@ def gree_loop():
     (:func:`gree_drake.analysis.sampled.sampled_loop` of the design report's
     parameters)."""
     from ..analysis.sampled import design_lqg, sampled_loop
-    from ..design_summary import lqg_params
-    p = lqg_params()
+    from ..params import GreeParams
+    p = GreeParams.as_built()
     return sampled_loop(design_lqg(p), p)

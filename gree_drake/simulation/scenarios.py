@@ -21,7 +21,7 @@ from ..config import from_mapping, load_yaml_mapping, to_plain, to_yaml
 from ..controllers.factory import CONTROLLER_KINDS
 from ..diagram.options import ModelOptions, as_built
 from ..geometry import check_mount
-from ..params import GreeParams
+from ..params import AS_BUILT_MOUNT, AS_BUILT_VOLTAGE_LIMIT, GreeParams
 from ..validation import POSITIVE, check_instance, check_option, check_value, check_value_within
 from .names import SCENARIO_NAMES
 from .run import simulate
@@ -194,7 +194,7 @@ def _physical() -> Scenario:
         "the 48 V drive cannot follow this jitter: it sits at its limit and "
         "chatters, and the run stops after one saturation window, saying so",
     ]
-    s.params.motor.voltage_limit = 48.0
+    s.params.motor.voltage_limit = AS_BUILT_VOLTAGE_LIMIT
     # error-controlled: the chattering drive shows as the steps it forces
     s.settings = SimulationSettings()
     s.model = as_built(compensation="lever_arm")
@@ -211,7 +211,6 @@ def _physical() -> Scenario:
 
 
 def _realistic() -> Scenario:
-    from ..analysis.lqg_design import DESIGN_MOUNT
     s = _physical()
     s.name = "realistic"
     s.description = ("Full physics under a disturbance a 70-m antenna plausibly "
@@ -233,7 +232,7 @@ def _realistic() -> Scenario:
     ]
     s.model = as_built()
     s.controller = ControllerConfig("lqg")
-    for name, value in DESIGN_MOUNT.items():
+    for name, value in AS_BUILT_MOUNT.items():
         setattr(s.params.mass, name, value)
     s.track = TrackConfig(kind="sidereal", elevation_deg=45.0,
                           jitter_amplitude=math.radians(1.41e-3), jitter_hz=2.0,
