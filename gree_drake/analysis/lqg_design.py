@@ -314,5 +314,5 @@ def design_plants(params: GreeParams | None = None):
         Stuck, sliding.
     """
     p = resolve_params(params)
-    return (plant_model(p, as_built(friction="linear")),
+    return (plant_model(p, as_built().linear_twin()),
             plant_model(p, as_built(friction="none")))

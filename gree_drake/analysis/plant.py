@@ -123,7 +123,7 @@ def plant_model(params: GreeParams | None = None,
         The open-loop plant's matrices and state names.
     """
     p = resolve_params(params)
-    opts = as_built(friction="linear") if options is None else resolve_options(options)
+    opts = as_built().linear_twin() if options is None else resolve_options(options)
     if opts.fidelity != "full" or opts.bodies != "one_body" or opts.compensation != "none":
         raise ValueError("options: the plant model needs fidelity='full', "
                          "bodies='one_body' and compensation='none'")

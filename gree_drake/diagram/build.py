@@ -255,8 +255,7 @@ def _plain_twin(p, spec, ctrl, opts, wiring):
     again = make_controller(p, spec)
     if again is ctrl:
         return None
-    twin_opts = opts.with_changes(friction="linear") if opts.friction == "hybrid" else opts
-    return build_blocks(p, **dict(wiring, opts=twin_opts, controller=again),
+    return build_blocks(p, **dict(wiring, opts=opts.linear_twin(), controller=again),
                         compile_blocks=False)
 
 

@@ -63,10 +63,10 @@ def continuous_form(p, opts):
     (bool, GreeParams, ModelOptions)
         Whether the bearing was replaced, and the parameters and options run.
     """
-    if opts.friction != "hybrid":
+    if opts.continuous_twin() is opts:
         return False, p, opts
     q = p.with_changes(friction={"material_factor": 1.0})
-    return True, q, opts.with_changes(friction="dahl")
+    return True, q, opts.continuous_twin()
 
 
 def check_sensor_substeps(substeps, sampled: bool, opts: ModelOptions,

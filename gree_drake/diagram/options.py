@@ -185,6 +185,20 @@ class ModelOptions:
                 raise ValueError(f"{k}: not a model option (one of {', '.join(names)})")
         return dataclasses.replace(self, **changes)
 
+    def linear_twin(self) -> "ModelOptions":
+        """These options with the hybrid bearing as its small-motion spring
+        (Eq. 9, ``friction="linear"``: the stuck regime, its slope at a
+        reversal), which a linearization can take; the same options for any
+        other friction. The one place that choice is made."""
+        return self.with_changes(friction="linear") if self.friction == "hybrid" else self
+
+    def continuous_twin(self) -> "ModelOptions":
+        """These options with the hybrid bearing as its continuous Dahl form
+        (Eq. 8 with ``i = 1``, ``friction="dahl"``), which C++ can run whole
+        and which is the same equation between reversals; the same options for
+        any other friction."""
+        return self.with_changes(friction="dahl") if self.friction == "hybrid" else self
+
 
 def resolve_options(options: ModelOptions | None) -> ModelOptions:
     """``options`` as given (None: the defaults); anything but a

@@ -218,7 +218,7 @@ def _sampled_noise_term(sc, D: float, readout_hz: float | None) -> BudgetTerm:
     Lyapunov equation, on the plant with the bearing's small-motion spring."""
     p = sc.params.copy()
     design = sc.controller.design(p)
-    loop = sampled_loop(design, p, as_built(friction="linear"))
+    loop = sampled_loop(design, p, as_built().linear_twin())
     rms = loop.noise_rms(D, readout_hz)
     limit = sc.params.motor.voltage_limit
     return BudgetTerm(

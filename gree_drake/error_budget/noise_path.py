@@ -38,9 +38,7 @@ def analysis_diagram(sc, noise_input: bool = True):
     """
     p = sc.params.copy()
     eps0 = sc.track.elevation_input().eps0
-    opts = asdict(sc.model)
-    if opts["friction"] == "hybrid":
-        opts["friction"] = "linear"
+    opts = asdict(sc.model.linear_twin())
     if opts["friction"] == "linear":
         p.friction.spring_rest_angle = eps0
     d = build_gree_diagram(p, controller=make_controller(p, sc.controller.design(p)),

@@ -206,7 +206,7 @@ def check_fixed_step(p, opts, elev, st, ctrl, spec=None,
     if st.error_controlled or R is None:
         return None
     q = resolve_params(p).with_changes(friction={"spring_rest_angle": elev.eps0})
-    lin = opts.with_changes(friction="linear")
+    lin = opts.linear_twin()
     try:
         if is_sampled(ctrl) and st.sensor_substeps and (
                 lin.bodies, lin.fidelity, lin.compensation) == ("one_body", "full", "none"):
