@@ -9,6 +9,8 @@ import math
 import sys
 import time
 
+from .requirements import DSN_POINTING_MDEG
+
 
 
 
@@ -21,8 +23,9 @@ LQG_END = "<!-- lqg-design:end -->"
 
 #: Draws of the robustness study in the README (``analysis.sampled.robustness``).
 ROBUSTNESS_DRAWS = 400
-#: DSN pointing requirements, mdeg (3 sigma here).
-BANDS_MDEG = {"S": 28.0, "X": 8.0, "Ka": 2.0}
+#: DSN pointing requirements, mdeg (3 sigma here)
+#: (:data:`gree_drake.requirements.DSN_POINTING_MDEG`).
+BANDS_MDEG = dict(DSN_POINTING_MDEG)
 
 #: Lever arms of the PID design summary's study, m (the sampled LQG's own
 #: study is :data:`gree_drake.analysis.lqg_studies.LEVER_ARMS_M`).

@@ -50,6 +50,7 @@ from ..analysis.sampled import sampled_loop
 from ..diagram.options import as_built
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
+from ..requirements import DSN_POINTING_MDEG
 from ..units import DAY, RAD_TO_MDEG
 from ..validation import check_value
 from .calibration import calibrate, reading
@@ -60,7 +61,7 @@ from .noise_path import (NoisePath, analysis_diagram, lyapunov, noise_path,  # n
                          noisy_run, zoh)
 
 #: DSN pointing requirements (mdeg) the total is compared with.
-REQUIREMENTS_MDEG = {"S-band": 28.0, "X-band": 8.0, "Ka-band": 2.0}
+REQUIREMENTS_MDEG = {f"{band}-band": mdeg for band, mdeg in DSN_POINTING_MDEG.items()}
 
 
 
