@@ -82,7 +82,7 @@ def test_a_fixed_step_that_would_alias_the_jitter_is_refused(hz):
     st = SimulationSettings(integrator="runge_kutta3", fixed_step=True, max_step=5e-4,
                             duration=0.01)
     elev = ElevationInput(jitter_hz=hz, jitter_amplitude=1e-5)
-    with pytest.raises(ValueError, match=r"settings.max_step: .* jitter, which it would alias"):
+    with pytest.raises(ValueError, match=r"settings.max_step: .* jitter; a fixed step aliases fewer"):
         simulate(elevation=elev, settings=st, controller="pid")
 
 

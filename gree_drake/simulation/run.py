@@ -257,27 +257,29 @@ def check_log_rate(elev: ElevationInput, st: SimulationSettings) -> None:
     st : SimulationSettings
         The settings whose ``log_period`` is checked.
     """
-    if elev.jitter_amplitude > 0 and st.log_period * elev.jitter_hz * STEPS_PER_JITTER_PERIOD > 1:
-        raise ValueError(
-            f"settings.log_period: {st.log_period:g} s logs "
-            f"{1 / (st.log_period * elev.jitter_hz):.3g} rows a period of the track's "
-            f"{elev.jitter_hz:g} Hz jitter; the summary's peak and rms are of the logged "
-            f"rows, which need {STEPS_PER_JITTER_PERIOD} a period (a log_period under "
-            f"{1 / (STEPS_PER_JITTER_PERIOD * elev.jitter_hz):.3g} s)")
+    _jitter_sampled(elev, st.log_period, "settings.log_period", "logs", "rows",
+                    "the summary's peak and rms are of the logged rows, which need", "")
 
 
 def _check_input_bandwidth(elev, st) -> None:
     """Refuse a fixed step that samples the track's jitter with fewer than
     :data:`STEPS_PER_JITTER_PERIOD` steps a period: the run would alias it
     into a wrong answer reported as ok."""
-    if elev.jitter_amplitude > 0 and st.max_step * elev.jitter_hz * STEPS_PER_JITTER_PERIOD > 1:
+    _jitter_sampled(elev, st.max_step, "settings.max_step", "takes", "steps",
+                    "a fixed step aliases fewer, and needs",
+                    ", or use an error-controlled integrator (settings.fixed_step: false)")
+
+
+def _jitter_sampled(elev, period: float, field: str, verb: str, what: str, why: str,
+                    remedy: str) -> None:
+    """Refuse ``period`` (``field``) if it samples the track's jitter fewer
+    than :data:`STEPS_PER_JITTER_PERIOD` times a period, saying ``why``."""
+    if elev.jitter_amplitude > 0 and period * elev.jitter_hz * STEPS_PER_JITTER_PERIOD > 1:
         raise ValueError(
-            f"settings.max_step: a fixed step of {st.max_step:g} s takes "
-            f"{1 / (st.max_step * elev.jitter_hz):.3g} steps a period of the track's "
-            f"{elev.jitter_hz:g} Hz jitter, which it would alias; a fixed step needs "
-            f"{STEPS_PER_JITTER_PERIOD} a period (a step under "
-            f"{1 / (STEPS_PER_JITTER_PERIOD * elev.jitter_hz):.3g} s), or use an "
-            "error-controlled integrator (settings.fixed_step: false)")
+            f"{field}: {period:g} s {verb} {1 / (period * elev.jitter_hz):.3g} {what} a "
+            f"period of the track's {elev.jitter_hz:g} Hz jitter; {why} "
+            f"{STEPS_PER_JITTER_PERIOD} a period (under "
+            f"{1 / (STEPS_PER_JITTER_PERIOD * elev.jitter_hz):.3g} s){remedy}")
 
 
 def check_record_rate(vibration: VibrationRecord | None, st: SimulationSettings) -> None:
