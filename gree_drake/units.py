@@ -8,8 +8,9 @@ RAD_TO_MDEG = 180.0 / math.pi * 1e3
 """Millidegrees per radian: results are reported in mdeg."""
 
 SIDEREAL_RATE = 7.2921159e-5
-"""The Earth's rotation rate, rad/s: a sidereal track's elevation rate at most,
-and what a gyro reads of the Earth (IERS)."""
+"""The Earth's rotation rate, rad/s: ``2 pi`` over the sidereal day of
+86164.0905 s; a sidereal track's elevation rate at most, and what a gyro
+reads of the Earth."""
 
 DAY = 86400.0
 """Seconds a day."""

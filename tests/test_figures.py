@@ -213,3 +213,4 @@ def test_results_have_a_dataframe_view_and_the_time_series_holds_the_vibration(r
     rows = [{"index": 2, "status": "ok", "m": 1.0}, {"index": 0, "status": "ok", "m": 2.0}]
     s = SweepResults({"yield": {}}, rows).to_pandas()
     assert list(s.index) == [0, 2] and list(s["m"]) == [2.0, 1.0]
+    assert SweepResults({"yield": {}}, []).to_pandas().empty     # no sample finished

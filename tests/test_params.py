@@ -172,3 +172,10 @@ def test_a_resolved_snapshot_is_shared_read_only_and_changed_by_copy():
     with pytest.raises(ValueError, match=r"^mass\.I1: must be within"):
         snap.with_changes(mass={"I1": 1e300})
     assert snap.copy().mass.l0 == 1.0 and not snap.copy().__dict__.get("_resolved")
+
+
+def test_the_sidereal_rate_is_two_pi_over_the_sidereal_day():
+    import math
+    from gree_drake.units import DAY, SIDEREAL_RATE
+    assert SIDEREAL_RATE == pytest.approx(2 * math.pi / 86164.0905, rel=1e-8)
+    assert DAY == 24 * 3600

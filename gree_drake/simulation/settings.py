@@ -185,8 +185,7 @@ class SimulationSettings:
             raise ValueError(f"settings.log_period: must be <= settings.duration / "
                              f"{MIN_LOG_ROWS} ({self.duration / MIN_LOG_ROWS:g} s) (got "
                              f"{self.log_period:g} s): the summary's peaks and rms are of "
-                             f"the logged rows, and fewer than {MIN_LOG_ROWS} miss the peak "
-                             "(logged once over the run, 12x low)")
+                             f"the logged rows, and fewer than {MIN_LOG_ROWS} miss the peak")
         rows = self.duration / self.log_period
         if rows * LOG_BYTES_PER_ROW > self.max_log_bytes:
             raise ValueError(

@@ -244,6 +244,8 @@ class SweepResults(dict):
         pandas.DataFrame
         """
         import pandas as pd
+        if not self.rows:                        # no sample finished
+            return pd.DataFrame(index=pd.Index([], name="index"))
         return pd.DataFrame(self.rows).set_index("index").sort_index()
 
     @classmethod
