@@ -3,9 +3,12 @@
 Build: ``python -m sphinx -W -b html docs docs/_build/html`` (the ``docs``
 extra installs what it needs). The API pages leave out what every Drake
 system inherits and name each TemplateSystem's default instantiation as its
-module does. The notebooks are shown as committed, not
-executed (``nb_execution_mode = "off"``); the figures are ``docs/figures``,
-which ``python -m gree_drake.design_report --plots docs/figures`` writes.
+module does. The notebooks are committed without outputs: the build runs
+each (myst-nb's cached execution, in a temporary folder; a failing cell
+fails the build) and shows its outputs, and runs it again only when its code
+changes (the cache: ``docs/_build/.jupyter_cache``). The other figures are
+``docs/figures``, which ``python -m gree_drake.design_report --plots
+docs/figures`` writes.
 """
 import os
 import sys
@@ -32,7 +35,11 @@ extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "numpydoc", "myst_nb"]
 source_suffix = {".md": "myst-nb", ".rst": "restructuredtext", ".ipynb": "myst-nb"}
 exclude_patterns = ["_build", "pointing/*/*.md", "**.ipynb_checkpoints", "sweep_example.yaml",
                     "sweep_tolerance.yaml"]
-nb_execution_mode = "off"
+nb_execution_mode = "cache"
+nb_execution_in_temp = True
+nb_execution_timeout = 600
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
 myst_heading_anchors = 3
 autodoc_member_order = "bysource"
 autodoc_default_options = {"members": True, "undoc-members": False,
