@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from gree_drake.analysis.sampled import design_lqg
+from gree_drake.analysis.lqg_design import design_lqg
 from gree_drake.design_report import lqg_params
 from gree_drake.simulation.acquisition import acquisition
 

@@ -9,9 +9,9 @@ flexible mode. The README's figures for the embedded GREE are this script's
 """
 import sys
 
-from gree_drake.analysis.sampled import design_lqg
+from gree_drake.analysis.lqg_design import design_lqg
 from gree_drake.design_report import lqg_params
-from gree_drake.examples.antenna import pointing_run
+from gree_drake.examples.antenna_loop import pointing_run
 
 
 def main() -> int:

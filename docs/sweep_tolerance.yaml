@@ -1,6 +1,6 @@
 # The GREE as built (the realistic scenario's sampled LQG, hybrid bearing, physical
 # sensor), its 16 Table 1-2 parameters each uniform within +/-10 % of nominal (as
-# analysis.sampled.robustness draws them), the vibration off so that what varies is
+# analysis.lqg_studies.robustness draws them), the vibration off so that what varies is
 # the parts. The controller is designed once on the nominal parts (design: nominal);
 # `python benchmarks/tolerance_sweep.py` runs it both ways, nominal and drawn.
 scenario: realistic

@@ -1,6 +1,6 @@
 """``python -m gree_drake.budget``: the error budget of a scenario against the DSN's requirements.
 
-The budget itself is :mod:`gree_drake.error_budget.budget`.
+The budget itself is :mod:`gree_drake.error_budget.terms`.
 """
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ def _checked(a):
 
 def _run(a) -> int:
     from . import plots
-    from .error_budget.budget import error_budget
+    from .error_budget.terms import error_budget
     from .figures import save
     sc = _checked(a)
     b = error_budget(sc, a.horizon_days, a.readout_hz or None, k_sigma=a.k_sigma)

@@ -21,7 +21,7 @@ END = "<!-- design-summary:end -->"
 LQG_BEGIN = "<!-- lqg-design:begin (python -m gree_drake.design_report --full) -->"
 LQG_END = "<!-- lqg-design:end -->"
 
-#: Draws of the robustness study in the README (``analysis.sampled.robustness``).
+#: Draws of the robustness study in the README (``analysis.lqg_studies.robustness``).
 ROBUSTNESS_DRAWS = 400
 #: DSN pointing requirements, mdeg (3 sigma here)
 #: (:data:`gree_drake.requirements.DSN_POINTING_MDEG`).
@@ -52,7 +52,7 @@ def case_table(results) -> str:
     Parameters
     ----------
     results : list of CaseResult
-        From :func:`gree_drake.analysis.studies.evaluate`.
+        From :func:`gree_drake.analysis.pid_studies.evaluate`.
     """
     rows = ["| design, model | stable | least damped pole (rad/s), zeta | PM (deg) "
             "at crossover (Hz) | GM (dB) | Ms (dB) | error at 1 Hz (dB) | worst "
@@ -77,7 +77,7 @@ def robustness_table(rob: dict) -> str:
     Parameters
     ----------
     rob : dict
-        From :func:`gree_drake.analysis.studies.compensation_robustness`.
+        From :func:`gree_drake.analysis.pid_studies.compensation_robustness`.
     """
     gains = sorted({k[0] for k in rob}, reverse=True)
     arms = sorted({k[1] for k in rob}, reverse=True)
@@ -105,7 +105,7 @@ def summary_markdown(params=None) -> str:
     params : GreeParams, optional
         Tables 1-2 by default.
     """
-    from .analysis import studies
+    from .analysis import pid_studies as studies
     from .controllers.lead_pid import design_lead_pid
     p = studies.on_axis_params(params)
     results = [studies.evaluate(c, p) for c in studies.CASES]

@@ -1,5 +1,6 @@
 """The sampled LQG's design and studies in Markdown (:func:`lqg_markdown`, the
-block of docs/lqg.md), from :mod:`gree_drake.analysis.sampled`."""
+block of docs/lqg.md), from :mod:`gree_drake.analysis.lqg_design`,
+:mod:`~gree_drake.analysis.sampled_loop` and :mod:`~gree_drake.analysis.lqg_studies`."""
 from __future__ import annotations
 
 import math
@@ -24,7 +25,7 @@ def tradeoff_table(rows) -> str:
     Parameters
     ----------
     rows : list
-        From :func:`gree_drake.analysis.sampled.tradeoff`.
+        From :func:`gree_drake.analysis.lqg_studies.tradeoff`.
     """
     out = ["| torque noise (N^2 m^2/s) | rho (rad^2/V^2) | drive from noise (V rms) | "
            "theta1 noise (mdeg rms) | readout noise (mdeg rms) | rejection 0.01 / 1 / 20 Hz "
@@ -60,7 +61,7 @@ def rate_table(rates) -> str:
     Parameters
     ----------
     rates : list
-        From :func:`gree_drake.analysis.sampled.sample_rate_study`.
+        From :func:`gree_drake.analysis.lqg_studies.sample_rate_study`.
     """
     rows = ["| sample rate (Hz) | drive from noise (V rms) | readout noise (mdeg rms) "
             "| readout error 0.01 / 1 / 20 Hz (dB) | PM / GM stuck | PM / GM sliding |",
@@ -78,7 +79,7 @@ def lever_arm_table(rows) -> str:
     Parameters
     ----------
     rows : list
-        From :func:`gree_drake.analysis.sampled.lever_arm_study`.
+        From :func:`gree_drake.analysis.lqg_studies.lever_arm_study`.
     """
     out = ["| l1 + k1 (mm) | drive from noise (V rms) | readout noise (mdeg rms) | worst "
            "rejection, readout error 0.1-20 Hz (dB at Hz) | PM / GM stuck (deg, dB) | "
@@ -154,22 +155,24 @@ def lqg_robustness_table(design, p) -> str:
     p : GreeParams
         Its parameters.
     """
-    from .analysis import sampled
-    rob = sampled.robustness(design, p, draws=ROBUSTNESS_DRAWS)
+    from .analysis.lqg_studies import TOLERANCED, robustness
+    from .analysis.lqg_design import design_plants
+    from .analysis.sampled_loop import evaluate_margins
+    rob = robustness(design, p, draws=ROBUSTNESS_DRAWS)
     held = [r for r in rob if r["stable"]]
     met = [r for r in held if r["pm_deg"] >= 30.0 and r["gm_db"] >= 6.0]
     single = []
-    for group, name in sampled.TOLERANCED:
+    for group, name in TOLERANCED:
         for f in (0.9, 1.1):
             q = p.copy()
             setattr(getattr(q, group), name, getattr(getattr(q, group), name) * f)
-            e = sampled.evaluate_margins(design, *sampled.design_plants(q))
+            e = evaluate_margins(design, *design_plants(q))
             single.append((f"{name} x {f:g}", e))
     single_met = [k for k, e in single if e["stable"] and e["pm_deg"] >= 30.0
                   and e["gm_db"] >= 6.0]
     lines = [
         f"Robustness: {ROBUSTNESS_DRAWS} draws of every Table 1-2 parameter uniform within "
-        f"+/-10 % ({len(sampled.TOLERANCED)} parameters), and each parameter alone at "
+        f"+/-10 % ({len(TOLERANCED)} parameters), and each parameter alone at "
         f"x 0.9 and x 1.1: {len(held)} of the draws stable and {len(met)} with PM >= 30 deg "
         f"and GM >= 6 dB (the target: "
         + ("met" if len(met) == len(rob) and len(single_met) == len(single) else "**not met**")
@@ -207,7 +210,7 @@ def _side(p) -> str:
 
 
 def mount_side_table(rows) -> str:
-    """:func:`gree_drake.analysis.sampled.mount_side_study`'s rows as a table.
+    """:func:`gree_drake.analysis.lqg_studies.mount_side_study`'s rows as a table.
 
     Parameters
     ----------
@@ -236,31 +239,33 @@ def lqg_markdown(full: bool = True, progress: bool = False) -> str:
     progress : bool
         Each step on stderr.
     """
-    from .analysis import sampled
-    from .error_budget.budget import noise_term
+    from .analysis.lqg_design import LqgWeights, REPORT_NOISE_DENSITY, design_lqg, design_plants
+    from .analysis.sampled_loop import figures_of_merit, sampled_loop, vibration_readout_rms
+    from .analysis.lqg_studies import mount_side_study, sample_rate_study, tradeoff
+    from .error_budget.terms import noise_term
     from .simulation.vibration import SyntheticVibration
     p = lqg_params()
-    w = sampled.LqgWeights()
-    design = sampled.design_lqg(p, w)
-    stuck, sliding = sampled.design_plants(p)
-    point = sampled.figures_of_merit(design, stuck, sliding)
+    w = LqgWeights()
+    design = design_lqg(p, w)
+    stuck, sliding = design_plants(p)
+    point = figures_of_merit(design, stuck, sliding)
     progress_line(progress, "the LQG's trade-off over its weights")
-    rows = sampled.tradeoff(p)
-    rates = sampled.sample_rate_study(p)
-    loop = sampled.sampled_loop(design, plant=stuck)
-    vib = sampled.vibration_readout_rms(loop, SyntheticVibration().psd)
+    rows = tradeoff(p)
+    rates = sample_rate_study(p)
+    loop = sampled_loop(design, plant=stuck)
+    vib = vibration_readout_rms(loop, SyntheticVibration().psd)
     scale = {b: (v / 3.0) / _mdeg(vib) for b, v in BANDS_MDEG.items()}
     from .simulation.scenarios import scenario
     lead_drive = noise_term(scenario("physical")).inputs["drive_voltage_rms_V"]
     long = _long_studies(design, p, progress) if full else [LONG_STUDIES]
     lines = [
         LQG_BEGIN,
-        f"Design point (`analysis.sampled.LqgWeights()`): {w.sample_hz:g} Hz, torque noise "
+        f"Design point (`analysis.lqg_design.LqgWeights()`): {w.sample_hz:g} Hz, torque noise "
         f"{w.torque_noise:g} N^2 m^2/s, rho {w.rho:g} rad^2/V^2, the GREE {p.mass.l0 * 100:g} "
         f"cm {_side(p)} the elevation axis (mount_angle {p.mass.mount_angle:+.4g} rad, the "
         f"design linearized at elevation 0), the accelerometer at l1 + k1 = "
         f"{p.sensor_lever_arm * 1e3:g} mm, the 48 V drive. Sensor noise "
-        f"{_mdeg(sampled.REPORT_NOISE_DENSITY):.4f} mdeg/sqrt(Hz) (0.32 mdeg over 250 Hz) "
+        f"{_mdeg(REPORT_NOISE_DENSITY):.4f} mdeg/sqrt(Hz) (0.32 mdeg over 250 Hz) "
         f"demands {point['drive_V_rms']:.3g} V rms of drive (3 sigma "
         f"{3 * point['drive_V_rms']:.3g} V against 48 V); the encoder reads "
         f"{_mdeg(point['theta1_rad_rms']):.3f} mdeg rms of it and the readout "
@@ -295,12 +300,12 @@ def lqg_markdown(full: bool = True, progress: bool = False) -> str:
         + ", ".join(f"{b} band ({v:g} mdeg) up to {scale[b]:.3g} x the spectrum's amplitude"
                     for b, v in BANDS_MDEG.items()) + ".",
         "",
-        f"Which side of the elevation axis (`analysis.sampled.mount_side_study`: the GREE "
+        f"Which side of the elevation axis (`analysis.lqg_studies.mount_side_study`: the GREE "
         f"{p.mass.l0 * 100:g} cm from it, the LQG redesigned for each; `r` the mount's "
         "horizontal travel per radian, `L` the accelerometer's lever arm, both seen by the "
         "sensor as tilt at `w^2/g`):",
         "",
-        mount_side_table(sampled.mount_side_study(p, psd=SyntheticVibration().psd)),
+        mount_side_table(mount_side_study(p, psd=SyntheticVibration().psd)),
         LQG_END,
     ]
     return "\n".join(lines)
@@ -308,20 +313,20 @@ def lqg_markdown(full: bool = True, progress: bool = False) -> str:
 
 def _long_studies(design, p, progress) -> list:
     """The robustness table and the lever-arm study, as lines of the block."""
-    from .analysis import sampled
+    from .analysis.lqg_studies import WEIGHT_GRID, lever_arm_study
     from .simulation.vibration import SyntheticVibration
     progress_line(progress, f"robustness: {ROBUSTNESS_DRAWS} draws")
     robust = lqg_robustness_table(design, p)
     progress_line(progress, "the lever-arm study and its weight search")
-    arms = sampled.lever_arm_study(p, psd=SyntheticVibration().psd, search=sampled.WEIGHT_GRID)
+    arms = lever_arm_study(p, psd=SyntheticVibration().psd, search=WEIGHT_GRID)
     return [
         robust,
         "",
-        "The accelerometer toward the rotor axis (`analysis.sampled.lever_arm_study`: "
+        "The accelerometer toward the rotor axis (`analysis.lqg_studies.lever_arm_study`: "
         "`k1` moved, the design point's weights, the LQG redesigned for each distance; "
         "the last column the design of the most margin, min(PM / 45 deg, GM / 10 dB), "
-        f"over the {math.prod(len(v) for v in sampled.WEIGHT_GRID.values())} weight sets "
-        "of `analysis.sampled.WEIGHT_GRID`):",
+        f"over the {math.prod(len(v) for v in WEIGHT_GRID.values())} weight sets "
+        "of `analysis.lqg_studies.WEIGHT_GRID`):",
         "",
         lever_arm_table(arms),
         "",

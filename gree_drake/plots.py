@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from .analysis import studies
-from .error_budget import budget, drift as dr, sensor_noise as sn
+from .analysis import pid_studies as studies
+from .error_budget import terms, drift as dr, sensor_noise as sn
 from .figures import panels, subplots as _subplots
 from .geometry import REPORT_MOUNT_ANGLE, mount_position
 from .simulation import scenarios
@@ -34,7 +34,7 @@ def fig11(data: dict | None = None, axes=None):
     Parameters
     ----------
     data : dict, optional
-        From :func:`gree_drake.analysis.studies.fig11_data` (computed if not given).
+        From :func:`gree_drake.analysis.pid_studies.fig11_data` (computed if not given).
     axes : sequence of two Axes, optional
         Where to draw (default a new figure).
 
@@ -68,7 +68,7 @@ def lever_arm(data: dict | None = None, ax=None):
     Parameters
     ----------
     data : dict, optional
-        From :func:`gree_drake.analysis.studies.lever_arm_sweep`.
+        From :func:`gree_drake.analysis.pid_studies.lever_arm_sweep`.
     ax : Axes, optional
         Where to draw (default a new figure).
 
@@ -94,7 +94,7 @@ def mounting_offset(data: dict | None = None, ax=None):
     Parameters
     ----------
     data : dict, optional
-        From :func:`gree_drake.analysis.studies.mounting_offset_floor`.
+        From :func:`gree_drake.analysis.pid_studies.mounting_offset_floor`.
     ax : Axes, optional
         Where to draw (default a new figure).
 
@@ -200,7 +200,7 @@ def noise_spectrum(tilt=None, fs: float = 1e4, scenario=None, ax=None):
     f, P = sn.welch_psd(x, fs, nperseg=2048)
     rms = sn.band_rms(f, P, 250.0)
     sc = scenarios.scenario("paper") if scenario is None else scenario
-    H = budget.noise_path(sc).response(f[1:])
+    H = terms.noise_path(sc).response(f[1:])
     D = sn.density_from_rms()
     k = RAD_TO_MDEG
     fig, ax = _subplots(ax=ax)
@@ -244,7 +244,7 @@ def allan(seed: int = 0, ax=None):
 
 def lqg_tradeoff(rows=None, params=None, axes=None):
     """The sampled LQG's trade-off over its design weights
-    (:func:`gree_drake.analysis.sampled.tradeoff`): the readout's noise against
+    (:func:`gree_drake.analysis.lqg_studies.tradeoff`): the readout's noise against
     its error at 1 Hz and its worst error over 0.1-20 Hz, one marker a design,
     its least phase margin (both bearing regimes) written beside it, the
     design point starred; unstable designs left out.
@@ -252,7 +252,7 @@ def lqg_tradeoff(rows=None, params=None, axes=None):
     Parameters
     ----------
     rows : list, optional
-        From :func:`gree_drake.analysis.sampled.tradeoff` (computed if not given).
+        From :func:`gree_drake.analysis.lqg_studies.tradeoff` (computed if not given).
     params : GreeParams, optional
         Tables 1-2 by default (SI).
     axes : sequence of two Axes, optional
@@ -262,9 +262,10 @@ def lqg_tradeoff(rows=None, params=None, axes=None):
     -------
     matplotlib.figure.Figure
     """
-    from .analysis import sampled
-    rows = sampled.tradeoff(params) if rows is None else rows
-    point = sampled.LqgWeights()
+    from .analysis.lqg_design import LqgWeights
+    from .analysis.lqg_studies import tradeoff
+    rows = tradeoff(params) if rows is None else rows
+    point = LqgWeights()
     if axes is None:
         fig, axes = _subplots(1, 2, figsize=(11, 4.5))
     else:

@@ -8,7 +8,7 @@ from pydrake.systems.framework import (DiagramBuilder, InputPortSelection,
                                        OutputPortSelection)
 from pydrake.systems.primitives import Linearize, VectorLogSink
 
-from gree_drake.examples.antenna import AntennaParams, build_pointing_diagram, pointing_run
+from gree_drake.examples.antenna_loop import AntennaParams, build_pointing_diagram, pointing_run
 
 RAD_TO_MDEG = 180 / math.pi * 1e3
 
@@ -69,7 +69,7 @@ def test_the_sampled_gree_as_built_reads_the_boresight_in_the_antenna_loop():
     is gone)."""
     import dataclasses as dc
 
-    from gree_drake.analysis.sampled import design_lqg
+    from gree_drake.analysis.lqg_design import design_lqg
     from gree_drake.design_report import lqg_params
     p = lqg_params()
     got = pointing_run("gree", duration=1.5, settle=0.5, gree_params=p,
@@ -85,7 +85,7 @@ def test_the_sampled_gree_as_built_reads_the_boresight_in_the_antenna_loop():
 
 
 def test_every_feedback_builds_with_the_sampled_gree():
-    from gree_drake.analysis.sampled import design_lqg
+    from gree_drake.analysis.lqg_design import design_lqg
     from gree_drake.design_report import lqg_params
     p = lqg_params()
     design = design_lqg(p)

@@ -14,14 +14,14 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from gree_drake.pointing.antenna import (build_antenna, default_sensors, gree_sensor,
+from gree_drake.pointing.antenna_diagram import (build_antenna, default_sensors, gree_sensor,
                                          start_at_rest)
 from gree_drake.pointing.antenna_blocks import ModalStructure, WindTorqueParams
 from gree_drake.pointing.drive import (DriveParams, DsnServoGains, design_dsn_servo,
                                        dsn_drive_model)
 from gree_drake.pointing.expected_servo import expected_pointing
 from gree_drake.pointing.linear_structure import linearized_structure
-from gree_drake.pointing.plant import plant
+from gree_drake.pointing.truth import plant
 from gree_drake.pointing.sensor_blocks import (EARTH_RATE, EncoderSensor, GyroSensor,
                                                earth_rate_on_axis)
 from gree_drake.pointing.sensors import EncoderParams, GyroParams, gree_loop

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from gree_drake.error_budget import budget as bd
+from gree_drake.error_budget import terms as bd
 from gree_drake.error_budget.drift import BiasDrift
 from gree_drake.simulation.scenarios import scenario
 from gree_drake.error_budget.sensor_noise import density_from_rms

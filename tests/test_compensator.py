@@ -10,7 +10,7 @@ from gree_drake.analysis import (closed_loop_poles, damping_ratios, frequency_re
                                  linearize, loop_transfer, margins)
 from gree_drake.controllers.compensator import LeverArmCompensator
 from gree_drake.controllers.lead_pid import LeadPid, design_lead_pid
-from gree_drake.analysis.studies import worst_error
+from gree_drake.analysis.pid_studies import worst_error
 
 
 def _diagram(p, compensation, **kw):
@@ -88,7 +88,7 @@ def test_compensation_is_exact_only_with_an_exact_model():
     """Estimator inertia 1e-4 low (over-subtraction): unstable; 1e-3 high: the
     worst error rises from -79.5 to -71.0 dB; at kappa = 0.99 with the
     accelerometer 0.1 mm off the axis, +/-1 % inertia error stays below -78.9 dB."""
-    from gree_drake.analysis.studies import compensation_robustness
+    from gree_drake.analysis.pid_studies import compensation_robustness
     rob = compensation_robustness(lever_arms_m=(15e-3, 1e-4),
                                   inertia_errors=(-1e-2, -1e-4, 0.0, 1e-3, 1e-2),
                                   gains=(1.0, 0.99))

@@ -10,7 +10,8 @@ from matplotlib.figure import Figure
 from gree_drake.figures import save
 from gree_drake import GreeParams
 from gree_drake import design_report, plots
-from gree_drake.analysis import sampled, studies
+from gree_drake.analysis import pid_studies as studies
+from gree_drake.analysis.lqg_studies import tradeoff
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -57,7 +58,7 @@ def test_figures_are_written(tmp_path):
                           {"data": studies.mounting_offset_floor(
                               [0.0, 1.0], studies.log_grid(0.1, 10, 10))}),
                          ("lqg.png", plots.lqg_tradeoff,
-                          {"rows": sampled.tradeoff(design_report.lqg_params(),
+                          {"rows": tradeoff(design_report.lqg_params(),
                                                     torque_noise=(1e-2, 1.0),
                                                     rho=(1e-6, 1e-4))})):
         fig = fn(**kw)

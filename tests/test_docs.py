@@ -58,7 +58,6 @@ def test_the_docs_build_with_warnings_as_errors(tmp_path):
     assert "𝓣" not in text and "ToAutoDiffXd" not in text and "ToScalarType" not in text
     assert 'id="gree_drake.blocks.rotor.Rotor"' in api["blocks.html"]
     assert text.count('id="gree_drake.analysis.lqg_design.LqgWeights"') == 1
-    assert 'id="gree_drake.analysis.sampled.LqgWeights"' not in text
     assert "SymbolicVectorSystem``s" not in text
 
 

@@ -259,3 +259,27 @@ def test_nothing_imports_the_examples():
            if not m.startswith("gree_drake.examples")
            for imp, line in _imports(m, path) if imp.startswith("gree_drake.examples")]
     assert not bad, bad
+
+
+def _same_file_names(paths):
+    """``{file name: [path, ...]}`` of the names more than one module has
+    (``__init__.py`` and ``__main__.py`` aside)."""
+    by_name = {}
+    for path in paths:
+        name = os.path.basename(path)
+        if name not in ("__init__.py", "__main__.py"):
+            by_name.setdefault(name, []).append(os.path.relpath(path, ROOT))
+    return {n: p for n, p in by_name.items() if len(p) > 1}
+
+
+def test_no_two_modules_share_a_file_name():
+    """One name, one module: a traceback's or an import's file name says
+    which module it is (``plant.py`` was two)."""
+    twins = _same_file_names(MODULES.values())
+    assert not twins, twins
+
+
+def test_the_file_name_rule_can_fail():
+    paths = [os.path.join(ROOT, "analysis", "plant.py"), os.path.join(ROOT, "pointing", "plant.py"),
+             os.path.join(ROOT, "pointing", "__init__.py"), os.path.join(ROOT, "__init__.py")]
+    assert list(_same_file_names(paths)) == ["plant.py"]

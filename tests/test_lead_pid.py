@@ -12,7 +12,7 @@ from gree_drake.analysis import (closed_loop_poles, damping_ratios, linearize,
                                  loop_transfer, margins)
 from gree_drake.controllers.lead_pid import LeadPid, LeadPidDesign, LeadSection, design_lead_pid
 from gree_drake.controllers.pid import PidGains
-from gree_drake.analysis.studies import worst_error
+from gree_drake.analysis.pid_studies import worst_error
 
 
 def _params():

@@ -12,11 +12,11 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from gree_drake.diagram.build import connect_elevation
 from gree_drake import build_gree_diagram
-from gree_drake.analysis.plant import plant_model
-from gree_drake.analysis.sampled import (LOOP_INPUTS, TOLERANCED, LqgWeights, design_lqg,
-                                         design_plants, evaluate_margins, input_margins,
-                                         observer_slope, peak_response, robustness,
-                                         sampled_loop)
+from gree_drake.analysis.open_loop import plant_model
+from gree_drake.analysis.sampled_loop import (LOOP_INPUTS, evaluate_margins, input_margins,
+                                              observer_slope, peak_response, sampled_loop)
+from gree_drake.analysis.lqg_studies import TOLERANCED, robustness
+from gree_drake.analysis.lqg_design import LqgWeights, design_lqg, design_plants
 from gree_drake.diagram.build import ModelOptions
 from gree_drake.error_budget.sensor_noise import density_from_rms, tilt_noise_source
 from gree_drake.analysis.lqg_design import DESIGN_MOUNT
@@ -291,7 +291,7 @@ def test_the_realistic_scenario_reports_its_readout(tmp_path):
 
 
 def test_the_budget_names_the_drive_the_noise_demands(tmp_path):
-    from gree_drake.error_budget.budget import noise_term
+    from gree_drake.error_budget.terms import noise_term
     from gree_drake.simulation.scenarios import scenario
     term = noise_term(scenario("realistic"), readout_hz=10.0)
     v = term.inputs["drive_voltage_rms_V"]
@@ -306,7 +306,7 @@ def test_moving_the_accelerometer_onto_the_rotor_axis_costs_the_margins_not_the_
     has over 20 dB, and reads the synthetic vibration within 20 % of what it
     reads at 15 mm (a gravity reference reads horizontal acceleration as
     tilt wherever it sits). The arm is moved through ``k1`` alone."""
-    from gree_drake.analysis.sampled import lever_arm_study
+    from gree_drake.analysis.lqg_studies import lever_arm_study
     from gree_drake.simulation.vibration import SyntheticVibration
     (a0, far), (a1, near) = lever_arm_study(params, arms_m=(15e-3, 1e-4),
                                             psd=SyntheticVibration().psd)
@@ -323,7 +323,7 @@ def test_no_weights_of_the_grid_give_the_margins_with_the_accelerometer_1_mm_fro
     the best least GM stays under the 10 dB target. The search can find the
     target where it exists: at the design point's 15 mm, with two of the grid's
     weight sets."""
-    from gree_drake.analysis.sampled import WEIGHT_GRID, best_margins
+    from gree_drake.analysis.lqg_studies import WEIGHT_GRID, best_margins
     p = params.copy()
     p.mass.k1 = 1e-3 - p.mass.l1
     near = best_margins(p)
@@ -340,7 +340,7 @@ def test_the_least_damped_mode_sits_where_the_sensor_is_blind_to_elevation(param
     is blind at ``sqrt(g / (L + r))``. The LQG redesigned with the GREE above,
     in front of and below the axis keeps a lightly damped mode there, slower
     the lower it falls."""
-    from gree_drake.analysis.sampled import mount_side_study
+    from gree_drake.analysis.lqg_studies import mount_side_study
     rows = {r["side"]: r for r in mount_side_study(params)}
     L, l0 = params.sensor_lever_arm, params.mass.l0
     for side, r in (("above", -l0), ("in front", 0.0), ("below", l0)):
@@ -363,7 +363,8 @@ def test_no_lqg_is_designed_at_table_1s_mount_and_it_says_so():
 def test_far_from_the_axis_the_side_decides_the_margin():
     """docs/lqg.md: at 0.1 m above the axis ``L + r < 0`` (a right-half-plane
     zero) and the phase margin is 5.1 deg; below it 55.5 deg; 1 m above, unstable."""
-    from gree_drake.analysis.sampled import design_plants, evaluate_margins
+    from gree_drake.analysis.lqg_design import design_plants
+    from gree_drake.analysis.sampled_loop import evaluate_margins
     from gree_drake.design_report import lqg_params
 
     def margins(l0, angle):

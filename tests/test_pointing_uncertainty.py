@@ -13,7 +13,7 @@ import pytest
 from gree_drake.pointing.expected import window_average, closed_system, expected_scores, \
     initial_moments
 from gree_drake.pointing.fusion import READOUTS, fused_readout
-from gree_drake.pointing.plant import plant
+from gree_drake.pointing.truth import plant
 from gree_drake.pointing.scoring import score
 from gree_drake.units import SIDEREAL_RATE
 from gree_drake.pointing.sensors import gree_loop
@@ -294,7 +294,7 @@ def test_figures_move_under_rounding_within_the_committed_tolerance(monkeypatch)
     A perturbed by 1e-15 of itself moves member 0's figures, but by less
     than ROUNDING_RTOL (measured: up to 2.5e-4, GREE + gyro)."""
     import sys
-    pl = sys.modules["gree_drake.pointing.plant"]
+    pl = sys.modules["gree_drake.pointing.truth"]
     cache = sys.modules["gree_drake.pointing.uncertainty"]._design
     spec = UncertaintySpec(samples=2)
     base = evaluate(spec, 0)
@@ -445,7 +445,7 @@ def test_expected_pointing_is_what_simulated_servo_runs_scatter_about(loop):
     simulated pointing runs is the expected one within 3 standard errors;
     the encoder alone's too."""
     from gree_drake.pointing.expected_servo import expected_pointing
-    from gree_drake.pointing.study import pointing_run
+    from gree_drake.pointing.servo_study import pointing_run
     nom = AntennaDisturbance(slowest_gust_hz=0.01)
     truth = dataclasses.replace(nom, modes=tuple(dataclasses.replace(m, sensor_ratio=0.9)
                                                  for m in nom.modes))

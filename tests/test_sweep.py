@@ -539,7 +539,7 @@ def test_the_tolerance_study_spec_is_the_robustness_analysis_tolerances():
     """``docs/sweep_tolerance.yaml`` (``benchmarks/tolerance_sweep.py``, the
     README's tolerance figures) varies exactly the parameters the linear
     robustness analysis draws, by the same +/-10 %, and every draw builds."""
-    from gree_drake.analysis.sampled import TOLERANCED
+    from gree_drake.analysis.lqg_studies import TOLERANCED
     from gree_drake.sweeps.spec import load_spec
     spec = load_spec(os.path.join(os.path.dirname(__file__), "..", "docs",
                                   "sweep_tolerance.yaml"))

@@ -1,7 +1,7 @@
 """The sampled LQG design on the full Fig. 7 plant, and the analysis of the sampled loop.
 
 Design (:func:`design_lqg`), on Drake's tools: the plant of
-:func:`gree_drake.analysis.plant.plant_model` (full model, physical sensor)
+:func:`gree_drake.analysis.open_loop.plant_model` (full model, physical sensor)
 discretized by ``DiscreteTimeApproximation`` (zero-order hold) at the sample
 rate, one sample of computation delay appended, then
 
@@ -33,7 +33,7 @@ from ..diagram.options import as_built
 from ..params import AS_BUILT_MOUNT, GreeParams, resolve_params
 from ..validation import NONNEGATIVE, POSITIVE, check_instance, check_value
 from ..holds import balance
-from .plant import PlantModel, plant_model
+from .open_loop import PlantModel, plant_model
 from ..holds import zoh
 
 #: The report's sensor noise as a one-sided tilt density, rad/sqrt(Hz):

@@ -17,7 +17,7 @@ from ..controllers.lqg import SampledLqg
 from ..diagram.build import ModelOptions
 from ..params import GreeParams
 from .loop import Margins, margins
-from .plant import PlantModel, plant_model
+from .open_loop import PlantModel, plant_model
 from ..holds import zoh
 from .readout import append_sampled
 from .lqg_design import REPORT_NOISE_DENSITY

@@ -19,7 +19,7 @@ DESIGNS = {"pid": design_pid, "lead_pid": design_lead_pid}
 
 #: The controller kinds a scenario or a study names: :data:`DESIGNS`, and the
 #: sampled LQG, designed on the linearized plant
-#: (:func:`gree_drake.analysis.sampled.design_lqg`, a layer above this one).
+#: (:func:`gree_drake.analysis.lqg_design.design_lqg`, a layer above this one).
 CONTROLLER_KINDS = (*DESIGNS, "lqg")
 
 
@@ -45,7 +45,7 @@ def controller_design(kind: str = "pid", params: GreeParams | None = None,
     check_option("controller.kind", kind, CONTROLLER_KINDS)
     if kind not in DESIGNS:
         raise ValueError(f"controller.kind: {kind!r} is designed on the linearized plant, "
-                         "gree_drake.analysis.sampled.design_lqg (layers above this one)")
+                         "gree_drake.analysis.lqg_design.design_lqg (layers above this one)")
     return DESIGNS[kind](params, f_hz)
 
 

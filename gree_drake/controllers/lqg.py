@@ -44,7 +44,7 @@ the drive limit: observer-based anti-windup.
 of ``eps`` at the last sample, held until the next (so at most one period
 old). ``estimate`` is ``q`` (the design model's predicted state, layout
 ``SampledLqg.state_names``). The design is
-:func:`gree_drake.analysis.sampled.design_lqg`; this module only realizes it.
+:func:`gree_drake.analysis.lqg_design.design_lqg`; this module only realizes it.
 Built from Drake's C++ primitives (a discrete ``LinearSystem``, a
 ``MatrixGain`` and a ``Saturation``), so it costs no Python per sample.
 """

@@ -65,7 +65,7 @@ from ..params import GreeParams, resolve_params
 from .compile import PythonFallbackWarning, monolithic
 from .symbolic import symbolic_form
 from .flat import check_sensor_substeps, flat_gree
-from .wiring import build_blocks, plant_without_sensor, with_reversal_memory  # noqa: F401
+from .plain import build_blocks, plant_without_sensor, with_reversal_memory  # noqa: F401
 from .options import OPTION_VALUES, Execution, ModelOptions, resolve_options  # noqa: F401 (OPTION_VALUES re-exported)
 # re-exported: each defined in its own module, imported from here as well
 from .elevation import ELEVATION_PORTS, connect_elevation, stacked_elevation  # noqa: F401

@@ -39,7 +39,7 @@ from .symbolic import symbolic_form
 from .options import ModelOptions
 from .rest import add_rest_check
 from .sampled import compiled_controller, is_sampled, wire_sampled_loop
-from .wiring import build_blocks, plant_without_sensor
+from .plain import build_blocks, plant_without_sensor
 
 #: What runs in place of the hybrid friction in the fast realization.
 DAHL_FORM = ("dahl (i = 1): Eq. 8's continuous form, in place of the hybrid "

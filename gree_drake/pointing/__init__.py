@@ -8,7 +8,7 @@ from .structure import (DEFAULT_MODES, STRUCTURE_OUTPUTS, AntennaDisturbance, St
                         StructureModel, ka_wind_deflection, structure_model)
 from .boresight import Boresight, disturbance_diagram, gust_source, structure_system
 from .sensors import EncoderParams, GreeNoise, GyroParams, gree_loop
-from .plant import NOISES, PLANT_OUTPUTS, Plant, plant
+from .truth import NOISES, PLANT_OUTPUTS, Plant, plant
 from .fusion import READOUTS, FusedReadout, design_model, fused_readout
 from .scoring import (KA_CRITERIA, KA_PEAK_MDEG, KA_RMS_MDEG, KA_SOURCE_RMS_MDEG, ReadoutScore,
                       ka_limits, readout_diagram, readout_table, score, table_markdown,
@@ -16,7 +16,7 @@ from .scoring import (KA_CRITERIA, KA_PEAK_MDEG, KA_RMS_MDEG, KA_SOURCE_RMS_MDEG
 from .robustness import (MODEL_ERRORS, SENSOR_RATIO_ERRORS, elevation_study, gyro_sensitivity,
                          lever_arm_sensitivity, model_error_study, seed_spread,
                          wilson_interval)
-from .study import PointingRun, PointingStudy, pointing_run, pointing_study
+from .servo_study import PointingRun, PointingStudy, pointing_run, pointing_study
 
 __all__ = ["Boresight", "disturbance_diagram", "gust_source", "structure_system",
            "DAVENPORT_KAPPA", "GustModel", "davenport_psd", "davenport_variance", "gust_model",

@@ -2,10 +2,10 @@
 modes under the gust, and the wind's torque on the elevation axis. The drive
 and its servo are :mod:`.drive`, the sensors :mod:`.sensor_blocks`.
 
-:mod:`gree_drake.pointing.antenna` wires them, with the gust source and the
-GREE as built, into one diagram; :func:`~gree_drake.pointing.antenna.
+:mod:`gree_drake.pointing.antenna_diagram` wires them, with the gust source and the
+GREE as built, into one diagram; :func:`~gree_drake.pointing.antenna_diagram.
 linearized_structure` is Drake's ``Linearize`` of the structure, the model
-:mod:`gree_drake.pointing.plant` and the filters are built on. Parameters and
+:mod:`gree_drake.pointing.truth` and the filters are built on. Parameters and
 their sources (or the ranges studied where there is none) are in
 docs/disturbance.md.
 """

@@ -2,7 +2,7 @@
 and reflector (:class:`AntennaElevation`: gimbal angle, gravity sag, one
 flexible mode) and the PID servo with acceleration feedforward
 (:class:`ElevationServo`), with their parameters (:class:`AntennaParams`).
-:mod:`gree_drake.examples.antenna` wires them with the GREE; the pointing
+:mod:`gree_drake.examples.antenna_loop` wires them with the GREE; the pointing
 studies close the servo on their readouts.
 
 Model (an example, not a particular antenna):

@@ -10,7 +10,7 @@ from .antenna_blocks import WindTorqueParams
 from .drive import DriveParams, design_dsn_servo, dsn_drive_model
 from .expected_servo import expected_pointing
 from .fusion import fused_readout
-from .plant import plant
+from .truth import plant
 from .sensors import gree_loop
 from .structure import AntennaDisturbance
 from .uncertainty import SERVO_READOUTS

@@ -1,5 +1,5 @@
 """Each readout's expected error over a run, computed, not simulated: the
-truth (:mod:`gree_drake.pointing.plant`), the track and the filters as one
+truth (:mod:`gree_drake.pointing.truth`), the track and the filters as one
 linear system driven by unit white noise, its mean and covariance carried
 from the start of :func:`~gree_drake.pointing.scoring.score` to the end of
 the run.
@@ -29,10 +29,10 @@ import numpy as np
 
 from ..validation import check_value
 from .fusion import READOUTS
-from .plant import PLANT_OUTPUTS, Plant
+from .truth import PLANT_OUTPUTS, Plant
 from ..units import SIDEREAL_RATE
 from .scoring import within_ka
-from .wiring import start_states
+from .readout_wiring import start_states
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ def closed_system(p: Plant, filters: dict, names):
 
 def initial_moments(p: Plant, design: Plant, filters: dict, names, g0: float, rate: float):
     """``(m0, P0)``: the stacked state's mean and covariance at the start
-    :func:`~gree_drake.pointing.wiring.start` makes (the structure
+    :func:`~gree_drake.pointing.readout_wiring.start` makes (the structure
     stationary, the GREE at rest on the boresight at ``g0``, the track at
     ``g0`` moving at ``rate``, each filter at ``design``'s prior mean).
 

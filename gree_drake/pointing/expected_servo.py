@@ -1,5 +1,5 @@
 """The pointing error with the servo closed on a readout, computed, not
-simulated: :func:`~gree_drake.pointing.study.pointing_run`'s diagram (the
+simulated: :func:`~gree_drake.pointing.servo_study.pointing_run`'s diagram (the
 truth, the readout, the servo reading it one sample late, the axis, the
 pointing-model gimbal) as one linear system driven by unit white noise, its
 moments carried as in :mod:`gree_drake.pointing.expected`.
@@ -25,10 +25,10 @@ from .fusion import READOUTS, FusedReadout
 from .antenna_blocks import WindTorqueParams
 from .drive import DriveModel, DriveParams, design_dsn_servo, dsn_drive_model
 from .structure import structure_model
-from .plant import PLANT_OUTPUTS, Plant
+from .truth import PLANT_OUTPUTS, Plant
 from ..units import SIDEREAL_RATE
-from .study import axis_system, servo_system
-from .wiring import start_states
+from .servo_study import axis_system, servo_system
+from .readout_wiring import start_states
 
 
 def _mats(system):
@@ -36,8 +36,8 @@ def _mats(system):
 
 
 def pid_drive_model(a: AntennaParams, h: float) -> DriveModel:
-    """The example's PID servo (:func:`~.study.servo_system`) on its rigid
-    axis (:func:`~.study.axis_system`) as one :class:`~.drive.DriveModel`
+    """The example's PID servo (:func:`~.servo_study.servo_system`) on its rigid
+    axis (:func:`~.servo_study.axis_system`) as one :class:`~.drive.DriveModel`
     (states ``[z, m, m', q, q']``; no wind torque).
 
     Parameters
@@ -141,7 +141,7 @@ def expected_pointing(p: Plant, design: Plant, readout: str, f: FusedReadout | N
                       duration: float, settle: float, antenna: AntennaParams | None = None,
                       grid_s: float = 2.0, drive: DriveModel | None = None) -> float:
     """The expected pointing error's rms (mdeg) over ``settle..duration`` s of
-    :func:`~gree_drake.pointing.study.pointing_run` (the truth ``p``, the
+    :func:`~gree_drake.pointing.servo_study.pointing_run` (the truth ``p``, the
     servo on ``readout`` through ``f`` designed on ``design``), from its start.
 
     Parameters

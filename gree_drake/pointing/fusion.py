@@ -1,6 +1,6 @@
 """Fused readouts of the boresight elevation: steady-state Kalman filters
 (Drake's ``DiscreteTimeSteadyStateKalmanFilter``) on the truth's own model
-(:mod:`gree_drake.pointing.plant`), blending the GREE with the gimbal encoder and, as an option,
+(:mod:`gree_drake.pointing.truth`), blending the GREE with the gimbal encoder and, as an option,
 a rate gyro on the reflector.
 
 The filter's model is the plant's with the gimbal's motion a white
@@ -26,7 +26,7 @@ from pydrake.systems.estimators import DiscreteTimeSteadyStateKalmanFilter
 from pydrake.systems.primitives import IsDetectable, LinearSystem
 
 from ..validation import check_option, check_value
-from .plant import PLANT_OUTPUTS, Plant
+from .truth import PLANT_OUTPUTS, Plant
 
 #: Every readout, and the sensors each reads.
 READOUTS = {

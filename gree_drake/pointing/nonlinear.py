@@ -3,7 +3,7 @@ same acceleration record of the disturbance model, and their readout errors
 are compared.
 
 The pointing study and the fused readouts use the GREE's sampled loop
-linearized at its friction observer's post-reversal slope (:mod:`gree_drake.pointing.plant`).
+linearized at its friction observer's post-reversal slope (:mod:`gree_drake.pointing.truth`).
 :func:`linear_vs_nonlinear` plays the horizontal acceleration the structure
 puts at the GREE (one seed, the elevation held on a sidereal track, no
 jitter) into the ``realistic`` scenario's GREE as built (full model, physical
@@ -18,10 +18,10 @@ import tempfile
 
 import numpy as np
 
-from ..analysis.sampled import LOOP_INPUTS
+from ..analysis.sampled_loop import LOOP_INPUTS
 from ..validation import check_value
 from .fusion import fused_readout
-from .plant import discrete_structure, plant, sqrt_psd
+from .truth import discrete_structure, plant, sqrt_psd
 from .sensors import gree_loop
 from .structure import AntennaDisturbance
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .fusion import READOUTS, fused_readout
-from .plant import plant
+from .truth import plant
 from .scoring import TABLE_MODE_SCALES, score
 from .sensors import gree_loop
 from .structure import AntennaDisturbance

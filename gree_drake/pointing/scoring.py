@@ -2,7 +2,7 @@
 less the true boresight elevation (never less the gimbal angle), over a
 sidereal track, under the disturbance of :mod:`.structure`.
 
-:func:`readout_diagram` wires the truth (:mod:`gree_drake.pointing.plant`, driven by Drake's
+:func:`readout_diagram` wires the truth (:mod:`gree_drake.pointing.truth`, driven by Drake's
 ``RandomSource``), the five readouts of :data:`.fusion.READOUTS` and their
 errors; :func:`score` simulates it; :func:`readout_table` runs the table of
 mean winds and mode amplitudes.
@@ -22,10 +22,10 @@ from pydrake.trajectories import PiecewisePolynomial
 from ..units import SIDEREAL_RATE
 from ..validation import check_option, check_value
 from .fusion import DEFAULT_GIMBAL_ACCEL, READOUTS, fused_readout
-from .plant import Plant, plant
+from .truth import Plant, plant
 from .sensors import gree_loop
 from .structure import AntennaDisturbance
-from .wiring import add_readout, add_truth, start
+from .readout_wiring import add_readout, add_truth, start
 
 #: Sidereal rate, rad/s.
 #: Ka band as the DSN states it: a pointing accuracy of 2 mdeg rms (IPN

@@ -1,8 +1,8 @@
 """The sensors other than the GREE as Drake ``LeafSystem`` s with named
 ports: the gimbal encoder behind its pointing model, and the rate gyro with
 its scale factor, bias and the Earth rate's residual. The GREE as built is
-:func:`gree_drake.pointing.antenna.gree_sensor`. A sensor reads the truth's
-signals by port name (:data:`gree_drake.pointing.antenna.TRUTH_SIGNALS`),
+:func:`gree_drake.pointing.antenna_diagram.gree_sensor`. A sensor reads the truth's
+signals by port name (:data:`gree_drake.pointing.antenna_diagram.TRUTH_SIGNALS`),
 takes its unit noise on ``noise`` and puts out ``reading``.
 """
 from __future__ import annotations

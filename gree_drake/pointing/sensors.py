@@ -106,9 +106,10 @@ class GreeNoise:
 
 def gree_loop():
     """The GREE as built, its sampled LQG loop linearized
-    (:func:`gree_drake.analysis.sampled.sampled_loop` of the design report's
+    (:func:`gree_drake.analysis.sampled_loop.sampled_loop` of the design report's
     parameters)."""
-    from ..analysis.sampled import design_lqg, sampled_loop
+    from ..analysis.lqg_design import design_lqg
+    from ..analysis.sampled_loop import sampled_loop
     from ..params import GreeParams
     p = GreeParams.as_built()
     return sampled_loop(design_lqg(p), p)

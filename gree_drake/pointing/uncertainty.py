@@ -26,7 +26,7 @@ import numpy as np
 from ..validation import check_value, check_value_within
 from .expected import expected_scores
 from .fusion import READOUTS, fused_readout
-from .plant import plant
+from .truth import plant
 from .sensors import EncoderParams, GreeNoise, GyroParams, gree_loop
 from .structure import TRACK_START, AntennaDisturbance
 

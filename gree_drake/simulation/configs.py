@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 
 from ..blocks.sources import ElevationInput
-from ..analysis.sampled import LqgWeights, design_lqg
+from ..analysis.lqg_design import LqgWeights, design_lqg
 from ..controllers.factory import controller_design
 from ..controllers.pid import DEFAULT_F_HZ
 from ..params import GreeParams
@@ -22,7 +22,7 @@ from .vibration import SyntheticVibration
 class ControllerConfig:
     """``kind``: ``"pid"`` (the report's, Eq. 12), ``"lead_pid"`` (the
     full-model design, :mod:`gree_drake.controllers.lead_pid`) or ``"lqg"``
-    (the sampled LQG, :func:`gree_drake.analysis.sampled.design_lqg`, with
+    (the sampled LQG, :func:`gree_drake.analysis.lqg_design.design_lqg`, with
     the weights ``lqg``); ``f_hz``: Eq. 12's break frequencies, Hz (the PIDs).
 
     Attributes

@@ -225,7 +225,7 @@ def _realistic() -> Scenario:
         "horizontal acceleration as tilt, 1 mg as 57 mdeg",
         "the accelerometer senses the specific force at l1 + k1 = 15 mm (one-body "
         "rotor); the sampled LQG at 2 kHz with its Dahl friction observer "
-        "(gree_drake.analysis.sampled.design_lqg); drive limit +/-48 V",
+        "(gree_drake.analysis.lqg_design.design_lqg); drive limit +/-48 V",
         "the GREE mounted 1 cm above the elevation axis (l0 = 0.01 m, mount_angle "
         "+pi/2): at Table 1's 1 m the mount's tangential acceleration leaves the "
         "sampled design no margin, and below the axis its blind frequency falls to 3.1 Hz",

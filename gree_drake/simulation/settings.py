@@ -332,7 +332,7 @@ class SimulationResult:
         """The disturbance and the elevation error (the report's Fig. 13
         style); ``axes`` (or ``ax``): two Axes to draw on. Returns the Figure."""
         from ..figures import axes_given
-        from .figure import response_figure      # matplotlib on first use
+        from .response_plot import response_figure      # matplotlib on first use
         return response_figure(self, axes_given(axes, ax))
 
     def _figures(self):

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..holds import zoh
-from ..analysis.sampled import LOOP_INPUTS
+from ..analysis.sampled_loop import LOOP_INPUTS
 from ..error_budget.noise_path import lyapunov
 from .sensors import EncoderParams, GreeNoise, GyroParams
 from .structure import STRUCTURE_OUTPUTS, AntennaDisturbance, structure_model

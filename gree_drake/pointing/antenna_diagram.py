@@ -16,7 +16,7 @@ Drake cannot linearize, so the filters' design model is Drake's
 ``Linearize`` of the continuous parts: the structure
 (:func:`~.linear_structure.structure_model`), and the servo and drive
 (:func:`drive_system`), with the GREE's own sampled loop linearized apart
-(:func:`gree_drake.analysis.sampled.sampled_loop`).
+(:func:`gree_drake.analysis.sampled_loop.sampled_loop`).
 """
 from __future__ import annotations
 
@@ -144,7 +144,7 @@ def gree_sensor(eps0: float, params=None, controller=None, sensor_substeps: int 
     sensor_substeps : int
         As :func:`~gree_drake.diagram.build.build_gree_diagram`.
     """
-    from ..analysis.sampled import design_lqg
+    from ..analysis.lqg_design import design_lqg
     p = params or GreeParams.as_built()
     c = controller or design_lqg(p)
     p = p.with_changes(friction={"spring_rest_angle": float(eps0)})

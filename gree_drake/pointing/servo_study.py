@@ -5,7 +5,8 @@ The axis ``J q'' = tau`` and the servo (the PID with acceleration
 feedforward of :class:`gree_drake.pointing.axis.ElevationServo`, linearized
 by Drake) are linear, so both run as Drake ``LinearSystem`` s discretized at
 the GREE's period (``DiscreteTimeApproximation``), beside the truth
-(:mod:`gree_drake.pointing.plant`) and the readout; the servo reads the readout one sample late (its computation).
+(:mod:`gree_drake.pointing.truth`) and the readout; the servo reads the
+readout one sample late (its computation).
 The gravity sag enters the truth through the pointing-model
 gimbal ``g = q + S0 cos(q)``, linearized about the start. Pointing error is
 the boresight less the command.
@@ -29,11 +30,11 @@ from ..error_budget.sensor_noise import band_rms, welch_psd
 from .axis import AntennaParams, ElevationServo
 from ..validation import check_option, check_value
 from .fusion import DEFAULT_GIMBAL_ACCEL, READOUTS
-from .plant import plant
+from .truth import plant
 from ..units import SIDEREAL_RATE
 from .sensors import gree_loop
 from .structure import AntennaDisturbance
-from .wiring import add_readout, add_truth, start
+from .readout_wiring import add_readout, add_truth, start
 
 
 #: Bands the pointing error is split into, Hz: below the servo's bandwidth, up

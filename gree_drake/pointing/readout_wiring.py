@@ -1,6 +1,6 @@
 """The truth and the readouts as Drake systems in a builder, and their start:
 the one wiring :mod:`gree_drake.pointing.scoring` (the readouts on a track)
-and :mod:`gree_drake.pointing.study` (the servo closed on one) share.
+and :mod:`gree_drake.pointing.servo_study` (the servo closed on one) share.
 """
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ from pydrake.common import RandomDistribution
 from pydrake.systems.primitives import Demultiplexer, LinearSystem, Multiplexer, RandomSource
 
 from .fusion import READOUTS, fused_readout
-from .plant import PLANT_OUTPUTS, Plant, gree_at_rest
+from .truth import PLANT_OUTPUTS, Plant, gree_at_rest
 
 
 def add_truth(b, p: Plant, gimbal_port) -> dict:
     """Add the truth ``p`` (a ``LinearSystem`` named ``truth``, driven by a
     ``RandomSource`` named ``noise``) to builder ``b``, its gimbal input from
     ``gimbal_port`` (``[g, g', g'']``): ``{output name: port}`` of
-    :data:`~gree_drake.pointing.plant.PLANT_OUTPUTS`.
+    :data:`~gree_drake.pointing.truth.PLANT_OUTPUTS`.
 
     Parameters
     ----------

@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..analysis.sampled import sampled_loop
+from ..analysis.sampled_loop import sampled_loop
 from ..diagram.options import as_built
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
