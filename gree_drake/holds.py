@@ -10,7 +10,12 @@ from pydrake.systems.primitives import LinearSystem
 
 def zoh(A, B, h: float):
     """``(Phi, Gamma)`` of ``x' = A x + B u`` with ``u`` held over ``h``
-    (Drake's ``DiscreteTimeApproximation``).
+    (Drake's ``DiscreteTimeApproximation``): the package's one zero-order
+    hold. Measured against the balanced matrix exponential, in balanced
+    coordinates (``tests/test_holds.py``): within 2e-9 on the LQG's
+    five-state plant at 1-5 kHz and 1e-12 on the antenna's structure;
+    1.5e-4 off on the stiff default loop at 2 kHz (poles to 7e4 rad/s, its
+    states over ten orders), which nothing discretizes.
 
     Parameters
     ----------

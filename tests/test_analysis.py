@@ -376,6 +376,7 @@ def test_the_elevations_one_input_model_has_the_combined_response():
     column0 = 20 * np.log10(abs(lin.frequency_response([100.0], input_index=0)[0]))
     sys = one.to_control()
     assert sys.input_labels == ["elevation"] and sys.output_labels == ["elevation_error"]
+    assert sys.state_labels == list(lin.states) and "rotor.theta1" in lin.states
     combined = 20 * np.log10(abs(ct.evalfr(sys, s100)))
     assert column0 == pytest.approx(-79.9, abs=0.05)
     assert combined == pytest.approx(-36.24, abs=0.05)

@@ -7,6 +7,7 @@ import pytest
 
 from gree_drake.error_budget import terms as bd
 from gree_drake.error_budget.drift import BiasDrift
+from gree_drake.holds import zoh
 from gree_drake.simulation.scenarios import scenario
 from gree_drake.error_budget.sensor_noise import density_from_rms
 from gree_drake.simulation.scenarios import run_scenario
@@ -44,7 +45,7 @@ def test_simulated_noisy_loop_is_the_linear_noise_path():
     sc = _physical_unlimited()
     t, n, e = bd.noisy_run(sc, 0.01, seed=1)
     p = bd.noise_path(sc)
-    Phi, G = bd.zoh(p.A, p.B, 1e-4)
+    Phi, G = zoh(p.A, p.B, 1e-4)
     x, y = np.zeros((p.A.shape[0], 1)), []
     held = np.concatenate([n[1:], [0.0]])   # the log at t_k shows the sample ending there
     for k in range(len(t)):

@@ -9,7 +9,7 @@ import pytest
 #: The modules whose docstrings carry examples.
 MODULES = ["gree_drake.params", "gree_drake.controllers.pid", "gree_drake.diagram.build",
            "gree_drake.analysis.linear", "gree_drake.simulation.run",
-           "gree_drake.simulation.scenarios"]
+           "gree_drake.simulation.scenarios", "gree_drake.statespace"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -16,7 +16,7 @@ ROOT = os.path.join(os.path.dirname(__file__), "..", "gree_drake")
 #: Layer of each top-level module or subpackage (a module may import its own
 #: layer and those below). The base is ordered within itself.
 LAYERS = {
-    "units": 0.0, "requirements": 0.0, "geometry": 0.0, "holds": 0.0, "lazy": 0.0, "validation": 0.0, "scalar": 0.0, "ports": 0.0, "files": 0.0,
+    "units": 0.0, "requirements": 0.0, "geometry": 0.0, "holds": 0.0, "statespace": 0.0, "lazy": 0.0, "validation": 0.0, "scalar": 0.0, "ports": 0.0, "files": 0.0,
     "figures": 0.05, "config": 0.1,
     "params": 0.2,
     "blocks": 1, "controllers": 2, "diagram": 3, "analysis": 4, "simulation": 5,

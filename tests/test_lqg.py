@@ -52,7 +52,7 @@ def test_the_residualized_plant_keeps_the_dc_gains(plants):
     r = full.residualized()
     Ainv = np.linalg.inv(full.A)
     Arinv = np.linalg.inv(r["A"])
-    cv = full.C[full.output("accelerometer_voltage")]
+    cv = full.output_row("accelerometer_voltage")
     for key, B in (("u", full.B_u), ("torque", full.B_torque), ("noise", full.B_noise)):
         dc_full = -(cv @ Ainv @ B)
         dc_red = -(r["C_v"] @ Arinv @ r[f"B_{key}"]) + r[f"D_v_{key}"]
@@ -109,12 +109,12 @@ def test_the_continuous_plant_with_the_discrete_controller_agrees_with_the_analy
     for fast, duration in (("monolithic", 0.05), ("python", 0.005)):
         got = _closed_loop_run(params, small, STUCK, {"vib_y": 1e-4}, duration, fast=fast)
         th = got["elevation_error"]
-        s = np.zeros(loop.F.shape[0])
+        s = np.zeros(loop.A.shape[0])
         want, want_ro = [], []
         for _ in th:
             want.append((loop.theta1 @ s).item())
             want_ro.append((loop.readout @ s + loop.readout_feedthrough @ u).item())
-            s = loop.F @ s + loop.E @ u
+            s = loop.A @ s + loop.B @ u
         want, want_ro = np.array(want), np.array(want_ro[:-1])
         assert np.max(np.abs(want)) > 1e-9 and np.max(np.abs(want_ro)) > 1e-9
         # the controller's Dahl observer is the analysis' spring to ~|beta|/tau_c
@@ -155,7 +155,9 @@ def test_the_design_point_margins_at_the_plant_input(design, plants, sliding):
     assert m.disk_phase_deg <= m.phase_margin_deg + 1e-6       # the disk bounds the PM
     for factor, stable in ((0.97, True), (1.03, False)):
         g = 10 ** (factor * m.classical.gain_margin_db / 20)
-        scaled = dataclasses.replace(plant, B_u=plant.B_u * g)
+        B = plant.B.copy()
+        B[:, plant.input_index("motor_voltage_command")] *= g
+        scaled = dataclasses.replace(plant, B=B)
         loop = sampled_loop(design, plant=scaled, observer_slope_Nm_per_rad=slope)
         assert loop.stable() == stable, factor
         assert (np.max(loop.poles().real) < 0) == stable     # ln(z)/h, rad/s

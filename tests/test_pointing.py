@@ -34,7 +34,7 @@ def test_gust_fit_follows_davenport(wind):
     g = gust_model(wind)
     assert g.fit_error < (0.15 if wind in (5.0, 10.0, 15.0) else 0.2)   # the table's: 15 %
     A, G, c = g.state_space()
-    from gree_drake.error_budget.noise_path import lyapunov
+    from gree_drake.statespace import lyapunov
     var = c @ lyapunov(A, G @ G.T) @ c
     assert var == pytest.approx(davenport_variance(wind), rel=0.05)
     f = np.logspace(-3, 1, 50)
@@ -103,13 +103,13 @@ def test_the_sensors_see_their_mountings_rotation_and_the_beam_its_own():
                                               for m in d.modes))
     p, q = plant(d, loop), plant(half, loop)
     S = p.blocks["structure"]
-    gyro, bore = p.row("gyro"), p.row("boresight")
+    gyro, bore = p.output_index("gyro"), p.output_index("boresight")
     assert np.allclose(q.C[gyro, S], 0.5 * p.C[gyro, S]) and np.allclose(q.C[bore], p.C[bore])
     assert np.allclose(p.C[gyro, S], p.C[bore, S])      # ratio 1: the beam's rotation
     assert q.C[gyro, p.blocks["mean"]][0] == pytest.approx(0.5)
     assert half.mean_sensor_rotation() == pytest.approx(0.5 * d.mean_flexure())
     ms = structure_model(half)
-    assert np.allclose(ms.row("sensor_rotation"), 0.5 * ms.row("flexure"))
+    assert np.allclose(ms.output_row("sensor_rotation"), 0.5 * ms.output_row("flexure"))
     with pytest.raises(ValueError, match=r"disturbance.modes\[0\].sensor_ratio"):
         AntennaDisturbance(modes=(StructuralMode(2.0, 0.02, 1.0, 1.0, sensor_ratio=3.0),))
     from gree_drake.pointing.robustness import scaled_modes
@@ -150,7 +150,7 @@ def test_every_filter_builds_and_is_stable(loop, wind, scale):
         if len(sensors) > 1:
             f = fused_readout(p, name)
             # calm air: the mean deflection is constant and undriven, its mode marginal
-            assert np.max(np.abs(np.linalg.eigvals(f.Af))) < (1.0 + 1e-12 if wind == 0 else 1.0)
+            assert np.max(np.abs(np.linalg.eigvals(f.A))) < (1.0 + 1e-12 if wind == 0 else 1.0)
             if (wind, scale, name) == (15.0, 10.0, "gree_encoder"):
                 assert f.sigma > math.radians(2e-3)     # outside Ka band, as the table says
             else:
@@ -246,7 +246,7 @@ def test_doubling_agrees_with_drake_and_rescues_its_unstable_case(loop):
         if ok:
             assert math.sqrt(cb @ P2 @ cb) == pytest.approx(math.sqrt(cb @ P1 @ cb), rel=1e-4)
         f = fused_readout(p, name)
-        assert np.max(np.abs(np.linalg.eigvals(f.Af))) < 1.0
+        assert np.max(np.abs(np.linalg.eigvals(f.A))) < 1.0
 
 
 def test_the_linearized_gree_reads_what_the_gree_as_built_reads():
@@ -393,7 +393,7 @@ def test_the_modes_lever_arms_come_from_the_gree_mount_geometry():
         assert r == pytest.approx(-m.lever_arm_m * math.sin(1.2 + m.mount_angle))
         assert r == pytest.approx(horizontal_travel(m.lever_arm_m, m.mount_angle, 1.2))
     m = structure_model(high)
-    assert m.row("translation")[m.n_gust::2] == pytest.approx(list(high.travels()))
+    assert m.output_row("translation")[m.n_gust::2] == pytest.approx(list(high.travels()))
     with pytest.raises(ValueError, match="disturbance.elevation: must be within"):
         AntennaDisturbance(elevation=2.0)
 

@@ -90,9 +90,9 @@ def test_admittance_cuts_the_gree_acceleration():
     of a point gust's, and with it the GREE's acceleration."""
     def accel_rms(d):
         m = structure_model(d)
-        from gree_drake.error_budget.noise_path import lyapunov
+        from gree_drake.statespace import lyapunov
         P = lyapunov(m.A, m.B @ m.B.T)
-        c = m.row("acceleration")
+        c = m.output_row("acceleration")
         return math.sqrt(c @ P @ c)
     point = accel_rms(AntennaDisturbance())
     wide = accel_rms(AntennaDisturbance(admittance_m=30.0))
@@ -409,8 +409,8 @@ def test_a_gree_hung_as_a_free_pendulum_reads_no_swing(loop):
         x[s.start] = math.radians(1e-3)              # a 1 mdeg swing
         bore, gree = [], []
         for _ in range(int(20.0 / p.period)):
-            bore.append(p.C[p.row("boresight")] @ x)
-            gree.append(p.C[p.row("gree")] @ x)
+            bore.append(p.output_row("boresight") @ x)
+            gree.append(p.output_row("gree") @ x)
             x = p.A @ x
         tail = slice(len(gree) // 2, None)
         swings[r] = np.ptp(gree[tail]) / np.ptp(bore[tail])

@@ -21,7 +21,7 @@ the process, so :func:`linearize` refuses it with a ``ValueError`` first.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
@@ -29,7 +29,7 @@ from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
 from ..diagram.state import continuous_state_names
-from ..holds import balance
+from ..statespace import StateSpace, default_names
 from ..validation import POSITIVE, REAL, check_instance, check_value
 # re-exported: defined there, imported from here as well
 from .response import FrequencyResponse  # noqa: F401
@@ -59,25 +59,48 @@ def frequencies(f_hz) -> np.ndarray:
     return f
 
 
-@dataclass
-class LinearModel:
-    """``x' = A x + B u``, ``y = C x + D u`` about an operating point.
+def signal_names(port: str, n: int, default: str) -> tuple:
+    """The names of a port's ``n`` signals: the port's name for one,
+    ``port[k]`` for more.
+
+    Parameters
+    ----------
+    port : str
+        The port's name (``''``: ``default``).
+    n : int
+        Its size.
+    default : str
+        The name of an unnamed port.
+    """
+    port = port or default
+    return (port,) if n == 1 else tuple(f"{port}[{k}]" for k in range(n))
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class LinearModel(StateSpace):
+    """``x' = A x + B u``, ``y = C x + D u`` about an operating point: a
+    :class:`~gree_drake.statespace.StateSpace` between two ports, its
+    signals named by them (``elevation[0]``.. for the elevation's
+    ``[eps, eps', eps'']``) and its states by their blocks.
 
     Attributes
     ----------
-    A, B, C, D : ndarray
-        The state-space matrices (SI).
+    A, B, C, D, dt, states, inputs, outputs
+        The model, as :class:`~gree_drake.statespace.StateSpace`'s.
     input_port, output_port : str
         The ports it was linearized between (``''`` if none).
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
     input_port: str = ""
     output_port: str = ""
-    _balanced: tuple | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.inputs == default_names("u", self.ninputs):
+            object.__setattr__(self, "inputs", signal_names(self.input_port, self.ninputs, "u"))
+        if self.outputs == default_names("y", self.noutputs):
+            object.__setattr__(self, "outputs",
+                               signal_names(self.output_port, self.noutputs, "y"))
 
     def __repr__(self) -> str:
         p = self.poles()
@@ -93,32 +116,6 @@ class LinearModel:
         from .siso import siso
         return self if self.B.shape[1] == 1 else siso(
             self, DERIVATIVE_STACKED_INPUTS.get(self.input_port, self.B.shape[1]))
-
-    def to_control(self, states=None):
-        """A python-control ``StateSpace`` with the signals named
-        (:func:`gree_drake.analysis.siso.to_control`; ``states``: their names)."""
-        from .siso import to_control
-        return to_control(self, states)
-
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of ``A`` (rad/s), sorted by real part then imaginary."""
-        return np.sort_complex(np.linalg.eigvals(self.A)) if self.A.size else \
-            np.zeros(0, dtype=complex)
-
-    def transfer(self, s: complex) -> np.ndarray:
-        """``C (s I - A)^-1 B + D`` at one complex frequency ``s`` (rad/s).
-
-        Solved on the balanced ``D^-1 A D`` (:func:`balance`): GREE states span
-        ten orders of magnitude (a 1e-8 kg m^2 pendulum beside a 1e-2 rotor).
-        """
-        n = self.A.shape[0]
-        if n == 0:
-            return self.D.astype(complex)
-        if self._balanced is None:
-            self._balanced = balance(self.A)
-        d, Ab = self._balanced
-        X = np.linalg.solve(s * np.eye(n) - Ab, (self.B / d[:, None]).astype(complex))
-        return (self.C * d[None, :]) @ X + self.D
 
     def frequency_response(self, f_hz, input_index=None, output_index: int = 0
                            ) -> np.ndarray:
@@ -299,8 +296,11 @@ def linearize(diagram, input_port: str = "elevation",
     y_port = diagram.GetOutputPort(output_port)
     parts = [_linearize_pair(diagram, context, diagram.GetInputPort(n).get_index(),
                              y_port, equilibrium_check_tolerance) for n in names]
+    states = continuous_state_names(diagram)
+    if len(states) != parts[0][0].shape[0] or len(set(states)) != len(states):
+        states = ()
     return LinearModel(A=parts[0][0], B=np.hstack([q[1] for q in parts]), C=parts[0][2],
-                       D=np.hstack([q[3] for q in parts]),
+                       D=np.hstack([q[3] for q in parts]), states=tuple(states),
                        input_port=input_port, output_port=output_port)
 
 

@@ -73,7 +73,7 @@ def loop_transfer(diagram) -> LinearModel:
         raise ValueError("diagram: build it with build_gree_diagram(..., "
                          "break_loop=True) to analyse the loop")
     lin = linearize(diagram, "motor_voltage_command", "controller_output")
-    return LinearModel(A=lin.A, B=lin.B, C=-lin.C, D=-lin.D,
+    return LinearModel(A=lin.A, B=lin.B, C=-lin.C, D=-lin.D, states=lin.states,
                        input_port=lin.input_port, output_port=lin.output_port)
 
 

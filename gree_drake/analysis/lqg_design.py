@@ -180,8 +180,8 @@ def design_model(plant: PlantModel, w: LqgWeights):
     Cy[0, :ns] = r["C_v"][0]
     Cy[0, ns] = r["D_v_torque"][0, 0]
     Cy[0, ns + 1:ns + 4] = r["D_v_eps"][0]
-    Cy[1, :ns] = plant.C[plant.output("encoder_angle"), r["slow"]]
-    Cy[1, ns + 1] = plant.D_eps[plant.output("encoder_angle"), 0]
+    Cy[1, :ns] = plant.C[plant.output_index("encoder_angle"), r["slow"]]
+    Cy[1, ns + 1] = plant.D_eps[plant.output_index("encoder_angle"), 0]
     dn, dv = r["D_v_noise"][0, 0], r["D_v_vib"][0]
     Rv = dn ** 2 * w.noise_density ** 2 / 2 + float(dv @ dv) * w.vibration_density ** 2 / 2
     return A, B, G, S, Cy, Rv

@@ -239,7 +239,7 @@ def mount_side_study(params: GreeParams | None = None, sides=MOUNT_SIDES,
         stuck, sliding = design_plants(p)
         design = design_lqg(p, weights, plant=sliding)
         loop = sampled_loop(design, plant=stuck)
-        z = np.linalg.eigvals(loop.F)
+        z = np.linalg.eigvals(loop.A)
         k = int(np.argmax(np.abs(z)))
         arm = p.sensor_lever_arm + horizontal_travel(p.mass.l0, angle, 0.0)
         m = evaluate_margins(design, stuck, sliding)

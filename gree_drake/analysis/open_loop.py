@@ -25,55 +25,58 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from ..diagram.build import ModelOptions, build_gree_diagram, stacked_elevation
 from ..diagram.options import as_built, resolve_options
 from ..params import GreeParams, resolve_params
-from .linear import LinearModel, drake_linearize, operating_context
+from ..statespace import StateSpace
+from .linear import LinearModel, drake_linearize, operating_context, signal_names
 
 #: The measured and performance outputs of :func:`plant_model`, in order.
 PLANT_OUTPUTS = ("accelerometer_voltage", "encoder_angle", "elevation_error")
 
 
-@dataclass
-class PlantModel:
-    """The linear open-loop GREE (see the module docstring); SI units.
+@dataclass(frozen=True, eq=False, repr=False)
+class PlantModel(StateSpace):
+    """The linear open-loop GREE (see the module docstring); SI units: a
+    :class:`~gree_drake.statespace.StateSpace` whose inputs are the drive
+    voltage ``motor_voltage_command`` (V), the elevation ``elevation[0..2]``
+    (``[eps, eps', eps'']``), the base vibration ``base_vibration[0..1]``
+    (m/s^2), the sensor noise ``sensor_noise`` (rad) and a torque on the
+    rotor ``torque`` (N m), whose outputs are :data:`PLANT_OUTPUTS` and whose
+    states are the blocks' (``block.state``).
+
+    ``B_u``, ``B_eps``, ``B_vib``, ``B_noise``, ``B_torque`` are ``B``'s
+    columns of each input, ``D_eps`` ``D``'s of the elevation (the only
+    feedthrough).
 
     Attributes
     ----------
-    A : ndarray
-        The plant's state matrix on ``state_names``.
-    B_u, B_eps, B_vib, B_noise, B_torque : ndarray
-        Input matrices of the drive voltage (V), the elevation ``[eps, eps', eps'']``,
-        the base vibration (m/s^2), the sensor noise (rad) and a torque on the rotor (N
-        m).
-    C : ndarray
-        Output matrix of :data:`PLANT_OUTPUTS`.
-    D_eps : ndarray
-        Their feedthrough from the elevation.
-    state_names : tuple of str
-        ``block.state`` names.
+    A, B, C, D, dt, states, inputs, outputs
+        The model, as :class:`~gree_drake.statespace.StateSpace`'s.
     params : GreeParams
         What it was built with.
     options : ModelOptions
         How it was modelled.
     """
 
-    A: np.ndarray
-    B_u: np.ndarray
-    B_eps: np.ndarray
-    B_vib: np.ndarray
-    B_noise: np.ndarray
-    B_torque: np.ndarray
-    C: np.ndarray
-    D_eps: np.ndarray
-    state_names: tuple
-    params: GreeParams
-    options: ModelOptions
+    params: GreeParams = None
+    options: ModelOptions = None
+
+    def columns(self, port: str) -> list:
+        """The input indices of ``port``'s signals (``port`` or ``port[k]``)."""
+        return [k for k, s in enumerate(self.inputs) if s == port or s.startswith(port + "[")]
+
+    B_u = property(lambda self: self.B[:, self.columns("motor_voltage_command")])
+    B_eps = property(lambda self: self.B[:, self.columns("elevation")])
+    B_vib = property(lambda self: self.B[:, self.columns("base_vibration")])
+    B_noise = property(lambda self: self.B[:, self.columns("sensor_noise")])
+    B_torque = property(lambda self: self.B[:, self.columns("torque")])
+    D_eps = property(lambda self: self.D[:, self.columns("elevation")])
 
     @property
     def n(self) -> int:
-        return self.A.shape[0]
+        return self.nstates
 
-    def output(self, name: str) -> int:
-        """The row of output ``name`` in ``C`` (:data:`PLANT_OUTPUTS`)."""
-        return PLANT_OUTPUTS.index(name)
+    @property
+    def state_names(self) -> tuple:
+        return self.states
 
     def residualized(self) -> dict:
         """The plant with the accelerometer's states residualized (their
@@ -85,7 +88,7 @@ class PlantModel:
         slow = [k for k in range(self.n) if k not in fast]
         Aff_inv = np.linalg.inv(self.A[np.ix_(fast, fast)])
         Asf = self.A[np.ix_(slow, fast)]
-        cv = self.C[self.output("accelerometer_voltage")]
+        cv = self.output_row("accelerometer_voltage")
         out = {"slow": slow, "names": tuple(self.state_names[k] for k in slow),
                "A": self.A[np.ix_(slow, slow)] - Asf @ Aff_inv @ self.A[np.ix_(fast, slow)]}
         # x_fast = -Aff^-1 (Afs x + B_fast u): the voltage and the slow states' share
@@ -146,9 +149,13 @@ def plant_model(params: GreeParams | None = None,
     i = names.index("motor.current")
     B_torque = A[:, i:i + 1] / p.motor.k_tau         # a torque acts as k_tau i does
     B_torque[i] = 0.0
-    return PlantModel(A=A, B_u=B["motor_voltage_command"], B_eps=B["elevation"],
-                      B_vib=B["base_vibration"], B_noise=B["sensor_noise"],
-                      B_torque=B_torque, C=C, D_eps=D_eps, state_names=tuple(names),
+    ports = PLANT_INPUTS + ("torque",)
+    inputs = sum((signal_names(u, d.GetInputPort(u).size() if u != "torque" else 1, u)
+                  for u in ports), ())
+    zero = {u: np.zeros((C.shape[0], B[u].shape[1] if u in B else 1)) for u in ports}
+    return PlantModel(A=A, B=np.hstack([B[u] for u in PLANT_INPUTS] + [B_torque]), C=C,
+                      D=np.hstack([D_eps if u == "elevation" else zero[u] for u in ports]),
+                      states=tuple(names), inputs=inputs, outputs=PLANT_OUTPUTS,
                       params=p, options=opts)
 
 
@@ -180,8 +187,8 @@ def _linearize_all(d):
     lin = drake_linearize(w, ctx, input_port_index=w.get_input_port(0).get_index(),
                      output_port_index=w.get_output_port(0).get_index(),
                      equilibrium_check_tolerance=1e-6)
-    return LinearModel(np.array(lin.A()), np.array(lin.B()), np.array(lin.C()),
-                       np.array(lin.D()))
+    return LinearModel(A=np.array(lin.A()), B=np.array(lin.B()), C=np.array(lin.C()),
+                       D=np.array(lin.D()))
 
 
 def _plant_states(d):

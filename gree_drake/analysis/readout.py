@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ..statespace import StateSpace
 from ..validation import POSITIVE, check_value
 
 
@@ -23,9 +24,26 @@ def readout_pole(readout_hz: float) -> float:
     return 2 * math.pi * check_value("readout_hz", readout_hz, POSITIVE)
 
 
+def readout_filter(readout_hz: float, signal: str = "readout") -> StateSpace:
+    """The filter ``w / (s + w)`` as a model from ``signal`` to itself
+    filtered (one state, ``readout_filter``).
+
+    Parameters
+    ----------
+    readout_hz : float
+        The readout bandwidth, Hz.
+    signal : str
+        The name of what it filters (its input and output).
+    """
+    w = readout_pole(readout_hz)
+    return StateSpace([[-w]], [[w]], [[1.0]], [[0.0]], states=("readout_filter",),
+                      inputs=(signal,), outputs=(signal,))
+
+
 def append_continuous(A, B, C, D, readout_hz: float):
-    """``(A, B, C, D)`` of a one-output path followed by the filter; its
-    output the filtered one (state last).
+    """``(A, B, C, D)`` of a one-output path followed by the filter
+    (:meth:`~gree_drake.statespace.StateSpace.series` with
+    :func:`readout_filter`); its output the filtered one (state last).
 
     Parameters
     ----------
@@ -34,12 +52,9 @@ def append_continuous(A, B, C, D, readout_hz: float):
     readout_hz : float
         The readout bandwidth, Hz.
     """
-    w = readout_pole(readout_hz)
-    n = A.shape[0]
-    Af = np.block([[A, np.zeros((n, 1))], [w * C, -w * np.ones((1, 1))]])
-    Bf = np.vstack([B, w * D])
-    Cf = np.hstack([np.zeros((1, n)), np.ones((1, 1))])
-    return Af, Bf, Cf, np.zeros((1, B.shape[1]))
+    path = StateSpace(A, B, C, D)
+    both = path.series(readout_filter(readout_hz, path.outputs[0]))
+    return both.A, both.B, both.C, both.D
 
 
 def append_sampled(F, E, readout, readout_hz: float, period: float):

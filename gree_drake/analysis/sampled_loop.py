@@ -8,7 +8,7 @@ the plant input (:func:`input_margins`, with the disk margin).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RealDiscreteLyapunovEquation
@@ -19,6 +19,7 @@ from ..params import GreeParams
 from .loop import Margins, margins
 from .open_loop import PlantModel, plant_model
 from ..holds import zoh
+from ..statespace import StateSpace
 from .readout import append_sampled
 from .lqg_design import REPORT_NOISE_DENSITY
 
@@ -29,51 +30,58 @@ from .lqg_design import REPORT_NOISE_DENSITY
 LOOP_INPUTS = ("eps", "eps_dot", "eps_ddot", "vib_x", "vib_y", "sensor_noise", "torque")
 
 
-@dataclass
-class SampledLoop:
+#: Outputs of the sampled loop: the applied voltage (V), theta1 (rad) and the
+#: readout, the controller's estimate of eps (rad).
+LOOP_OUTPUTS = ("drive", "theta1", "readout")
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class SampledLoop(StateSpace):
     """The discretized plant in closed loop with the controller, unsaturated:
-    ``s[k+1] = F s[k] + E u[k]`` on ``s = [x, q, r]``, inputs
-    :data:`LOOP_INPUTS` held over the sample; rows that read the applied
-    voltage (``drive``), ``theta1`` and the estimate of ``eps`` (``readout``).
+    a sampled :class:`~gree_drake.statespace.StateSpace` ``s[k+1] = A s[k] +
+    B u[k]`` on ``s = [x, q, r]`` (``dt`` the sample period), inputs
+    :data:`LOOP_INPUTS` held over the sample, outputs :data:`LOOP_OUTPUTS`
+    (``drive``, ``theta1``, ``readout``, each also a one-row property of
+    ``C``; only the readout feels the inputs at once, through
+    ``readout_feedthrough``, its row of ``D``).
 
     Attributes
     ----------
-    F, E : ndarray
-        ``s[k+1] = F s[k] + E u[k]``.
-    drive, theta1, readout : ndarray
-        Rows reading the applied voltage, theta1 and the readout.
-    readout_feedthrough : ndarray
-        The readout's feedthrough from the inputs.
-    period : float
-        The sample period, s.
+    A, B, C, D, dt, states, inputs, outputs
+        The model, as :class:`~gree_drake.statespace.StateSpace`'s.
     design : SampledLqg
         The controller's design.
     plant : PlantModel
         The plant.
     """
 
-    F: np.ndarray
-    E: np.ndarray
-    drive: np.ndarray
-    theta1: np.ndarray
-    readout: np.ndarray
-    readout_feedthrough: np.ndarray
-    period: float
-    design: SampledLqg = field(repr=False)
-    plant: PlantModel = field(repr=False, default=None)
+    design: SampledLqg = None
+    plant: PlantModel = None
+
+    def _row(self, name: str) -> np.ndarray:
+        return self.C[[self.output_index(name)]]
+
+    drive = property(lambda self: self._row("drive"))
+    theta1 = property(lambda self: self._row("theta1"))
+    readout = property(lambda self: self._row("readout"))
+    readout_feedthrough = property(lambda self: self.D[[self.output_index("readout")]])
+
+    @property
+    def period(self) -> float:
+        return self.dt
 
     def poles(self) -> np.ndarray:
         """Closed-loop poles as continuous-time equivalents ``ln(z)/h`` (rad/s);
         a pole at ``z = 0`` (a pure delay state, settled in one sample) is
         ``-inf``."""
-        z = np.linalg.eigvals(self.F).astype(complex)
+        z = np.linalg.eigvals(self.A).astype(complex)
         s = np.full(z.shape, -np.inf + 0j)
         live = np.abs(z) > 0
         s[live] = np.log(z[live]) / self.period
         return np.sort_complex(s)
 
     def spectral_radius(self) -> float:
-        return float(np.max(np.abs(np.linalg.eigvals(self.F))))
+        return float(np.max(np.abs(np.linalg.eigvals(self.A))))
 
     def stable(self) -> bool:
         return self.spectral_radius() < 1.0
@@ -94,18 +102,18 @@ class SampledLoop:
     def noise_dc_gain(self) -> float:
         """The readout's error per radian of a constant sensor tilt error (a
         bias): what a drift of the sensor does to the reading."""
-        e = self.E[:, [LOOP_INPUTS.index("sensor_noise")]]
-        x = np.linalg.solve(np.eye(self.F.shape[0]) - self.F, e)
+        e = self.B[:, [LOOP_INPUTS.index("sensor_noise")]]
+        x = np.linalg.solve(np.eye(self.A.shape[0]) - self.A, e)
         return float(abs((self.readout @ x).item()))
 
     def _with_readout_filter(self, readout_hz):
         """``(F, e, rows)``: the loop with, for ``readout_hz``, the readout's
         first-order filter appended (its state last); ``e`` the noise column."""
-        e = self.E[:, [LOOP_INPUTS.index("sensor_noise")]]
+        e = self.B[:, [LOOP_INPUTS.index("sensor_noise")]]
         rows = {"drive_V": self.drive, "theta1_rad": self.theta1, "readout_rad": self.readout}
         if readout_hz is None:
-            return self.F, e, rows
-        F, e, filtered = append_sampled(self.F, e, self.readout, readout_hz, self.period)
+            return self.A, e, rows
+        F, e, filtered = append_sampled(self.A, e, self.readout, readout_hz, self.period)
         pad = {k: np.hstack([v, np.zeros((1, 1))]) for k, v in rows.items()}
         pad["readout_rad"] = filtered
         return F, e, pad
@@ -119,15 +127,15 @@ class SampledLoop:
         out = []
         r = {"theta1": self.theta1, "readout": self.readout, "drive": self.drive}[row]
         pl, n = self.plant, self.plant.n
-        Phi = self.F[:n, :n]
+        Phi = self.A[:n, :n]
         for f in np.atleast_1d(f_hz):
             wv = 2 * math.pi * f
             z = np.exp(1j * wv * self.period)
             e = np.array([1.0, 1j * wv, -wv * wv])
-            forcing = self.E[:, :3] @ e                 # the controller's rows: exact
+            forcing = self.B[:, :3] @ e                 # the controller's rows: exact
             x_p = np.linalg.solve(1j * wv * np.eye(n) - pl.A, pl.B_eps @ e)
             forcing[:n] = (z * np.eye(n) - Phi) @ x_p
-            x = np.linalg.solve(z * np.eye(self.F.shape[0]) - self.F, forcing)
+            x = np.linalg.solve(z * np.eye(self.A.shape[0]) - self.A, forcing)
             y = (r @ x).item()
             if row == "readout":                  # the encoder reads eps at once
                 y += (self.readout_feedthrough[:, :3] @ e).item()
@@ -164,10 +172,10 @@ def _closed_loop_blocks(design: SampledLqg, plant: PlantModel, slope: float):
     m = design.A.shape[0]
     Ad, Bd, G = design.update_matrices()      # controller: [q, r, o], inputs [y, c, T]
     nc = Ad.shape[0]
-    Cy = np.vstack([plant.C[plant.output("accelerometer_voltage")],
-                    plant.C[plant.output("encoder_angle")]])
-    Dy = np.vstack([plant.D_eps[plant.output("accelerometer_voltage")],
-                    plant.D_eps[plant.output("encoder_angle")]])
+    Cy = np.vstack([plant.output_row("accelerometer_voltage"),
+                    plant.output_row("encoder_angle")])
+    Dy = np.vstack([plant.D_eps[plant.output_index("accelerometer_voltage")],
+                    plant.D_eps[plant.output_index("encoder_angle")]])
     # the controller's inputs [y, T] from the plant: T = slope * beta
     Cin = np.vstack([Cy, slope * Cy[1:2]])
     Din = np.vstack([Dy, slope * Dy[1:2]])
@@ -219,7 +227,7 @@ def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
     drive = np.zeros((1, S))
     drive[0, n + m - 1] = 1.0
     theta1 = np.zeros((1, S))
-    theta1[0, :n] = plant.C[plant.output("elevation_error")]
+    theta1[0, :n] = plant.output_row("elevation_error")
     # readout: the filtered estimate of eps at the sample (the register's next value)
     k_eps = design.state_names.index("eps")
     I_MC = np.eye(m) - design.M @ design.C
@@ -230,9 +238,9 @@ def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
     readout[0, :n] = design.M[k_eps] @ Cy + f_T * Cy[1]
     feed = np.zeros((1, len(LOOP_INPUTS)))
     feed[0, :3] = design.M[k_eps] @ Dy + f_T * Dy[1]
-    return SampledLoop(F=F, E=E, drive=drive, theta1=theta1, readout=readout,
-                       readout_feedthrough=feed, period=design.period, design=design,
-                       plant=plant)
+    return SampledLoop(A=F, B=E, C=np.vstack([drive, theta1, readout]),
+                       D=np.vstack([np.zeros((2, len(LOOP_INPUTS))), feed]), dt=design.period,
+                       inputs=LOOP_INPUTS, outputs=LOOP_OUTPUTS, design=design, plant=plant)
 
 
 class _DiscreteLoop:
@@ -459,11 +467,11 @@ def vibration_readout_rms(loop: SampledLoop, psd, f_min: float = 1e-3,
     """
     f_max = f_max or 0.45 / loop.period
     f = np.geomspace(f_min, f_max, n)
-    S = loop.F.shape[0]
+    S = loop.A.shape[0]
     gain = np.zeros(n)
     for k, fk in enumerate(f):
         z = np.exp(2j * math.pi * fk * loop.period)
-        x = np.linalg.solve(z * np.eye(S) - loop.F, loop.E[:, 3:5])
+        x = np.linalg.solve(z * np.eye(S) - loop.A, loop.B[:, 3:5])
         h = loop.readout @ x + loop.readout_feedthrough[:, 3:5]
         gain[k] = float(np.sum(np.abs(h) ** 2))
     return math.sqrt(float(np.trapezoid(gain * np.asarray(psd(f)), f)))

@@ -1,5 +1,4 @@
-"""One input where a linearization has a derivative-stacked one, and the
-conversion to python-control.
+"""One input where a linearization has a derivative-stacked one.
 
 A linearization from the GREE's ``elevation`` input has three inputs,
 ``u = [eps, eps', eps'']``: the diagram takes the elevation's derivatives
@@ -12,8 +11,9 @@ state-space model of one input ``eps`` has the same response when, with
 
 provided the terms that would grow with frequency vanish:
 ``C B2 + D1 = 0`` and ``D2 = 0`` (no output feels the acceleration
-directly). :func:`siso` forms it; :func:`to_control` makes a
-python-control ``StateSpace`` with the signals named.
+directly). :func:`siso` forms it; its ``to_control()``
+(:meth:`gree_drake.statespace.StateSpace.to_control`) makes a python-control
+``StateSpace`` with the signals named.
 """
 from __future__ import annotations
 
@@ -56,6 +56,7 @@ def siso(model, order: int = 3):
                 "(its one-input response would grow with frequency), so it has no "
                 "proper state-space form")
     out = type(model)(A=A, B=b[:, None], C=C, D=d[:, None],       # a LinearModel
+                      states=model.states, outputs=model.outputs,
                       input_port=model.input_port, output_port=model.output_port)
     _check_response(model, out, order)
     return out
@@ -84,36 +85,3 @@ def _check_response(stacked, one, order: int) -> None:
                 f"relative at {CHECK_HZ[k]:.3g} Hz, output {o}): B0 + A B1 + A^2 B2 is "
                 f"{np.abs(one.B).max():.3g} where the response is {np.abs(want[k]):.3g}; "
                 "use the stacked model's frequency_response, which sums s^k G_k")
-
-
-def to_control(model, states=None):
-    """``model`` as a python-control ``StateSpace`` with its signals named:
-    the input by its port (its elements ``port[k]`` if more than one), the
-    outputs likewise, and ``states`` (default ``x[i]``).
-
-    Parameters
-    ----------
-    model : LinearModel
-        The linearization.
-    states : list of str, optional
-        The states' names.
-
-    Returns
-    -------
-    control.StateSpace
-    """
-    try:
-        import control as ct
-    except ImportError:
-        raise ImportError("to_control: needs python-control (pip install control, or the "
-                          "'peers' extra)") from None
-
-    def names(port, n, default):
-        port = port or default
-        return [port] if n == 1 else [f"{port}[{k}]" for k in range(n)]
-
-    n, m, p = model.A.shape[0], model.B.shape[1], model.C.shape[0]
-    return ct.ss(model.A, model.B, model.C, model.D,
-                 inputs=names(model.input_port, m, "u"),
-                 outputs=names(model.output_port, p, "y"),
-                 states=list(states) if states is not None else [f"x[{i}]" for i in range(n)])

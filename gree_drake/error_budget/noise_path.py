@@ -8,14 +8,14 @@ from dataclasses import asdict
 
 import numpy as np
 from pydrake.common import RandomGenerator
-from pydrake.math import RealContinuousLyapunovEquation
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from ..analysis.linear import LinearModel, linearize
 from ..holds import balance
-from ..analysis.readout import append_continuous
+from ..statespace import lyapunov
+from ..analysis.readout import readout_filter
 from ..controllers.factory import make_controller
 from ..diagram.build import build_gree_diagram, connect_elevation
 from ..validation import check_value
@@ -49,10 +49,8 @@ def analysis_diagram(sc, noise_input: bool = True):
 class NoisePath(LinearModel):
     """State space from white tilt noise (rad, one input) to one output
     (rad or V): ``x' = A x + B n``, ``y = C x + D n``; the frequency
-    response and balancing are :class:`gree_drake.analysis.linear.LinearModel`'s."""
-
-    def response(self, f_hz) -> np.ndarray:
-        return self.frequency_response(f_hz, input_index=0)
+    response (``response(f_hz)``) and balancing are
+    :class:`gree_drake.statespace.StateSpace`'s."""
 
     def dc_gain(self) -> float:
         return float(abs(self.transfer(0.0)[0, 0]))
@@ -61,7 +59,10 @@ class NoisePath(LinearModel):
         """Followed by ``w/(s + w)``, ``w = 2 pi readout_hz``."""
         if readout_hz is None:
             return self
-        return NoisePath(*append_continuous(self.A, self.B, self.C, self.D, readout_hz))
+        f = self.series(readout_filter(readout_hz, self.outputs[0]))
+        return NoisePath(f.A, f.B, f.C, f.D, states=f.states, inputs=f.inputs,
+                         outputs=f.outputs, input_port=self.input_port,
+                         output_port=self.output_port)
 
     def white_noise_rms(self, density: float) -> float:
         """rms output for one-sided input density ``density`` rad/sqrt(Hz)."""
@@ -135,46 +136,6 @@ def noisy_run(sc, duration: float = 1.0, seed: int = 0, dt: float = 1e-4,
     return data[1].sample_times(), data[0].data()[0], data[1].data()[0]
 
 
-def zoh(A, B, dt: float):
-    """``(Phi, Gamma)``: the exact discrete map of ``x' = A x + B u`` with
-    ``u`` held over ``dt`` (matrix exponential by scaling and squaring).
-
-    Parameters
-    ----------
-    A, B : ndarray
-        The continuous system.
-    dt : float
-        The hold period, s.
-    """
-    n, m = A.shape[0], B.shape[1]
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A * dt, B * dt
-    k = max(0, int(math.ceil(math.log2(max(np.linalg.norm(M, 1), 1e-300)))) + 1)
-    Ms = M / 2.0 ** k
-    E, term = np.eye(n + m), np.eye(n + m)
-    for j in range(1, 20):
-        term = term @ Ms / j
-        E = E + term
-    for _ in range(k):
-        E = E @ E
-    return E[:n, :n], E[:n, n:]
-
-
-def lyapunov(A, Q):
-    """``P`` with ``A P + P A' + Q = 0`` (Drake's ``RealContinuousLyapunovEquation``,
-    which solves ``A' X + X A + Q = 0``: given ``A'``).
-
-    Parameters
-    ----------
-    A : ndarray
-        Stable state matrix.
-    Q : ndarray
-        Symmetric source term.
-    """
-    P = RealContinuousLyapunovEquation(np.asarray(A).T, np.asarray(Q))
-    return 0.5 * (P + P.T)
-
-
 def noise_path(sc, output_port: str = "elevation_error", diagram=None) -> NoisePath:
     """:class:`NoisePath` of a scenario from Drake's linearization of its
     noise-free :func:`analysis_diagram` (or ``diagram``, ``(diagram, eps0)``
@@ -198,4 +159,5 @@ def noise_path(sc, output_port: str = "elevation_error", diagram=None) -> NoiseP
         B0, B1 = B[:, :1], B[:, 1:]
         D = D[:, :1] + C @ B1
         B = B0 + A @ B1
-    return NoisePath(A, B, C, np.atleast_2d(D))
+    return NoisePath(A, B, C, np.atleast_2d(D), states=lin.states, input_port="sensor_noise",
+                     output_port=output_port)

@@ -101,12 +101,12 @@ def closed_system(p: Plant, filters: dict, names):
         if size:
             f = filters[name]
             s = slice(i, i + size)
-            A[s, s] = f.Af
-            A[s] += f.Bf @ Cy[rows]
-            B[s] = f.Bf @ Dy[rows]
-            Ce[r, s] = f.Cf[0]
-            Ce[r] += f.Df[0] @ Cy[rows]
-            De[r] = f.Df[0] @ Dy[rows]
+            A[s, s] = f.A
+            A[s] += f.B @ Cy[rows]
+            B[s] = f.B @ Dy[rows]
+            Ce[r, s] = f.C[0]
+            Ce[r] += f.D[0] @ Cy[rows]
+            De[r] = f.D[0] @ Dy[rows]
             i += size
         else:
             Ce[r], De[r] = Cy[rows[0]], Dy[rows[0]]

@@ -82,7 +82,7 @@ def servo_closed_system(p: Plant, readout: str, f: FusedReadout | None, drive: D
     """
     h, nn, n = p.period, p.n_noise, p.A.shape[0]
     Ad, Bd, Cd, Dd = drive.A, drive.B, drive.C, drive.D
-    nf = 0 if f is None else f.Af.shape[0]
+    nf = 0 if f is None else f.A.shape[0]
     sizes = {"truth": n, "filter": nf, "drive": Ad.shape[0], "held": 1, "command": 2, "one": 1}
     idx, i = {}, 0
     for k, s in sizes.items():
@@ -96,7 +96,7 @@ def servo_closed_system(p: Plant, readout: str, f: FusedReadout | None, drive: D
         S = p.blocks["structure"]
         t0 = idx["truth"].start
         U[3, t0 + S.start:t0 + S.stop] = (drive.wind_slope
-                                          * structure_model(p.disturbance).row("gust"))
+                                          * structure_model(p.disturbance).output_row("gust"))
     # the axis's [q, q', q''] and the gimbal [g, g', g''] as rows of z
     Q = Dd @ U
     Q[:, idx["drive"]] += Cd
@@ -111,9 +111,9 @@ def servo_closed_system(p: Plant, readout: str, f: FusedReadout | None, drive: D
     if f is None:
         Ce, De = Cy[rows[0]], Dw[rows[0]]
     else:
-        Ce = f.Df[0] @ Cy[rows]
-        Ce[idx["filter"]] += f.Cf[0]
-        De = f.Df[0] @ Dw[rows]
+        Ce = f.D[0] @ Cy[rows]
+        Ce[idx["filter"]] += f.C[0]
+        De = f.D[0] @ Dw[rows]
     A, B = np.zeros((N, N)), np.zeros((N, nn))
     t = idx["truth"]
     A[t, t] = p.A
@@ -121,9 +121,9 @@ def servo_closed_system(p: Plant, readout: str, f: FusedReadout | None, drive: D
     B[t] = p.B[:, :nn]
     if f is not None:
         s = idx["filter"]
-        A[s, s] = f.Af
-        A[s] += f.Bf @ Cy[rows]
-        B[s] = f.Bf @ Dw[rows]
+        A[s, s] = f.A
+        A[s] += f.B @ Cy[rows]
+        B[s] = f.B @ Dw[rows]
     dv = idx["drive"]
     A[dv] = Bd @ U
     A[dv, dv] += Ad

@@ -25,6 +25,7 @@ from pydrake.math import DiscreteAlgebraicRiccatiEquation
 from pydrake.systems.estimators import DiscreteTimeSteadyStateKalmanFilter
 from pydrake.systems.primitives import IsDetectable, LinearSystem
 
+from ..statespace import StateSpace
 from ..validation import check_option, check_value
 from .truth import PLANT_OUTPUTS, Plant
 
@@ -45,21 +46,22 @@ DEFAULT_GIMBAL_ACCEL = 1e-4
 FILTER_SLOWEST_HZ = 3e-3
 
 
-@dataclass(frozen=True)
-class FusedReadout:
-    """A steady-state Kalman filter's realization: ``xh[k+1] = Af xh + Bf y``,
-    ``eps_hat = Cf xh + Df y``, ``y`` the sensors of :attr:`sensors`.
+@dataclass(frozen=True, eq=False, repr=False)
+class FusedReadout(StateSpace):
+    """A steady-state Kalman filter's realization, a sampled
+    :class:`~gree_drake.statespace.StateSpace`: ``xh[k+1] = A xh + B y``,
+    ``eps_hat = C xh + D y`` every ``dt`` s, its inputs ``y`` the sensors of
+    :attr:`sensors` (rad), its output the boresight estimate (named
+    :attr:`name`, rad); ``to_linear_system()`` is Drake's.
 
     Attributes
     ----------
+    A, B, C, D, dt, states, inputs, outputs
+        The model, as :class:`~gree_drake.statespace.StateSpace`'s.
     name : str
         The readout.
     sensors : tuple of str
         Its inputs, in order.
-    Af, Bf, Cf, Df : ndarray
-        The realization.
-    period : float
-        s.
     sigma : float
         The steady-state rms error of the estimate, rad (its own covariance).
     gimbal_index : int
@@ -70,29 +72,24 @@ class FusedReadout:
         The mean deflection rides on the gimbal state (no encoder).
     """
 
-    name: str
-    sensors: tuple
-    Af: np.ndarray
-    Bf: np.ndarray
-    Cf: np.ndarray
-    Df: np.ndarray
-    period: float
-    sigma: float
-    gimbal_index: int
+    name: str = ""
+    sensors: tuple = ()
+    sigma: float = 0.0
+    gimbal_index: int = 0
     plant_states: tuple = ()
     mean_on_gimbal: bool = False
 
-    def system(self) -> LinearSystem:
-        """The Drake discrete ``LinearSystem``: input the sensors stacked in
-        :attr:`sensors` order (rad), output the boresight estimate (rad)."""
-        return LinearSystem(self.Af, self.Bf, self.Cf, self.Df, self.period)
+    @property
+    def period(self) -> float:
+        """The sample period ``dt``, s."""
+        return self.dt
 
     def initial_state(self, plant_x0, g0: float, rate: float = 0.0,
                       mean: float = 0.0) -> np.ndarray:
         """The filter started from the prior mean: the plant's expected
         initial state ``plant_x0`` (its kept states) on a track at ``g0`` rad
         moving at ``rate`` rad/s, with the mean deflection ``mean`` (rad)."""
-        x = np.zeros(self.Af.shape[0])
+        x = np.zeros(self.nstates)
         x[:self.gimbal_index] = np.asarray(plant_x0)[list(self.plant_states)]
         x[self.gimbal_index] = g0 + (mean if self.mean_on_gimbal else 0.0)
         x[self.gimbal_index + 1] = rate
@@ -284,8 +281,8 @@ def fused_readout(p: Plant, name: str, gimbal_accel: float = DEFAULT_GIMBAL_ACCE
     M = P @ C.T @ np.linalg.inv(C @ P @ C.T + V)              # filtered gain
     Pf = P - M @ C @ P
     eye = np.eye(A.shape[0])
-    return FusedReadout(name=name, sensors=sensors, Af=A - L @ C, Bf=L,
-                        Cf=(cb @ (eye - M @ C))[None, :], Df=(cb @ M)[None, :],
-                        period=p.period, sigma=math.sqrt(max(cb @ Pf @ cb, 0.0)),
+    return FusedReadout(A=A - L @ C, B=L, C=(cb @ (eye - M @ C))[None, :],
+                        D=(cb @ M)[None, :], dt=p.period, inputs=sensors, outputs=(name,),
+                        name=name, sensors=sensors, sigma=math.sqrt(max(cb @ Pf @ cb, 0.0)),
                         gimbal_index=ig, plant_states=tuple(keep),
                         mean_on_gimbal="encoder" not in sensors)

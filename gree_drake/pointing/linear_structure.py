@@ -17,7 +17,8 @@ from pydrake.systems.primitives import (ConstantVectorSource, Linearize, LinearS
                                         Multiplexer, PassThrough)
 
 from .antenna_blocks import ModalStructure
-from .structure import STRUCTURE_OUTPUTS, AntennaDisturbance, StructureModel
+from .structure import (STRUCTURE_OUTPUTS, AntennaDisturbance, StructureModel,
+                        structure_names)
 
 def structure_diagram(d: AntennaDisturbance, gust_input: bool = False):
     """The gust filter and the modes as one Diagram: input ``gust_noise``
@@ -81,7 +82,9 @@ def linearized_structure(d: AntennaDisturbance, gust_input: bool = False) -> Str
     if not n_in:
         B, D = np.zeros((n, 0)), np.zeros((len(STRUCTURE_OUTPUTS), 0))
     ng = 0 if gust_input else d.gust().state_space()[0].shape[0]
-    return StructureModel(A=lin.A(), B=B, C=lin.C(), D=D, y0=y0, n_gust=ng)
+    states, inputs = structure_names(ng, len(d.modes), gust_input, B.shape[1])
+    return StructureModel(A=lin.A(), B=B, C=lin.C(), D=D, states=states, inputs=inputs,
+                          outputs=STRUCTURE_OUTPUTS, y0=y0, n_gust=ng)
 
 
 __all__ = ["structure_diagram", "linearized_structure"]

@@ -43,7 +43,7 @@ def acceleration_record(d: AntennaDisturbance, duration: float, h: float, seed: 
     rng = np.random.default_rng(seed)
     x = sqrt_psd(P) @ rng.standard_normal(P.shape[0])
     n = int(round(duration / h)) + 1
-    row, a = m.row("acceleration"), np.empty(n)
+    row, a = m.output_row("acceleration"), np.empty(n)
     for k in range(n):
         a[k] = row @ x
         x = Phi @ x + L @ rng.standard_normal(L.shape[1])
@@ -81,7 +81,7 @@ def linear_vs_nonlinear(d: AntennaDisturbance | None = None, duration: float = 2
     loop = gree_loop()
     t, a = acceleration_record(d, duration + 0.01, loop.period, seed)
     # the linear loop: the acceleration held over each sample, the elevation still
-    F, e = loop.F, loop.E[:, LOOP_INPUTS.index("vib_y")]
+    F, e = loop.A, loop.B[:, LOOP_INPUTS.index("vib_y")]
     s, out = np.zeros(F.shape[0]), np.empty(len(t))
     for k in range(len(t)):
         out[k] = loop.readout[0] @ s
@@ -112,10 +112,10 @@ def linear_vs_nonlinear(d: AntennaDisturbance | None = None, duration: float = 2
         f = fused_readout(p, name)
         y = np.zeros((len(f.sensors), len(diff)))
         y[f.sensors.index("gree")] = diff
-        x, added = np.zeros(f.Af.shape[0]), np.empty(len(diff))
+        x, added = np.zeros(f.A.shape[0]), np.empty(len(diff))
         for j in range(len(diff)):
-            added[j] = (f.Cf @ x + f.Df @ y[:, j])[0]
-            x = f.Af @ x + f.Bf @ y[:, j]
+            added[j] = (f.C @ x + f.D @ y[:, j])[0]
+            x = f.A @ x + f.B @ y[:, j]
         tail = added[len(added) // 4:]              # past the filter's own start-up
         res[f"added_{name}_rms_mdeg"] = math.degrees(math.sqrt(np.mean(tail ** 2))) * 1e3
     return res

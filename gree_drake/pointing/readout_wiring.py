@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common import RandomDistribution
-from pydrake.systems.primitives import Demultiplexer, LinearSystem, Multiplexer, RandomSource
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, RandomSource
 
 from .fusion import READOUTS, fused_readout
 from .truth import PLANT_OUTPUTS, Plant, gree_at_rest
@@ -30,7 +30,7 @@ def add_truth(b, p: Plant, gimbal_port) -> dict:
     noise = b.AddNamedSystem("noise", RandomSource(RandomDistribution.kGaussian, p.n_noise,
                                                    p.period))
     u = b.AddNamedSystem("plant_inputs", Multiplexer([p.n_noise, 3]))
-    truth = b.AddNamedSystem("truth", LinearSystem(p.A, p.B, p.C, p.D, p.period))
+    truth = b.AddNamedSystem("truth", p.to_linear_system())
     out = b.AddNamedSystem("outputs", Demultiplexer(len(PLANT_OUTPUTS)))
     b.Connect(noise.get_output_port(0), u.get_input_port(0))
     b.Connect(gimbal_port, u.get_input_port(1))
@@ -60,7 +60,7 @@ def add_readout(b, model: Plant, name: str, ports: dict, gimbal_accel: float):
     if len(READOUTS[name]) == 1:
         return ports[READOUTS[name][0]], None
     f = fused_readout(model, name, gimbal_accel)
-    filt = b.AddNamedSystem(name, f.system())
+    filt = b.AddNamedSystem(name, f.to_linear_system())
     mux = b.AddNamedSystem(name + "_sensors", Multiplexer(len(f.sensors)))
     for j, s in enumerate(f.sensors):
         b.Connect(ports[s], mux.get_input_port(j))

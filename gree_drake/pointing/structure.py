@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..geometry import REPORT_MOUNT_ANGLE, horizontal_travel
+from ..statespace import StateSpace
 from ..validation import check_value, check_value_within
 from .wind import DAVENPORT_KAPPA, SPECTRA, GustModel, gust_model
 
@@ -259,33 +260,48 @@ STRUCTURE_OUTPUTS = ("flexure", "flexure_rate", "flexure_acceleration",
                      "sensor_rotation_rate", "sensor_rotation_acceleration")
 
 
-@dataclass(frozen=True)
-class StructureModel:
-    """``x' = A x + B v``, ``y = C x + D v + y0``: states the gust's then ``[q_i,
-    q_i']`` per mode; ``v`` unit white noise (one per gust component) or,
-    with ``gust_input``, the gust itself (m/s); outputs
-    :data:`STRUCTURE_OUTPUTS` (rad, rad/s, rad/s^2, m, m/s^2, m/s).
+@dataclass(frozen=True, eq=False, repr=False)
+class StructureModel(StateSpace):
+    """``x' = A x + B v``, ``y = C x + D v + y0``: a
+    :class:`~gree_drake.statespace.StateSpace`, its states the gust's then
+    ``[q_i, q_i']`` per mode; ``v`` unit white noise (one per gust
+    component) or, with ``gust_input``, the gust itself (m/s); its outputs
+    :data:`STRUCTURE_OUTPUTS` (rad, rad/s, rad/s^2, m, m/s^2, m/s). ``D`` is
+    zero but for a gust input, which the accelerations read at once.
 
     Attributes
     ----------
-    A, B, C, D : ndarray
-        The model (``D`` is zero but for a gust input, which the accelerations
-        read at once).
+    A, B, C, D, dt, states, inputs, outputs
+        The model, as :class:`~gree_drake.statespace.StateSpace`'s.
     y0 : ndarray
         Output offsets: the mean wind's static deflection.
     n_gust : int
         Gust states (first).
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    y0: np.ndarray
-    n_gust: int
+    y0: np.ndarray = None
+    n_gust: int = 0
 
-    def row(self, name: str) -> np.ndarray:
-        return self.C[STRUCTURE_OUTPUTS.index(name)]
+
+def structure_names(n_gust: int, n_modes: int, gust_input: bool, n_inputs: int):
+    """``(states, inputs)`` of a structure model: ``gust[k]``, then ``q{i}``
+    and ``q{i}_rate`` per mode; the gust (m/s) or its unit noises.
+
+    Parameters
+    ----------
+    n_gust : int
+        Gust states.
+    n_modes : int
+        Modes.
+    gust_input : bool
+        The gust itself is the input.
+    n_inputs : int
+        Inputs (the gust's unit noises).
+    """
+    states = tuple(f"gust[{k}]" for k in range(n_gust)) + sum(
+        ((f"q{i}", f"q{i}_rate") for i in range(n_modes)), ())
+    inputs = ("gust",) if gust_input else tuple(f"gust_noise[{k}]" for k in range(n_inputs))
+    return states, inputs
 
 
 def structure_model(d: AntennaDisturbance, gust_input: bool = False) -> StructureModel:
@@ -335,5 +351,7 @@ def structure_model(d: AntennaDisturbance, gust_input: bool = False) -> Structur
         C[5, :ng] = cg
     y0 = np.zeros(len(STRUCTURE_OUTPUTS))
     y0[0], y0[3], y0[6] = d.mean_flexure(), d.mean_translation(), d.mean_sensor_rotation()
-    return StructureModel(A=A, B=B, C=C, D=D, y0=y0, n_gust=ng)
+    states, inputs = structure_names(ng, len(d.modes), gust_input, B.shape[1])
+    return StructureModel(A=A, B=B, C=C, D=D, states=states, inputs=inputs,
+                          outputs=STRUCTURE_OUTPUTS, y0=y0, n_gust=ng)
 

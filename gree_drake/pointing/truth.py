@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..holds import zoh
+from ..statespace import StateSpace, lyapunov
 from ..analysis.sampled_loop import LOOP_INPUTS
-from ..error_budget.noise_path import lyapunov
 from .sensors import EncoderParams, GreeNoise, GyroParams
 from .structure import STRUCTURE_OUTPUTS, AntennaDisturbance, structure_model
 
@@ -38,18 +38,19 @@ PLANT_OUTPUTS = ("boresight", "gree", "encoder", "gyro", "vib_x", "vib_y", "flex
 MEAN_WANDER_PER_10_MIN = 0.05
 
 
-@dataclass(frozen=True)
-class Plant:
-    """``x[k+1] = A x + B u``, ``y = C x + D u``; ``u`` = [unit noises,
-    ``g, g', g''``]. States: the structure's, the mean deflection, the GREE
-    loop's, the GREE's drift, the gyro's angle walk and bias.
+@dataclass(frozen=True, eq=False, repr=False)
+class Plant(StateSpace):
+    """``x[k+1] = A x + B u``, ``y = C x + D u`` every ``dt`` s: a sampled
+    :class:`~gree_drake.statespace.StateSpace`. Inputs: the structure's unit
+    noises (``structure_noise[k]``), :data:`NOISES`, then the gimbal ``g``,
+    ``g_rate``, ``g_acceleration``; outputs :data:`PLANT_OUTPUTS`; states
+    the blocks' (``structure[k]``, ``mean``, ``gree[k]``, ``drift``,
+    ``walk``, ``bias``, ``residual``, ``gyro_constant``).
 
     Attributes
     ----------
-    A, B, C, D : ndarray
-        The model.
-    period : float
-        s.
+    A, B, C, D, dt, states, inputs, outputs
+        The model, as :class:`~gree_drake.statespace.StateSpace`'s.
     n_noise : int
         Noise inputs (first).
     blocks : dict
@@ -63,19 +64,16 @@ class Plant:
         start (``residual``, rad; ``gyro_constant``, rad/s).
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    period: float
-    n_noise: int
-    blocks: dict
-    disturbance: AntennaDisturbance
-    structure_cov: np.ndarray
+    n_noise: int = 0
+    blocks: dict = None
+    disturbance: AntennaDisturbance = None
+    structure_cov: np.ndarray = None
     constants: dict = field(default_factory=dict)
 
-    def row(self, name: str) -> int:
-        return PLANT_OUTPUTS.index(name)
+    @property
+    def period(self) -> float:
+        """The sample period ``dt``, s."""
+        return self.dt
 
     def initial_state(self, rng: np.random.Generator | None = None) -> np.ndarray:
         """The mean wind's static deflection and, given ``rng``, the structure
@@ -142,7 +140,7 @@ def plant(d: AntennaDisturbance, loop, gyro: GyroParams | None = None,
     noise = noise or GreeNoise.report()
     h = loop.period
     Phi, Ls, m, P0 = discrete_structure(d, h)
-    ns, nl = Phi.shape[0], loop.F.shape[0]
+    ns, nl = Phi.shape[0], loop.A.shape[0]
     names = ("structure", "mean", "gree", "drift", "walk", "bias", "residual", "gyro_constant")
     sizes = (ns, 1, nl, 1, 1, 1, 1, 1)
     edges = np.cumsum((0,) + sizes)
@@ -159,15 +157,15 @@ def plant(d: AntennaDisturbance, loop, gyro: GyroParams | None = None,
     # the GREE's inputs: eps = g + the rotation at its mounting (the flexure
     # where every mode's sensor_ratio is 1), its rates, the horizontal acceleration
     flex, sens = np.zeros(n), np.zeros(n)
-    flex[S], flex[M] = m.row("flexure"), 1.0
-    sens[S], sens[M] = m.row("sensor_rotation"), _mean_sensor_ratio(d)
-    E = {k: loop.E[:, LOOP_INPUTS.index(k)] for k in LOOP_INPUTS}
+    flex[S], flex[M] = m.output_row("flexure"), 1.0
+    sens[S], sens[M] = m.output_row("sensor_rotation"), _mean_sensor_ratio(d)
+    E = {k: loop.B[:, LOOP_INPUTS.index(k)] for k in LOOP_INPUTS}
     ug = nn                                        # the gimbal's columns g, g', g''
-    A[Gr, Gr] = loop.F
+    A[Gr, Gr] = loop.A
     A[Gr] += np.outer(E["eps"], sens)
-    A[Gr, S] += np.outer(E["eps_dot"], m.row("sensor_rotation_rate"))
-    A[Gr, S] += np.outer(E["eps_ddot"], m.row("sensor_rotation_acceleration"))
-    A[Gr, S] += np.outer(E["vib_y"], m.row("acceleration"))
+    A[Gr, S] += np.outer(E["eps_dot"], m.output_row("sensor_rotation_rate"))
+    A[Gr, S] += np.outer(E["eps_ddot"], m.output_row("sensor_rotation_acceleration"))
+    A[Gr, S] += np.outer(E["vib_y"], m.output_row("acceleration"))
     A[Gr, blk["drift"]] = E["sensor_noise"][:, None]
     for j, k in enumerate(("eps", "eps_dot", "eps_ddot")):
         B[Gr, ug + j] = E[k]
@@ -183,20 +181,27 @@ def plant(d: AntennaDisturbance, loop, gyro: GyroParams | None = None,
     B[Bi, noise_col["gyro_bias"]] = gyro.bias_instability * math.sqrt(1 - a * a)
     # outputs
     fr = loop.readout_feedthrough[0]
-    C[0], D[0, ug] = flex, 1.0
-    C[1, Gr] = loop.readout[0]
-    C[1] += fr[LOOP_INPUTS.index("eps")] * sens
-    C[1, S] += fr[LOOP_INPUTS.index("eps_dot")] * m.row("sensor_rotation_rate")
-    C[1, S] += fr[LOOP_INPUTS.index("eps_ddot")] * m.row("sensor_rotation_acceleration")
-    D[1, ug:ug + 3] = fr[:3]
-    D[1, noise_col["gree_encoder"]] = encoder.noise
-    D[2, ug], D[2, noise_col["encoder"]] = 1.0, encoder.noise
-    C[2, R] = 1.0
-    C[3], C[3, W] = sens, 1.0
-    D[3, ug], D[3, noise_col["gyro_angle"]] = 1.0, gyro.angle_noise
-    C[5, S] = m.row("acceleration")
-    C[6] = flex
-    return Plant(A=A, B=B, C=C, D=D, period=h, n_noise=nn, blocks=blk, disturbance=d,
+    y = {k: i for i, k in enumerate(PLANT_OUTPUTS)}
+    C[y["boresight"]], D[y["boresight"], ug] = flex, 1.0
+    C[y["gree"], Gr] = loop.readout[0]
+    C[y["gree"]] += fr[LOOP_INPUTS.index("eps")] * sens
+    C[y["gree"], S] += fr[LOOP_INPUTS.index("eps_dot")] * m.output_row("sensor_rotation_rate")
+    C[y["gree"], S] += (fr[LOOP_INPUTS.index("eps_ddot")]
+                        * m.output_row("sensor_rotation_acceleration"))
+    D[y["gree"], ug:ug + 3] = fr[:3]
+    D[y["gree"], noise_col["gree_encoder"]] = encoder.noise
+    D[y["encoder"], ug], D[y["encoder"], noise_col["encoder"]] = 1.0, encoder.noise
+    C[y["encoder"], R] = 1.0
+    C[y["gyro"]], C[y["gyro"], W] = sens, 1.0
+    D[y["gyro"], ug], D[y["gyro"], noise_col["gyro_angle"]] = 1.0, gyro.angle_noise
+    C[y["vib_y"], S] = m.output_row("acceleration")
+    C[y["flexure"]] = flex
+    states = sum(((k,) if sizes[i] == 1 else tuple(f"{k}[{j}]" for j in range(sizes[i]))
+                  for i, k in enumerate(names)), ())
+    inputs = tuple(f"structure_noise[{k}]" for k in range(Ls.shape[1])) + NOISES + (
+        "g", "g_rate", "g_acceleration")
+    return Plant(A=A, B=B, C=C, D=D, dt=h, states=states, inputs=inputs,
+                 outputs=PLANT_OUTPUTS, n_noise=nn, blocks=blk, disturbance=d,
                  structure_cov=P0, constants={"residual": encoder.model_residual,
                                               "gyro_constant": gyro.constant_bias})
 
