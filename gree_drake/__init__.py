@@ -26,7 +26,7 @@ _EXPORTS = {
     "SampledLqg": "controllers.lqg", "design_lqg": "analysis.lqg_design",
     "LqgWeights": "analysis.lqg_design",
     "ModelOptions": "diagram.build", "build_gree_diagram": "diagram.build",
-    "connect_elevation": "diagram.build", "UnstableLoopWarning": "diagram.build",
+    "connect_elevation": "diagram.elevation", "UnstableLoopWarning": "diagram.stability",
     "set_rest_state": "diagram.rest", "RestStateWarning": "diagram.rest",
 }
 __all__ = list(_EXPORTS)

@@ -21,9 +21,6 @@ import sys
 from .cli import HELP_EXIT_CODES, run_command, writable_dir
 from .design_summary import ROBUSTNESS_DRAWS, lqg_params, progress_line, summary_markdown
 from .lqg_summary import lqg_markdown
-# re-exported: the blocks' markers and what the default leaves out, defined in .design_summary
-from .design_summary import (BANDS_MDEG, BEGIN, END, LONG_STUDIES, LQG_BEGIN,  # noqa: F401
-                             LQG_END)
 
 
 def _fig13():

@@ -13,7 +13,7 @@ Examples
 >>> from gree_drake.statespace import StateSpace
 >>> lag = StateSpace([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs=("u",), outputs=("y",))
 >>> loop = lag.feedback(StateSpace.gain([[1.0]], inputs=("y",), outputs=("u",)))
->>> round(abs(loop.response(0.0, "u", "y")[0]), 6)   # 1/(s + 2) at DC
+>>> round(float(abs(loop.response(0.0, "u", "y")[0])), 6)   # 1/(s + 2) at DC
 0.5
 >>> loop.to_linear_system().num_continuous_states()
 1

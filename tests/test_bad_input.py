@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gree_drake.diagram.build import connect_elevation
+from gree_drake.diagram.elevation import connect_elevation
 from gree_drake import build_gree_diagram
 from gree_drake.analysis import frequency_response, log_grid
 from gree_drake.simulation.settings import SimulationSettings
@@ -120,7 +120,7 @@ def test_an_embedded_diverging_gree_is_stopped_by_the_attached_monitor():
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
-    from gree_drake.simulation.run import attach_monitor
+    from gree_drake.simulation.monitor import attach_monitor
 
     b = DiagramBuilder()
     with pytest.warns(UserWarning, match="unstable"):

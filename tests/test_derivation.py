@@ -7,7 +7,7 @@ from blockcheck import as_expression, assert_same_expression
 from gree_drake import GreeParams
 from gree_drake.analysis.derivation import (com_accelerations, com_positions, coupling_forces,
                                    newton_euler_residuals, printed_eq1, printed_f_y2)
-from gree_drake.blocks.rotor import two_body_terms
+from gree_drake.blocks.rotor_equations import two_body_terms
 
 P = GreeParams()
 TH = [Variable("theta1"), Variable("theta2")]

@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 
 from gree_drake.figures import save
 from gree_drake import GreeParams
-from gree_drake import design_report, plots
+from gree_drake import design_report, design_summary, plots
 from gree_drake.analysis import pid_studies as studies
 from gree_drake.analysis.lqg_studies import tradeoff
 
@@ -17,8 +17,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.mark.parametrize("page, begin, end, generate", [
-    ("findings.md", design_report.BEGIN, design_report.END, design_report.summary_markdown),
-    ("lqg.md", design_report.LQG_BEGIN, design_report.LQG_END, design_report.lqg_markdown),
+    ("findings.md", design_summary.BEGIN, design_summary.END, design_report.summary_markdown),
+    ("lqg.md", design_summary.LQG_BEGIN, design_summary.LQG_END, design_report.lqg_markdown),
 ], ids=["design summary", "sampled LQG"])
 def test_readme_blocks_are_the_generated_ones(page, begin, end, generate):
     with open(os.path.join(ROOT, "docs", page), encoding="utf-8") as f:
@@ -100,7 +100,7 @@ def test_the_default_report_is_quick_and_says_what_it_leaves_out():
     import sys
     out = subprocess.run([sys.executable, "-m", "gree_drake.design_report"],
                          capture_output=True, text=True, check=True)
-    assert design_report.LONG_STUDIES in out.stdout
+    assert design_summary.LONG_STUDIES in out.stdout
     assert "Robustness:" not in out.stdout
     assert "design_report: done" in out.stderr
 

@@ -9,7 +9,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (LinearSystem, Multiplexer, Sine,
                                         ConstantVectorSource, VectorLogSink)
 
-from gree_drake.diagram.build import connect_elevation
+from gree_drake.diagram.elevation import connect_elevation
 from gree_drake import GreeParams, build_gree_diagram, design_pid
 from gree_drake.analysis import linearize
 from gree_drake.controllers.pid import Pid

@@ -11,7 +11,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from gree_drake import GreeParams, UnstableLoopWarning, build_gree_diagram, design_pid
 from gree_drake.analysis import closed_loop_poles
-from gree_drake.diagram.build import loop_poles
+from gree_drake.diagram.stability import loop_poles
 
 
 def test_the_default_build_is_a_stable_loop_and_warns_of_nothing():

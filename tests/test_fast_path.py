@@ -16,9 +16,10 @@ from gree_drake.blocks.accelerometer import Accelerometer
 from gree_drake.blocks.friction import count_reversals
 from gree_drake.controllers.friction_observer import FrictionObserver
 from gree_drake.diagram.build import NO_CONTROLLER, build_gree_diagram
-from gree_drake.diagram.compile import agrees_discrete, discrete_monolithic
+from gree_drake.diagram.compile_discrete import agrees_discrete, discrete_monolithic
 from gree_drake.diagram.flat import flat_plant
-from gree_drake.simulation.run import check_fixed_step, sampled_sensor
+from gree_drake.simulation.run import check_fixed_step
+from gree_drake.diagram.flat import sampled_sensor
 from gree_drake.simulation.settings import SimulationSettings
 
 

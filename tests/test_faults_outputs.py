@@ -177,7 +177,7 @@ def _sweep_spec():
 
 def _folder_with_rows(tmp_path, spec):
     """A sweep folder as a run leaves it: spec.json and results.csv."""
-    from gree_drake.sweeps.results import RowWriter
+    from gree_drake.sweeps.rows import RowWriter
     out = tmp_path / "sweep"
     out.mkdir()
     write_json(str(out / "spec.json"), spec.to_plain())

@@ -11,7 +11,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from blockcheck import package_calls, python_leaves
-from gree_drake.diagram.build import connect_elevation
+from gree_drake.diagram.elevation import connect_elevation
 from gree_drake import GreeParams, ModelOptions, build_gree_diagram
 from gree_drake.blocks.sources import ElevationInput, ElevationSource
 from gree_drake.simulation.run import simulate

@@ -283,3 +283,35 @@ def test_the_file_name_rule_can_fail():
     paths = [os.path.join(ROOT, "analysis", "plant.py"), os.path.join(ROOT, "pointing", "plant.py"),
              os.path.join(ROOT, "pointing", "__init__.py"), os.path.join(ROOT, "__init__.py")]
     assert list(_same_file_names(paths)) == ["plant.py"]
+
+
+def _unused_imports(module: str, path: str, source: str | None = None) -> list:
+    """The package's names ``module`` imports and never uses: a re-export,
+    which would make a second home for the name (``__init__`` namespaces aside)."""
+    source = open(path, encoding="utf-8").read() if source is None else source
+    tree = ast.parse(source, path)
+    used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    used |= {n.value.id for n in ast.walk(tree)
+             if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)}
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith(
+                "gree_drake")):
+            out += [f"{a.asname or a.name} (line {node.lineno})" for a in node.names
+                    if (a.asname or a.name) not in used]
+    return out
+
+
+@pytest.mark.parametrize("module", [m for m, p in MODULES.items()
+                                    if not p.endswith("__init__.py")])
+def test_no_module_re_exports_a_name(module):
+    """Each name has one home: a module imports what it uses, and a user
+    imports a name from where it is defined."""
+    unused = _unused_imports(module, MODULES[module])
+    assert not unused, f"{module} imports and does not use: {', '.join(unused)}"
+
+
+def test_the_re_export_rule_can_fail():
+    src = "from .elevation import connect_elevation  # noqa: F401\nx = 1\n"
+    assert _unused_imports("gree_drake.diagram.build", "build.py", src) == [
+        "connect_elevation (line 1)"]

@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from gree_drake.diagram.build import connect_elevation
+from gree_drake.diagram.elevation import connect_elevation
 from gree_drake import build_gree_diagram
 from gree_drake.analysis.open_loop import plant_model
 from gree_drake.analysis.sampled_loop import (LOOP_INPUTS, evaluate_margins, input_margins,

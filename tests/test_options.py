@@ -14,7 +14,7 @@ import pytest
 
 from gree_drake import GreeParams, ModelOptions, build_gree_diagram
 from gree_drake.analysis import closed_loop_poles
-from gree_drake.diagram.build import OPTION_VALUES
+from gree_drake.diagram.options import OPTION_VALUES
 from gree_drake.diagram.compile import PythonFallbackWarning
 
 COMBINATIONS = [dict(zip(OPTION_VALUES, values))

@@ -14,7 +14,7 @@ from gree_drake import RestStateWarning, build_gree_diagram, set_rest_state
 from gree_drake.analysis.lqg_design import design_lqg
 from gree_drake.blocks.sources import ElevationInput
 from gree_drake.design_summary import lqg_params
-from gree_drake.diagram.build import connect_elevation
+from gree_drake.diagram.elevation import connect_elevation
 from gree_drake.diagram.options import as_built
 from gree_drake.units import RAD_TO_MDEG
 

@@ -180,7 +180,8 @@ from pydrake.multibody.tree import (FixedOffsetFrame, RevoluteJoint, RotationalI
                                     SpatialInertia, WeldJoint)
 
 from gree_drake.blocks.accelerometer import Accelerometer
-from gree_drake.blocks.rotor import one_body_terms, rotor_energy, two_body_terms
+from gree_drake.blocks.rotor import one_body_terms
+from gree_drake.blocks.rotor_equations import rotor_energy, two_body_terms
 
 
 def _disk(Izz):

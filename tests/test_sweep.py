@@ -229,7 +229,8 @@ def test_drawn_values_read_back_as_the_same_type(tmp_path):
     column of one kind native."""
     import pyarrow.parquet as pq
 
-    from gree_drake.sweeps.results import RowWriter, write_parquet
+    from gree_drake.sweeps.results import write_parquet
+    from gree_drake.sweeps.rows import RowWriter
     fields = ["settings.fast_path", "model.friction", "controller.f_hz",
               "vibration.synthetic.seed", "params.mass.I1", "mixed"]
     rows = [{"index": i, "status": "ok", "vary.settings.fast_path": i == 0,

@@ -6,7 +6,7 @@ axis, ``k1`` further out along the rotor, with its COM ``l2`` from there
 (Fig. 6; x down along gravity, y horizontal). These functions are written
 for any Drake scalar (float, AutoDiffXd, Expression) so that the tests can
 differentiate them symbolically; the systems integrate
-:func:`gree_drake.blocks.rotor.two_body_terms`, which these re-derive.
+:func:`gree_drake.blocks.rotor_equations.two_body_terms`, which these re-derive.
 
 Corrections (docs/errata.md; ``tests/test_derivation.py`` proves each):
 

@@ -31,8 +31,7 @@ from pydrake.systems.primitives import Linearize
 from ..diagram.state import continuous_state_names
 from ..statespace import StateSpace, default_names
 from ..validation import POSITIVE, REAL, check_instance, check_value
-# re-exported: defined there, imported from here as well
-from .response import FrequencyResponse  # noqa: F401
+from .response import FrequencyResponse
 
 #: Inputs whose vector stacks a signal and its time derivatives.
 DERIVATIVE_STACKED_INPUTS = {"elevation": 3}

@@ -22,7 +22,8 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
-from ..diagram.build import ModelOptions, build_gree_diagram, stacked_elevation
+from ..diagram.build import ModelOptions, build_gree_diagram
+from ..diagram.elevation import stacked_elevation
 from ..diagram.options import as_built, resolve_options
 from ..params import GreeParams, resolve_params
 from ..statespace import StateSpace

@@ -28,10 +28,7 @@ from ..params import GreeParams, resolve_params
 from ..validation import check_option
 from .friction import (FrictionMemory, declare_friction_events, make_friction,
                        witnesses_with_accuracy)
-# re-exported: defined there, imported from here as well
-from .rotor_equations import (RotorConstants, one_body_terms, rotor_energy,  # noqa: F401
-                              sensed_tilt, two_body_accelerations,
-                              two_body_terms)
+from .rotor_equations import RotorConstants, one_body_terms, sensed_tilt, two_body_accelerations
 
 SENSOR_MODELS = ("ideal", "physical")
 ROTOR_MODELS = ("one_body", "two_body")

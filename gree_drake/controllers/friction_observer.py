@@ -45,7 +45,7 @@ and the reversal point and starts at rest with the initial torque. The
 update is written once for every scalar type (``where`` instead of ``if``),
 so the block converts to ``symbolic.Expression`` and compiles, with the
 controller around it, to one C++ system
-(:func:`gree_drake.diagram.compile.discrete_monolithic`).
+(:func:`gree_drake.diagram.compile_discrete.discrete_monolithic`).
 """
 from __future__ import annotations
 

@@ -150,7 +150,7 @@ class SampledLqg:
 
     def realize_compiled(self, compile_part):
         """This design realized for speed: its friction observer compiled by
-        ``compile_part`` (:func:`gree_drake.diagram.compile.discrete_monolithic`);
+        ``compile_part`` (:func:`gree_drake.diagram.compile_discrete.discrete_monolithic`);
         its estimator is a dense ``LinearSystem`` already, and one expression
         for the whole update would cost more per sample.
 
@@ -222,7 +222,7 @@ def sampled_lqg_system(design: SampledLqg, name: str = "SampledLqg",
     winds up (kept to show the difference, ``tests/test_lqg.py``).
     ``observer_form``: a function given the friction observer block that
     returns the system to run in its place, with its ports (the fast path's
-    compiled form, :func:`gree_drake.diagram.compile.discrete_monolithic`);
+    compiled form, :func:`gree_drake.diagram.compile_discrete.discrete_monolithic`);
     default the block itself.
 
     Parameters
@@ -349,7 +349,7 @@ def set_estimator_state(controller, context, design: SampledLqg, q) -> None:
     if controller.HasSubsystemNamed("estimator"):
         estimator = controller.GetSubsystemByName("estimator")
         controller.GetMutableSubsystemContext(estimator, context).SetDiscreteState(start)
-    else:   # compiled (diagram.compile.discrete_monolithic): the estimator's group first
+    else:   # compiled (diagram.compile_discrete.discrete_monolithic): the estimator's group first
         sampled = controller.GetSubsystemByName("sampled")
         sctx = controller.GetMutableSubsystemContext(sampled, context)
         x = sctx.get_discrete_state_vector().CopyToVector()

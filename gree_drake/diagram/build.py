@@ -65,14 +65,11 @@ from ..params import GreeParams, resolve_params
 from .compile import PythonFallbackWarning, monolithic
 from .symbolic import symbolic_form
 from .flat import check_sensor_substeps, flat_gree
-from .plain import build_blocks, plant_without_sensor, with_reversal_memory  # noqa: F401
-from .options import OPTION_VALUES, Execution, ModelOptions, resolve_options  # noqa: F401 (OPTION_VALUES re-exported)
-# re-exported: each defined in its own module, imported from here as well
-from .elevation import ELEVATION_PORTS, connect_elevation, stacked_elevation  # noqa: F401
+from .plain import build_blocks, with_reversal_memory
+from .options import Execution, ModelOptions, resolve_options
 from .rest import RestInfo
-from .stability import UnstableLoopWarning, loop_poles, warn_if_unstable  # noqa: F401
-from .sampled import (NO_CONTROLLER, close_sampled_loop, compiled_controller,  # noqa: F401
-                      is_sampled)
+from .stability import warn_if_unstable
+from .sampled import NO_CONTROLLER, close_sampled_loop, compiled_controller, is_sampled
 
 def build_gree_diagram(params: GreeParams | None = None, controller=None,
                        options: ModelOptions | None = None, *,

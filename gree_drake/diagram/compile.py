@@ -45,11 +45,9 @@ from pydrake.systems.primitives import (AffineSystem, Demultiplexer, LinearSyste
 from ..blocks.sources import ElevationSource
 from .flatten import add_flat
 from .state import continuous_state_names
-from .symbolic import (WRAP_DYNAMICS, PythonFallbackWarning, affine_in, agrees,
+from .symbolic import (PythonFallbackWarning, affine_in, agrees,
                        as_expression, input_feeds, is_linear, linear_model, mux_into,
                        ports_of, symbolic_form)
-# re-exported: the compilers by kind, each in its own module, imported from here as well
-from .compile_discrete import agrees_discrete, discrete_layout, discrete_monolithic  # noqa: F401
 
 
 

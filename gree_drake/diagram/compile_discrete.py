@@ -12,8 +12,7 @@ from pydrake.systems.primitives import (AffineSystem, MatrixGain, Multiplexer,
                                         SymbolicVectorSystem, ZeroOrderHold)
 
 from ..ports import fix_inputs, input_size
-from .symbolic import (PythonFallbackWarning, affine_in, as_expression, input_feeds, outputs_agree,
-                       mux_into, ports_of)
+from .symbolic import PythonFallbackWarning, affine_in, as_expression, outputs_agree, ports_of
 
 
 def discrete_monolithic(system, name: str | None = None):

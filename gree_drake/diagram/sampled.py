@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pydrake.systems.framework import DiagramBuilder
 
-from ..controllers.factory import NO_CONTROLLER  # noqa: F401 (re-exported)
-from .compile import discrete_monolithic
+from ..controllers.factory import NO_CONTROLLER
+from .compile_discrete import discrete_monolithic
 from .rest import add_rest_check
 
 
@@ -14,7 +14,7 @@ def compiled_controller(ctrl, design=None):
     :class:`~gree_drake.controllers.lqg.SampledLqg`) realized with its friction
     observer compiled alone (its estimator is a dense ``LinearSystem``
     already: one expression for the whole update would cost more per sample),
-    any other one compiled whole (:func:`~gree_drake.diagram.compile.discrete_monolithic`).
+    any other one compiled whole (:func:`~gree_drake.diagram.compile_discrete.discrete_monolithic`).
 
     Parameters
     ----------

@@ -17,7 +17,8 @@ from ..holds import balance
 from ..statespace import lyapunov
 from ..analysis.readout import readout_filter
 from ..controllers.factory import make_controller
-from ..diagram.build import build_gree_diagram, connect_elevation
+from ..diagram.build import build_gree_diagram
+from ..diagram.elevation import connect_elevation
 from ..validation import check_value
 from .sensor_noise import density_from_rms, tilt_noise_source
 

@@ -56,9 +56,7 @@ from ..validation import check_value
 from .calibration import calibrate, reading
 from .drift import BiasDrift
 from .sensor_noise import density_from_rms
-# re-exported: defined there, imported from here as well
-from .noise_path import (NoisePath, analysis_diagram, noise_path,  # noqa: F401
-                         noisy_run)
+from .noise_path import analysis_diagram, noise_path
 
 #: DSN pointing requirements (mdeg) the total is compared with.
 REQUIREMENTS_MDEG = {f"{band}-band": mdeg for band, mdeg in DSN_POINTING_MDEG.items()}

@@ -21,7 +21,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from ..units import SIDEREAL_RATE
 from ..validation import check_option, check_value
-from .fusion import DEFAULT_GIMBAL_ACCEL, READOUTS, fused_readout
+from .fusion import DEFAULT_GIMBAL_ACCEL, READOUTS
 from .truth import Plant, plant
 from .sensors import gree_loop
 from .structure import AntennaDisturbance

@@ -22,7 +22,7 @@ from ..holds import zoh
 from ..statespace import StateSpace, lyapunov
 from ..analysis.sampled_loop import LOOP_INPUTS
 from .sensors import EncoderParams, GreeNoise, GyroParams
-from .structure import STRUCTURE_OUTPUTS, AntennaDisturbance, structure_model
+from .structure import AntennaDisturbance, structure_model
 
 #: Unit noise inputs after the structure's own: the GREE's white noise, drift
 #: and its own encoder's quantization (as the gimbal encoder's), the mean wind's
@@ -232,4 +232,4 @@ def gree_at_rest(p: Plant, eps: float) -> np.ndarray:
 
 
 __all__ = ["NOISES", "PLANT_OUTPUTS", "Plant", "plant", "discrete_structure",
-           "sqrt_psd", "gree_at_rest", "STRUCTURE_OUTPUTS"]
+           "sqrt_psd", "gree_at_rest"]

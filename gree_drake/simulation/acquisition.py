@@ -13,7 +13,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from ..controllers.lqg import sampled_lqg_system, start_from_reading
-from ..diagram.build import build_gree_diagram, connect_elevation
+from ..diagram.build import build_gree_diagram
+from ..diagram.elevation import connect_elevation
 from ..diagram.options import as_built
 
 #: How the estimator starts: from the reading at rest

@@ -12,11 +12,10 @@ from pydrake.systems.primitives import ConstantVectorSource, Multiplexer, Vector
 
 from ..blocks.friction import count_reversals
 from ..blocks.sources import ElevationSource
-from ..diagram.build import build_gree_diagram, connect_elevation, is_sampled
+from ..diagram.build import build_gree_diagram, is_sampled
+from ..diagram.elevation import connect_elevation
 from ..diagram.compile import elevation_source
 from ..diagram.flat import DAHL_FORM, continuous_form
-# re-exported: defined in the diagram layer, imported from here as well
-from ..diagram.flat import sampled_sensor  # noqa: F401
 from ..params import GreeParams, to_dict
 from ..units import RAD_TO_MDEG
 from .settings import LOGGED, SimulationResult

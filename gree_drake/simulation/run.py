@@ -21,8 +21,8 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from ..blocks.sources import ElevationInput
 from ..controllers.factory import default_controller, describe, make_controller
 from ..analysis.linear import closed_loop_poles
-from ..diagram.build import (NO_CONTROLLER, ModelOptions, build_gree_diagram,
-                             is_sampled, plant_without_sensor)
+from ..diagram.build import NO_CONTROLLER, ModelOptions, build_gree_diagram, is_sampled
+from ..diagram.plain import plant_without_sensor
 from ..diagram.options import resolve_options
 from ..params import GreeParams, resolve_params
 from .settings import (FIXED_STEP_SCHEMES, SimulationDivergedError, SimulationResult,
@@ -32,9 +32,6 @@ from ..geometry import check_mount
 from .monitor import Failure, Monitor, ProgressBar, Watchdog
 from .vibration import VibrationRecord
 from ..validation import check_instance
-# re-exported: defined in .monitor and .assembly, imported from here as well
-from .assembly import DAHL_FORM, continuous_form, sampled_sensor  # noqa: F401
-from .monitor import MONITOR_STRIDE, attach_monitor  # noqa: F401
 
 
 def simulate(params: GreeParams | None = None, controller=None,

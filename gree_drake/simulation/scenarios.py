@@ -27,8 +27,7 @@ from .names import SCENARIO_NAMES
 from .run import simulate
 from .settings import SimulationDivergedError, SimulationResult, SimulationSettings
 from .vibration import (EXTEND_MODES, UNITS, VibrationRecord, extended, load_vibration)
-# re-exported: defined there, imported from here as well
-from .configs import ControllerConfig, TrackConfig, VibrationConfig  # noqa: F401
+from .configs import ControllerConfig, TrackConfig, VibrationConfig
 
 
 @dataclass

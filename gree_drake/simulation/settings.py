@@ -74,7 +74,7 @@ class SimulationSettings:
     ``monitor_period`` simulated s (halved saturation windows, with a drive
     limit), so no Python runs on the per-step path; ``"step"`` checks at every
     integrator step (finiteness every step, the rest every
-    :data:`~gree_drake.simulation.run.MONITOR_STRIDE`); ``sensor_substeps``:
+    :data:`~gree_drake.simulation.monitor.MONITOR_STRIDE`); ``sensor_substeps``:
     with a sampled controller, the one-body rotor at full fidelity and no
     compensation, realize the accelerometer as a discrete system exact for a
     tilt linear over each of this many sub-periods of the controller's

@@ -17,9 +17,7 @@ import numpy as np
 
 from ..files import atomic_write
 from ..figures import panels, subplots
-# re-exported: defined in .rows, imported from here as well
-from .rows import (COLUMNS, NUMERIC, STATUSES, RowWriter, columns,  # noqa: F401
-                   drop_partial_row, read_rows)
+from .rows import STATUSES, columns, read_rows
 
 
 def _column(values: list) -> list:
