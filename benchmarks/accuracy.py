@@ -87,7 +87,7 @@ FIGURES = ("readout_error_rms_mdeg", "readout_error_peak_mdeg", "rms_error_mdeg"
 def run(name, duration, fast=True, **setting):
     sc = defaults_case() if name == "defaults" else scenario(name)
     st = sc.settings
-    st.duration, st.fast_path, st.max_wall_seconds = duration, fast, 3600.0
+    st.duration, st.execution, st.max_wall_seconds = duration, "monolithic" if fast else "python", 3600.0
     st.fixed_step, st.sensor_substeps = False, 0
     for k, v in setting.items():
         setattr(st, k, v)

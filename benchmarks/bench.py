@@ -168,7 +168,7 @@ PEER_MAX_STEP = 1e-3
 
 
 def run_ours(sc, fast=True):
-    sc.settings.fast_path = fast
+    sc.settings.execution = "monolithic" if fast else "python"
     t0 = time.perf_counter()
     status = "ok"
     try:

@@ -3,7 +3,7 @@
 ``python benchmarks/plain_path.py [--baseline REV] [--repeats N] [--out FILE]``
 checks ``REV`` (default ``HEAD``) out into a temporary git worktree and runs the
 same cases on both trees in alternating child processes (the same machine, the
-same minute), with ``settings.fast_path = False``: every block is its Python
+same minute), with ``settings.execution = "python"``: every block is its Python
 ``LeafSystem``. It reports, for each case, one evaluation of the diagram's
 derivatives at random states with its inputs fixed (the blocks' own cost), and
 a whole run (the simulator's cost on top: events, monitor, loggers, the
@@ -66,7 +66,7 @@ for x in xs:
 eval_us = 1e6 * (time.process_time() - c0) / len(xs)
 
 sc.settings.duration = duration
-sc.settings.fast_path = False
+sc.settings.execution = "python"
 sc.settings.max_wall_seconds = 600.0
 t0, c0 = time.perf_counter(), time.process_time()
 try:

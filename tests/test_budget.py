@@ -7,7 +7,8 @@ import pytest
 
 from gree_drake.error_budget import terms as bd
 from gree_drake.error_budget.drift import BiasDrift
-from gree_drake.holds import zoh
+from test_holds import balanced_zoh
+from gree_drake.error_budget.noise_path import noisy_run
 from gree_drake.simulation.scenarios import scenario
 from gree_drake.error_budget.sensor_noise import density_from_rms
 from gree_drake.simulation.scenarios import run_scenario
@@ -43,9 +44,9 @@ def test_simulated_noisy_loop_is_the_linear_noise_path():
     zero-order-hold propagation of the linearized noise path fed the same
     samples, to 1e-9 rad: the analysis describes the run."""
     sc = _physical_unlimited()
-    t, n, e = bd.noisy_run(sc, 0.01, seed=1)
+    t, n, e = noisy_run(sc, 0.01, seed=1)
     p = bd.noise_path(sc)
-    Phi, G = zoh(p.A, p.B, 1e-4)
+    Phi, G = balanced_zoh(p.A, p.B, 1e-4)    # the stiff loop: the exact hold
     x, y = np.zeros((p.A.shape[0], 1)), []
     held = np.concatenate([n[1:], [0.0]])   # the log at t_k shows the sample ending there
     for k in range(len(t)):
@@ -65,8 +66,8 @@ def test_the_lead_pid_turns_sensor_noise_into_megavolts():
     assert "optimistic" in term.inputs["note"]
     # What a slow readout sees (the mean over 10-20 ms): the saturated loop
     # creeps away; the linear one averages its noise out.
-    _, _, e_lim = bd.noisy_run(scenario("physical"), 0.02, seed=1)
-    _, _, e_lin = bd.noisy_run(_physical_unlimited(), 0.02, seed=1)
+    _, _, e_lim = noisy_run(scenario("physical"), 0.02, seed=1)
+    _, _, e_lin = noisy_run(_physical_unlimited(), 0.02, seed=1)
     late = slice(len(e_lim) // 2, None)
     assert abs(np.mean(e_lim[late])) > 1.0 * MDEG
     assert abs(np.mean(e_lim[late])) > 5 * abs(np.mean(e_lin[late]))

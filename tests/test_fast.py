@@ -80,7 +80,7 @@ def test_fast_and_plain_paths_give_the_same_trajectories(opts, controller, limit
         short = "sensor" in opts
         st = SimulationSettings(duration=0.004 if short else 0.05,
                                 log_period=2e-4 if short else 1e-3,   # at least 10 rows
-                                fast_path=fast, max_wall_seconds=120.0,
+                                execution="monolithic" if fast else "python", max_wall_seconds=120.0,
                                 saturation_step_rate=math.inf)   # run through the chatter
         runs.append(simulate(p, controller, ModelOptions(**opts), elev, st))
     e0, e1 = (r.signals["elevation_error"] for r in runs)
@@ -88,11 +88,13 @@ def test_fast_and_plain_paths_give_the_same_trajectories(opts, controller, limit
     assert np.max(np.abs(e0 - e1)) < 1e-9
 
 
-def test_fast_path_is_a_setting_of_the_scenario():
-    sc = from_yaml_string("settings: {fast_path: false}", base="paper")
-    assert sc.settings.fast_path is False
-    with pytest.raises(ValueError, match="settings.fast_path: must be true or false"):
-        from_yaml_string("settings: {fast_path: 3}", base="paper")
+def test_the_execution_is_a_setting_of_the_scenario():
+    sc = from_yaml_string("settings: {execution: python}", base="paper")
+    assert sc.settings.execution == "python"
+    with pytest.raises(ValueError, match="settings.execution: unknown 'compiled'"):
+        from_yaml_string("settings: {execution: compiled}", base="paper")
+    with pytest.raises(ValueError, match="settings.execution"):
+        from_yaml_string("settings: {execution: 3}", base="paper")
 
 
 def test_continuous_loop_compiles_to_one_system_and_hybrid_does_not():
@@ -116,7 +118,7 @@ def test_monolithic_paper_loop_matches_the_plain_python_blocks():
         sc = scenario("paper")
         sc.model = sc.model.with_changes(friction="dahl")
         sc.settings.duration = 0.3
-        sc.settings.fast_path = fast
+        sc.settings.execution = "monolithic" if fast else "python"
         runs.append(run_scenario(sc).signals["elevation_error"])
     assert np.max(np.abs(runs[0])) > 1e-7
     assert np.max(np.abs(runs[0] - runs[1])) < 1e-9

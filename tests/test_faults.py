@@ -26,6 +26,7 @@ from gree_drake.simulation.run import simulate
 from gree_drake.simulation.settings import SimulationDivergedError, SimulationSettings
 from gree_drake.simulation.vibration import VibrationFileError, load_vibration
 from gree_drake.sweeps import results
+from gree_drake.sweeps.rows import RowWriter
 from gree_drake.sweeps.engine import connect, run_sweep
 from gree_drake.sweeps.spec import spec_from_mapping
 
@@ -147,7 +148,7 @@ def test_a_lock_goes_with_its_process(tmp_path):
 
 def _rows_file(out, spec, indices, override=None):
     fields = list(spec.vary)
-    w = results.RowWriter(str(out), fields)
+    w = RowWriter(str(out), fields)
     for i in indices:
         row = {"index": i, "status": "ok", "message": None, "peak_error_mdeg": 0.1 * i,
                **{f"vary.{k}": v for k, v in spec.draw(i).items()}}
@@ -382,7 +383,7 @@ def _stuck_controller(swallow: list | None = None):
 
 
 def test_a_step_that_never_ends_is_stopped_by_the_wall_budget():
-    st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, fast_path=False)
+    st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, execution="python")
     t0 = time.monotonic()
     with pytest.raises(SimulationDivergedError) as e:
         simulate(controller=_stuck_controller(), settings=st_, options=None)
@@ -399,7 +400,7 @@ def test_the_wall_budget_holds_where_sigint_is_ignored():
     import signal
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, fast_path=False)
+        st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, execution="python")
         with pytest.raises(SimulationDivergedError) as e:
             simulate(controller=_stuck_controller(), settings=st_, options=None)
         assert e.value.reason == "wall_budget"
@@ -412,7 +413,7 @@ def test_an_interrupt_the_step_swallows_is_repeated_until_it_gives_way():
     """A step whose Python code swallows the watchdog's first interrupt (as
     code under load can): the watchdog interrupts again a second later."""
     swallowed = []
-    st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, fast_path=False)
+    st_ = SimulationSettings(duration=1.0, max_wall_seconds=1.0, execution="python")
     t0 = time.monotonic()
     with pytest.raises(SimulationDivergedError) as e:
         simulate(controller=_stuck_controller(swallowed), settings=st_, options=None)

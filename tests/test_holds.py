@@ -1,8 +1,8 @@
-"""The one zero-order hold (Drake's ``DiscreteTimeApproximation``) against
-a reference: scipy's matrix exponential of the balanced augmented matrix,
-errors measured in the balanced coordinates (each state on its own scale).
-On the models the package discretizes it is exact to 2e-9; on the stiff
-default loop, which nothing discretizes, it is not."""
+"""The one zero-order hold (Drake's ``DiscreteTimeApproximation``) against a
+reference, scipy's matrix exponential of the balanced augmented matrix
+(:func:`balanced_zoh`), its errors measured in the balanced coordinates
+(each state on its own scale): exact to 2e-9 on the models the package
+discretizes, not on the stiff default loop, which it does not."""
 import numpy as np
 import pytest
 
@@ -11,14 +11,27 @@ from gree_drake.holds import balance, zoh
 scipy_linalg = pytest.importorskip("scipy.linalg")
 
 
+def _augmented(A, B, h):
+    n, m = A.shape[0], B.shape[1]
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A * h, B * h
+    return balance(M)
+
+
+def balanced_zoh(A, B, h):
+    """The reference: ``expm`` of the balanced ``[[A, B], [0, 0]] h``, scaled back."""
+    n = A.shape[0]
+    d, Mb = _augmented(A, B, h)
+    E = scipy_linalg.expm(Mb) * d[:, None] / d[None, :]
+    return E[:n, :n], E[:n, n:]
+
+
 def _error(A, B, h):
     """``zoh``'s largest error on ``(Phi, Gamma)`` in balanced coordinates,
     relative to the largest balanced element."""
     n, m = A.shape[0], B.shape[1]
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A * h, B * h
-    d, Mb = balance(M)
-    Eb = scipy_linalg.expm(Mb)                            # the reference, balanced
+    d, Mb = _augmented(A, B, h)
+    Eb = scipy_linalg.expm(Mb)
     Phi, Gam = zoh(A, B, h)
     E = np.block([[Phi, Gam], [np.zeros((m, n)), np.eye(m)]])
     got = E / d[:, None] * d[None, :]                     # D^-1 E D
@@ -40,10 +53,8 @@ def test_zoh_is_exact_on_the_structure():
 
 def test_zoh_is_not_exact_on_the_stiff_default_loop():
     """The default GREE's loop (poles to 7e4 rad/s, states over ten orders):
-    1.5e-4 off at 2 kHz, which is why nothing discretizes it (a sampled
-    design is discretized on the 5-state plant above)."""
+    1.5e-4 off at 2 kHz; nothing in the package discretizes it."""
     from gree_drake import build_gree_diagram
     from gree_drake.analysis.linear import linearize
     lin = linearize(build_gree_diagram(), "elevation", "elevation_error")
-    err = _error(lin.A, lin.B, 1.0 / 2000)
-    assert 1e-5 < err < 1e-3
+    assert 1e-5 < _error(lin.A, lin.B, 1.0 / 2000) < 1e-3

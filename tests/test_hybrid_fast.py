@@ -42,7 +42,7 @@ def test_compiled_hybrid_matches_the_python_rotor(opts, controller, duration):
     elev = ElevationInput(eps0=0.7, jitter_amplitude=2e-5, jitter_hz=80.0)
     runs = {}
     for fast in (False, True):
-        st = SimulationSettings(duration=duration, accuracy=1e-9, fast_path=fast,
+        st = SimulationSettings(duration=duration, accuracy=1e-9, execution="monolithic" if fast else "python",
                                 log_period=5e-4)             # 25 rows a jitter period
         runs[fast] = simulate(_params(opts), controller,
                               ModelOptions(friction="hybrid", **opts), elev, st)

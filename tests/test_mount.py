@@ -226,7 +226,7 @@ def test_the_fast_path_reads_a_pendulums_swing_as_physics_says():
     for ratio in (1.0, 2.0):
         w = ratio * w0
         f = w / (2 * math.pi)
-        st = SimulationSettings(duration=3.0 / f, log_period=1e-3, fast_path=True,
+        st = SimulationSettings(duration=3.0 / f, log_period=1e-3, execution="monolithic",
                                 integrator="radau3", accuracy=1e-6)
         r = simulate(p, "lead_pid", opts, ElevationInput(eps0=0.0, jitter_amplitude=amp,
                                                          jitter_hz=f), st)

@@ -214,3 +214,17 @@ def test_lead_pid_with_compensated_physical_sensor_on_the_nonlinear_model():
                                           accuracy=1e-6, max_wall_seconds=300))
     e = r.signals["elevation_error"]
     assert np.all(np.isfinite(e)) and np.max(np.abs(e)) < 1e-7
+
+
+def test_the_results_table_holds_the_readout_against_the_dsn_requirements():
+    """The readout's 3 sigma (3 x rms) beside the DSN's 28 / 8 / 2 mdeg:
+    the realistic scenario's 109 mdeg rms is over every band; the paper's
+    0.18 within every one."""
+    from gree_drake.requirements import DSN_POINTING_MDEG
+    from gree_drake.simulation.outputs import against_requirements
+    assert against_requirements(109.1) == "3 x readout rms = 327.3 mdeg: over S 28, X 8, Ka 2 mdeg (3 sigma)"
+    assert against_requirements(0.18).endswith("within S 28, X 8, Ka 2 mdeg (3 sigma)")
+    ka = DSN_POINTING_MDEG["Ka"] / 3
+    assert "within S 28, X 8; over Ka 2" in against_requirements(ka * 1.001)
+    assert "over" not in against_requirements(ka)
+    assert against_requirements(None) == "none"

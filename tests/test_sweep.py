@@ -231,9 +231,9 @@ def test_drawn_values_read_back_as_the_same_type(tmp_path):
 
     from gree_drake.sweeps.results import write_parquet
     from gree_drake.sweeps.rows import RowWriter
-    fields = ["settings.fast_path", "model.friction", "controller.f_hz",
+    fields = ["settings.fixed_step", "model.friction", "controller.f_hz",
               "vibration.synthetic.seed", "params.mass.I1", "mixed"]
-    rows = [{"index": i, "status": "ok", "vary.settings.fast_path": i == 0,
+    rows = [{"index": i, "status": "ok", "vary.settings.fixed_step": i == 0,
              "vary.model.friction": ["hybrid", "dahl"][i], "vary.controller.f_hz": [0.01, 300, 300],
              "vary.vibration.synthetic.seed": 7 + i, "vary.params.mass.I1": 0.0128 * (1 + i),
              "vary.mixed": ["1", 1][i]} for i in range(2)]
@@ -248,7 +248,7 @@ def test_drawn_values_read_back_as_the_same_type(tmp_path):
                 assert b[k] == r[k] and type(b[k]) is type(r[k]), (k, b[k])
     write_parquet(str(tmp_path / "results.parquet"), back + [dict(back[0], index=2)], fields)
     t = pq.read_table(str(tmp_path / "results.parquet")).to_pydict()
-    assert t["vary.settings.fast_path"] == [True, False, True]
+    assert t["vary.settings.fixed_step"] == [True, False, True]
     assert t["vary.vibration.synthetic.seed"] == [7, 8, 7]
     assert t["vary.controller.f_hz"][0] == "[0.01, 300, 300]"
     assert t["vary.mixed"] == ['"1"', "1", '"1"']

@@ -9,7 +9,7 @@ from gree_drake.sweeps.spec import DISTRIBUTIONS, spec_from_mapping
 
 FIELDS = ["params.mass.I1", "params.friction.Tc", "params.accelerometer.SF",
           "vibration.synthetic.seed", "controller.f_hz", "model.friction",
-          "settings.fast_path", "settings.duration", "track.elevation_deg",
+          "settings.execution", "settings.duration", "track.elevation_deg",
           "params.mass.nope", "name", "params", "vibration.synthetic.modes"]
 SCALARS = st.one_of(st.none(), st.booleans(), st.integers(-5, 2000),
                     st.floats(allow_nan=True, allow_infinity=True, width=32),
@@ -40,7 +40,7 @@ KEYS = r"(scenario|samples|seed|threshold_mdeg|metric|design|vary)"
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(TOP, st.dictionaries(st.sampled_from(FIELDS), DIST, max_size=3))
 @example({"samples": 3}, {"vibration.synthetic.seed": {"integers": [0, 1e30]}})
-@example({"samples": 3}, {"settings.fast_path": {"choice": [True, 3]}})
+@example({"samples": 3}, {"settings.execution": {"choice": ["python", 3]}})
 @example({"samples": 4}, {"controller.f_hz": {"grid": [[0.01, 300, 300], []]}})
 def test_random_specs_build_or_are_refused_by_field(top, vary):
     data = {"scenario": "paper", **top, "vary": vary}

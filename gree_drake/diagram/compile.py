@@ -23,7 +23,7 @@ says so with a :class:`PythonFallbackWarning` (``strict=True`` raises). :func:`m
 turns a whole continuous-state closed loop into one ``SymbolicVectorSystem``;
 :func:`elevation_source` does the same for the elevation input.
 ``build_gree_diagram(..., execution="compiled")`` and
-:func:`gree_drake.simulation.run.simulate` (``settings.fast_path``) use this;
+:func:`gree_drake.simulation.run.simulate` (``settings.execution``) use this;
 ``tests/test_fast.py`` shows fast and plain trajectories agree to 1e-9 rad.
 
 The compiled path is for simulation. Linearize the plain blocks: with Dahl

@@ -86,7 +86,7 @@ def closed_system(p: Plant, filters: dict, names):
         The readouts, of :data:`~gree_drake.pointing.fusion.READOUTS`.
     """
     n, nn, h = p.A.shape[0], p.n_noise, p.period
-    sizes = [filters[k].Af.shape[0] if k in filters else 0 for k in names]
+    sizes = [filters[k].nstates if k in filters else 0 for k in names]
     N = n + 2 + sum(sizes)
     A, B = np.zeros((N, N)), np.zeros((N, nn))
     Cy, Dy = np.zeros((len(PLANT_OUTPUTS), N)), p.D[:, :nn]

@@ -55,7 +55,7 @@ class GreeAssembly:
 
     def __init__(self, p, opts, elev, st, ctrl, vibration, design=None):
         b = DiagramBuilder()
-        fast = st.fast_path
+        fast = st.execution == "monolithic"
         self.sensor_substeps = (st.sensor_substeps if fast and is_sampled(ctrl) and (
             opts.bodies, opts.fidelity, opts.compensation) == ("one_body", "full", "none")
             else 0)

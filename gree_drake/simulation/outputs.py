@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 
+from ..requirements import DSN_POINTING_MDEG
 from ..files import atomic_write, published, write_json
 from .settings import LOGGED, SimulationResult
 
@@ -96,6 +97,28 @@ def _figure(value, unit: str = "") -> str:
     return "none" if value is None else f"{value:.4g}" + (f" {unit}" if unit else "")
 
 
+def against_requirements(rms_mdeg) -> str:
+    """The readout's 3-sigma error (three times its rms, mdeg) against the
+    DSN's pointing requirements by band
+    (:data:`gree_drake.requirements.DSN_POINTING_MDEG`, 3 sigma).
+
+    Parameters
+    ----------
+    rms_mdeg : float or None
+        The readout error's rms, mdeg.
+    """
+    if rms_mdeg is None:
+        return "none"
+    three = 3.0 * rms_mdeg
+
+    within = [b for b, v in DSN_POINTING_MDEG.items() if three <= v]
+    parts = [f"{word} " + ", ".join(f"{b} {DSN_POINTING_MDEG[b]:g}" for b in names)
+             for word, names in (("within", within),
+                                 ("over", [b for b in DSN_POINTING_MDEG if b not in within]))
+             if names]
+    return f"3 x readout rms = {three:.4g} mdeg: {'; '.join(parts)} mdeg (3 sigma)"
+
+
 def summary_table(summary: dict) -> str:
     """The run's summary as an aligned text table, with its assumptions.
 
@@ -120,6 +143,7 @@ def summary_table(summary: dict) -> str:
             ("rms error", f(summary["rms_error_mdeg"], "mdeg")),
             ("readout error", f"peak {f(summary['readout_error_peak_mdeg'])}, rms "
                               + f(summary["readout_error_rms_mdeg"], "mdeg")),
+            ("DSN pointing", against_requirements(summary["readout_error_rms_mdeg"])),
             ("peak motor voltage", f(summary["peak_motor_voltage_V"], "V")
                                    + _drive_limit(summary)),
             ("peak motor current", f(summary["peak_motor_current_A"], "A")),

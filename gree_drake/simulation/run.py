@@ -1,7 +1,7 @@
 """The closed-loop simulation of the GREE under an elevation input and vibration.
 
 :func:`simulate` builds the GREE diagram (compiled to C++ primitives unless
-``settings.fast_path`` is off), feeds it the elevation trajectory and a
+``settings.execution`` is ``"python"``), feeds it the elevation trajectory and a
 vibration record, logs its outputs, and runs Drake's simulator under a
 :class:`Monitor`: every step it checks that the state is finite, and every
 :data:`MONITOR_STRIDE` steps the elevation error and motor current against

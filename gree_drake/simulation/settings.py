@@ -38,6 +38,9 @@ MAX_DURATION = 1e6
 LOG_BYTES_PER_ROW = 2 * 8 * 21
 
 #: How a run is monitored (``settings.monitor``).
+#: The executions a run offers (:class:`gree_drake.diagram.options.Execution`'s
+#: ``compiled`` keeps the hybrid memory as a Python witness: embed it instead).
+RUN_EXECUTIONS = ("monolithic", "python")
 MONITORS = ("periodic", "step")
 
 #: Drake schemes without error control: they run at ``max_step``.
@@ -66,10 +69,12 @@ class SimulationSettings:
     the limit: it would crawl to the wall budget) is stopped there, status
     ``"saturated"`` (``saturation_step_rate: .inf`` never stops);
     ``max_log_bytes``: a run whose logs would need more memory than this
-    (``duration / log_period`` rows) is refused before it starts; ``fast_path``: run the blocks
-    compiled to Drake C++ primitives (:mod:`gree_drake.diagram.compile`; with
-    continuous friction the whole loop is one C++ system) instead of the
-    Python blocks; the same trajectories to 1e-9 rad (``tests/test_fast.py``);
+    (``duration / log_period`` rows) is refused before it starts; ``execution``:
+    the diagram's ``execution`` (:class:`gree_drake.diagram.options.Execution`),
+    ``"monolithic"`` (the default: the blocks compiled to Drake C++ primitives,
+    :mod:`gree_drake.diagram.compile`; with continuous friction the whole loop
+    is one C++ system) or ``"python"`` (the Python blocks); the same
+    trajectories to 1e-9 rad (``tests/test_fast.py``);
     ``monitor``: ``"periodic"`` (default) checks the run between pieces of
     ``monitor_period`` simulated s (halved saturation windows, with a drive
     limit), so no Python runs on the per-step path; ``"step"`` checks at every
@@ -110,8 +115,8 @@ class SimulationSettings:
         Steps per simulated s.
     max_log_bytes : float
         bytes.
-    fast_path : bool
-        Compiled blocks.
+    execution : {'monolithic', 'python'}
+        The blocks compiled, or as Python.
     monitor : {'periodic', 'step'}
         How the run is checked.
     monitor_period : float
@@ -134,7 +139,7 @@ class SimulationSettings:
     saturation_window: float = 2e-3
     saturation_step_rate: float = field(default=1e6, metadata={"rule": POSITIVE_OR_INF})
     max_log_bytes: float = 8e9
-    fast_path: bool = True
+    execution: str = "monolithic"
     monitor: str = "periodic"
     monitor_period: float = 0.02
     sensor_substeps: int = 0
@@ -161,6 +166,10 @@ class SimulationSettings:
                 or not 0 <= self.sensor_substeps <= 64):
             raise ValueError("settings.sensor_substeps: must be an integer from 0 to 64 "
                              f"(got {self.sensor_substeps!r})")
+        if self.execution not in RUN_EXECUTIONS:
+            raise ValueError(f"settings.execution: unknown {self.execution!r} (one of "
+                             f"{', '.join(RUN_EXECUTIONS)}: the blocks compiled to C++, or the "
+                             "Python blocks)")
         if self.monitor not in MONITORS:
             raise ValueError(f"settings.monitor: unknown {self.monitor!r} "
                              f"(one of {', '.join(MONITORS)})")

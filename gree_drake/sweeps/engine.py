@@ -25,6 +25,7 @@ from ..validation import check_instance
 from ..simulation.scenarios import run_scenario
 from ..simulation.settings import SimulationDivergedError
 from . import results
+from .rows import NUMERIC, RowWriter
 from .spec import SweepSpec, spec_from_mapping
 
 #: Summary keys copied into a row.
@@ -253,7 +254,7 @@ def run_sweep(spec: SweepSpec, out_dir: str, workers: int | None = None,
         An existing client (checked first).
     """
     check_instance("spec", spec, SweepSpec, " (load_spec or spec_from_mapping)")
-    return run_rows(spec, out_dir, run_sample, finish, results.NUMERIC, workers=workers,
+    return run_rows(spec, out_dir, run_sample, finish, NUMERIC, workers=workers,
                     scheduler=scheduler, resume=resume, progress=progress, retries=retries,
                     client=client)
 
@@ -323,7 +324,7 @@ def _run_locked(spec, out_dir, workers, scheduler, resume, progress, retries, cl
     try:
         os.makedirs(out_dir, exist_ok=True)
         claim(out_dir, spec.to_plain())
-        writer = results.RowWriter(out_dir, fields, metrics)
+        writer = RowWriter(out_dir, fields, metrics)
         _gather(client, spec, todo, rows, writer, progress, retries, task)
     finally:
         try:
