@@ -47,8 +47,11 @@ def test_command_runs_in_a_subprocess_and_writes_consistent_outputs(tmp_path):
     with open(out / "timeseries.csv") as f:
         rows = list(csv.reader(f))
     header, data = rows[0], np.array(rows[1:], float)
-    assert header[:4] == ["time_s", "eps_rad", "encoder_rad", "error_rad"]
-    err = data[:, header.index("error_rad")]
+    assert header[:4] == ["time_s", "elevation_rad", "encoder_angle_rad", "elevation_error_rad"]
+    from gree_drake.simulation.settings import LOGGED
+    assert header[2:2 + len(LOGGED)] == [c for _, c in LOGGED]
+    assert all(c.startswith(signal + "_") for signal, c in LOGGED)   # the signal's name, a unit
+    err = data[:, header.index("elevation_error_rad")]
     assert np.all(np.isfinite(data))
     assert s["peak_error_mdeg"] == pytest.approx(np.max(np.abs(err)) * RAD_TO_MDEG,
                                                  rel=1e-12)

@@ -38,7 +38,7 @@ def write_outputs(result: SimulationResult, out_dir: str, scenario=None,
         Also draw and write ``response.png``.
     """
     from ..figures import save
-    cols = {"time_s": result.t, "eps_rad": result.eps}
+    cols = {"time_s": result.t, "elevation_rad": result.eps}
     cols.update({col: result.signals[port] for port, col in LOGGED})
     cols.update({col: result.signals[name] for name, col in VIBRATION_COLUMNS
                  if name in result.signals})

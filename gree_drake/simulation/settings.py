@@ -8,12 +8,13 @@ import numpy as np
 
 from ..validation import POSITIVE, POSITIVE_OR_INF, check_value, check_value_within
 
-#: Logged diagram outputs and their CSV column names (SI units).
-LOGGED = (("encoder_angle", "encoder_rad"),
-          ("elevation_error", "error_rad"),
+#: Logged diagram outputs and their CSV column names: the signal's name and
+#: its SI unit.
+LOGGED = (("encoder_angle", "encoder_angle_rad"),
+          ("elevation_error", "elevation_error_rad"),
           ("motor_voltage", "motor_voltage_V"),
           ("motor_current", "motor_current_A"),
-          ("accelerometer_voltage", "accelerometer_V"),
+          ("accelerometer_voltage", "accelerometer_voltage_V"),
           ("friction_torque", "friction_torque_Nm"),
           ("readout", "readout_rad"))
 
