@@ -11,14 +11,14 @@ import sys
 
 from gree_drake.analysis.lqg_design import design_lqg
 from gree_drake.design_report import lqg_params
-from gree_drake.examples.antenna_loop import pointing_run
+from gree_drake.examples.antenna_loop import example_pointing_run
 
 
 def main() -> int:
     p = lqg_params()
     design = design_lqg(p)
     for feedback in ("gree", "gimbal"):
-        r = pointing_run(feedback, gree_params=p, gree_controller=design)
+        r = example_pointing_run(feedback, gree_params=p, gree_controller=design)
         print(f"servo on {feedback}: " + ", ".join(f"{k} {v:.3g}" for k, v in r.items()))
     return 0
 

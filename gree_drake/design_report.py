@@ -19,7 +19,7 @@ import os
 import sys
 
 from .cli import HELP_EXIT_CODES, run_command, writable_dir
-from .design_summary import ROBUSTNESS_DRAWS, lqg_params, progress_line, summary_markdown
+from .design_summary import ROBUSTNESS_DRAWS, lqg_params, report_progress, summary_markdown
 from .lqg_summary import lqg_markdown
 
 
@@ -63,7 +63,7 @@ def write_figures(out_dir: str, progress: bool = False) -> list:
     from .figures import save
     written = []
     for name, draw, dpi in DOCS_FIGURES:
-        progress_line(progress, f"figure {name}")
+        report_progress(progress, f"figure {name}")
         written.append(save(draw(), os.path.join(out_dir, name), dpi=dpi, close=True))
     return written
 
@@ -72,15 +72,15 @@ def _run(a) -> int:
     if a.plots:
         writable_dir("--plots", a.plots)
     progress = not a.quiet
-    progress_line(progress, "the design summary")
+    report_progress(progress, "the design summary")
     print(summary_markdown())
     print()
-    progress_line(progress, "the sampled LQG")
+    report_progress(progress, "the sampled LQG")
     print(lqg_markdown(full=a.full, progress=progress))
     if a.plots:
         for path in write_figures(a.plots, progress):
             print("wrote", path, file=sys.stderr)
-    progress_line(progress, "done")
+    report_progress(progress, "done")
     return 0
 
 

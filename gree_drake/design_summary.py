@@ -52,7 +52,7 @@ def case_table(results) -> str:
     Parameters
     ----------
     results : list of CaseResult
-        From :func:`gree_drake.analysis.pid_studies.evaluate`.
+        From :func:`gree_drake.analysis.pid_studies.evaluate_case`.
     """
     rows = ["| design, model | stable | least damped pole (rad/s), zeta | PM (deg) "
             "at crossover (Hz) | GM (dB) | Ms (dB) | error at 1 Hz (dB) | worst "
@@ -108,7 +108,7 @@ def summary_markdown(params=None) -> str:
     from .analysis import pid_studies as studies
     from .controllers.lead_pid import design_lead_pid
     p = studies.on_axis_params(params)
-    results = [studies.evaluate(c, p) for c in studies.CASES]
+    results = [studies.evaluate_case(c, p) for c in studies.CASES]
     des = design_lead_pid(p)
     g = des.gains
     (zm, pm), (za, pa), _ = des.leads
@@ -193,7 +193,7 @@ LONG_STUDIES = (
     "docs/lqg.md holds their output.")
 
 
-def progress_line(progress, text):
+def report_progress(progress, text):
     """Print ``text`` with the seconds since the report began to stderr, if ``progress``.
 
     Parameters

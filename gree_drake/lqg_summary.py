@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from .design_summary import (BANDS_MDEG, LONG_STUDIES, LQG_BEGIN, LQG_END,
-                             ROBUSTNESS_DRAWS, lqg_params, progress_line)
+                             ROBUSTNESS_DRAWS, lqg_params, report_progress)
 
 # Drake loads when a function needs it (--help stays quick).
 
@@ -249,7 +249,7 @@ def lqg_markdown(full: bool = True, progress: bool = False) -> str:
     design = design_lqg(p, w)
     stuck, sliding = design_plants(p)
     point = figures_of_merit(design, stuck, sliding)
-    progress_line(progress, "the LQG's trade-off over its weights")
+    report_progress(progress, "the LQG's trade-off over its weights")
     rows = tradeoff(p)
     rates = sample_rate_study(p)
     loop = sampled_loop(design, plant=stuck)
@@ -315,9 +315,9 @@ def _long_studies(design, p, progress) -> list:
     """The robustness table and the lever-arm study, as lines of the block."""
     from .analysis.lqg_studies import WEIGHT_GRID, lever_arm_study
     from .simulation.vibration import SyntheticVibration
-    progress_line(progress, f"robustness: {ROBUSTNESS_DRAWS} draws")
+    report_progress(progress, f"robustness: {ROBUSTNESS_DRAWS} draws")
     robust = lqg_robustness_table(design, p)
-    progress_line(progress, "the lever-arm study and its weight search")
+    report_progress(progress, "the lever-arm study and its weight search")
     arms = lever_arm_study(p, psd=SyntheticVibration().psd, search=WEIGHT_GRID)
     return [
         robust,

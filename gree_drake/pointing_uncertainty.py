@@ -92,7 +92,7 @@ def _run(a) -> int:
                            servo=a.servo, inflated=a.inflate, dsn_servo=a.dsn_servo)
     writable_dir("--out", a.out, ("results.csv", "spec.json", "summary.json", "uncertainty.png",
                                   "one_factor.md"))
-    from .pointing.uncertainty_run import ranking_markdown, run_uncertainty, table_markdown
+    from .pointing.uncertainty_run import ranking_markdown, run_uncertainty, set_table_markdown
     show = None if a.quiet or not sys.stderr.isatty() else progress_line
     s = run_uncertainty(spec, a.out, workers=a.workers, scheduler=a.scheduler,
                         resume=a.resume, progress=show)
@@ -101,7 +101,7 @@ def _run(a) -> int:
     print(f"{s['finished']} of {s['samples']} members ({s['errors']} failed), "
           f"{s['wall_time_s']:.0f} s of work; expected readout error rms, mdeg, share within "
           "the DSN's 2 mdeg rms:")
-    print(table_markdown(s))
+    print(set_table_markdown(s))
     print("what moves the verdict most (share within 2 mdeg in the factor's lower / upper "
           "half, rank correlation with the rms):")
     print(ranking_markdown(s))

@@ -8,7 +8,7 @@ from pydrake.systems.framework import (DiagramBuilder, InputPortSelection,
                                        OutputPortSelection)
 from pydrake.systems.primitives import Linearize, VectorLogSink
 
-from gree_drake.examples.antenna_loop import AntennaParams, build_pointing_diagram, pointing_run
+from gree_drake.examples.antenna_loop import AntennaParams, build_pointing_diagram, example_pointing_run
 
 RAD_TO_MDEG = 180 / math.pi * 1e3
 
@@ -72,13 +72,13 @@ def test_the_sampled_gree_as_built_reads_the_boresight_in_the_antenna_loop():
     from gree_drake.analysis.lqg_design import design_lqg
     from gree_drake.design_report import lqg_params
     p = lqg_params()
-    got = pointing_run("gree", duration=1.5, settle=0.5, gree_params=p,
+    got = example_pointing_run("gree", duration=1.5, settle=0.5, gree_params=p,
                        gree_controller=design_lqg(p))
     assert all(np.isfinite(v) for v in got.values()), got
     assert 0 < got["reading_peak_mdeg"] < 0.05, got
     assert 0 < got["pointing_rms_mdeg"] < 2.0, got
     with pytest.raises(ValueError, match="^settle: must be below duration"):
-        pointing_run("gree", duration=1.0, settle=1.0)
+        example_pointing_run("gree", duration=1.0, settle=1.0)
     with pytest.raises(ValueError, match="^gree_options: not with gree_controller"):
         build_pointing_diagram("gree", gree_params=p, gree_options={"friction": "none"},
                                gree_controller=dc.replace(design_lqg(p)))

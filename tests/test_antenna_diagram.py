@@ -302,10 +302,10 @@ def test_the_fused_designs_unit_modes_are_barely_detectable(loop):
     """Why the fused figures amplify rounding: at the eigenvalue 1 the
     Hautus matrix ``[A - I; C]`` of each fused readout's design model is
     nearly rank-deficient (smallest singular value below 1e-5)."""
-    from gree_drake.pointing.fusion import READOUTS, design_model
+    from gree_drake.pointing.fusion import READOUTS, filter_model
     p = plant(AntennaDisturbance(), loop)
     for name in ("gree_encoder", "gree_gyro", "all"):
-        A, _, C, _, _, _ = design_model(p, READOUTS[name])
+        A, _, C, _, _, _ = filter_model(p, READOUTS[name])
         s = np.linalg.svd(np.vstack([A - np.eye(A.shape[0]), C]), compute_uv=False)
         assert 0 < s[-1] < 1e-5, name
 

@@ -315,3 +315,30 @@ def test_the_re_export_rule_can_fail():
     src = "from .elevation import connect_elevation  # noqa: F401\nx = 1\n"
     assert _unused_imports("gree_drake.diagram.build", "build.py", src) == [
         "connect_elevation (line 1)"]
+
+
+def _public_twins(paths):
+    """``{name: [module, ...]}`` of the public top-level functions and classes
+    defined in more than one module (the commands' ``main`` aside)."""
+    by_name = {}
+    for path in paths:
+        if path.endswith("__init__.py"):
+            continue
+        for node in ast.parse(open(path, encoding="utf-8").read(), path).body:
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not (
+                    node.name.startswith("_") or node.name == "main"):
+                by_name.setdefault(node.name, []).append(os.path.relpath(path, ROOT))
+    return {n: p for n, p in by_name.items() if len(p) > 1}
+
+
+def test_no_two_modules_define_one_public_name():
+    """One name, one thing: ``design_model`` was the LQG's and the fused
+    readouts' models, ``pointing_run`` the study's and the example's."""
+    assert not _public_twins(MODULES.values())
+
+
+def test_the_public_name_rule_can_fail(tmp_path):
+    for name in ("a.py", "b.py"):
+        (tmp_path / name).write_text("def design_model():\n    pass\n\ndef main():\n    pass\n")
+    assert list(_public_twins([str(tmp_path / "a.py"), str(tmp_path / "b.py")])) == [
+        "design_model"]

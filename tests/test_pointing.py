@@ -232,10 +232,10 @@ def test_doubling_agrees_with_drake_and_rescues_its_unstable_case(loop):
     the doubling solution is the same; at 15 m/s Drake's gain for the GREE
     and gyro is not stabilizing, and the readout's filter is the doubling one."""
     from gree_drake.pointing.fusion import READOUTS as R, _doubling, _radius, _riccati
-    from gree_drake.pointing.fusion import design_model
+    from gree_drake.pointing.fusion import filter_model
     for wind, name, ok in ((10.0, "all", True), (15.0, "gree_gyro", False)):
         p = plant(AntennaDisturbance(wind_mps=wind), loop)
-        A, G, C, Dv, cb, _ = design_model(p, R[name])
+        A, G, C, Dv, cb, _ = filter_model(p, R[name])
         W = G @ G.T
         W = 0.5 * (W + W.T) + np.diag(1e-12 * np.diag(W) + 1e-30)
         V = Dv @ Dv.T

@@ -21,7 +21,7 @@ from gree_drake.pointing.structure import AntennaDisturbance, structure_model
 from gree_drake.pointing.uncertainty import (FACTORS, FUSED, METRICS, UncertaintySpec,
                                              evaluate, member_truth, metric, run_member)
 from gree_drake.pointing.uncertainty_run import (load_rows, ranking, ranking_markdown,
-                                                 run_uncertainty, summarize, table_markdown,
+                                                 run_uncertainty, summarize_set, set_table_markdown,
                                                  verdict_effects)
 from gree_drake.pointing.wind import (admittance, davenport_psd, gust_model, gust_psd,
                                       kaimal_psd, kaimal_variance)
@@ -336,15 +336,15 @@ def test_committed_results_are_the_codes(folder):
                 assert rows[i][k] == pytest.approx(alone[k], rel=1e-6), (i, k)
     with open(os.path.join(where, "summary.json")) as f:
         summary = json.load(f)
-    again = summarize(spec, rows)
+    again = summarize_set(spec, rows)
     assert json.loads(json.dumps(again["groups"])) == summary["groups"]
     with open(os.path.join(ROOT, "docs", "disturbance.md")) as f:
         docs = f.read()
-    assert table_markdown(summary, **kw) in docs
+    assert set_table_markdown(summary, **kw) in docs
     if folder == "uncertainty":
         assert ranking_markdown(summary) in docs
         assert ranking_markdown(summary, by="rms") in docs
-        assert table_markdown(summary, "strict", readouts=FUSED, designs=("nominal",)) in docs
+        assert set_table_markdown(summary, "strict", readouts=FUSED, designs=("nominal",)) in docs
 
 
 def test_mounts_draw_and_build():

@@ -137,7 +137,7 @@ def worst_error(lin, poles, band=BAND_HZ, n=400):
     return float(mag[k]), float(f[k])
 
 
-def evaluate(case: Case, params: GreeParams | None = None) -> CaseResult:
+def evaluate_case(case: Case, params: GreeParams | None = None) -> CaseResult:
     """What the linearization says of ``case`` on ``params`` moved onto the elevation axis.
 
     Parameters

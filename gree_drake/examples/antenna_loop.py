@@ -136,7 +136,7 @@ def build_pointing_diagram(feedback: str = "gree", antenna: AntennaParams | None
     return b.Build()
 
 
-def pointing_run(feedback: str = "gree", duration: float = 4.0, settle: float = 1.0,
+def example_pointing_run(feedback: str = "gree", duration: float = 4.0, settle: float = 1.0,
                  gree_params: GreeParams | None = None,
                  gree_controller: SampledLqg | None = None, accuracy: float = 1e-4) -> dict:
     """Simulate :func:`build_pointing_diagram` for ``duration`` s and return

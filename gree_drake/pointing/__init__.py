@@ -9,7 +9,7 @@ from .structure import (DEFAULT_MODES, STRUCTURE_OUTPUTS, AntennaDisturbance, St
 from .boresight import Boresight, disturbance_diagram, gust_source, structure_system
 from .sensors import EncoderParams, GreeNoise, GyroParams, gree_loop
 from .truth import NOISES, PLANT_OUTPUTS, Plant, plant
-from .fusion import READOUTS, FusedReadout, design_model, fused_readout
+from .fusion import READOUTS, FusedReadout, filter_model, fused_readout
 from .scoring import (KA_CRITERIA, KA_PEAK_MDEG, KA_RMS_MDEG, KA_SOURCE_RMS_MDEG, ReadoutScore,
                       ka_limits, readout_diagram, readout_table, score, table_markdown,
                       within_ka)
@@ -23,7 +23,7 @@ __all__ = ["Boresight", "disturbance_diagram", "gust_source", "structure_system"
            "DEFAULT_MODES", "STRUCTURE_OUTPUTS", "AntennaDisturbance", "StructuralMode",
            "StructureModel", "ka_wind_deflection", "structure_model", "EncoderParams",
            "GreeNoise", "GyroParams", "gree_loop", "NOISES", "PLANT_OUTPUTS", "Plant", "plant",
-           "READOUTS", "FusedReadout", "design_model", "fused_readout", "KA_CRITERIA",
+           "READOUTS", "FusedReadout", "filter_model", "fused_readout", "KA_CRITERIA",
            "KA_PEAK_MDEG", "KA_RMS_MDEG", "KA_SOURCE_RMS_MDEG", "within_ka",
            "MODEL_ERRORS", "SENSOR_RATIO_ERRORS", "elevation_study", "gyro_sensitivity",
            "ReadoutScore", "ka_limits", "lever_arm_sensitivity", "model_error_study",

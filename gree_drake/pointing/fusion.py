@@ -124,7 +124,7 @@ def _kept(p: Plant, sensors, slow) -> list:
     return [i for k in keep for i in range(p.A.shape[0])[p.blocks[k]] if i not in slow]
 
 
-def design_model(p: Plant, sensors, gimbal_accel: float = DEFAULT_GIMBAL_ACCEL):
+def filter_model(p: Plant, sensors, gimbal_accel: float = DEFAULT_GIMBAL_ACCEL):
     """``(A, G, C, Dv, cb, ig)``: the filter's model, ``x[k+1] = A x + G w``,
     ``y = C x + Dv v`` (``w``, ``v`` unit white), the boresight row ``cb`` and
     the gimbal-angle state ``ig`` (then its rate).
@@ -274,7 +274,7 @@ def fused_readout(p: Plant, name: str, gimbal_accel: float = DEFAULT_GIMBAL_ACCE
     check_option("readout", name, [k for k, v in READOUTS.items() if len(v) > 1])
     check_value("gimbal_accel", gimbal_accel, "positive")
     sensors = READOUTS[name]
-    A, G, C, Dv, cb, ig = design_model(p, sensors, gimbal_accel)
+    A, G, C, Dv, cb, ig = filter_model(p, sensors, gimbal_accel)
     keep = _kept(p, sensors, _slow_gusts(p)[0])
     L, P = _steady_state(A, G, C, Dv)
     V = Dv @ Dv.T

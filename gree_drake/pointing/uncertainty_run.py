@@ -27,7 +27,7 @@ from .uncertainty import (DESIGNS, FACTORS, FUSED, SERVO_READOUTS, UncertaintySp
                           run_member)
 
 
-def summarize(spec: UncertaintySpec, rows: list) -> dict:
+def summarize_set(spec: UncertaintySpec, rows: list) -> dict:
     """The summary of ``rows`` (the module docstring): ``{"samples",
     "finished", "errors", "groups": {case: {"members", "readouts":
     {readout: {design: figures}}, "ranking": {readout: [factors]},
@@ -123,7 +123,7 @@ def figure(spec: UncertaintySpec, rows: list, axes=None):
     return fig
 
 
-def finish(spec: UncertaintySpec, out_dir: str, rows: list) -> dict:
+def finish_set(spec: UncertaintySpec, out_dir: str, rows: list) -> dict:
     """``summary.json`` and ``uncertainty.png`` of ``rows``; returns the summary.
 
     Parameters
@@ -136,7 +136,7 @@ def finish(spec: UncertaintySpec, out_dir: str, rows: list) -> dict:
         Its finished rows.
     """
     rows = sorted({r["index"]: r for r in rows}.values(), key=lambda r: r["index"])
-    summary = summarize(spec, rows)
+    summary = summarize_set(spec, rows)
     with published(out_dir, "summary.json", ("summary.json", "uncertainty.png")) as stage:
         save(figure(spec, rows), stage("uncertainty.png"), close=True)
         write_json(stage("summary.json"), summary, default=str)
@@ -148,7 +148,7 @@ def run_uncertainty(spec: UncertaintySpec, out_dir: str, workers: int | None = N
                     client=None) -> dict:
     """Run ``spec``'s members (the missing ones with ``resume``) on
     dask.distributed workers, writing the module docstring's outputs; returns
-    :func:`summarize`'s summary.
+    :func:`summarize_set`'s summary.
 
     Parameters
     ----------
@@ -168,7 +168,7 @@ def run_uncertainty(spec: UncertaintySpec, out_dir: str, workers: int | None = N
         An existing client.
     """
     check_instance("spec", spec, UncertaintySpec, "")
-    return run_rows(spec, out_dir, run_member, finish, spec.metrics(), workers=workers,
+    return run_rows(spec, out_dir, run_member, finish_set, spec.metrics(), workers=workers,
                     scheduler=scheduler, resume=resume, progress=progress, client=client)
 
 
@@ -186,16 +186,16 @@ def load_rows(out_dir: str, spec: UncertaintySpec | None = None) -> list:
     return read_rows(out_dir, fields, spec, (spec or UncertaintySpec(samples=1)).metrics())
 
 
-def table_markdown(summary: dict, criterion: str = "source", readouts=None,
+def set_table_markdown(summary: dict, criterion: str = "source", readouts=None,
                    designs=None) -> str:
-    """A Markdown table of :func:`summarize`'s figures: per case and readout
+    """A Markdown table of :func:`summarize_set`'s figures: per case and readout
     (and design), median / 95th percentile / worst rms (mdeg) and the share
     within ``criterion``'s rms limit with its 95 % interval.
 
     Parameters
     ----------
     summary : dict
-        :func:`summarize`'s.
+        :func:`summarize_set`'s.
     criterion : {'source', 'strict'}
         The Ka criterion.
     readouts, designs : sequence of str, optional
@@ -219,7 +219,7 @@ def table_markdown(summary: dict, criterion: str = "source", readouts=None,
 
 
 def ranking_markdown(summary: dict, readouts=FUSED, top: int = 4, by: str = "verdict") -> str:
-    """A Markdown table of each readout's ``top`` factors (:func:`summarize`'s
+    """A Markdown table of each readout's ``top`` factors (:func:`summarize_set`'s
     ranking, ``by`` the verdict or the ``rms``): the factor, the share within
     the source criterion in its lower / upper half, and Spearman's rank
     correlation with the rms.
@@ -227,7 +227,7 @@ def ranking_markdown(summary: dict, readouts=FUSED, top: int = 4, by: str = "ver
     Parameters
     ----------
     summary : dict
-        :func:`summarize`'s.
+        :func:`summarize_set`'s.
     readouts : sequence of str
         The readouts shown.
     top : int
