@@ -23,12 +23,30 @@ def _command(out, *args):
                             text=True, cwd=ROOT)
 
 
+def _in_pythons_start_up(returncode, err):
+    """A SIGINT that fell in the interpreter's own start-up, before any of
+    the package runs (docs/faults.md): killed before Python handles signals,
+    or Python's fatal error while it imports ``site``."""
+    return returncode == -signal.SIGINT or "init_import_site" in err
+
+
 @pytest.mark.parametrize("delay", [0.05, 0.15, 0.25, 0.35, 0.5, 0.8, 1.2])
 def test_ctrl_c_while_a_command_starts_is_one_line(tmp_path, delay):
-    p = _command(tmp_path / "out", "--duration", "0.2")
-    time.sleep(delay)
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=120)
+    """From the package's first line on, a Ctrl-C is one line and exit 130.
+    On a loaded machine the interpreter's own start-up (Python's, not the
+    package's) can outlast ``delay``: such a try must have written nothing,
+    and is tried again half a second later, up to four times."""
+    for attempt in range(4):
+        out = tmp_path / f"out{attempt}"
+        p = _command(out, "--duration", "0.2")
+        time.sleep(delay + 0.5 * attempt)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+        if not _in_pythons_start_up(p.returncode, err):
+            break
+        assert not out.exists(), err[-1500:]
+    else:
+        pytest.fail(f"every Ctrl-C fell in Python's own start-up: {err[-1500:]}")
     lines = err.strip().splitlines()
     if p.returncode == 0:                    # it finished first
         return
