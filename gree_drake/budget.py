@@ -10,7 +10,6 @@ if __name__ == "__main__":          # Ctrl-C while the command starts: one line,
 
 import argparse
 import os
-import sys
 
 from .cli import readable_file, run_command, set_duration, writable_dir, writable_file
 from .files import write_json
@@ -101,4 +100,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import exit_command
+    exit_command(main())

@@ -35,6 +35,29 @@ def exit_code(status: str) -> int:
     return EXIT_CODES[status]
 
 
+def exit_command(code: int) -> None:
+    """End a command's process with ``code``. An interrupted command (130)
+    ends at once, its streams flushed: everything it does on the way out
+    (its outputs published, a sweep's cluster closed) has run by then, and
+    the interpreter's own shutdown, after which a Ctrl-C can still show as
+    the process killed by SIGINT (exit -2, seen once on a loaded machine
+    where the command had printed its one line), is not given the chance.
+
+    Parameters
+    ----------
+    code : int
+        The command's exit code.
+    """
+    if code == EXIT_CODES["interrupted"]:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError, AttributeError):
+                pass
+        os._exit(code)
+    sys.exit(code)
+
+
 #: The largest seed a command takes (Drake's random generator's 32 bits).
 MAX_SEED = 2 ** 32 - 1
 

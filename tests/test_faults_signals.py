@@ -111,3 +111,15 @@ def test_a_second_ctrl_c_in_a_sweep_waits_for_its_summary(tmp_path):
     assert len(err.strip().splitlines()) <= 3 and "Traceback" not in err, err[-3000:]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["finished"] >= 2 and (out / "sweep.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("code", [0, 2, 130])
+def test_a_command_ends_with_its_code_and_its_output_flushed(code):
+    """An interrupted command ends at once (``os._exit``) after flushing
+    what it printed; any other code is an ordinary exit."""
+    p = subprocess.run([sys.executable, "-c",
+                        "import sys\nfrom gree_drake.cli import exit_command\n"
+                        "print('report', end='')\nprint('line', file=sys.stderr, end='')\n"
+                        f"exit_command({code})"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert (p.returncode, p.stdout, p.stderr) == (code, "report", "line")
