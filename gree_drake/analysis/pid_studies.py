@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..controllers.factory import make_controller
 from ..diagram.build import build_gree_diagram
 from ..params import GreeParams, resolve_params
 from ..geometry import REPORT_MOUNT_ANGLE, horizontal_travel
@@ -152,7 +151,7 @@ def evaluate_case(case: Case, params: GreeParams | None = None) -> CaseResult:
     CaseResult
     """
     p = on_axis_params(params)
-    d = build_gree_diagram(p, controller=make_controller(p, case.controller),
+    d = build_gree_diagram(p, controller=case.controller,
                            check_stability=False,
                            **case.options())
     poles = closed_loop_poles(d)
@@ -160,7 +159,7 @@ def evaluate_case(case: Case, params: GreeParams | None = None) -> CaseResult:
     i = int(np.argmin(zeta))
     lin = linearize(d, "elevation", "elevation_error")
     m = margins(loop_transfer(build_gree_diagram(
-        p, controller=make_controller(p, case.controller), break_loop=True,
+        p, controller=case.controller, break_loop=True,
         **case.options())), f_max=1e7)
     worst, f_worst = worst_error(lin, poles)
     lever = p.effective_lever_arm if case.bodies == "two_body" else p.sensor_lever_arm
@@ -193,7 +192,7 @@ def fig11_data(f_hz=None, params: GreeParams | None = None) -> dict:
     for key, ctrl, fid in (("report_reduced", "pid", "reduced"),
                            ("report_full", "pid", "full"),
                            ("lead_full", "lead_pid", "full")):
-        d = build_gree_diagram(p, controller=make_controller(p, ctrl),
+        d = build_gree_diagram(p, controller=ctrl,
                                check_stability=False, fidelity=fid)
         out[key] = frequency_response(d, f).response
     return out
@@ -215,7 +214,7 @@ def lever_arm_sweep(lever_arms_m, params: GreeParams | None = None) -> dict:
     for L in out["lever_arm_m"]:
         p = on_axis_params(params).with_sensor_lever_arm(L)
         for comp in ("none", "lever_arm"):
-            d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
+            d = build_gree_diagram(p, controller="lead_pid",
                                    check_stability=False,
                                    sensor="physical", compensation=comp)
             out[comp].append(worst_error(linearize(d), closed_loop_poles(d))[0])
@@ -249,7 +248,7 @@ def mounting_offset_floor(offsets_m, f_hz, params: GreeParams | None = None,
     for l0 in out["l0_m"]:
         p = on_axis_params(params).with_changes(     # at rest, relaxed, there
             mass={"l0": float(l0)}, friction={"spring_rest_angle": elevation})
-        d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
+        d = build_gree_diagram(p, controller="lead_pid",
                                check_stability=False,
                                sensor="physical", compensation="lever_arm")
         out["response_db"].append(frequency_response(d, f, elevation=elevation)
@@ -323,7 +322,7 @@ def compensation_robustness(lever_arms_m=ROBUSTNESS_LEVER_ARMS_M,
                 p = on_axis_params(params).with_sensor_lever_arm(L)
                 pe = p.copy()
                 pe.mass.I1 *= 1.0 + delta
-                d = build_gree_diagram(p, controller=make_controller(p, "lead_pid"),
+                d = build_gree_diagram(p, controller="lead_pid",
                                        check_stability=False,
                                        sensor="physical", compensation="lever_arm",
                                        compensation_gain=kappa, estimator_params=pe)

@@ -16,7 +16,6 @@ from ..analysis.linear import LinearModel, linearize
 from ..holds import balance
 from ..statespace import lyapunov
 from ..analysis.readout import readout_filter
-from ..controllers.factory import make_controller
 from ..diagram.build import build_gree_diagram
 from ..diagram.elevation import connect_elevation
 from ..validation import check_value
@@ -42,7 +41,7 @@ def analysis_diagram(sc, noise_input: bool = True):
     opts = asdict(sc.model.linear_twin())
     if opts["friction"] == "linear":
         p.friction.spring_rest_angle = eps0
-    d = build_gree_diagram(p, controller=make_controller(p, sc.controller.design(p)),
+    d = build_gree_diagram(p, controller=sc.controller.design(p),
                            noise_input=noise_input, **opts)
     return d, eps0
 
