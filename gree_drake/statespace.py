@@ -44,6 +44,20 @@ def default_names(prefix: str, n: int) -> tuple:
     return tuple(f"{prefix}[{i}]" for i in range(n))
 
 
+def signal_names(name: str, n: int) -> tuple:
+    """The names of a port's or a vector's ``n`` signals: ``name`` for one,
+    ``name[0]``, ``name[1]``.. for more.
+
+    Parameters
+    ----------
+    name : str
+        The port's or vector's name.
+    n : int
+        Its size.
+    """
+    return (name,) if n == 1 else default_names(name, n)
+
+
 def _names(field_name: str, given, n: int, prefix: str) -> tuple:
     """``given`` as a tuple of ``n`` distinct strings (:func:`default_names`
     if empty)."""
@@ -239,7 +253,7 @@ class StateSpace:
         S = self._route(other.inputs, self.outputs, "inputs")       # y1 -> u2
         P = self._route(other.outputs, self.inputs, "outputs").T    # y2 -> u1
         loop = np.eye(self.noutputs) - sign * self.D @ P @ other.D @ S
-        if abs(np.linalg.det(loop)) < 1e-12:
+        if not np.isfinite(np.linalg.cond(loop)) or np.linalg.cond(loop) > 1e12:
             raise ValueError("other: the loop it closes has no solution through the "
                              "feedthroughs (I - sign D1 D2 is singular)")
         M = np.linalg.inv(loop)

@@ -218,7 +218,7 @@ def test_the_diagram_points_as_the_computed_closed_loop(loop):
     ms = [float(np.mean(_simulate(make, duration, settle, seed=s)["pointing_error"][0] ** 2))
           for s in range(4)]
     p = plant(d, loop)
-    dm = dsn_drive_model(p.period, drive, design_dsn_servo(drive), wt.slope(d.wind_mps))
+    dm = dsn_drive_model(p.dt, drive, design_dsn_servo(drive), wt.slope(d.wind_mps))
     expect = math.radians(expected_pointing(p, p, "encoder", None, duration, settle,
                                             drive=dm, grid_s=0.5) / 1e3)
     se = np.std(ms, ddof=1) / math.sqrt(len(ms))

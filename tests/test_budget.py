@@ -7,7 +7,7 @@ import pytest
 
 from gree_drake.error_budget import terms as bd
 from gree_drake.error_budget.drift import BiasDrift
-from test_holds import balanced_zoh
+from exact_hold import balanced_zoh
 from gree_drake.error_budget.noise_path import noisy_run
 from gree_drake.simulation.scenarios import scenario
 from gree_drake.error_budget.sensor_noise import density_from_rms

@@ -1,36 +1,22 @@
 """The one zero-order hold (Drake's ``DiscreteTimeApproximation``) against a
 reference, scipy's matrix exponential of the balanced augmented matrix
-(:func:`balanced_zoh`), its errors measured in the balanced coordinates
+(``tests/exact_hold.py``), its errors measured in the balanced coordinates
 (each state on its own scale): exact to 2e-9 on the models the package
 discretizes, not on the stiff default loop, which it does not."""
 import numpy as np
 import pytest
 
-from gree_drake.holds import balance, zoh
+from gree_drake.holds import zoh
 
 scipy_linalg = pytest.importorskip("scipy.linalg")
-
-
-def _augmented(A, B, h):
-    n, m = A.shape[0], B.shape[1]
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A * h, B * h
-    return balance(M)
-
-
-def balanced_zoh(A, B, h):
-    """The reference: ``expm`` of the balanced ``[[A, B], [0, 0]] h``, scaled back."""
-    n = A.shape[0]
-    d, Mb = _augmented(A, B, h)
-    E = scipy_linalg.expm(Mb) * d[:, None] / d[None, :]
-    return E[:n, :n], E[:n, n:]
+from exact_hold import augmented  # noqa: E402  (needs scipy)
 
 
 def _error(A, B, h):
     """``zoh``'s largest error on ``(Phi, Gamma)`` in balanced coordinates,
     relative to the largest balanced element."""
     n, m = A.shape[0], B.shape[1]
-    d, Mb = _augmented(A, B, h)
+    d, Mb = augmented(A, B, h)
     Eb = scipy_linalg.expm(Mb)
     Phi, Gam = zoh(A, B, h)
     E = np.block([[Phi, Gam], [np.zeros((m, n)), np.eye(m)]])
@@ -42,7 +28,7 @@ def _error(A, B, h):
 def test_zoh_is_exact_on_the_lqg_plant(hz):
     from gree_drake.analysis.open_loop import plant_model
     p = plant_model()
-    assert _error(p.A, p.B, 1.0 / hz) < 1e-8
+    assert _error(p.A, p.B, 1.0 / hz) < 2e-9          # the figure holds.zoh states
 
 
 def test_zoh_is_exact_on_the_structure():
@@ -57,4 +43,4 @@ def test_zoh_is_not_exact_on_the_stiff_default_loop():
     from gree_drake import build_gree_diagram
     from gree_drake.analysis.linear import linearize
     lin = linearize(build_gree_diagram(), "elevation", "elevation_error")
-    assert 1e-5 < _error(lin.A, lin.B, 1.0 / 2000) < 1e-3
+    assert 1e-4 < _error(lin.A, lin.B, 1.0 / 2000) < 2e-4  # 1.5e-4, as holds.zoh states

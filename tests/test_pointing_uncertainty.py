@@ -121,7 +121,7 @@ def test_expected_matches_a_step_by_step_recursion(loop):
     pt, pd, f = _setup(loop, truth, nom)
     names = ["encoder", "gree_encoder"]
     f = {"gree_encoder": f["gree_encoder"]}
-    dur, settle, h = 0.6, 0.3, pt.period
+    dur, settle, h = 0.6, 0.3, pt.dt
     A, B, Ce, De, _ = closed_system(pt, f, names)
     slope, offset = truth.pointing_model(truth.elevation)
     m, P = initial_moments(pt, pd, f, names, slope * truth.elevation + offset,
@@ -408,7 +408,7 @@ def test_a_gree_hung_as_a_free_pendulum_reads_no_swing(loop):
         s = p.blocks["structure"]
         x[s.start] = math.radians(1e-3)              # a 1 mdeg swing
         bore, gree = [], []
-        for _ in range(int(20.0 / p.period)):
+        for _ in range(int(20.0 / p.dt)):
             bore.append(p.output_row("boresight") @ x)
             gree.append(p.output_row("gree") @ x)
             x = p.A @ x
@@ -428,7 +428,7 @@ def test_gyro_noise_is_its_stated_random_walk(loop):
     W, Gc = p.blocks["walk"].start, p.blocks["gyro_constant"].start
     sub = [W, p.blocks["bias"].start, Gc]
     A, B = p.A[np.ix_(sub, sub)], p.B[sub, :p.n_noise]
-    n = int(round(100.0 / p.period))
+    n = int(round(100.0 / p.dt))
     P = np.zeros((3, 3))
     P[2, 2] = gyro.constant_bias ** 2
     m = np.array([0.0, 0.0, gyro.constant_bias])

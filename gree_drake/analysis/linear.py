@@ -29,7 +29,7 @@ from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
 from ..diagram.state import continuous_state_names
-from ..statespace import StateSpace, default_names
+from ..statespace import StateSpace, default_names, signal_names
 from ..validation import POSITIVE, REAL, check_instance, check_value
 from .response import FrequencyResponse
 
@@ -58,23 +58,6 @@ def frequencies(f_hz) -> np.ndarray:
     return f
 
 
-def signal_names(port: str, n: int, default: str) -> tuple:
-    """The names of a port's ``n`` signals: the port's name for one,
-    ``port[k]`` for more.
-
-    Parameters
-    ----------
-    port : str
-        The port's name (``''``: ``default``).
-    n : int
-        Its size.
-    default : str
-        The name of an unnamed port.
-    """
-    port = port or default
-    return (port,) if n == 1 else tuple(f"{port}[{k}]" for k in range(n))
-
-
 @dataclass(frozen=True, eq=False, repr=False)
 class LinearModel(StateSpace):
     """``x' = A x + B u``, ``y = C x + D u`` about an operating point: a
@@ -96,10 +79,10 @@ class LinearModel(StateSpace):
     def __post_init__(self):
         super().__post_init__()
         if self.inputs == default_names("u", self.ninputs):
-            object.__setattr__(self, "inputs", signal_names(self.input_port, self.ninputs, "u"))
+            object.__setattr__(self, "inputs", signal_names(self.input_port or "u", self.ninputs))
         if self.outputs == default_names("y", self.noutputs):
             object.__setattr__(self, "outputs",
-                               signal_names(self.output_port, self.noutputs, "y"))
+                               signal_names(self.output_port or "y", self.noutputs))
 
     def __repr__(self) -> str:
         p = self.poles()

@@ -245,8 +245,8 @@ def mount_side_study(params: GreeParams | None = None, sides=MOUNT_SIDES,
         m = evaluate_margins(design, stuck, sliding)
         rows.append({"mount_angle": float(angle), "side": side,
                      "blind_hz": math.sqrt(p.g / arm) / (2 * math.pi) if arm > 0 else math.inf,
-                     "slowest_hz": abs(float(np.angle(z[k]))) / (2 * math.pi * loop.period),
-                     "slowest_tau_s": -loop.period / math.log(abs(z[k])),
+                     "slowest_hz": abs(float(np.angle(z[k]))) / (2 * math.pi * loop.dt),
+                     "slowest_tau_s": -loop.dt / math.log(abs(z[k])),
                      "pm_deg": m["pm_deg"], "gm_db": m["gm_db"],
                      "vibration_readout_rad_rms": (None if psd is None else
                                                    vibration_readout_rms(loop, psd))})

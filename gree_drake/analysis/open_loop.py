@@ -11,7 +11,7 @@ motor (``build_gree_diagram(break_loop=True)``) and keeps the plant's states
 
 ``u`` is the drive voltage (V), ``n`` the sensor's tilt noise (rad, added
 before its filter), ``tau_d`` a torque on the rotor (N m: friction not in
-the model, for instance). The state is the blocks' (``state_names``).
+the model, for instance). The state is the blocks' (``states``).
 """
 from __future__ import annotations
 
@@ -26,8 +26,8 @@ from ..diagram.build import ModelOptions, build_gree_diagram
 from ..diagram.elevation import stacked_elevation
 from ..diagram.options import as_built, resolve_options
 from ..params import GreeParams, resolve_params
-from ..statespace import StateSpace
-from .linear import LinearModel, drake_linearize, operating_context, signal_names
+from ..statespace import StateSpace, signal_names
+from .linear import LinearModel, drake_linearize, operating_context
 
 #: The measured and performance outputs of :func:`plant_model`, in order.
 PLANT_OUTPUTS = ("accelerometer_voltage", "encoder_angle", "elevation_error")
@@ -71,26 +71,18 @@ class PlantModel(StateSpace):
     B_torque = property(lambda self: self.B[:, self.columns("torque")])
     D_eps = property(lambda self: self.D[:, self.columns("elevation")])
 
-    @property
-    def n(self) -> int:
-        return self.nstates
-
-    @property
-    def state_names(self) -> tuple:
-        return self.states
-
     def residualized(self) -> dict:
         """The plant with the accelerometer's states residualized (their
         derivatives set to zero: the sensor as its static gain, exact at DC):
         ``A``, ``B_u``, ``B_eps``, ``B_vib``, ``B_noise``, ``B_torque`` on the
         slow states ``names`` (indices ``slow``), and the accelerometer voltage
         ``C_v x + D_v_eps eps + D_v_vib vib + D_v_noise n + D_v_torque tau``."""
-        fast = [k for k, s in enumerate(self.state_names) if s.startswith("accelerometer.")]
-        slow = [k for k in range(self.n) if k not in fast]
+        fast = [k for k, s in enumerate(self.states) if s.startswith("accelerometer.")]
+        slow = [k for k in range(self.nstates) if k not in fast]
         Aff_inv = np.linalg.inv(self.A[np.ix_(fast, fast)])
         Asf = self.A[np.ix_(slow, fast)]
         cv = self.output_row("accelerometer_voltage")
-        out = {"slow": slow, "names": tuple(self.state_names[k] for k in slow),
+        out = {"slow": slow, "names": tuple(self.states[k] for k in slow),
                "A": self.A[np.ix_(slow, slow)] - Asf @ Aff_inv @ self.A[np.ix_(fast, slow)]}
         # x_fast = -Aff^-1 (Afs x + B_fast u): the voltage and the slow states' share
         x_f = -Aff_inv @ self.A[np.ix_(fast, slow)]
@@ -151,7 +143,7 @@ def plant_model(params: GreeParams | None = None,
     B_torque = A[:, i:i + 1] / p.motor.k_tau         # a torque acts as k_tau i does
     B_torque[i] = 0.0
     ports = PLANT_INPUTS + ("torque",)
-    inputs = sum((signal_names(u, d.GetInputPort(u).size() if u != "torque" else 1, u)
+    inputs = sum((signal_names(u, d.GetInputPort(u).size() if u != "torque" else 1)
                   for u in ports), ())
     zero = {u: np.zeros((C.shape[0], B[u].shape[1] if u in B else 1)) for u in ports}
     return PlantModel(A=A, B=np.hstack([B[u] for u in PLANT_INPUTS] + [B_torque]), C=C,

@@ -66,10 +66,6 @@ class SampledLoop(StateSpace):
     readout = property(lambda self: self._row("readout"))
     readout_feedthrough = property(lambda self: self.D[[self.output_index("readout")]])
 
-    @property
-    def period(self) -> float:
-        return self.dt
-
     def poles(self) -> np.ndarray:
         """Closed-loop poles as continuous-time equivalents ``ln(z)/h`` (rad/s);
         a pole at ``z = 0`` (a pure delay state, settled in one sample) is
@@ -77,7 +73,7 @@ class SampledLoop(StateSpace):
         z = np.linalg.eigvals(self.A).astype(complex)
         s = np.full(z.shape, -np.inf + 0j)
         live = np.abs(z) > 0
-        s[live] = np.log(z[live]) / self.period
+        s[live] = np.log(z[live]) / self.dt
         return np.sort_complex(s)
 
     def spectral_radius(self) -> float:
@@ -96,7 +92,7 @@ class SampledLoop(StateSpace):
         if not self.stable():
             return {"drive_V": math.inf, "theta1_rad": math.inf, "readout_rad": math.inf}
         F, e, rows = self._with_readout_filter(readout_hz)
-        X = RealDiscreteLyapunovEquation(F.T, e @ e.T * density ** 2 / (2 * self.period))
+        X = RealDiscreteLyapunovEquation(F.T, e @ e.T * density ** 2 / (2 * self.dt))
         return {k: math.sqrt(max((row @ X @ row.T).item(), 0.0)) for k, row in rows.items()}
 
     def noise_dc_gain(self) -> float:
@@ -113,7 +109,7 @@ class SampledLoop(StateSpace):
         rows = {"drive_V": self.drive, "theta1_rad": self.theta1, "readout_rad": self.readout}
         if readout_hz is None:
             return self.A, e, rows
-        F, e, filtered = append_sampled(self.A, e, self.readout, readout_hz, self.period)
+        F, e, filtered = append_sampled(self.A, e, self.readout, readout_hz, self.dt)
         pad = {k: np.hstack([v, np.zeros((1, 1))]) for k, v in rows.items()}
         pad["readout_rad"] = filtered
         return F, e, pad
@@ -126,11 +122,11 @@ class SampledLoop(StateSpace):
         controller reads the elevation (the encoder) at the instant."""
         out = []
         r = {"theta1": self.theta1, "readout": self.readout, "drive": self.drive}[row]
-        pl, n = self.plant, self.plant.n
+        pl, n = self.plant, self.plant.nstates
         Phi = self.A[:n, :n]
         for f in np.atleast_1d(f_hz):
             wv = 2 * math.pi * f
-            z = np.exp(1j * wv * self.period)
+            z = np.exp(1j * wv * self.dt)
             e = np.array([1.0, 1j * wv, -wv * wv])
             forcing = self.B[:, :3] @ e                 # the controller's rows: exact
             x_p = np.linalg.solve(1j * wv * np.eye(n) - pl.A, pl.B_eps @ e)
@@ -166,7 +162,7 @@ def _closed_loop_blocks(design: SampledLqg, plant: PlantModel, slope: float):
     ``[u, LOOP_INPUTS...]``, and the controller's rows. State ``[x, ctrl]``;
     the friction observer's correction is ``slope`` times the encoder angle
     at the sample (it reads the encoder when the controller does)."""
-    h, n = design.period, plant.n
+    h, n = design.period, plant.nstates
     ins = np.hstack([plant.B_u, plant.B_eps, plant.B_vib, plant.B_noise, plant.B_torque])
     Phi, Gam = zoh(plant.A, ins, h)
     m = design.A.shape[0]
@@ -220,7 +216,7 @@ def sampled_loop(design: SampledLqg, params: GreeParams | None = None,
     slope = observer_slope(design) if observer_slope_Nm_per_rad is None \
         else observer_slope_Nm_per_rad
     F, E, Phi, Gam, Cy, Dy, m, nc = _closed_loop_blocks(design, plant, slope)
-    n, S = plant.n, F.shape[0]
+    n, S = plant.nstates, F.shape[0]
     # over [t_k, t_k+1) the drive holds the register's new value r[k+1] =
     # q[k][-1], the command computed at t_k-1 (Drake updates the state at t_k)
     F[:n, n + m - 1] = Gam[:, 0]
@@ -277,7 +273,7 @@ def input_loop(design: SampledLqg, plant: PlantModel,
     slope = observer_slope(design) if observer_slope_Nm_per_rad is None \
         else observer_slope_Nm_per_rad
     F, E, Phi, Gam, Cy, Dy, m, nc = _closed_loop_blocks(design, plant, slope)
-    n, S = plant.n, F.shape[0]
+    n, S = plant.nstates, F.shape[0]
     b = np.zeros((S, 1))
     b[:n] = Gam[:, :1]
     c = np.zeros((1, S))
@@ -465,12 +461,12 @@ def vibration_readout_rms(loop: SampledLoop, psd, f_min: float = 1e-3,
     n : int
         Log grid points.
     """
-    f_max = f_max or 0.45 / loop.period
+    f_max = f_max or 0.45 / loop.dt
     f = np.geomspace(f_min, f_max, n)
     S = loop.A.shape[0]
     gain = np.zeros(n)
     for k, fk in enumerate(f):
-        z = np.exp(2j * math.pi * fk * loop.period)
+        z = np.exp(2j * math.pi * fk * loop.dt)
         x = np.linalg.solve(z * np.eye(S) - loop.A, loop.B[:, 3:5])
         h = loop.readout @ x + loop.readout_feedthrough[:, 3:5]
         gain[k] = float(np.sum(np.abs(h) ** 2))

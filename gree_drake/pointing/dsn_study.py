@@ -69,7 +69,7 @@ def dsn_one_factor(d: AntennaDisturbance | None = None, duration: float = 660.0,
         for v in values:
             c = dsn_case(factor, v)
             gains = design_dsn_servo(c["drive"], c["rate_hz"], c["position_hz"])
-            model = dsn_drive_model(p.period, c["drive"], gains,
+            model = dsn_drive_model(p.dt, c["drive"], gains,
                                     c["wind_torque"].slope(d.wind_mps))
             row = {"factor": factor, "value": v}
             for r in SERVO_READOUTS:

@@ -85,7 +85,7 @@ def closed_system(p: Plant, filters: dict, names):
     names : list of str
         The readouts, of :data:`~gree_drake.pointing.fusion.READOUTS`.
     """
-    n, nn, h = p.A.shape[0], p.n_noise, p.period
+    n, nn, h = p.A.shape[0], p.n_noise, p.dt
     sizes = [filters[k].nstates if k in filters else 0 for k in names]
     N = n + 2 + sum(sizes)
     A, B = np.zeros((N, N)), np.zeros((N, nn))
@@ -215,7 +215,7 @@ def expected_scores(p: Plant, design: Plant, filters: dict, names, duration: flo
     g0, rate = slope * eps0 + offset, slope * SIDEREAL_RATE
     A, B, Ce, De, _ = closed_system(p, filters, names)
     m0, P0 = initial_moments(p, design, filters, names, g0, rate)
-    mean, ms, last = window_moments(A, B, Ce, De, m0, P0, p.period, settle, duration, grid_s)
+    mean, ms, last = window_moments(A, B, Ce, De, m0, P0, p.dt, settle, duration, grid_s)
     to_mdeg = math.degrees(1.0) * 1e3
     return {name: ExpectedScore(name, float(math.sqrt(max(ms[i], 0.0)) * to_mdeg),
                                 float(mean[i] * to_mdeg),

@@ -80,7 +80,7 @@ def servo_closed_system(p: Plant, readout: str, f: FusedReadout | None, drive: D
     slope, offset : float
         The pointing model's gimbal ``g = slope q + offset``.
     """
-    h, nn, n = p.period, p.n_noise, p.A.shape[0]
+    h, nn, n = p.dt, p.n_noise, p.A.shape[0]
     Ad, Bd, Cd, Dd = drive.A, drive.B, drive.C, drive.D
     nf = 0 if f is None else f.A.shape[0]
     sizes = {"truth": n, "filter": nf, "drive": Ad.shape[0], "held": 1, "command": 2, "one": 1}
@@ -171,7 +171,7 @@ def expected_pointing(p: Plant, design: Plant, readout: str, f: FusedReadout | N
     d = p.disturbance
     eps0 = d.elevation
     slope, offset = d.pointing_model(eps0)
-    drive = drive or pid_drive_model(antenna or AntennaParams(), p.period)
+    drive = drive or pid_drive_model(antenna or AntennaParams(), p.dt)
     A, B, ce, de, idx = servo_closed_system(p, readout, f, drive, slope, offset)
     q0 = (eps0 - offset - d.mean_flexure()) / slope
     g0 = slope * q0 + offset
@@ -185,7 +185,7 @@ def expected_pointing(p: Plant, design: Plant, readout: str, f: FusedReadout | N
     m[idx["command"]] = [eps0, SIDEREAL_RATE]
     m[idx["one"]] = 1.0
     P = initial_covariance(p, m.size, idx["truth"].start)
-    _, ms, _ = window_moments(A, B, ce[None, :], de[None, :], m, P, p.period, settle, duration,
+    _, ms, _ = window_moments(A, B, ce[None, :], de[None, :], m, P, p.dt, settle, duration,
                               grid_s)
     return math.sqrt(max(float(ms[0]), 0.0)) * math.degrees(1.0) * 1e3
 
@@ -217,6 +217,6 @@ def dsn_pointing(p: Plant, design: Plant, readout: str, f: FusedReadout | None,
     """
     drive = drive or DriveParams()
     slope = (wind_torque or WindTorqueParams()).slope(p.disturbance.wind_mps)
-    model = dsn_drive_model(p.period, drive, design_dsn_servo(drive), slope)
+    model = dsn_drive_model(p.dt, drive, design_dsn_servo(drive), slope)
     return expected_pointing(p, design, readout, f, duration, settle, grid_s=grid_s,
                              drive=model)

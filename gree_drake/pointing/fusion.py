@@ -79,11 +79,6 @@ class FusedReadout(StateSpace):
     plant_states: tuple = ()
     mean_on_gimbal: bool = False
 
-    @property
-    def period(self) -> float:
-        """The sample period ``dt``, s."""
-        return self.dt
-
     def initial_state(self, plant_x0, g0: float, rate: float = 0.0,
                       mean: float = 0.0) -> np.ndarray:
         """The filter started from the prior mean: the plant's expected
@@ -111,7 +106,7 @@ def _slow_gusts(p: Plant):
     for kind, pole, g, i in gust.components():
         if pole < pmin:
             states += [i0 + i + j for j in range(width[kind])]
-            wander += k * k * g * p.period
+            wander += k * k * g * p.dt
     return states, wander
 
 
@@ -141,7 +136,7 @@ def filter_model(p: Plant, sensors, gimbal_accel: float = DEFAULT_GIMBAL_ACCEL):
     slow, wander = _slow_gusts(p)
     keep = _kept(p, sensors, slow)
     n0 = len(keep)
-    h, nu = p.period, p.n_noise
+    h, nu = p.dt, p.n_noise
     A = np.zeros((n0 + 2, n0 + 2))
     A[:n0, :n0] = p.A[np.ix_(keep, keep)]
     ig = n0
@@ -282,7 +277,7 @@ def fused_readout(p: Plant, name: str, gimbal_accel: float = DEFAULT_GIMBAL_ACCE
     Pf = P - M @ C @ P
     eye = np.eye(A.shape[0])
     return FusedReadout(A=A - L @ C, B=L, C=(cb @ (eye - M @ C))[None, :],
-                        D=(cb @ M)[None, :], dt=p.period, inputs=sensors, outputs=(name,),
+                        D=(cb @ M)[None, :], dt=p.dt, inputs=sensors, outputs=(name,),
                         name=name, sensors=sensors, sigma=math.sqrt(max(cb @ Pf @ cb, 0.0)),
                         gimbal_index=ig, plant_states=tuple(keep),
                         mean_on_gimbal="encoder" not in sensors)

@@ -79,7 +79,7 @@ def linear_vs_nonlinear(d: AntennaDisturbance | None = None, duration: float = 2
     check_value("duration", duration, "positive")
     d = d or AntennaDisturbance()
     loop = gree_loop()
-    t, a = acceleration_record(d, duration + 0.01, loop.period, seed)
+    t, a = acceleration_record(d, duration + 0.01, loop.dt, seed)
     # the linear loop: the acceleration held over each sample, the elevation still
     F, e = loop.A, loop.B[:, LOOP_INPUTS.index("vib_y")]
     s, out = np.zeros(F.shape[0]), np.empty(len(t))
@@ -101,8 +101,8 @@ def linear_vs_nonlinear(d: AntennaDisturbance | None = None, duration: float = 2
     keep = r.t >= settle
     nl = math.degrees(math.sqrt(np.mean(err[keep] ** 2))) * 1e3
     # the two at the controller's samples (the log's times that are samples)
-    k = np.rint(r.t[keep] / loop.period).astype(int)
-    on = np.abs(r.t[keep] - k * loop.period) < 1e-9
+    k = np.rint(r.t[keep] / loop.dt).astype(int)
+    on = np.abs(r.t[keep] - k * loop.dt) < 1e-9
     diff = err[keep][on] - out[k[on]]
     res = {"nonlinear_rms_mdeg": nl, "linear_rms_mdeg": lin, "ratio": nl / lin,
            "difference_rms_mdeg": math.degrees(math.sqrt(np.mean(diff ** 2))) * 1e3,

@@ -28,7 +28,7 @@ def add_truth(b, p: Plant, gimbal_port) -> dict:
         The pointing-model gimbal and its rates.
     """
     noise = b.AddNamedSystem("noise", RandomSource(RandomDistribution.kGaussian, p.n_noise,
-                                                   p.period))
+                                                   p.dt))
     u = b.AddNamedSystem("plant_inputs", Multiplexer([p.n_noise, 3]))
     truth = b.AddNamedSystem("truth", p.to_linear_system())
     out = b.AddNamedSystem("outputs", Demultiplexer(len(PLANT_OUTPUTS)))

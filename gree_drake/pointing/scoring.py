@@ -132,7 +132,7 @@ def readout_diagram(p: Plant, eps0: float | None = None, duration: float = 600.0
     diff = np.hstack([np.eye(len(names)), -np.ones((len(names), 1))])
     err = b.AddNamedSystem("errors", MatrixGain(diff))
     b.Connect(est.get_output_port(), err.get_input_port())
-    log = b.AddNamedSystem("log", VectorLogSink(len(names), log_period or p.period))
+    log = b.AddNamedSystem("log", VectorLogSink(len(names), log_period or p.dt))
     b.Connect(err.get_output_port(), log.get_input_port())
     return b.Build(), log, names, filters, (g0, slope)
 

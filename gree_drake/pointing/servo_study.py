@@ -187,7 +187,7 @@ def pointing_run(readout: str, d: AntennaDisturbance | None = None, duration: fl
     loop = loop or gree_loop()
     p = plant(d, loop)
     pd = p if design is None else plant(dataclasses.replace(design, elevation=eps0), loop)
-    h = p.period
+    h = p.dt
     slope, offset = d.pointing_model(eps0)         # g = slope q + offset
     q0 = (eps0 - offset - d.mean_flexure()) / slope     # boresight starts on the track
     b = DiagramBuilder()

@@ -70,11 +70,6 @@ class Plant(StateSpace):
     structure_cov: np.ndarray = None
     constants: dict = field(default_factory=dict)
 
-    @property
-    def period(self) -> float:
-        """The sample period ``dt``, s."""
-        return self.dt
-
     def initial_state(self, rng: np.random.Generator | None = None) -> np.ndarray:
         """The mean wind's static deflection and, given ``rng``, the structure
         drawn from its stationary distribution (a run that starts in wind);
@@ -138,7 +133,7 @@ def plant(d: AntennaDisturbance, loop, gyro: GyroParams | None = None,
     """
     gyro, encoder = gyro or GyroParams(), encoder or EncoderParams()
     noise = noise or GreeNoise.report()
-    h = loop.period
+    h = loop.dt
     Phi, Ls, m, P0 = discrete_structure(d, h)
     ns, nl = Phi.shape[0], loop.A.shape[0]
     names = ("structure", "mean", "gree", "drift", "walk", "bias", "residual", "gyro_constant")
