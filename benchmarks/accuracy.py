@@ -8,8 +8,9 @@ accuracy. A setting passes where every figure is within 1 % or 1e-3 mdeg of
 the reference's (whichever is looser), and, for ``paper``, the elevation-error
 history within 1e-3 mdeg. The defaults (:mod:`gree_drake.simulation.scenarios`;
 for ``defaults``, ``SimulationSettings.for_model``) are the cheapest settings
-that pass. Writes ``benchmarks/accuracy.json`` (``--scenario``: only those
-entries are replaced).
+that pass; a setting the package refuses before running (a fixed step
+unstable for the model) is recorded with the refusal. Writes
+``benchmarks/accuracy.json`` (``--scenario``: only those entries are replaced).
 """
 from __future__ import annotations
 
@@ -37,10 +38,10 @@ REFERENCE = {"paper": (2.0, 1e-10), "realistic": (0.5, 1e-7), "defaults": (1.0, 
 
 #: Settings tried (``settings`` fields), the first of each the scenario's default.
 CANDIDATES = {
-    "paper": [dict(integrator="runge_kutta3", fixed_step=True, max_step=5e-4),
+    "paper": [dict(integrator="bogacki_shampine3", accuracy=1e-5, max_step=1e-3),
+              dict(integrator="runge_kutta3", fixed_step=True, max_step=5e-4),
               dict(integrator="runge_kutta3", accuracy=1e-7, max_step=1e-3),
               dict(integrator="runge_kutta3", accuracy=1e-5, max_step=1e-3),
-              dict(integrator="bogacki_shampine3", accuracy=1e-5, max_step=1e-3),
               dict(integrator="runge_kutta3", fixed_step=True, max_step=2.5e-4),
               dict(integrator="runge_kutta2", max_step=5e-4),
               dict(integrator="runge_kutta2", max_step=2.5e-4),
@@ -130,7 +131,12 @@ def main(argv=None):
                               "reversals": ref.summary["friction_reversals"]}}
         print(name, rows["reference"], flush=True)
         for k, setting in enumerate(CANDIDATES[name]):
-            row = compare(run(name, duration, **setting), ref)
+            try:
+                row = compare(run(name, duration, **setting), ref)
+            except ValueError as e:                 # refused before it runs
+                rows[label(setting)] = {"refused": str(e), "passes": False, "default": k == 0}
+                print(f"  {label(setting):<44} refused: {e}", flush=True)
+                continue
             row["passes"] = row["figures_within"] and (
                 name != "paper" or row["error_history_gap_mdeg"] <= 1e-3)
             row["default"] = k == 0

@@ -20,7 +20,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 #: (scenario, label, settings changes).
 ROWS = [
-    ("paper", "default (runge_kutta3 fixed 5e-4 s)", {}),
+    ("paper", "default (bogacki_shampine3 1e-5)", {}),
+    ("paper", "runge_kutta3 fixed 5e-4 s",
+     dict(integrator="runge_kutta3", fixed_step=True, max_step=5e-4)),
     ("paper", "runge_kutta3 1e-7 (error-controlled)",
      dict(integrator="runge_kutta3", fixed_step=False, accuracy=1e-7, max_step=1e-3)),
     ("realistic", "default (runge_kutta2 fixed 5e-4 s, sensor sampled)", {}),

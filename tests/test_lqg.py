@@ -292,6 +292,24 @@ def test_the_realistic_scenario_reports_its_readout(tmp_path):
     assert "sampled LQG at 2000 Hz" in s["controller"]
 
 
+def test_the_realistic_run_gives_the_figures_docs_lqg_quotes():
+    """docs/lqg.md's 1 s ``realistic`` run: readout error rms and peak, the peak drive,
+    and the same run without vibration."""
+    import os
+    from gree_drake.simulation.scenarios import run_scenario, scenario
+    with open(os.path.join(os.path.dirname(__file__), "..", "docs", "lqg.md")) as f:
+        page = " ".join(f.read().split())
+    s = run_scenario(scenario("realistic")).summary
+    assert (f"readout error {s['readout_error_rms_mdeg']:.1f} mdeg rms, "
+            f"{s['readout_error_peak_mdeg']:.1f} mdeg peak; peak drive "
+            f"{s['peak_motor_voltage_V']:.2f} V") in page
+    quiet = scenario("realistic")
+    quiet.vibration.kind = "none"
+    q = run_scenario(quiet).summary
+    assert (f"reads {q['readout_error_rms_mdeg']:.3f} mdeg rms, "
+            f"{q['readout_error_peak_mdeg']:.2f} mdeg peak") in page
+
+
 def test_the_budget_names_the_drive_the_noise_demands(tmp_path):
     from gree_drake.error_budget.terms import noise_term
     from gree_drake.simulation.scenarios import scenario

@@ -6,9 +6,10 @@ import subprocess
 import sys
 
 import numpy as np
+import scipy.signal
 import pytest
 
-from gree_drake.simulation import scenarios
+from gree_drake.simulation import scenarios, vibration
 from gree_drake.cli import EXIT_CODES
 from gree_drake.simulate import main
 
@@ -151,6 +152,43 @@ def test_synthetic_spectrum_has_the_documented_rms():
     assert rec.rms()[0] == pytest.approx(expected, rel=0.05)
 
 
+def test_a_synthetic_record_starts_the_same_however_long_it_is():
+    """A run plays the start of one record: a 1 s run sees the first second of a 3 s one."""
+    sv = SyntheticVibration(seed=0)
+    longest = sv.record(300.0)                      # past four block joints
+    for duration in (1.0, 3.0, 64.5, 200.0):
+        rec = sv.record(duration)
+        n = len(rec.t)
+        assert np.array_equal(rec.t, longest.t[:n])
+        assert np.array_equal(rec.ax, longest.ax[:n]) and np.array_equal(rec.ay, longest.ay[:n])
+
+
+def test_a_synthetic_record_has_the_same_variance_across_its_block_joints():
+    """Over 300 seeds the mean square near t = 0, mid-block and at the joints is the PSD's
+    integral: the blocks' windows overlap-add to a constant, with no swell or dip."""
+    h = vibration.SYNTHETIC_BLOCK_S / 2
+    recs = [SyntheticVibration(seed=s, sample_rate_hz=20.0).record(2.5 * h)
+            for s in range(300)]
+    mean_square = np.mean([r.ax ** 2 for r in recs], axis=0)
+    sv = SyntheticVibration()
+    expected = sv.wind_rms ** 2 + sum(m.rms ** 2 for m in sv.modes)
+    t = recs[0].t
+    for centre in (2.0, h / 2, h, 1.5 * h, 2 * h):
+        near = np.abs(t - centre) < 4.0
+        assert mean_square[near].mean() == pytest.approx(expected, rel=0.1), centre
+
+
+def test_a_long_synthetic_record_has_the_psd():
+    """Welch's estimate of an 8000 s record within 15 % of the PSD, wind to modes."""
+    sv = SyntheticVibration(seed=3)
+    rec = sv.record(8000.0)
+    f, p = scipy.signal.welch(rec.ax, fs=sv.sample_rate_hz,
+                              nperseg=int(2 * vibration.SYNTHETIC_BLOCK_S * sv.sample_rate_hz))
+    for f_hz in (0.02, 0.1, 0.5, 1.2, 2.0, 2.9, 10.0):
+        band = np.abs(f - f_hz) < 0.03
+        assert p[band].mean() == pytest.approx(sv.psd(f[band]).mean(), rel=0.15), f_hz
+
+
 def _write(path, text):
     path.write_text(text)
     return str(path)
@@ -230,10 +268,11 @@ def test_yaml_config_reaches_every_model_option():
 
 
 def test_a_fixed_step_unstable_for_the_model_is_refused_before_it_runs(tmp_path, capsys):
-    """The paper scenario's fixed step on the full model: the accelerometer's
+    """A fixed 0.5 ms step on the paper scenario's full model: the accelerometer's
     -1.26e4 rad/s poles would grow under it (arithmetic, not physics), so the
     run is refused as bad input, naming the field, the pole and a step that works."""
-    cfg = _write(tmp_path / "f.yaml", "name: paper\nmodel: {fidelity: full}\n")
+    cfg = _write(tmp_path / "f.yaml", "name: paper\nmodel: {fidelity: full}\nsettings: "
+                 "{integrator: runge_kutta3, fixed_step: true, max_step: 5.0e-4}\n")
     code = main(["--config", cfg, "--out", str(tmp_path / "o"), "--quiet"])
     assert code == 2
     err = capsys.readouterr().err

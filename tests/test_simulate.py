@@ -56,7 +56,7 @@ def test_simulate_with_its_defaults_runs_the_loop_build_gree_diagram_builds():
 @pytest.mark.parametrize("options, controller, expected", [
     (ModelOptions(), "lead_pid", dict(integrator="radau3", accuracy=1e-4, fixed_step=False)),
     (ModelOptions(fidelity="reduced"), "pid",
-     dict(integrator="runge_kutta3", fixed_step=True, max_step=5e-4)),
+     dict(integrator="bogacki_shampine3", accuracy=1e-5, fixed_step=False)),
     (ModelOptions(fidelity="reduced"), "lead_pid", dict(integrator="radau3", accuracy=1e-4)),
     (as_built(), "lqg", dict(integrator="runge_kutta2", max_step=5e-4, sensor_substeps=1)),
     (as_built(compensation="lever_arm"), "lqg", dict(integrator="radau3", sensor_substeps=0)),

@@ -172,9 +172,10 @@ def _paper() -> Scenario:
         track=TrackConfig(kind="constant", elevation_deg=45.0, jitter_amplitude=0.01,
                           jitter_hz=20.0),
         # the cheapest setting within 1e-3 mdeg of a tight reference
-        # (benchmarks/accuracy.py); the loop's 3.1e3 rad/s pole holds it there
-        settings=SimulationSettings(integrator="runge_kutta3", fixed_step=True,
-                                    max_step=5e-4))
+        # (benchmarks/accuracy.py); a fixed 0.5 ms step errs by 3e-3 mdeg in the
+        # first millisecond, where the jitter starts at 1.26 rad/s on a rotor at rest
+        settings=SimulationSettings(integrator="bogacki_shampine3", accuracy=1e-5,
+                                    max_step=1e-3))
 
 
 def _physical() -> Scenario:

@@ -246,8 +246,8 @@ class SimulationSettings:
           full fidelity, no compensation): ``runge_kutta2``, one step a
           sample, the accelerometer sampled exactly (``sensor_substeps=1``;
           ``realistic``'s setting);
-        - the report's PID on the reduced model (Fig. 10): ``runge_kutta3``
-          at a fixed 0.5 ms (``paper``'s);
+        - the report's PID on the reduced model (Fig. 10):
+          ``bogacki_shampine3`` at accuracy 1e-5 (``paper``'s);
         - any other loop: ``radau3`` at accuracy 1e-4 (the full model's poles
           out to ~7e4 rad/s hold an explicit scheme to ~28,000 steps a
           simulated second; the row of ``simulate()``'s own defaults).
@@ -274,7 +274,7 @@ class SimulationSettings:
         if period is not None and samples_sensor:
             chosen = dict(integrator="runge_kutta2", max_step=period, sensor_substeps=1)
         elif opts.fidelity == "reduced" and getattr(controller, "kind", None) == "pid":
-            chosen = dict(integrator="runge_kutta3", fixed_step=True, max_step=5e-4)
+            chosen = dict(integrator="bogacki_shampine3", accuracy=1e-5)
         else:
             chosen = dict(integrator="radau3", accuracy=1e-4)
         return cls(**{**chosen, **changes})

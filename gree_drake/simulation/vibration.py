@@ -43,6 +43,9 @@ MAX_ACCELERATION = 1000.0
 MAX_SAMPLE_RATE_HZ = 1e5
 #: The most samples a synthetic record is drawn with (about 1.6 GB of work arrays).
 MAX_SYNTHETIC_SAMPLES = 5e7
+#: The synthetic record's block, s: its frequency grid is 1 / 128 Hz, fine
+#: enough for the default modes' half-power bandwidths (0.048 Hz and up).
+SYNTHETIC_BLOCK_S = 128.0
 
 
 class VibrationFileError(ValueError):
@@ -326,9 +329,14 @@ class SyntheticVibration:
     (0.5-1 mg) at the reflector. Scale them to a measured record when one is
     at hand.
 
-    Synthesis: the one-sided PSD on the grid ``k / T`` is given random phases
-    from ``numpy.random.default_rng(seed)`` and inverted with ``irfft``: the
-    same seed gives the same samples bit for bit.
+    Synthesis: one record without end, of which a run plays the start. It is
+    drawn in blocks of :data:`SYNTHETIC_BLOCK_S` s, half a block apart: block
+    ``k`` is the one-sided PSD on the grid ``j / SYNTHETIC_BLOCK_S`` Hz with
+    random phases from ``numpy.random.default_rng([seed, k])``, inverted with
+    ``irfft`` and shaped by a sine window; the windows' squares sum to one, so
+    the blocks overlap-add to a stationary record of the PSD (smoothed over
+    ``1 / SYNTHETIC_BLOCK_S`` Hz). The same seed gives the same samples bit for
+    bit, and a record's first seconds do not depend on how long it is.
 
     Attributes
     ----------
@@ -397,17 +405,21 @@ class SyntheticVibration:
                 f"{duration * fs:.3g} samples, over the {MAX_SYNTHETIC_SAMPLES:g} a synthetic "
                 "record is drawn with (lower the rate or shorten the run)")
         n = int(math.ceil(duration * fs)) + 2
-        n += n % 2
-        T = n / fs
-        f = np.arange(n // 2 + 1) / T
-        rng = np.random.default_rng(self.seed)
-        axes = []
-        for scale in (self.x_scale, self.y_scale):
-            amp = np.sqrt(2 * self.psd(f) / T)          # cosine amplitude per bin
-            amp[0] = 0.0
-            phase = rng.uniform(0.0, 2 * math.pi, len(f))
-            spectrum = 0.5 * n * amp * np.exp(1j * phase)
-            axes.append(scale * np.fft.irfft(spectrum, n))
+        nb = 2 * max(2, int(math.ceil(SYNTHETIC_BLOCK_S * fs / 2)))
+        h = nb // 2
+        f = np.arange(h + 1) * fs / nb
+        amp = np.sqrt(2 * self.psd(f) * fs / nb)          # cosine amplitude per bin
+        amp[0] = 0.0
+        window = np.sin(np.pi * np.arange(nb) / nb)     # w[j]^2 + w[j + h]^2 = 1
+        axes = np.zeros((2, n))
+        for k in range((n - 1) // h + 2):               # block k spans (k - 1) h .. (k + 1) h
+            rng = np.random.default_rng([self.seed, k])
+            start = (k - 1) * h
+            lo, hi = max(start, 0), min(start + nb, n)
+            for axis, scale in enumerate((self.x_scale, self.y_scale)):
+                phase = rng.uniform(0.0, 2 * math.pi, h + 1)
+                block = np.fft.irfft(0.5 * nb * amp * np.exp(1j * phase), nb) * window
+                axes[axis, lo:hi] += scale * block[lo - start:hi - start]
         t = np.arange(n) / fs
         return VibrationRecord(t, axes[0], axes[1], source=f"synthetic(seed={self.seed})")
 
