@@ -321,6 +321,13 @@ def paper_hybrid(duration, default_settings=False):
     return sc
 
 
+def default_label() -> str:
+    """The ``paper`` scenario's own settings in words."""
+    st = scenario("paper").settings
+    return "default: " + (f"{st.integrator} {st.accuracy:g}" if st.error_controlled
+                          else f"{st.integrator} fixed {st.max_step:g} s")
+
+
 def hybrid_rows(T, t_eval) -> dict:
     """The hybrid case (the paper scenario as built: Eq. 8's memory reset at
     each reversal) at matched accuracy: ours on the fast path (the compiled
@@ -342,7 +349,7 @@ def hybrid_rows(T, t_eval) -> dict:
     ref_sc.settings.accuracy = 1e-10
     ref = run_ours(ref_sc, False)
     cands = {"hybrid: ours, fast path (paper as built)": [
-        ("default: runge_kutta3 fixed 5e-4 s", lambda: ours_at(None, None))] + [
+        (default_label(), lambda: ours_at(None, None))] + [
         (f"{i} fixed {h:g} s", lambda i=i, h=h: ours_at(i, None, h))
         for i, h in (("runge_kutta2", 5e-4), ("runge_kutta3", 2.5e-4), ("runge_kutta5", 1e-3))] + [
         (f"{i} {a:g}", lambda i=i, a=a: ours_at(i, a))
