@@ -15,7 +15,8 @@ Issue 12's figures, measured in this one process and written to
 
 python-control has no events, so it has no hybrid row.
 
-The physical limit (``--limit-only`` measures just this and adds it to the
+``--paper-only`` re-measures the three ``paper`` rows and the limit and keeps
+the rest. The physical limit (``--limit-only`` measures just this and adds it to the
 JSON): one evaluation of the compiled loop's right-hand side (the fast path's
 core ``SymbolicVectorSystem``'s derivatives at random states), times the
 derivative evaluations the paper run needed, against that run's wall time.
@@ -76,12 +77,29 @@ def rhs_limit(run_row: dict, n: int = 3000) -> dict:
             "ours_over_limit": run_row["wall_s"] / (best * evals)}
 
 
+def _paper_rows(duration) -> list:
+    """``paper`` as built: the fast path at its default settings and at
+    ``runge_kutta3`` 1e-5, and the plain path at its default settings."""
+    rows = []
+    for label, fast, acc in (("paper as built, fast path (default settings)", True, None),
+                             ("paper as built, fast path, runge_kutta3 1e-5", True, 1e-5),
+                             ("paper as built, plain path (default settings)", False, None)):
+        sc = bench.paper_hybrid(duration, default_settings=acc is None)
+        if acc:
+            sc.settings.integrator, sc.settings.fixed_step = "runge_kutta3", False
+            sc.settings.accuracy, sc.settings.max_step = acc, 1e-3
+        rows.append(_row(label, bench.run_ours(sc, fast)))
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--matched-duration", type=float, default=2.0)
     ap.add_argument("--out", default=os.path.join(HERE, "hybrid.json"))
     ap.add_argument("--limit-only", action="store_true")
+    ap.add_argument("--paper-only", action="store_true",
+                    help="re-measure only the three paper rows and the limit, keeping the rest")
     a = ap.parse_args(argv)
     if a.limit_only:
         with open(a.out, encoding="utf-8") as f:
@@ -90,15 +108,15 @@ def main(argv=None) -> int:
         write_json(a.out, data)
         print(json.dumps(data["limit"], indent=2))
         return 0
-    rows = []
-    for label, fast, acc in (("paper as built, fast path (default settings)", True, None),
-                             ("paper as built, fast path, runge_kutta3 1e-5", True, 1e-5),
-                             ("paper as built, plain path (default settings)", False, None)):
-        sc = bench.paper_hybrid(a.duration, default_settings=acc is None)
-        if acc:
-            sc.settings.fixed_step, sc.settings.accuracy, sc.settings.max_step = (
-                False, acc, 1e-3)
-        rows.append(_row(label, bench.run_ours(sc, fast)))
+    rows = _paper_rows(a.duration)
+    if a.paper_only:
+        with open(a.out, encoding="utf-8") as f:
+            data = json.load(f)
+        data["rows"][:3] = rows
+        data["limit"] = [rhs_limit(r) for r in rows[:2]]
+        write_json(a.out, data)
+        print(f"wrote {a.out}")
+        return 0
     for T in (a.matched_duration, a.duration):     # the hybrid case over 2 s and 10 s
         t_eval = np.arange(0.0, T + 1e-12, 1e-3)
         for name, v in bench.hybrid_rows(T, t_eval).items():

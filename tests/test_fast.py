@@ -118,6 +118,10 @@ def test_monolithic_paper_loop_matches_the_plain_python_blocks():
         sc = scenario("paper")
         sc.model = sc.model.with_changes(friction="dahl")
         sc.settings.duration = 0.3
+        # one step sequence for both (a check of the realization, not of an
+        # error-controlled integrator's step choice)
+        sc.settings.integrator, sc.settings.fixed_step, sc.settings.max_step = (
+            "runge_kutta3", True, 5e-4)
         sc.settings.execution = "monolithic" if fast else "python"
         runs.append(run_scenario(sc).signals["elevation_error"])
     assert np.max(np.abs(runs[0])) > 1e-7

@@ -369,9 +369,13 @@ def test_the_results_table_says_what_ran():
     from gree_drake.simulation.scenarios import run_scenario, scenario
     sc = scenario("paper")
     sc.settings.duration = 0.02
+    table = summary_table(run_scenario(sc).summary)
+    assert "friction=hybrid (run as its continuous Dahl form, Eq. 8)" in table
+    assert f"bogacki_shampine3, accuracy {sc.settings.accuracy:g}" in table
+    sc.settings.integrator, sc.settings.fixed_step, sc.settings.max_step = (
+        "runge_kutta3", True, 5e-4)
     s = dict(run_scenario(sc).summary)
     table = summary_table(s)
-    assert "friction=hybrid (run as its continuous Dahl form, Eq. 8)" in table
     assert f"fixed step {s['max_step_s']:g} s" in table and "accuracy None" not in table
     s.update(peak_error_mdeg=None, peak_motor_current_A=None)
     table = summary_table(s)

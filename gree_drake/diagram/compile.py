@@ -24,7 +24,8 @@ turns a whole continuous-state closed loop into one ``SymbolicVectorSystem``;
 :func:`elevation_source` does the same for the elevation input.
 ``build_gree_diagram(..., execution="compiled")`` and
 :func:`gree_drake.simulation.run.simulate` (``settings.execution``) use this;
-``tests/test_fast.py`` shows fast and plain trajectories agree to 1e-9 rad.
+``tests/test_fast.py`` shows fast and plain trajectories agree to 1e-9 rad over one
+step sequence.
 
 The compiled path is for simulation. Linearize the plain blocks: with Dahl
 friction at rest Drake's symbolic derivative of the compiled ``|beta'|`` is

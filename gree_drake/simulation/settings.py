@@ -75,7 +75,7 @@ class SimulationSettings:
     ``"monolithic"`` (the default: the blocks compiled to Drake C++ primitives,
     :mod:`gree_drake.diagram.compile`; with continuous friction the whole loop
     is one C++ system) or ``"python"`` (the Python blocks); the same
-    trajectories to 1e-9 rad (``tests/test_fast.py``);
+    trajectories to 1e-9 rad over one step sequence (``tests/test_fast.py``);
     ``monitor``: ``"periodic"`` (default) checks the run between pieces of
     ``monitor_period`` simulated s (halved saturation windows, with a drive
     limit), so no Python runs on the per-step path; ``"step"`` checks at every
