@@ -41,7 +41,8 @@ COLUMNS = ("time", "ax", "ay")
 MAX_ACCELERATION = 1000.0
 #: The highest sample rate of a synthetic record, Hz.
 MAX_SAMPLE_RATE_HZ = 1e5
-#: The most samples a synthetic record is drawn with (about 1.6 GB of work arrays).
+#: The most samples a synthetic record is drawn with (drawing that many peaked at
+#: 2.0 GB resident, 1.2 GB of it the record's own three arrays).
 MAX_SYNTHETIC_SAMPLES = 5e7
 #: The synthetic record's block, s: its frequency grid is 1 / 128 Hz, fine
 #: enough for the default modes' half-power bandwidths (0.048 Hz and up).
