@@ -253,7 +253,8 @@ class StateSpace:
         S = self._route(other.inputs, self.outputs, "inputs")       # y1 -> u2
         P = self._route(other.outputs, self.inputs, "outputs").T    # y2 -> u1
         loop = np.eye(self.noutputs) - sign * self.D @ P @ other.D @ S
-        if not np.isfinite(np.linalg.cond(loop)) or np.linalg.cond(loop) > 1e12:
+        cond = np.linalg.cond(loop)
+        if not np.isfinite(cond) or cond > 1e12:
             raise ValueError("other: the loop it closes has no solution through the "
                              "feedthroughs (I - sign D1 D2 is singular)")
         M = np.linalg.inv(loop)
